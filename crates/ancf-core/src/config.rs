@@ -1,0 +1,52 @@
+//! A configuration of the discretised backbone: `[x, y, x', y']` per node, base node first.
+
+use nalgebra::{RealField, Vector2, Vector4};
+
+/// Node coordinates of a backbone with at most `N` nodes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Config<T, const N: usize> {
+    pub(crate) q: [Vector4<T>; N],
+    pub(crate) len: usize,
+}
+
+impl<T: RealField + Copy, const N: usize> Config<T, N> {
+    /// Builds a configuration from node coordinates. `None` when there are more than `N` nodes,
+    /// fewer than two, or a coordinate is not finite.
+    pub fn from_nodes(nodes: &[Vector4<T>]) -> Option<Self> {
+        if nodes.len() < 2
+            || nodes.len() > N
+            || !nodes.iter().all(|n| n.iter().all(|v| v.is_finite()))
+        {
+            return None;
+        }
+        let mut q = [Vector4::zeros(); N];
+        q[..nodes.len()].copy_from_slice(nodes);
+        Some(Config {
+            q,
+            len: nodes.len(),
+        })
+    }
+
+    /// The nodes, base first; each is `[x, y, x', y']` (m, m, 1, 1).
+    pub fn nodes(&self) -> &[Vector4<T>] {
+        &self.q[..self.len]
+    }
+
+    /// Tip position `(x, y)`, m.
+    pub fn tip_position_m(&self) -> Vector2<T> {
+        let t = self.q[self.len - 1];
+        Vector2::new(t[0], t[1])
+    }
+
+    /// Tip direction `atan2(y', x')`, rad, in (−π, π].
+    pub fn tip_angle_rad(&self) -> T {
+        let t = self.q[self.len - 1];
+        t[3].atan2(t[2])
+    }
+
+    /// Tangent angle at node `k`, rad.
+    pub fn node_angle_rad(&self, k: usize) -> T {
+        let t = self.q[k];
+        t[3].atan2(t[2])
+    }
+}

@@ -1,0 +1,377 @@
+//! The robot description: sections, base and gravity, validated on construction.
+
+use core::fmt;
+use nalgebra::RealField;
+
+use crate::scalar::c;
+
+/// Most sections a [`Robot`] can have (fixed so that the description needs no heap).
+pub const MAX_SECTIONS: usize = 8;
+/// Most chambers per section. The signed-pressure model (one regulator per section, a relay
+/// choosing the chamber; DESIGN.md §1.3) knows one chamber that bends counter-clockwise
+/// (coefficient > 0) and optionally one that bends clockwise (coefficient < 0).
+pub const MAX_CHAMBERS: usize = 2;
+
+/// The default axial stiffness is `EA = DEFAULT_EA_FACTOR · EI / l²`, `l` the element length.
+///
+/// Why a rule relative to `EI / l²`: the axial term is only a penalty for the inextensible middle
+/// layer. Too small a penalty lets the `|r''|` bending term shorten the rod as it curves (a
+/// strain of order `EI κ² / EA`); too large a penalty makes few, long cubic elements lock
+/// (they cannot bend inextensibly, so stiffness is over-estimated, an effect that grows with
+/// `EA l² / EI`). Tying `EA` to `EI / l²` keeps the ratio `EA l² / EI` — the number that
+/// controls locking — fixed while refining, so the shortening error falls as `l²`.
+/// The value was chosen by the accuracy study reported in the README.
+pub const DEFAULT_EA_FACTOR: f64 = 2000.0;
+
+/// One section of the backbone: a flexible length actuated by a pair of pneumatic torques.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Section<T> {
+    /// Flexible length, m.
+    pub length_m: T,
+    /// Number of cubic elements the flexible length is cut into.
+    pub elements: usize,
+    /// Flexural rigidity, N·m².
+    pub ei_n_m2: T,
+    /// Axial rigidity (a penalty for the inextensible layer), N. `None` applies
+    /// [`DEFAULT_EA_FACTOR`].
+    pub ea_n: Option<T>,
+    /// Mass per unit of flexible length, kg/m.
+    pub linear_density_kg_m: T,
+    /// Chamber torque coefficients `S_j` (torque = `S_j · P_j`), m³; the first
+    /// `chambers` entries are used.
+    pub chamber_coefficients_m3: [T; MAX_CHAMBERS],
+    /// How many entries of `chamber_coefficients_m3` are used (1 or 2).
+    pub chambers: usize,
+    /// Highest pressure any chamber of this section may be given, Pa.
+    pub max_pressure_pa: T,
+}
+
+impl<T: RealField + Copy> Section<T> {
+    /// A section with two chambers; `ea_n` is left to the default rule.
+    pub fn new(
+        length_m: T,
+        elements: usize,
+        ei_n_m2: T,
+        linear_density_kg_m: T,
+        chamber_coefficients_m3: [T; 2],
+        max_pressure_pa: T,
+    ) -> Self {
+        Section {
+            length_m,
+            elements,
+            ei_n_m2,
+            ea_n: None,
+            linear_density_kg_m,
+            chamber_coefficients_m3,
+            chambers: 2,
+            max_pressure_pa,
+        }
+    }
+
+    /// The same section with another element count.
+    pub fn with_elements(mut self, elements: usize) -> Self {
+        self.elements = elements;
+        self
+    }
+
+    /// The same section with an explicit axial rigidity, N.
+    pub fn with_ea_n(mut self, ea_n: T) -> Self {
+        self.ea_n = Some(ea_n);
+        self
+    }
+
+    /// Element length `l = L / E`, m.
+    pub fn element_length_m(&self) -> T {
+        self.length_m / c(self.elements as f64)
+    }
+
+    /// The axial rigidity used by the solver: the given one, or the default rule.
+    pub fn ea_resolved_n(&self) -> T {
+        match self.ea_n {
+            Some(ea) => ea,
+            None => {
+                let l = self.element_length_m();
+                c::<T>(DEFAULT_EA_FACTOR) * self.ei_n_m2 / (l * l)
+            }
+        }
+    }
+
+    /// The chamber coefficients in use, m³.
+    pub fn chamber_coefficients(&self) -> &[T] {
+        &self.chamber_coefficients_m3[..self.chambers.min(MAX_CHAMBERS)]
+    }
+
+    fn validate(&self, index: usize) -> Result<(), RobotError> {
+        let bad = |field, reason| {
+            Err(RobotError::Invalid {
+                section: Some(index),
+                field,
+                reason,
+            })
+        };
+        if !positive(self.length_m) {
+            return bad("length_m", "must be a positive, finite length");
+        }
+        if self.elements == 0 {
+            return bad("elements", "must be at least 1");
+        }
+        if !positive(self.ei_n_m2) {
+            return bad("ei_n_m2", "must be positive and finite");
+        }
+        if let Some(ea) = self.ea_n {
+            if !positive(ea) {
+                return bad("ea_n", "must be positive and finite");
+            }
+        }
+        if !(self.linear_density_kg_m.is_finite() && self.linear_density_kg_m >= T::zero()) {
+            return bad("linear_density_kg_m", "must be finite and not negative");
+        }
+        if self.chambers == 0 || self.chambers > MAX_CHAMBERS {
+            return bad(
+                "chamber_coefficients_m3",
+                "must list 1 or 2 coefficients (one regulator feeds one chamber at a time)",
+            );
+        }
+        let s = self.chamber_coefficients();
+        if !s.iter().all(|v| v.is_finite()) {
+            return bad("chamber_coefficients_m3", "must be finite");
+        }
+        if s[0] <= T::zero() {
+            return bad(
+                "chamber_coefficients_m3",
+                "chamber 1 must have a positive coefficient (it bends counter-clockwise)",
+            );
+        }
+        if s.len() == 2 && s[1] >= T::zero() {
+            return bad(
+                "chamber_coefficients_m3",
+                "chamber 2 must have a negative coefficient (it bends clockwise)",
+            );
+        }
+        if !positive(self.max_pressure_pa) {
+            return bad("max_pressure_kpa", "must be positive and finite");
+        }
+        Ok(())
+    }
+}
+
+/// How the backbone is clamped: the base plate's direction and its length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Base<T> {
+    /// Direction of the backbone at the base, rad, counter-clockwise from +x
+    /// (−π/2 hangs down, 0 is horizontal, +π/2 points up).
+    pub angle_rad: T,
+    /// Length of the rigid end plate before the first flexible section, m (the first node
+    /// sits at `offset_m · (cos α, sin α)`).
+    pub offset_m: T,
+}
+
+/// A validated planar multi-section robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Robot<T> {
+    sections: [Section<T>; MAX_SECTIONS],
+    count: usize,
+    base: Base<T>,
+    gravity_m_s2: T,
+}
+
+impl<T: RealField + Copy> Robot<T> {
+    /// Validates and builds a robot from its sections (base first), base clamp and gravity
+    /// (m/s², acting along −y).
+    ///
+    /// ```
+    /// use ancf_core::{Base, Robot, Section};
+    /// let s = Section::new(0.15, 8, 0.02, 0.5, [1.2e-6, -1.3e-6], 200e3);
+    /// let base = Base { angle_rad: -core::f64::consts::FRAC_PI_2, offset_m: 0.0 };
+    /// let robot = Robot::new(&[s, s], base, 9.81).unwrap();
+    /// assert_eq!(robot.sections().len(), 2);
+    /// assert!(Robot::new(&[s.with_elements(0)], base, 9.81).is_err());
+    /// ```
+    pub fn new(
+        sections: &[Section<T>],
+        base: Base<T>,
+        gravity_m_s2: T,
+    ) -> Result<Self, RobotError> {
+        if sections.is_empty() {
+            return Err(RobotError::NoSections);
+        }
+        if sections.len() > MAX_SECTIONS {
+            return Err(RobotError::TooManySections {
+                count: sections.len(),
+                max: MAX_SECTIONS,
+            });
+        }
+        for (i, s) in sections.iter().enumerate() {
+            s.validate(i)?;
+        }
+        let global = |field, reason| {
+            Err(RobotError::Invalid {
+                section: None,
+                field,
+                reason,
+            })
+        };
+        if !base.angle_rad.is_finite() {
+            return global("base.angle_deg", "must be finite");
+        }
+        if !(base.offset_m.is_finite() && base.offset_m >= T::zero()) {
+            return global("base.offset_m", "must be finite and not negative");
+        }
+        if !(gravity_m_s2.is_finite() && gravity_m_s2 >= T::zero()) {
+            return global("gravity_m_s2", "must be finite and not negative");
+        }
+        let mut all = [sections[0]; MAX_SECTIONS];
+        all[..sections.len()].copy_from_slice(sections);
+        Ok(Robot {
+            sections: all,
+            count: sections.len(),
+            base,
+            gravity_m_s2,
+        })
+    }
+
+    /// The robot of the paper (DESIGN.md §1.5): two sections of 0.1528 m flexible length,
+    /// 4 elements each (as the paper), hanging down, 200 kPa limit.
+    ///
+    /// The paper gives no linear density. We take **0.5 kg/m for both sections**:
+    /// - the cross-section (two fibre-reinforced silicone tubes of outer radius 9 mm around
+    ///   6 mm chambers, plus the flat encapsulation and the middle layer) holds roughly
+    ///   3–4 cm² of silicone at about 1.1 g/cm³, i.e. 0.4–0.5 kg/m;
+    /// - fitting the paper's own identification tests with this model gives 0.47 kg/m for
+    ///   section 2 (−44.7 mm under 50 g at EI = 0.0184), consistent with the geometry;
+    /// - the same fit for section 1 (−47.4 mm under 30 g at EI = 0.0231) gives 1.26 kg/m,
+    ///   more than a solid silicone block of the section's 36 × 18 mm envelope (≈0.7 kg/m),
+    ///   so that figure cannot be a density and is not used.
+    ///
+    /// Change it per section with a robot file (`linear_density_kg_m`).
+    pub fn paper() -> Self {
+        let s1 = Section::new(
+            c(0.1528),
+            4,
+            c(0.0231),
+            c(0.5),
+            [c(1.23e-6), c(-1.36e-6)],
+            c(200e3),
+        );
+        let s2 = Section::new(
+            c(0.1528),
+            4,
+            c(0.0184),
+            c(0.5),
+            [c(1.44e-6), c(-1.51e-6)],
+            c(200e3),
+        );
+        let base = Base {
+            angle_rad: -T::frac_pi_2(),
+            offset_m: T::zero(),
+        };
+        // The values above are valid by construction.
+        match Robot::new(&[s1, s2], base, c(9.81)) {
+            Ok(r) => r,
+            Err(_) => unreachable!("the paper robot is valid"),
+        }
+    }
+
+    /// The sections, base first.
+    pub fn sections(&self) -> &[Section<T>] {
+        &self.sections[..self.count]
+    }
+
+    /// The base clamp.
+    pub fn base(&self) -> Base<T> {
+        self.base
+    }
+
+    /// Gravity, m/s², along −y.
+    pub fn gravity_m_s2(&self) -> T {
+        self.gravity_m_s2
+    }
+
+    /// Total flexible length, m.
+    pub fn length_m(&self) -> T {
+        self.sections()
+            .iter()
+            .fold(T::zero(), |acc, s| acc + s.length_m)
+    }
+
+    /// Number of nodes of the discretised backbone (`1 + Σ elements`).
+    pub fn node_count(&self) -> usize {
+        1 + self.sections().iter().map(|s| s.elements).sum::<usize>()
+    }
+
+    /// The same robot with another base angle, rad.
+    pub fn with_base_angle_rad(mut self, angle_rad: T) -> Result<Self, RobotError> {
+        if !angle_rad.is_finite() {
+            return Err(RobotError::Invalid {
+                section: None,
+                field: "base.angle_deg",
+                reason: "must be finite",
+            });
+        }
+        self.base.angle_rad = angle_rad;
+        Ok(self)
+    }
+
+    /// The same robot with every section cut into `elements` elements.
+    pub fn with_elements_per_section(mut self, elements: usize) -> Result<Self, RobotError> {
+        for (i, s) in self.sections[..self.count].iter_mut().enumerate() {
+            s.elements = elements;
+            s.validate(i)?;
+        }
+        Ok(self)
+    }
+}
+
+fn positive<T: RealField + Copy>(v: T) -> bool {
+    v.is_finite() && v > T::zero()
+}
+
+/// Why a robot description was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum RobotError {
+    /// No section was given.
+    NoSections,
+    /// More sections than [`MAX_SECTIONS`].
+    TooManySections {
+        /// Sections given.
+        count: usize,
+        /// Sections supported.
+        max: usize,
+    },
+    /// A field has a value the model cannot use.
+    Invalid {
+        /// Zero-based section index, or `None` for a robot-wide field.
+        section: Option<usize>,
+        /// The field, named as in the robot file.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+}
+
+impl fmt::Display for RobotError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RobotError::NoSections => write!(f, "the robot has no section"),
+            RobotError::TooManySections { count, max } => {
+                write!(
+                    f,
+                    "the robot has {count} sections; at most {max} are supported"
+                )
+            }
+            RobotError::Invalid {
+                section: Some(i),
+                field,
+                reason,
+            } => write!(f, "section {}: {field} {reason}", i + 1),
+            RobotError::Invalid {
+                section: None,
+                field,
+                reason,
+            } => write!(f, "{field} {reason}"),
+        }
+    }
+}
+
+impl core::error::Error for RobotError {}
