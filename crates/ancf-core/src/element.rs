@@ -217,6 +217,44 @@ impl<T: RealField + Copy> ElementTables<T> {
         }
     }
 
+    /// Gradient of the elastic energy alone (no Hessian), added into `ga`, `gb`.
+    #[inline]
+    pub fn accumulate_gradient(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+    ) {
+        let e = [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]];
+        let half: T = c(0.5);
+        let mut gx = [T::zero(); 4];
+        let mut gy = [T::zero(); 4];
+        for gp in 0..5 {
+            let n = &self.dshape[gp];
+            let rx = n[0] * e[0] + n[1] * e[2] + n[2] * e[4] + n[3] * e[6];
+            let ry = n[0] * e[1] + n[1] * e[3] + n[2] * e[5] + n[3] * e[7];
+            let f = self.axial_weight[gp] * half * (rx * rx + ry * ry - T::one());
+            for i in 0..4 {
+                gx[i] += f * n[i] * rx;
+                gy[i] += f * n[i] * ry;
+            }
+        }
+        for i in 0..4 {
+            for j in 0..4 {
+                let b = self.bend[i][j];
+                gx[i] += b * e[2 * j];
+                gy[i] += b * e[2 * j + 1];
+            }
+        }
+        for a in 0..2 {
+            ga[2 * a] += gx[a];
+            ga[2 * a + 1] += gy[a];
+            gb[2 * a] += gx[a + 2];
+            gb[2 * a + 1] += gy[a + 2];
+        }
+    }
+
     /// The element gradient as one 8-vector (for tests and tools; the solver uses
     /// [`ElementTables::accumulate_elastic`]).
     pub fn gradient(&self, qa: &Vector4<T>, qb: &Vector4<T>, gravity_scale: T) -> SVector<T, 8> {

@@ -136,6 +136,11 @@ pub struct SolverOptions<T> {
     pub corrector_iterations: usize,
     /// Largest node rotation a continuation predictor may take in one step, rad.
     pub max_predicted_rotation: T,
+    /// At a limit point of the load path (the stable branch folds back or bifurcates), let
+    /// the robot snap: descend the energy to the stable equilibrium it falls into and go on
+    /// along the path, counting it in [`Solution::snap_throughs`]. When `false`, a limit point
+    /// is the error [`SolveError::LimitPoint`].
+    pub snap_through: bool,
 }
 
 impl<T: RealField + Copy> Default for SolverOptions<T> {
@@ -152,6 +157,7 @@ impl<T: RealField + Copy> Default for SolverOptions<T> {
             path_tolerance: c(1e-5),
             corrector_iterations: 8,
             max_predicted_rotation: c(0.6),
+            snap_through: true,
         }
     }
 }
@@ -170,6 +176,10 @@ pub struct Solution<T, const N: usize> {
     pub residual: T,
     /// Whether the tangent is positive definite there (a stable equilibrium).
     pub stable: bool,
+    /// How many times the load path met a limit point and the robot snapped through to
+    /// another stable equilibrium (0 when the answer is continuous with the start; see
+    /// [`SolverOptions::snap_through`]).
+    pub snap_throughs: usize,
 }
 
 /// Tip pose of a solution.
@@ -251,10 +261,25 @@ pub struct Solver<T, const N: usize> {
     pub options: SolverOptions<T>,
 }
 
+/// How a load path ended.
+#[derive(Clone, Copy, Debug)]
+struct PathEnd {
+    stable: bool,
+    snaps: usize,
+}
+
+/// Most snap-throughs along one load path.
+const MAX_SNAPS: usize = 4;
+/// Most iterations of one energy descent.
+const DESCENT_ITERATIONS: usize = 150;
+
 /// Scratch for one Newton iteration.
 struct Work<T, const N: usize> {
     k: BlockTridiag<T, N>,
     f: Factor<T, N>,
+    /// Whether `f` holds the tangent at the configuration last accepted (within the
+    /// convergence tolerance), so a predictor can reuse it.
+    factored: bool,
     r: [Vector4<T>; N],
 }
 
@@ -382,6 +407,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         // Stage 1: weightless arcs, polished by Newton. Should that fail (very large
         // torques on few elements), follow the torque path from the straight rod instead.
         let mut q = self.arcs(load.torques_n_m());
+        let mut snaps = 0;
         let loose = self.options.path_tolerance;
         match self.newton(
             &mut q,
@@ -399,18 +425,20 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     force: Vector2::zeros(),
                     gravity: T::zero(),
                 };
-                self.follow(
-                    &mut q,
-                    &zero,
-                    &torques_only,
-                    &mut work,
-                    &mut iterations,
-                    "torques",
-                )?;
+                snaps = self
+                    .follow(
+                        &mut q,
+                        &zero,
+                        &torques_only,
+                        &mut work,
+                        &mut iterations,
+                        "torques",
+                    )?
+                    .snaps;
             }
         }
         // Stage 2: gravity and payload.
-        self.follow(
+        let mut end = self.follow(
             &mut q,
             &torques_only,
             &full,
@@ -418,7 +446,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             &mut iterations,
             "gravity and payload",
         )?;
-        Ok(self.finish(q, load, &full, &mut work, iterations))
+        end.snaps += snaps;
+        Ok(self.finish(q, load, &full, &mut work, iterations, end))
     }
 
     /// Equilibrium under `load`, following the load path from a previous solution (warm start
@@ -441,8 +470,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let mut work = self.work();
         let mut iterations = 0;
         let mut q = start.config;
-        self.follow(&mut q, &from, &to, &mut work, &mut iterations, "load step")?;
-        Ok(self.finish(q, load, &to, &mut work, iterations))
+        let end = self.follow(&mut q, &from, &to, &mut work, &mut iterations, "load step")?;
+        Ok(self.finish(q, load, &to, &mut work, iterations, end))
     }
 
     /// Plain Newton iterations from any configuration with the full load: fast, but with no
@@ -472,7 +501,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             self.options.max_iterations,
             self.options.tolerance,
         ) {
-            Ok(_) => Ok(self.finish(q, load, &st, &mut work, iterations)),
+            Ok(stable) => Ok(self.finish(q, load, &st, &mut work, iterations, PathEnd { stable, snaps: 0 })),
             Err(Fail::Singular) => Err(SolveError::Singular),
             Err(_) => Err(SolveError::NotConverged {
                 iterations,
@@ -544,6 +573,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         Work {
             k: BlockTridiag::zeros(self.nodes - 1),
             f: Factor::new(self.nodes - 1),
+            factored: false,
             r: [Vector4::zeros(); N],
         }
     }
@@ -555,17 +585,37 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         st: &LoadState<T>,
         work: &mut Work<T, N>,
         iterations: usize,
+        end: PathEnd,
     ) -> Solution<T, N> {
-        self.assemble(&q, st, work);
+        self.assemble_residual(&q, st, work);
         let residual = self.residual_norm(work);
-        let stable = work.k.factor_into(&mut work.f) && work.f.is_positive_definite();
         Solution {
             config: q,
             load: *load,
             iterations,
             residual,
-            stable,
+            stable: end.stable,
+            snap_throughs: end.snaps,
         }
+    }
+
+    /// The residual alone (no tangent) into `w.r`.
+    fn assemble_residual(&self, q: &Config<T, N>, st: &LoadState<T>, w: &mut Work<T, N>) {
+        let m = self.nodes - 1;
+        for r in w.r.iter_mut().take(m) {
+            *r = Vector4::zeros();
+        }
+        let mut g0 = Vector4::zeros();
+        for el in 0..m {
+            let (qa, qb) = (&q.q[el], &q.q[el + 1]);
+            if el == 0 {
+                self.tables[0].accumulate_gradient(qa, qb, &mut g0, &mut w.r[0]);
+            } else {
+                let (rlo, rhi) = w.r.split_at_mut(el);
+                self.tables[el].accumulate_gradient(qa, qb, &mut rlo[el - 1], &mut rhi[0]);
+            }
+        }
+        self.load_gradient(q, st, 1, &mut w.r, None);
     }
 
     fn residual_norm(&self, work: &Work<T, N>) -> T {
@@ -685,6 +735,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         // been reached: that counts as converged too.
         let near = tol.sqrt();
         let mut previous = T::max_value().unwrap_or(T::one() / tol);
+        w.factored = false;
         for _ in 0..max_iter {
             if *total >= self.options.max_total_iterations {
                 return Err(Fail::NotConverged);
@@ -709,6 +760,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 );
             }
             if step <= tol || (step <= near && step * c(4.0) > previous) {
+                w.factored = true;
                 return Ok(w.f.is_positive_definite());
             }
             previous = step;
@@ -736,6 +788,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     }
 
     /// Predictor–corrector continuation from `from` (where `q` is in equilibrium) to `to`.
+    /// Follows the load path from `from` (where `q` is in equilibrium) to `to`.
     fn follow(
         &self,
         q: &mut Config<T, N>,
@@ -744,13 +797,17 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         w: &mut Work<T, N>,
         total: &mut usize,
         stage: &'static str,
-    ) -> Result<(), SolveError> {
+    ) -> Result<PathEnd, SolveError> {
         let m = self.nodes - 1;
         let opts = self.options;
         let delta = to.minus_state(from);
         let mut lambda = T::zero();
         let mut h = T::one();
         let mut tangent: [Vector4<T>; N] = [Vector4::zeros(); N];
+        let mut have_tangent = false;
+        let mut rate = T::zero();
+        let mut stable = true;
+        let mut snaps = 0;
         while lambda < T::one() {
             if *total >= opts.max_total_iterations {
                 return Err(SolveError::NotConverged {
@@ -758,25 +815,31 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     residual: self.residual_norm_f64(q, &from.lerp(to, lambda), w),
                 });
             }
-            // Predictor: dq/dλ = −K⁻¹ ∂R/∂λ, and ∂R/∂λ is the load gradient of the load
-            // difference (the residual is affine in the loads).
-            self.assemble(q, &from.lerp(to, lambda), w);
-            if !w.k.factor_into(&mut w.f) {
-                return Err(SolveError::Singular);
+            if !have_tangent {
+                // Predictor: dq/dλ = −K⁻¹ ∂R/∂λ, and ∂R/∂λ is the load gradient of the load
+                // difference (the residual is affine in the loads). The last corrector's
+                // factorisation is the tangent here, to within its tolerance.
+                if !w.factored {
+                    *total += 1;
+                    self.assemble(q, &from.lerp(to, lambda), w);
+                    if !w.k.factor_into(&mut w.f) {
+                        return Err(SolveError::Singular);
+                    }
+                }
+                for t in tangent.iter_mut().take(m) {
+                    *t = Vector4::zeros();
+                }
+                self.load_gradient(q, &delta, 1, &mut tangent, None);
+                w.f.solve_in_place(&mut tangent[..m]);
+                rate = self.rotation_rate(q, &tangent[..m]);
+                have_tangent = true;
             }
-            for t in tangent.iter_mut().take(m) {
-                *t = Vector4::zeros();
-            }
-            self.load_gradient(q, &delta, 1, &mut tangent, None);
-            w.f.solve_in_place(&mut tangent[..m]);
             // Keep the predicted rotation of every node within `max_predicted_rotation`.
-            let rate = self.rotation_rate(q, &tangent[..m]);
             if rate * h > opts.max_predicted_rotation {
                 h = (opts.max_predicted_rotation / rate).max(opts.min_step);
             }
             let target = (lambda + h).min(T::one());
-            let trial_step = target - lambda;
-            let mut trial = self.rotate(q, &tangent[..m], -trial_step);
+            let mut trial = self.rotate(q, &tangent[..m], lambda - target);
             let predicted = trial;
             let before = *total;
             let tol = if target < T::one() {
@@ -784,16 +847,18 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             } else {
                 opts.tolerance
             };
-            let accepted = match self.newton(
+            let outcome = self.newton(
                 &mut trial,
                 &from.lerp(to, target),
                 w,
                 total,
                 opts.corrector_iterations,
                 tol,
-            ) {
-                Ok(stable) => {
-                    stable && self.travel(&trial, &predicted) <= opts.max_corrector_travel
+            );
+            let accepted = match outcome {
+                Ok(st) => {
+                    stable = st;
+                    st && self.travel(&trial, &predicted) <= opts.max_corrector_travel
                 }
                 Err(_) => false,
             };
@@ -810,20 +875,131 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             if accepted {
                 *q = trial;
                 lambda = target;
+                have_tangent = false;
                 if *total - before <= 4 {
                     h = (h * c(2.0)).min(T::one());
                 }
             } else {
                 h *= c(0.5);
                 if h < opts.min_step {
-                    return Err(SolveError::LimitPoint {
+                    let limit = SolveError::LimitPoint {
                         load_fraction: nalgebra::try_convert(lambda).unwrap_or(f64::NAN),
                         stage,
-                    });
+                    };
+                    if !opts.snap_through || snaps >= MAX_SNAPS {
+                        return Err(limit);
+                    }
+                    // Just past the limit point the branch is gone: let the robot fall into
+                    // the stable equilibrium below it, then go on along the path.
+                    let past = (lambda + opts.min_step * c(4.0)).min(T::one());
+                    let mut fallen = *q;
+                    if !self.descend(&mut fallen, &from.lerp(to, past), w, total) {
+                        return Err(limit);
+                    }
+                    *q = fallen;
+                    lambda = past;
+                    snaps += 1;
+                    stable = true;
+                    have_tangent = false;
+                    h = c(1.0 / 16.0);
                 }
             }
         }
-        Ok(())
+        Ok(PathEnd { stable, snaps })
+    }
+
+    /// Pseudo-transient continuation to a stable equilibrium at a fixed load: implicit
+    /// gradient-flow steps `(K + s·M) Δ = −R` with a diagonal metric `M` and a shift `s` that
+    /// shrinks as the residual falls (switched evolution relaxation), so it ends as plain
+    /// Newton. The shift keeps every step's matrix positive definite, so it cannot settle on
+    /// a saddle; treating the stiff axial term implicitly is what lets it cross the narrow
+    /// valley a large `EA` makes, where energy line searches crawl. `true` on convergence to a
+    /// stable point.
+    fn descend(&self, q: &mut Config<T, N>, st: &LoadState<T>, w: &mut Work<T, N>, total: &mut usize) -> bool {
+        let m = self.nodes - 1;
+        // Stiffness scale: the softest section's EI / L, N·m per rad; positions weigh 1/L².
+        let mut mu = T::max_value().unwrap_or(T::one());
+        for sct in self.robot.sections() {
+            mu = mu.min(sct.ei_n_m2 / sct.length_m);
+        }
+        let pos_metric = mu / (self.length * self.length);
+        let mut shift = T::one();
+        let mut previous: Option<T> = None;
+        w.factored = false;
+        for _ in 0..DESCENT_ITERATIONS {
+            if *total >= self.options.max_total_iterations {
+                return false;
+            }
+            *total += 1;
+            self.assemble(q, st, w);
+            let res = self.residual_norm(w);
+            if let Some(p) = previous {
+                if res > T::zero() && p > T::zero() {
+                    shift *= (res / p).max(c(0.1)).min(c(10.0));
+                }
+            }
+            previous = Some(res);
+            if shift < c(1e-8) {
+                shift = T::zero();
+            }
+            let mut applied = T::zero();
+            loop {
+                if shift > applied {
+                    let add = shift - applied;
+                    for j in 0..m {
+                        let d = &mut w.k.diag[j];
+                        d[(0, 0)] += add * pos_metric;
+                        d[(1, 1)] += add * pos_metric;
+                        d[(2, 2)] += add * mu;
+                        d[(3, 3)] += add * mu;
+                    }
+                    applied = shift;
+                }
+                if w.k.factor_into(&mut w.f) && w.f.is_positive_definite() {
+                    break;
+                }
+                shift = if shift == T::zero() { c(1e-6) } else { shift * c(4.0) };
+                if shift > c(1e8) {
+                    return false;
+                }
+            }
+            w.f.solve_in_place(&mut w.r[..m]);
+            let step = self.step_norm(&w.r[..m]);
+            *q = self.rotate(q, &w.r[..m], -T::one());
+            if !step.is_finite() {
+                return false;
+            }
+            #[cfg(feature = "trace")]
+            {
+                extern crate std;
+                std::eprintln!("  descend shift {:e} applied {:e} step {:e} res {:e}", nalgebra::try_convert::<T, f64>(shift).unwrap(), nalgebra::try_convert::<T, f64>(applied).unwrap(), nalgebra::try_convert::<T, f64>(step).unwrap(), nalgebra::try_convert::<T, f64>(res).unwrap());
+            }
+            if applied == T::zero() && step <= self.options.tolerance {
+                w.factored = true;
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Total potential with the torque term measured as rotations from `reference` (so
+    /// that energies of nearby configurations compare without angle wrap-around).
+    fn potential(&self, q: &Config<T, N>, st: &LoadState<T>, reference: &Config<T, N>) -> T {
+        let mut e = T::zero();
+        for el in 0..self.nodes - 1 {
+            e += self.tables[el].energy(&q.q[el], &q.q[el + 1], st.gravity);
+        }
+        let tip = q.q[self.nodes - 1];
+        e -= st.force.x * tip[0] + st.force.y * tip[1];
+        let turn = |k: usize| {
+            let (a, b) = (reference.q[k], q.q[k]);
+            (a[2] * b[3] - a[3] * b[2]).atan2(a[2] * b[2] + a[3] * b[3])
+        };
+        for i in 0..self.robot.sections().len() {
+            let (a, b) = self.section_nodes[i];
+            e -= st.torques[i] * (turn(b) - turn(a));
+        }
+        e
     }
 
     /// The predictor's configuration: `q + s·dq` to first order, with the rotations it

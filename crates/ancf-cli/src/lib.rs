@@ -1,0 +1,16 @@
+//! The library behind the `ancf` command line tool.
+//!
+//! The binary (`src/main.rs`) only parses arguments and dispatches; the commands live here
+//! so that they can be tested directly and reused by later commands (track, workspace) and
+//! front ends (Python): [`robot_file`] reads and writes robot files, [`forward`] solves one
+//! forward problem and reports it, [`plot`] draws a backbone as SVG.
+#![warn(missing_docs)]
+
+pub mod forward;
+pub mod plot;
+pub mod robot_file;
+
+/// Collapses an error chain printed with `{:#}` to one line (for `error: …` on stderr).
+pub fn one_line_error(e: &anyhow::Error) -> String {
+    format!("{e:#}").split_whitespace().collect::<Vec<_>>().join(" ")
+}

@@ -1,0 +1,481 @@
+//! Robot files: a TOML description of a robot in SI units named in the keys.
+//!
+//! ```toml
+//! gravity_m_s2 = 9.81          # optional, default 9.81
+//!
+//! [base]                       # optional table
+//! angle_deg = -90.0            # optional, default -90 (hanging down)
+//! offset_m = 0.0               # optional, default 0
+//!
+//! [[section]]                  # one table per section, base first
+//! length_m = 0.1528
+//! elements = 4
+//! ei_n_m2 = 0.0231
+//! # ea_n = 1.2e4               # optional, default DEFAULT_EA_FACTOR · EI / l²
+//! linear_density_kg_m = 0.5
+//! chamber_coefficients_m3 = [1.23e-6, -1.36e-6]
+//! max_pressure_kpa = 200.0
+//! ```
+//!
+//! Unknown keys are refused, so that a typo (`lenght_m`) is an error rather than a silently
+//! ignored value. Values are checked by [`ancf_core::Robot::new`], whose errors name the key.
+//! Kept apart from the commands so that every command (and the Python module) reads robots
+//! the same way.
+
+use std::f64::consts::PI;
+use std::fmt::{self, Write as _};
+use std::path::{Path, PathBuf};
+
+use ancf_core::{Base, Robot, RobotError, Section, DEFAULT_EA_FACTOR, MAX_CHAMBERS};
+use serde::{Deserialize, Serialize};
+
+/// Gravity when the file does not give `gravity_m_s2`, m/s².
+pub const DEFAULT_GRAVITY_M_S2: f64 = 9.81;
+/// Base angle when the file does not give `base.angle_deg`: hanging down, degrees.
+pub const DEFAULT_BASE_ANGLE_DEG: f64 = -90.0;
+
+/// The contents of a robot file, as written (kPa and degrees, not yet validated).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Gravity along −y, m/s².
+    #[serde(default = "default_gravity")]
+    pub gravity_m_s2: f64,
+    /// The base clamp.
+    #[serde(default)]
+    pub base: BaseFile,
+    /// The sections, base first (`[[section]]` tables).
+    #[serde(rename = "section", default)]
+    pub sections: Vec<SectionFile>,
+}
+
+/// The `[base]` table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseFile {
+    /// Backbone direction at the base, degrees counter-clockwise from +x.
+    #[serde(default = "default_base_angle")]
+    pub angle_deg: f64,
+    /// Length of the rigid end plate before the first section, m.
+    #[serde(default)]
+    pub offset_m: f64,
+}
+
+impl Default for BaseFile {
+    fn default() -> Self {
+        BaseFile {
+            angle_deg: DEFAULT_BASE_ANGLE_DEG,
+            offset_m: 0.0,
+        }
+    }
+}
+
+/// One `[[section]]` table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SectionFile {
+    /// Flexible length, m.
+    pub length_m: f64,
+    /// Number of cubic elements.
+    pub elements: usize,
+    /// Flexural rigidity, N·m².
+    pub ei_n_m2: f64,
+    /// Axial rigidity, N; absent means the core's rule `DEFAULT_EA_FACTOR · EI / l²`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ea_n: Option<f64>,
+    /// Mass per unit flexible length, kg/m.
+    pub linear_density_kg_m: f64,
+    /// Chamber torque coefficients, m³: chamber 1 positive, optional chamber 2 negative.
+    pub chamber_coefficients_m3: Vec<f64>,
+    /// Pressure limit of the section's chambers, kPa.
+    pub max_pressure_kpa: f64,
+}
+
+fn default_gravity() -> f64 {
+    DEFAULT_GRAVITY_M_S2
+}
+
+fn default_base_angle() -> f64 {
+    DEFAULT_BASE_ANGLE_DEG
+}
+
+/// Why a robot file could not be used.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum RobotFileError {
+    /// The file could not be read.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The text is not valid TOML or does not fit the format (unknown key, wrong type…).
+    Parse {
+        /// Where the text came from, if a file.
+        path: Option<PathBuf>,
+        /// 1-based line and column of the problem, when known.
+        position: Option<(usize, usize)>,
+        /// The parser's message, on one line.
+        message: String,
+    },
+    /// A section lists more chamber coefficients than the model supports.
+    TooManyChambers {
+        /// 0-based section index.
+        section: usize,
+        /// Coefficients given.
+        given: usize,
+    },
+    /// The values were refused by the core.
+    Robot {
+        /// Where the text came from, if a file.
+        path: Option<PathBuf>,
+        /// The core's reason (names the key).
+        source: RobotError,
+    },
+}
+
+impl fmt::Display for RobotFileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RobotFileError::Io { path, source } => {
+                write!(f, "cannot read robot file {}: {source}", path.display())
+            }
+            RobotFileError::Parse {
+                path,
+                position,
+                message,
+            } => {
+                if let Some(p) = path {
+                    write!(f, "{}", p.display())?;
+                } else {
+                    write!(f, "robot file")?;
+                }
+                if let Some((line, col)) = position {
+                    write!(f, ":{line}:{col}")?;
+                }
+                write!(f, ": {message}")
+            }
+            RobotFileError::TooManyChambers { section, given } => write!(
+                f,
+                "section {}: chamber_coefficients_m3 lists {given} coefficients; at most {MAX_CHAMBERS} are supported",
+                section + 1
+            ),
+            RobotFileError::Robot { path, source } => match path {
+                Some(p) => write!(f, "{}: {source}", p.display()),
+                None => write!(f, "{source}"),
+            },
+        }
+    }
+}
+
+impl std::error::Error for RobotFileError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            RobotFileError::Io { source, .. } => Some(source),
+            RobotFileError::Robot { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+impl RobotFile {
+    /// Parses the TOML text of a robot file (no validation beyond the format).
+    pub fn parse(text: &str) -> Result<Self, RobotFileError> {
+        toml::from_str(text).map_err(|e| RobotFileError::Parse {
+            path: None,
+            position: e.span().map(|s| line_col(text, s.start)),
+            message: one_line(e.message()),
+        })
+    }
+
+    /// The file of a robot (Pa → kPa, rad → deg).
+    pub fn from_robot(robot: &Robot<f64>) -> Self {
+        let b = robot.base();
+        RobotFile {
+            gravity_m_s2: robot.gravity_m_s2(),
+            base: BaseFile {
+                angle_deg: rad_to_deg(b.angle_rad),
+                offset_m: b.offset_m,
+            },
+            sections: robot
+                .sections()
+                .iter()
+                .map(|s| SectionFile {
+                    length_m: s.length_m,
+                    elements: s.elements,
+                    ei_n_m2: s.ei_n_m2,
+                    ea_n: s.ea_n,
+                    linear_density_kg_m: s.linear_density_kg_m,
+                    chamber_coefficients_m3: s.chamber_coefficients().to_vec(),
+                    max_pressure_kpa: s.max_pressure_pa / 1e3,
+                })
+                .collect(),
+        }
+    }
+
+    /// Validates and converts to a core robot (kPa → Pa, deg → rad).
+    pub fn to_robot(&self) -> Result<Robot<f64>, RobotFileError> {
+        let mut sections = Vec::with_capacity(self.sections.len());
+        for (i, s) in self.sections.iter().enumerate() {
+            let given = s.chamber_coefficients_m3.len();
+            if given > MAX_CHAMBERS {
+                return Err(RobotFileError::TooManyChambers { section: i, given });
+            }
+            let mut coefficients = [0.0; MAX_CHAMBERS];
+            coefficients[..given].copy_from_slice(&s.chamber_coefficients_m3);
+            sections.push(Section {
+                length_m: s.length_m,
+                elements: s.elements,
+                ei_n_m2: s.ei_n_m2,
+                ea_n: s.ea_n,
+                linear_density_kg_m: s.linear_density_kg_m,
+                chamber_coefficients_m3: coefficients,
+                // 0 coefficients is refused by the core with a message naming the key.
+                chambers: given,
+                max_pressure_pa: s.max_pressure_kpa * 1e3,
+            });
+        }
+        let base = Base {
+            angle_rad: deg_to_rad(self.base.angle_deg),
+            offset_m: self.base.offset_m,
+        };
+        Robot::new(&sections, base, self.gravity_m_s2)
+            .map_err(|source| RobotFileError::Robot { path: None, source })
+    }
+
+    /// The file as commented TOML: every key with its unit, and the resolved default `ea_n`
+    /// where the key is left out. Parsing the text gives back `self` exactly (floats are
+    /// written in Rust's shortest round-trip form).
+    pub fn to_toml_string(&self) -> String {
+        let mut out = String::new();
+        // Writing to a String cannot fail.
+        let _ = self.write_toml(&mut out);
+        out
+    }
+
+    fn write_toml(&self, o: &mut String) -> fmt::Result {
+        writeln!(o, "# Gravity along -y, m/s².")?;
+        writeln!(o, "gravity_m_s2 = {}", num(self.gravity_m_s2))?;
+        writeln!(o)?;
+        writeln!(o, "[base]")?;
+        writeln!(
+            o,
+            "# Backbone direction at the base, degrees counter-clockwise from +x"
+        )?;
+        writeln!(o, "# (-90 hangs down, 0 is horizontal, 90 points up).")?;
+        writeln!(o, "angle_deg = {}", num(self.base.angle_deg))?;
+        writeln!(
+            o,
+            "# Length of the rigid end plate before the first section, m."
+        )?;
+        writeln!(o, "offset_m = {}", num(self.base.offset_m))?;
+        for (i, s) in self.sections.iter().enumerate() {
+            writeln!(o)?;
+            writeln!(o, "# Section {} ({}).", i + 1, ordinal_place(i))?;
+            writeln!(o, "[[section]]")?;
+            writeln!(o, "# Flexible length (without end plates), m.")?;
+            writeln!(o, "length_m = {}", num(s.length_m))?;
+            writeln!(o, "# Number of cubic ANCF elements the length is cut into.")?;
+            writeln!(o, "elements = {}", s.elements)?;
+            writeln!(o, "# Flexural rigidity EI, N·m².")?;
+            writeln!(o, "ei_n_m2 = {}", num(s.ei_n_m2))?;
+            writeln!(
+                o,
+                "# Axial rigidity EA, N: a penalty keeping the middle layer inextensible."
+            )?;
+            match s.ea_n {
+                Some(ea) => writeln!(o, "ea_n = {}", num(ea))?,
+                None => {
+                    writeln!(
+                        o,
+                        "# Left out: the default rule EA = {DEFAULT_EA_FACTOR} · EI / l², l = length_m / elements,"
+                    )?;
+                    let l = s.length_m / s.elements.max(1) as f64;
+                    writeln!(
+                        o,
+                        "# which keeps EA l²/EI (what controls locking) fixed under refinement; here"
+                    )?;
+                    writeln!(
+                        o,
+                        "# ea_n = {}",
+                        num(DEFAULT_EA_FACTOR * s.ei_n_m2 / (l * l))
+                    )?;
+                }
+            }
+            writeln!(o, "# Mass per unit flexible length, kg/m.")?;
+            writeln!(o, "linear_density_kg_m = {}", num(s.linear_density_kg_m))?;
+            writeln!(
+                o,
+                "# Torque per pressure S_j of each chamber, m³ (M = S_j P_j): chamber 1 > 0 bends"
+            )?;
+            writeln!(
+                o,
+                "# counter-clockwise, the optional chamber 2 < 0 bends clockwise."
+            )?;
+            let coefficients: Vec<String> =
+                s.chamber_coefficients_m3.iter().map(|v| num(*v)).collect();
+            writeln!(
+                o,
+                "chamber_coefficients_m3 = [{}]",
+                coefficients.join(", ")
+            )?;
+            writeln!(o, "# Highest pressure either chamber may be given, kPa.")?;
+            writeln!(o, "max_pressure_kpa = {}", num(s.max_pressure_kpa))?;
+        }
+        Ok(())
+    }
+}
+
+/// Reads, parses and validates a robot file.
+pub fn load(path: &Path) -> Result<Robot<f64>, RobotFileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| RobotFileError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let with_path = |e| match e {
+        RobotFileError::Parse {
+            position, message, ..
+        } => RobotFileError::Parse {
+            path: Some(path.to_owned()),
+            position,
+            message,
+        },
+        RobotFileError::Robot { source, .. } => RobotFileError::Robot {
+            path: Some(path.to_owned()),
+            source,
+        },
+        other => other,
+    };
+    parse_robot(&text).map_err(with_path)
+}
+
+/// Parses and validates the TOML text of a robot file.
+pub fn parse_robot(text: &str) -> Result<Robot<f64>, RobotFileError> {
+    RobotFile::parse(text)?.to_robot()
+}
+
+/// The built-in robot (`Robot::paper()`) as a commented robot file, with the reasoning
+/// behind its assumed linear density.
+pub fn default_robot_toml() -> String {
+    let mut out = String::from(DEFAULT_HEADER);
+    out.push_str(&RobotFile::from_robot(&Robot::paper()).to_toml_string());
+    out
+}
+
+const DEFAULT_HEADER: &str = "\
+# The built-in robot of ancf: the two-section pneumatic arm of the paper
+# \"Kinematic Modeling and Control of Variable Curvature Soft Continuum Robots\".
+# Each section: 0.1528 m of flexible length (4 x 3.82 cm; 0.175 m with its end
+# plates), two chambers fed one at a time, 200 kPa at most; hanging down.
+#
+# linear_density_kg_m is an assumption: the paper gives no density. 0.5 kg/m for
+# both sections, because
+# - the cross-section (two fibre-reinforced silicone tubes of outer radius 9 mm
+#   around 6 mm chambers, plus the flat encapsulation and the middle layer) holds
+#   roughly 3-4 cm² of silicone at about 1.1 g/cm³, i.e. 0.4-0.5 kg/m;
+# - fitting the paper's identification test of section 2 (-44.7 mm under 50 g at
+#   EI = 0.0184) with this model gives 0.47 kg/m, consistent with the geometry;
+# - the same fit for section 1 (-47.4 mm under 30 g at EI = 0.0231) gives
+#   1.26 kg/m, more than a solid silicone block of the section's 36 x 18 mm
+#   envelope (about 0.7 kg/m), so that figure cannot be a density and is not used.
+# Change it per section below if you know better.
+#
+# Units are in the key names. Use this file with `ancf forward --robot FILE`.
+
+";
+
+fn ordinal_place(i: usize) -> &'static str {
+    if i == 0 {
+        "at the base"
+    } else {
+        "next outward"
+    }
+}
+
+/// Rust's shortest round-trip float form, made valid TOML (`1e-6` and `2.0` both are).
+fn num(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:?}")
+    } else if v.is_nan() {
+        "nan".into()
+    } else if v > 0.0 {
+        "inf".into()
+    } else {
+        "-inf".into()
+    }
+}
+
+/// Degrees to radians, exact for multiples of 90° (`-90` gives exactly `-π/2`, as the core).
+pub fn deg_to_rad(deg: f64) -> f64 {
+    deg / 180.0 * PI
+}
+
+/// Radians to degrees, the inverse of [`deg_to_rad`] (exact for multiples of π/2).
+pub fn rad_to_deg(rad: f64) -> f64 {
+    rad / PI * 180.0
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_round_trips() {
+        let text = default_robot_toml();
+        assert_eq!(parse_robot(&text).unwrap(), Robot::<f64>::paper());
+    }
+
+    #[test]
+    fn degrees_are_exact_for_right_angles() {
+        assert_eq!(deg_to_rad(-90.0), -std::f64::consts::FRAC_PI_2);
+        assert_eq!(rad_to_deg(-std::f64::consts::FRAC_PI_2), -90.0);
+    }
+
+    #[test]
+    fn unknown_key_is_refused_with_position() {
+        let mut text = default_robot_toml();
+        text.push_str("lenght_m = 3.0\n");
+        let e = RobotFile::parse(&text).unwrap_err().to_string();
+        assert!(e.contains("lenght_m"), "{e}");
+        assert!(!e.contains('\n'), "{e}");
+    }
+
+    #[test]
+    fn defaults_apply() {
+        let f = RobotFile::parse(
+            "[[section]]\nlength_m = 0.1\nelements = 2\nei_n_m2 = 0.02\n\
+             linear_density_kg_m = 0.5\nchamber_coefficients_m3 = [1e-6]\nmax_pressure_kpa = 100\n",
+        );
+        // An integer where a float is expected is accepted by TOML-to-f64 deserialisation.
+        let f = f.unwrap();
+        assert_eq!(f.gravity_m_s2, 9.81);
+        assert_eq!(f.base, BaseFile::default());
+        let r = f.to_robot().unwrap();
+        assert_eq!(r.sections()[0].chambers, 1);
+        assert_eq!(r.sections()[0].max_pressure_pa, 100e3);
+    }
+
+    #[test]
+    fn core_errors_name_the_key() {
+        let mut f = RobotFile::from_robot(&Robot::paper());
+        f.sections[1].ei_n_m2 = -1.0;
+        let e = f.to_robot().unwrap_err().to_string();
+        assert!(e.contains("section 2") && e.contains("ei_n_m2"), "{e}");
+        f.sections[1].ei_n_m2 = 0.01;
+        f.sections[0].chamber_coefficients_m3 = vec![1e-6, -1e-6, 1e-6];
+        let e = f.to_robot().unwrap_err().to_string();
+        assert!(e.contains("chamber_coefficients_m3"), "{e}");
+    }
+}
