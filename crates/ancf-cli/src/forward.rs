@@ -103,10 +103,7 @@ pub fn solve(req: &ForwardRequest) -> Result<ForwardResult> {
 
 fn check_finite(flag: &str, values: &[f64]) -> Result<()> {
     if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        bail!(
-            "{flag}: section {}: {v} is not a finite number",
-            i + 1
-        );
+        bail!("{flag}: section {}: {v} is not a finite number", i + 1);
     }
     Ok(())
 }

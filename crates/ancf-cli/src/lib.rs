@@ -12,5 +12,8 @@ pub mod robot_file;
 
 /// Collapses an error chain printed with `{:#}` to one line (for `error: …` on stderr).
 pub fn one_line_error(e: &anyhow::Error) -> String {
-    format!("{e:#}").split_whitespace().collect::<Vec<_>>().join(" ")
+    format!("{e:#}")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
 }

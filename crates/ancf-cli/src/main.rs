@@ -61,7 +61,12 @@ struct ForwardArgs {
     )]
     torques_n_m: Option<Vec<f64>>,
     /// Mass hanging at the tip, kg.
-    #[arg(long, value_name = "M", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     payload_kg: f64,
     /// Base angle, degrees counter-clockwise from +x (replaces the robot's; -90 hangs down).
     #[arg(long, value_name = "A", allow_hyphen_values = true)]
@@ -146,8 +151,7 @@ fn write_svg(path: &Path, result: &forward::ForwardResult) -> Result<()> {
         payload_kg: result.payload_kg,
         title: &title,
     })?;
-    std::fs::write(path, svg)
-        .with_context(|| format!("cannot write SVG file {}", path.display()))
+    std::fs::write(path, svg).with_context(|| format!("cannot write SVG file {}", path.display()))
 }
 
 /// Writes to stdout without panicking on a closed pipe.

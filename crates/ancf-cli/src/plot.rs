@@ -128,7 +128,10 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
 
     // The base plate: perpendicular to the base direction through the mount point (origin).
     let plate_half = 0.09 * length;
-    let plate = [(-sa * plate_half, ca * plate_half), (sa * plate_half, -ca * plate_half)];
+    let plate = [
+        (-sa * plate_half, ca * plate_half),
+        (sa * plate_half, -ca * plate_half),
+    ];
     // The straight, unloaded backbone for reference.
     let unloaded = [
         (first[0], first[1]),
@@ -155,7 +158,10 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
     }
 
     // Image proportions follow the data (within limits); equal_aspect fixes the rest.
-    let (dw, dh) = (data.x1 - data.x0 + 0.2 * length, data.y1 - data.y0 + 0.2 * length);
+    let (dw, dh) = (
+        data.x1 - data.x0 + 0.2 * length,
+        data.y1 - data.y0 + 0.2 * length,
+    );
     let (width, height) = if dw >= dh {
         (900u32, ((900.0 * dh / dw) as u32 + 90).clamp(560, 900))
     } else {
@@ -219,7 +225,10 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
             let t = -1.0 + i as f64 / 3.0;
             let (px, py) = (-sa * plate_half * t, ca * plate_half * t);
             // Behind the plate (away from the robot), slanted.
-            let (bx, by) = (-ca * hatch - sa * hatch * 0.6, -sa * hatch + ca * hatch * 0.6);
+            let (bx, by) = (
+                -ca * hatch - sa * hatch * 0.6,
+                -sa * hatch + ca * hatch * 0.6,
+            );
             PathElement::new(vec![(px, py), (px + bx, py + by)], BLACK.stroke_width(1))
         });
         chart.draw_series(hatches).map_err(draw_err)?;
@@ -295,7 +304,10 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
         let arrow = 0.06 * length;
         chart
             .draw_series(std::iter::once(PathElement::new(
-                vec![(tip_x, tip_y), (tip_x + tip[2] * arrow, tip_y + tip[3] * arrow)],
+                vec![
+                    (tip_x, tip_y),
+                    (tip_x + tip[2] * arrow, tip_y + tip[3] * arrow),
+                ],
                 TIP_COLOUR.stroke_width(2),
             )))
             .map_err(draw_err)?;
@@ -313,7 +325,9 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
             ))
             .map_err(draw_err)?
             .label("tip")
-            .legend(|(x, y)| EmptyElement::at((x + 10, y)) + Circle::new((0, 0), 5, TIP_COLOUR.filled()));
+            .legend(|(x, y)| {
+                EmptyElement::at((x + 10, y)) + Circle::new((0, 0), 5, TIP_COLOUR.filled())
+            });
 
         chart
             .configure_series_labels()

@@ -315,11 +315,7 @@ impl RobotFile {
             )?;
             let coefficients: Vec<String> =
                 s.chamber_coefficients_m3.iter().map(|v| num(*v)).collect();
-            writeln!(
-                o,
-                "chamber_coefficients_m3 = [{}]",
-                coefficients.join(", ")
-            )?;
+            writeln!(o, "chamber_coefficients_m3 = [{}]", coefficients.join(", "))?;
             writeln!(o, "# Highest pressure either chamber may be given, kPa.")?;
             writeln!(o, "max_pressure_kpa = {}", num(s.max_pressure_kpa))?;
         }

@@ -270,6 +270,8 @@ struct PathEnd {
 
 /// Most snap-throughs along one load path.
 const MAX_SNAPS: usize = 4;
+/// Target size of one pseudo-time step while snapping (scaled like the tolerance).
+const DESCENT_STEP: f64 = 0.05;
 /// Most iterations of one energy descent.
 const DESCENT_ITERATIONS: usize = 150;
 
@@ -501,7 +503,14 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             self.options.max_iterations,
             self.options.tolerance,
         ) {
-            Ok(stable) => Ok(self.finish(q, load, &st, &mut work, iterations, PathEnd { stable, snaps: 0 })),
+            Ok(stable) => Ok(self.finish(
+                q,
+                load,
+                &st,
+                &mut work,
+                iterations,
+                PathEnd { stable, snaps: 0 },
+            )),
             Err(Fail::Singular) => Err(SolveError::Singular),
             Err(_) => Err(SolveError::NotConverged {
                 iterations,
@@ -915,7 +924,13 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     /// a saddle; treating the stiff axial term implicitly is what lets it cross the narrow
     /// valley a large `EA` makes, where energy line searches crawl. `true` on convergence to a
     /// stable point.
-    fn descend(&self, q: &mut Config<T, N>, st: &LoadState<T>, w: &mut Work<T, N>, total: &mut usize) -> bool {
+    fn descend(
+        &self,
+        q: &mut Config<T, N>,
+        st: &LoadState<T>,
+        w: &mut Work<T, N>,
+        total: &mut usize,
+    ) -> bool {
         let m = self.nodes - 1;
         // Stiffness scale: the softest section's EI / L, N·m per rad; positions weigh 1/L².
         let mut mu = T::max_value().unwrap_or(T::one());
@@ -926,19 +941,28 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let mut shift = T::one();
         let mut previous: Option<T> = None;
         w.factored = false;
+        // Tip the robot 1e-4 rad counter-clockwise (more towards the tip) before it falls:
+        // harmless where the fall has a direction, and the tie-break where it has none (a
+        // perfectly symmetric robot buckling under its own weight).
+        let mut tilt: [Vector4<T>; N] = [Vector4::zeros(); N];
+        for (k, d) in tilt.iter_mut().enumerate().take(m) {
+            let v = q.q[k + 1];
+            let a: T = c(1e-4 * ((k + 1) as f64) / (m as f64));
+            *d = Vector4::new(T::zero(), T::zero(), -v[3] * a, v[2] * a);
+        }
+        *q = self.rotate(q, &tilt[..m], T::one());
         for _ in 0..DESCENT_ITERATIONS {
             if *total >= self.options.max_total_iterations {
                 return false;
             }
             *total += 1;
             self.assemble(q, st, w);
-            let res = self.residual_norm(w);
+            // Time-step control by the size of the last step: steps of about `DESCENT_STEP`
+            // while the robot falls, growing (shift → 0, plain Newton) as it settles. (The
+            // residual is no guide here: it grows while the robot rolls off the saddle.)
             if let Some(p) = previous {
-                if res > T::zero() && p > T::zero() {
-                    shift *= (res / p).max(c(0.1)).min(c(10.0));
-                }
+                shift *= (p / c(DESCENT_STEP)).max(c(0.25)).min(c(4.0));
             }
-            previous = Some(res);
             if shift < c(1e-8) {
                 shift = T::zero();
             }
@@ -958,48 +982,49 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 if w.k.factor_into(&mut w.f) && w.f.is_positive_definite() {
                     break;
                 }
-                shift = if shift == T::zero() { c(1e-6) } else { shift * c(4.0) };
+                shift = if shift == T::zero() {
+                    c(1e-6)
+                } else {
+                    shift * c(4.0)
+                };
                 if shift > c(1e8) {
                     return false;
                 }
             }
             w.f.solve_in_place(&mut w.r[..m]);
             let step = self.step_norm(&w.r[..m]);
-            *q = self.rotate(q, &w.r[..m], -T::one());
             if !step.is_finite() {
                 return false;
             }
+            if step > c::<T>(4.0 * DESCENT_STEP) {
+                // Too long for a time step (the shifted tangent is nearly singular): take
+                // a shorter one instead.
+                shift = (shift * c(4.0)).max(c(1e-4));
+                previous = None;
+                continue;
+            }
+            *q = self.rotate(q, &w.r[..m], -T::one());
+            previous = Some(step);
             #[cfg(feature = "trace")]
             {
                 extern crate std;
-                std::eprintln!("  descend shift {:e} applied {:e} step {:e} res {:e}", nalgebra::try_convert::<T, f64>(shift).unwrap(), nalgebra::try_convert::<T, f64>(applied).unwrap(), nalgebra::try_convert::<T, f64>(step).unwrap(), nalgebra::try_convert::<T, f64>(res).unwrap());
+                std::eprintln!(
+                    "  descend shift {:e} applied {:e} step {:e}",
+                    nalgebra::try_convert::<T, f64>(shift).unwrap(),
+                    nalgebra::try_convert::<T, f64>(applied).unwrap(),
+                    nalgebra::try_convert::<T, f64>(step).unwrap()
+                );
             }
-            if applied == T::zero() && step <= self.options.tolerance {
-                w.factored = true;
-                return true;
+            if step <= self.options.tolerance {
+                // Converged; confirm with the unshifted tangent that it is a minimum.
+                *total += 1;
+                self.assemble(q, st, w);
+                let stable = w.k.factor_into(&mut w.f) && w.f.is_positive_definite();
+                w.factored = stable;
+                return stable;
             }
         }
         false
-    }
-
-    /// Total potential with the torque term measured as rotations from `reference` (so
-    /// that energies of nearby configurations compare without angle wrap-around).
-    fn potential(&self, q: &Config<T, N>, st: &LoadState<T>, reference: &Config<T, N>) -> T {
-        let mut e = T::zero();
-        for el in 0..self.nodes - 1 {
-            e += self.tables[el].energy(&q.q[el], &q.q[el + 1], st.gravity);
-        }
-        let tip = q.q[self.nodes - 1];
-        e -= st.force.x * tip[0] + st.force.y * tip[1];
-        let turn = |k: usize| {
-            let (a, b) = (reference.q[k], q.q[k]);
-            (a[2] * b[3] - a[3] * b[2]).atan2(a[2] * b[2] + a[3] * b[3])
-        };
-        for i in 0..self.robot.sections().len() {
-            let (a, b) = self.section_nodes[i];
-            e -= st.torques[i] * (turn(b) - turn(a));
-        }
-        e
     }
 
     /// The predictor's configuration: `q + s·dq` to first order, with the rotations it
