@@ -193,7 +193,7 @@ impl ForwardResult {
         let _ = (|| -> std::fmt::Result {
             writeln!(
                 o,
-                "robot      {} ({} sections, {} nodes, {:.4} m flexible length)",
+                "robot      {}: {} sections, {} nodes, {:.4} m flexible length",
                 self.robot_label,
                 self.robot.sections().len(),
                 self.robot.node_count(),
@@ -250,10 +250,11 @@ impl ForwardResult {
                     o,
                     "  {:>3}  {:>10.6}  {:>10.6}  {:>9.6}  {:>9.6}  {:>9.3}",
                     k,
-                    q[0],
-                    q[1],
-                    q[2],
-                    q[3],
+                    // `+ 0.0` turns -0.0 into 0.0, which reads better.
+                    q[0] + 0.0,
+                    q[1] + 0.0,
+                    q[2] + 0.0,
+                    q[3] + 0.0,
                     q[3].atan2(q[2]).to_degrees()
                 )?;
             }

@@ -115,7 +115,7 @@ fn run_forward(args: ForwardArgs) -> Result<()> {
         Some(path) => (robot_file::load(path)?, path.display().to_string()),
         None => (
             ancf_core::Robot::paper(),
-            "built-in (paper, see `ancf robot --print-default`)".to_string(),
+            "built-in paper robot (`ancf robot --print-default`)".to_string(),
         ),
     };
     let actuation = match (args.pressures_kpa, args.torques_n_m) {

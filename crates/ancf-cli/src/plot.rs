@@ -8,6 +8,7 @@ use ancf_core::element::position;
 use ancf_core::Robot;
 use anyhow::{anyhow, Result};
 use nalgebra::Vector4;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 /// Points per element along the drawn curve (the curve is the element's cubic, not a polyline
@@ -168,89 +169,104 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
         (((900.0 * dw / dh) as u32 + 80).clamp(620, 900), 900u32)
     };
 
-    const MARGIN: u32 = 16;
-    const X_LABELS: u32 = 50;
-    const Y_LABELS: u32 = 70;
+    let margin = px(16);
+    let x_labels = px(50);
+    let y_labels = px(70);
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (width * S, height * S)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
-        let area = root
-            .titled(plot.title, ("sans-serif", 20))
-            .map_err(draw_err)?;
+        let area = root.titled(plot.title, font(20)).map_err(draw_err)?;
         let (aw, ah) = area.dim_in_pixel();
-        let pw = aw.saturating_sub(2 * MARGIN + Y_LABELS).max(10) as f64;
-        let ph = ah.saturating_sub(2 * MARGIN + X_LABELS).max(10) as f64;
+        let pw = aw.saturating_sub(2 * margin + y_labels).max(10) as f64;
+        let ph = ah.saturating_sub(2 * margin + x_labels).max(10) as f64;
         let r = data.equal_aspect(0.08 * length, pw, ph);
+        let x_decimals = tick_decimals(r.x1 - r.x0);
+        let y_decimals = tick_decimals(r.y1 - r.y0);
+        let x_ticks = move |v: &f64| tick(*v, x_decimals);
+        let y_ticks = move |v: &f64| tick(*v, y_decimals);
 
         let mut chart = ChartBuilder::on(&area)
-            .margin(MARGIN)
-            .x_label_area_size(X_LABELS)
-            .y_label_area_size(Y_LABELS)
+            .margin(margin)
+            .x_label_area_size(x_labels)
+            .y_label_area_size(y_labels)
             .build_cartesian_2d(r.x0..r.x1, r.y0..r.y1)
             .map_err(draw_err)?;
         chart
             .configure_mesh()
             .x_desc("x [m]")
             .y_desc("y [m]")
-            .x_label_formatter(&|v| format!("{v:.2}"))
-            .y_label_formatter(&|v| format!("{v:.2}"))
-            .light_line_style(RGBColor(238, 238, 238))
+            .x_label_formatter(&x_ticks)
+            .y_label_formatter(&y_ticks)
+            .label_style(font(13))
+            .axis_desc_style(font(15))
+            .set_all_tick_mark_size(px(5))
+            .axis_style(BLACK.stroke_width(px(1)))
+            .bold_line_style(RGBColor(215, 215, 215).stroke_width(px(1)))
+            .light_line_style(RGBColor(242, 242, 242).stroke_width(px(1)))
             .draw()
             .map_err(draw_err)?;
+
+        // Legend entries: a short line or a marker, at the scaled size.
+        let line_entry = |colour: RGBColor, w: u32| {
+            move |(x, y): (i32, i32)| {
+                PathElement::new(vec![(x, y), (x + ipx(20), y)], colour.stroke_width(px(w)))
+            }
+        };
 
         // Reference: the unloaded straight robot.
         chart
             .draw_series(std::iter::once(DashedPathElement::new(
                 unloaded,
-                6,
-                4,
-                GREY.stroke_width(1),
+                ipx(6),
+                ipx(4),
+                GREY.stroke_width(px(1)),
             )))
             .map_err(draw_err)?
             .label("unloaded (straight)")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREY.stroke_width(1)));
+            .legend(line_entry(GREY, 1));
 
         // The base: rigid end plate (if any) and the clamped base plate with hatching.
         if base.offset_m > 0.0 {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(0.0, 0.0), (first[0], first[1])],
-                    BLACK.mix(0.6).stroke_width(6),
+                    BLACK.mix(0.6).stroke_width(px(6)),
                 )))
                 .map_err(draw_err)?;
         }
         let hatch = 0.03 * length;
         let hatches = (0..=6).map(|i| {
             let t = -1.0 + i as f64 / 3.0;
-            let (px, py) = (-sa * plate_half * t, ca * plate_half * t);
+            let (x, y) = (-sa * plate_half * t, ca * plate_half * t);
             // Behind the plate (away from the robot), slanted.
             let (bx, by) = (
                 -ca * hatch - sa * hatch * 0.6,
                 -sa * hatch + ca * hatch * 0.6,
             );
-            PathElement::new(vec![(px, py), (px + bx, py + by)], BLACK.stroke_width(1))
+            PathElement::new(vec![(x, y), (x + bx, y + by)], BLACK.stroke_width(px(1)))
         });
         chart.draw_series(hatches).map_err(draw_err)?;
         chart
             .draw_series(std::iter::once(PathElement::new(
                 plate.to_vec(),
-                BLACK.stroke_width(5),
+                BLACK.stroke_width(px(5)),
             )))
             .map_err(draw_err)?
             .label("base plate")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(5)));
+            .legend(line_entry(BLACK, 5));
 
         // The backbone, one colour per section.
         for (i, pts) in sections.iter().enumerate() {
             let colour = SECTION_COLOURS[i % SECTION_COLOURS.len()];
             chart
-                .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(3)))
+                .draw_series(LineSeries::new(
+                    pts.iter().copied(),
+                    colour.stroke_width(px(3)),
+                ))
                 .map_err(draw_err)?
                 .label(format!("section {}", i + 1))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
-                });
+                .legend(line_entry(colour, 3));
         }
 
         // Nodes, coloured by the section they end (the base node in black).
@@ -265,13 +281,14 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
         chart
             .draw_series(plot.nodes.iter().zip(&node_colour).map(|(q, c)| {
                 EmptyElement::at((q[0], q[1]))
-                    + Circle::new((0, 0), 4, WHITE.filled())
-                    + Circle::new((0, 0), 4, c.stroke_width(2))
+                    + Circle::new((0, 0), px(4), WHITE.filled())
+                    + Circle::new((0, 0), px(4), c.stroke_width(px(2)))
             }))
             .map_err(draw_err)?
             .label("nodes")
             .legend(|(x, y)| {
-                EmptyElement::at((x + 10, y)) + Circle::new((0, 0), 4, BLACK.stroke_width(2))
+                EmptyElement::at((x + ipx(10), y))
+                    + Circle::new((0, 0), px(4), BLACK.stroke_width(px(2)))
             });
 
         // The payload hanging from the tip.
@@ -279,7 +296,7 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(tip_x, tip_y), (tip_x, tip_y - cord)],
-                    BLACK.stroke_width(1),
+                    BLACK.stroke_width(px(1)),
                 )))
                 .map_err(draw_err)?;
             chart
@@ -292,9 +309,9 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
                 .draw_series(std::iter::once(
                     EmptyElement::at((tip_x + box_half, tip_y - cord - box_half))
                         + Text::new(
-                            format!("{:.0} g", plot.payload_kg * 1e3),
-                            (8, -7),
-                            ("sans-serif", 15),
+                            format!("payload {} g", trim_number(plot.payload_kg * 1e3)),
+                            (ipx(8), -ipx(7)),
+                            font(15),
                         ),
                 ))
                 .map_err(draw_err)?;
@@ -308,38 +325,97 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
                     (tip_x, tip_y),
                     (tip_x + tip[2] * arrow, tip_y + tip[3] * arrow),
                 ],
-                TIP_COLOUR.stroke_width(2),
+                TIP_COLOUR.stroke_width(px(2)),
             )))
             .map_err(draw_err)?;
         let label = format!("tip ({:.1}, {:.1}) mm", tip_x * 1e3, tip_y * 1e3);
         let label_dx = if tip_x >= (r.x0 + r.x1) / 2.0 {
-            -(label.len() as i32) * 8 - 10
+            -ipx(label.len() as i32 * 8 + 10)
         } else {
-            10
+            ipx(12)
         };
         chart
             .draw_series(std::iter::once(
                 EmptyElement::at((tip_x, tip_y))
-                    + Circle::new((0, 0), 6, TIP_COLOUR.filled())
-                    + Text::new(label, (label_dx, -18), ("sans-serif", 15).into_font()),
+                    + Circle::new((0, 0), px(6), TIP_COLOUR.filled())
+                    + Text::new(label, (label_dx, -ipx(20)), font(15)),
             ))
             .map_err(draw_err)?
             .label("tip")
             .legend(|(x, y)| {
-                EmptyElement::at((x + 10, y)) + Circle::new((0, 0), 5, TIP_COLOUR.filled())
+                EmptyElement::at((x + ipx(10), y)) + Circle::new((0, 0), px(5), TIP_COLOUR.filled())
             });
 
         chart
             .configure_series_labels()
             .position(legend_corner(&all, &r))
+            .margin(px(12))
+            .legend_area_size(px(30))
             .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(200, 200, 200))
-            .label_font(("sans-serif", 14))
+            .border_style(RGBColor(200, 200, 200).stroke_width(px(1)))
+            .label_font(font(14))
             .draw()
             .map_err(draw_err)?;
         root.present().map_err(draw_err)?;
     }
-    Ok(svg)
+    Ok(display_size(svg, width, height))
+}
+
+/// Supersampling: plotters snaps every coordinate to an integer pixel, which makes a smooth
+/// curve visibly jagged. Drawing on an `S`-times larger canvas and declaring the display size
+/// in the `<svg>` header (the `viewBox` keeps the drawing units) gives `1/S`-pixel precision.
+const S: u32 = 4;
+
+/// A length in display pixels, in canvas units.
+fn px(v: u32) -> u32 {
+    v * S
+}
+
+/// A signed offset in display pixels, in canvas units.
+fn ipx(v: i32) -> i32 {
+    v * S as i32
+}
+
+/// A sans-serif font of `size` display pixels.
+fn font(size: u32) -> TextStyle<'static> {
+    ("sans-serif", f64::from(px(size))).into_font().into()
+}
+
+/// Rewrites the `width`/`height` of plotters' `<svg>` header to the display size.
+fn display_size(svg: String, width: u32, height: u32) -> String {
+    let canvas = format!(r#"<svg width="{}" height="{}" "#, width * S, height * S);
+    let display = format!(r#"<svg width="{width}" height="{height}" "#);
+    if svg.starts_with(&canvas) {
+        svg.replacen(&canvas, &display, 1)
+    } else {
+        svg
+    }
+}
+
+/// Decimals that tell ticks of a span apart (plotters puts about ten on an axis).
+fn tick_decimals(span: f64) -> usize {
+    let step = span / 10.0;
+    if step.is_finite() && step > 0.0 {
+        (-step.log10()).ceil().clamp(0.0, 9.0) as usize
+    } else {
+        2
+    }
+}
+
+/// A tick label, without the "-0.00" that rounding a tiny negative value gives.
+fn tick(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+        s[1..].to_string()
+    } else {
+        s
+    }
+}
+
+/// `30`, `12.5`: a number without trailing zeros (at most 3 decimals).
+fn trim_number(v: f64) -> String {
+    let s = format!("{v:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// The corner of the plot farthest from everything drawn, for the legend.

@@ -296,11 +296,7 @@ impl RobotFile {
                         o,
                         "# which keeps EA l²/EI (what controls locking) fixed under refinement; here"
                     )?;
-                    writeln!(
-                        o,
-                        "# ea_n = {}",
-                        num(DEFAULT_EA_FACTOR * s.ei_n_m2 / (l * l))
-                    )?;
+                    writeln!(o, "# ea_n = {:.1}", DEFAULT_EA_FACTOR * s.ei_n_m2 / (l * l))?;
                 }
             }
             writeln!(o, "# Mass per unit flexible length, kg/m.")?;

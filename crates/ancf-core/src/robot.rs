@@ -20,8 +20,11 @@ pub const MAX_CHAMBERS: usize = 2;
 /// (they cannot bend inextensibly, so stiffness is over-estimated, an effect that grows with
 /// `EA l² / EI`). Tying `EA` to `EI / l²` keeps the ratio `EA l² / EI` — the number that
 /// controls locking — fixed while refining, so the shortening error falls as `l²`.
-/// The value was chosen by the accuracy study reported in the README.
-pub const DEFAULT_EA_FACTOR: f64 = 2000.0;
+/// 700 minimises the worst tip error of the accuracy study (README, `examples/accuracy.rs`)
+/// with 8 elements per section: 9.2e-4 of the length over arcs of 90–270° and elastica
+/// with `PL²/EI` up to 10. At 200 the 270° arc shortens (4e-3); at 5000 and more the
+/// tip-loaded elastica locks (2.4e-3 and worse), and 4-element sections lock much sooner.
+pub const DEFAULT_EA_FACTOR: f64 = 700.0;
 
 /// One section of the backbone: a flexible length actuated by a pair of pneumatic torques.
 #[derive(Clone, Copy, Debug, PartialEq)]
