@@ -5,6 +5,8 @@
 //! shooting solution of the exact (inextensible) elastica.
 #![warn(missing_docs)]
 
+pub mod accuracy;
+
 /// A point of the plane, m.
 pub type Point = (f64, f64);
 

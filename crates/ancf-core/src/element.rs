@@ -158,10 +158,9 @@ impl<T: RealField + Copy> ElementTables<T> {
         // Since u_g = n_g ⊗ r'_g, the Hessian is
         //   (B + Σ_g ε_g P_g) ⊗ I₂ + Σ_g P_g ⊗ (r'_g r'_gᵀ),   P_g = EA w_g l n_g n_gᵀ,
         // so four symmetric 4×4 scalar sums (10 entries each) carry all of it.
-        let mut s_eps = [T::zero(); 10];
-        let mut s_xx = [T::zero(); 10];
-        let mut s_xy = [T::zero(); 10];
-        let mut s_yy = [T::zero(); 10];
+        // Per packed pair k: [Σ ε P, Σ r'x² P, Σ r'x r'y P, Σ r'y² P] (kept together so the
+        // four sums vectorise).
+        let mut acc = [[T::zero(); 4]; 10];
         let mut gx = [T::zero(); 4];
         let mut gy = [T::zero(); 4];
         for gp in 0..5 {
@@ -171,16 +170,16 @@ impl<T: RealField + Copy> ElementTables<T> {
             let ry = n[0] * e[1] + n[1] * e[3] + n[2] * e[5] + n[3] * e[7];
             let eps = half * (rx * rx + ry * ry - T::one());
             let f = self.axial_weight[gp] * eps;
+            let (fx, fy) = (f * rx, f * ry);
             for i in 0..4 {
-                gx[i] += f * n[i] * rx;
-                gy[i] += f * n[i] * ry;
+                gx[i] += fx * n[i];
+                gy[i] += fy * n[i];
             }
-            let (xx, xy, yy) = (rx * rx, rx * ry, ry * ry);
+            let coef = [eps, rx * rx, rx * ry, ry * ry];
             for k in 0..10 {
-                s_eps[k] += eps * p[k];
-                s_xx[k] += xx * p[k];
-                s_xy[k] += xy * p[k];
-                s_yy[k] += yy * p[k];
+                for t in 0..4 {
+                    acc[k][t] += p[k] * coef[t];
+                }
             }
         }
         for i in 0..4 {
@@ -194,12 +193,12 @@ impl<T: RealField + Copy> ElementTables<T> {
         let mut h = [[T::zero(); 8]; 8];
         for i in 0..4 {
             for j in 0..4 {
-                let k = PAIR[i][j];
-                let diag = self.bend[i][j] + s_eps[k];
-                h[2 * i][2 * j] = diag + s_xx[k];
-                h[2 * i][2 * j + 1] = s_xy[k];
-                h[2 * i + 1][2 * j] = s_xy[k];
-                h[2 * i + 1][2 * j + 1] = diag + s_yy[k];
+                let a = &acc[PAIR[i][j]];
+                let diag = self.bend[i][j] + a[0];
+                h[2 * i][2 * j] = diag + a[1];
+                h[2 * i][2 * j + 1] = a[2];
+                h[2 * i + 1][2 * j] = a[2];
+                h[2 * i + 1][2 * j + 1] = diag + a[3];
             }
         }
         for a in 0..2 {

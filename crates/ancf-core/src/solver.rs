@@ -154,7 +154,7 @@ impl<T: RealField + Copy> Default for SolverOptions<T> {
             max_total_iterations: 400,
             max_corrector_travel: c(0.15),
             min_step: c(1.0 / 1024.0),
-            path_tolerance: c(1e-5),
+            path_tolerance: c(1e-4),
             corrector_iterations: 8,
             max_predicted_rotation: c(0.6),
             snap_through: true,
@@ -261,6 +261,23 @@ pub struct Solver<T, const N: usize> {
     pub options: SolverOptions<T>,
 }
 
+/// `(sin φ, cos φ − 1, sin φ − φ)`, by series for the small angles of late Newton steps
+/// (cheaper than `sin_cos`, and free of cancellation).
+#[inline]
+fn rotation_terms<T: RealField + Copy>(phi: T) -> (T, T, T) {
+    if phi.abs() < c(0.05) {
+        let p2 = phi * phi;
+        let cm1 = -p2 * (c::<T>(0.5) - p2 * (c::<T>(1.0 / 24.0) - p2 * c::<T>(1.0 / 720.0)));
+        let smx = -phi
+            * p2
+            * (c::<T>(1.0 / 6.0) - p2 * (c::<T>(1.0 / 120.0) - p2 * c::<T>(1.0 / 5040.0)));
+        (phi + smx, cm1, smx)
+    } else {
+        let (sn, cs) = phi.sin_cos();
+        (sn, cs - T::one(), sn - phi)
+    }
+}
+
 /// How a load path ended.
 #[derive(Clone, Copy, Debug)]
 struct PathEnd {
@@ -289,6 +306,7 @@ enum Fail {
     Singular,
     Diverged,
     NotConverged,
+    Wandered,
 }
 
 impl<T: RealField + Copy, const N: usize> Solver<T, N> {
@@ -418,6 +436,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             &mut iterations,
             self.options.max_iterations,
             loose,
+            None,
         ) {
             Ok(true) => {}
             _ => {
@@ -502,6 +521,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             &mut iterations,
             self.options.max_iterations,
             self.options.tolerance,
+            None,
         ) {
             Ok(stable) => Ok(self.finish(
                 q,
@@ -738,6 +758,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         total: &mut usize,
         max_iter: usize,
         tol: T,
+        anchor: Option<(&Config<T, N>, T)>,
     ) -> Result<bool, Fail> {
         let m = self.nodes - 1;
         // Past sqrt(tol), an update that no longer shrinks fourfold means rounding noise has
@@ -771,6 +792,13 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             if step <= tol || (step <= near && step * c(4.0) > previous) {
                 w.factored = true;
                 return Ok(w.f.is_positive_definite());
+            }
+            if let Some((a, bound)) = anchor {
+                // A corrector that has left the prediction's neighbourhood is heading for
+                // another branch (or nowhere): stop now rather than after max_iter.
+                if self.travel(q, a) > bound {
+                    return Err(Fail::Wandered);
+                }
             }
             previous = step;
         }
@@ -863,6 +891,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 total,
                 opts.corrector_iterations,
                 tol,
+                Some((&predicted, opts.max_corrector_travel)),
             );
             let accepted = match outcome {
                 Ok(st) => {
@@ -1044,15 +1073,16 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             // Rotation and relative stretch of the node gradient, to first order.
             let rot = (xp * d[3] - yp * d[2]) / r2;
             let stretch = T::one() + (xp * d[2] + yp * d[3]) / r2;
-            let (sr, cr) = rot.sin_cos();
+            let (sr, cr1, _) = rotation_terms(rot);
+            let cr = T::one() + cr1;
             let g = Vector2::new(cr * xp - sr * yp, sr * xp + cr * yp) * stretch;
             // The element chord turns by the mean of its end rotations; add the part of that
             // rotation beyond its linearisation.
             let phi = (prev_rot + rot) * c(0.5);
             let chord = Vector2::new(v[0] - q.q[k - 1][0], v[1] - q.q[k - 1][1]);
-            let (sp, cp) = phi.sin_cos();
+            let (_, cp1, spx) = rotation_terms(phi);
             let perp = Vector2::new(-chord.y, chord.x);
-            carried += chord * (cp - T::one()) + perp * (sp - phi);
+            carried += chord * cp1 + perp * spx;
             out.q[k] = Vector4::new(v[0] + d[0] + carried.x, v[1] + d[1] + carried.y, g.x, g.y);
             prev_rot = rot;
         }
