@@ -169,15 +169,9 @@ impl fmt::Display for RobotFileError {
     }
 }
 
-impl std::error::Error for RobotFileError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            RobotFileError::Io { source, .. } => Some(source),
-            RobotFileError::Robot { source, .. } => Some(source),
-            _ => None,
-        }
-    }
-}
+/// The causes are part of the `Display` text (so that one line says it all), hence no
+/// `source()`: printing the chain would repeat them.
+impl std::error::Error for RobotFileError {}
 
 impl RobotFile {
     /// Parses the TOML text of a robot file (no validation beyond the format).

@@ -30,6 +30,9 @@
 //! Units are SI throughout: m, N, N·m, Pa, kg, rad.
 #![no_std]
 #![warn(missing_docs)]
+// Small fixed-size kernels index several arrays with the same loop variable, as the
+// formulas are written; iterator chains would hide that.
+#![allow(clippy::needless_range_loop)]
 
 pub mod actuation;
 pub mod config;
@@ -39,6 +42,10 @@ pub mod robot;
 mod scalar;
 pub mod solver;
 pub mod tridiag;
+
+/// The linear-algebra crate of the public API (`Vector4` nodes, `Vector2` tip forces), so
+/// callers need not depend on the same version themselves.
+pub use nalgebra;
 
 pub use actuation::ActuationError;
 pub use config::Config;

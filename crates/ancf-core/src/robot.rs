@@ -71,6 +71,22 @@ impl<T: RealField + Copy> Section<T> {
         }
     }
 
+    /// The same section with the chamber coefficients of a list (a robot file's
+    /// `chamber_coefficients_m3`), m³: 1 or 2 of them.
+    pub fn with_chamber_coefficients_m3(mut self, coefficients: &[T]) -> Result<Self, RobotError> {
+        if coefficients.is_empty() || coefficients.len() > MAX_CHAMBERS {
+            return Err(RobotError::Invalid {
+                section: None,
+                field: "chamber_coefficients_m3",
+                reason: "must list 1 or 2 coefficients (one regulator feeds one chamber at a time)",
+            });
+        }
+        self.chamber_coefficients_m3 = [T::zero(); MAX_CHAMBERS];
+        self.chamber_coefficients_m3[..coefficients.len()].copy_from_slice(coefficients);
+        self.chambers = coefficients.len();
+        Ok(self)
+    }
+
     /// The same section with another element count.
     pub fn with_elements(mut self, elements: usize) -> Self {
         self.elements = elements;

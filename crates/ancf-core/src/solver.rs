@@ -363,6 +363,32 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         self.nodes
     }
 
+    /// Samples the backbone curve of `q` (the cubic Hermite interpolation inside each
+    /// element), `per_element` points per element plus the base node, calling
+    /// `f(section_index, point_m)` in order from the base: for drawing.
+    pub fn sample_backbone(
+        &self,
+        q: &Config<T, N>,
+        per_element: usize,
+        mut f: impl FnMut(usize, Vector2<T>),
+    ) {
+        let b = q.q[0];
+        f(0, Vector2::new(b[0], b[1]));
+        let mut e = 0;
+        for (i, s) in self.robot.sections().iter().enumerate() {
+            for _ in 0..s.elements {
+                for k in 1..=per_element.max(1) {
+                    let xi = c::<T>(k as f64) / c(per_element.max(1) as f64);
+                    f(
+                        i,
+                        crate::element::position(s.element_length_m(), &q.q[e], &q.q[e + 1], xi),
+                    );
+                }
+                e += 1;
+            }
+        }
+    }
+
     /// The straight, unloaded configuration along the base direction.
     pub fn straight(&self) -> Config<T, N> {
         let mut q = [Vector4::zeros(); N];
@@ -750,6 +776,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     }
 
     /// Newton iterations at a fixed load. `Ok(stable)` on convergence.
+    #[allow(clippy::too_many_arguments)]
     fn newton(
         &self,
         q: &mut Config<T, N>,

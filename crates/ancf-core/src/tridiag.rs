@@ -110,7 +110,7 @@ fn spd_inverse<T: RealField + Copy>(a: &Matrix4<T>) -> Option<Matrix4<T>> {
         for k in 0..j {
             s -= l[j][k] * l[j][k];
         }
-        if !(s > T::zero()) {
+        if !s.is_finite() || s <= T::zero() {
             return None;
         }
         let d = s.sqrt();
