@@ -37,6 +37,7 @@
 pub mod actuation;
 pub mod config;
 pub mod element;
+pub mod inverse;
 pub mod load;
 pub mod robot;
 mod scalar;
@@ -49,6 +50,7 @@ pub use nalgebra;
 
 pub use actuation::ActuationError;
 pub use config::Config;
+pub use inverse::{ActuationJacobian, Atlas, InverseError, InverseSolution, Target};
 pub use load::Load;
 pub use robot::{Base, Robot, RobotError, Section, DEFAULT_EA_FACTOR, MAX_CHAMBERS, MAX_SECTIONS};
 pub use solver::{Solution, SolveError, Solver, SolverOptions, Tip};

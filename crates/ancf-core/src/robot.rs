@@ -12,6 +12,10 @@ pub const MAX_SECTIONS: usize = 8;
 /// (coefficient > 0) and optionally one that bends clockwise (coefficient < 0).
 pub const MAX_CHAMBERS: usize = 2;
 
+/// Most elements per section (far beyond any useful refinement; keeps node counts from
+/// overflowing).
+pub const MAX_ELEMENTS: usize = 4096;
+
 /// The default axial stiffness is `EA = DEFAULT_EA_FACTOR · EI / l²`, `l` the element length.
 ///
 /// Why a rule relative to `EI / l²`: the axial term is only a penalty for the inextensible middle
@@ -131,8 +135,8 @@ impl<T: RealField + Copy> Section<T> {
         if !positive(self.length_m) {
             return bad("length_m", "must be a positive, finite length");
         }
-        if self.elements == 0 {
-            return bad("elements", "must be at least 1");
+        if self.elements == 0 || self.elements > MAX_ELEMENTS {
+            return bad("elements", "must be between 1 and 4096");
         }
         if !positive(self.ei_n_m2) {
             return bad("ei_n_m2", "must be positive and finite");

@@ -212,14 +212,14 @@ impl<T: RealField + Copy, const N: usize> Solution<T, N> {
 
 /// The loads along a path, in the form the assembly uses.
 #[derive(Clone, Copy, Debug)]
-struct LoadState<T> {
-    torques: [T; MAX_SECTIONS],
-    force: Vector2<T>,
-    gravity: T,
+pub(crate) struct LoadState<T> {
+    pub(crate) torques: [T; MAX_SECTIONS],
+    pub(crate) force: Vector2<T>,
+    pub(crate) gravity: T,
 }
 
 impl<T: RealField + Copy> LoadState<T> {
-    fn lerp(&self, to: &Self, s: T) -> Self {
+    pub(crate) fn lerp(&self, to: &Self, s: T) -> Self {
         let mut torques = self.torques;
         for (t, (a, b)) in torques
             .iter_mut()
@@ -253,10 +253,10 @@ pub struct Solver<T, const N: usize> {
     robot: Robot<T>,
     tables: [ElementTables<T>; N],
     /// First and last node of each section.
-    section_nodes: [(usize, usize); MAX_SECTIONS],
-    nodes: usize,
+    pub(crate) section_nodes: [(usize, usize); MAX_SECTIONS],
+    pub(crate) nodes: usize,
     base: Vector4<T>,
-    length: T,
+    pub(crate) length: T,
     /// Newton and continuation settings.
     pub options: SolverOptions<T>,
 }
@@ -280,9 +280,9 @@ fn rotation_terms<T: RealField + Copy>(phi: T) -> (T, T, T) {
 
 /// How a load path ended.
 #[derive(Clone, Copy, Debug)]
-struct PathEnd {
-    stable: bool,
-    snaps: usize,
+pub(crate) struct PathEnd {
+    pub(crate) stable: bool,
+    pub(crate) snaps: usize,
 }
 
 /// Most snap-throughs along one load path.
@@ -293,16 +293,16 @@ const DESCENT_STEP: f64 = 0.05;
 const DESCENT_ITERATIONS: usize = 150;
 
 /// Scratch for one Newton iteration.
-struct Work<T, const N: usize> {
-    k: BlockTridiag<T, N>,
-    f: Factor<T, N>,
+pub(crate) struct Work<T, const N: usize> {
+    pub(crate) k: BlockTridiag<T, N>,
+    pub(crate) f: Factor<T, N>,
     /// Whether `f` holds the tangent at the configuration last accepted (within the
     /// convergence tolerance), so a predictor can reuse it.
-    factored: bool,
-    r: [Vector4<T>; N],
+    pub(crate) factored: bool,
+    pub(crate) r: [Vector4<T>; N],
 }
 
-enum Fail {
+pub(crate) enum Fail {
     Singular,
     Diverged,
     NotConverged,
@@ -584,7 +584,21 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
 
     /// Energy gradient `∂Π/∂q` at every node (the base node's entry is reported too, though it
     /// is held fixed: it is the reaction at the clamp with the sign reversed).
-    pub fn gradient(&self, q: &Config<T, N>, load: &Load<T>, out: &mut [Vector4<T>]) {
+    ///
+    /// `out` needs one entry per node; a shorter one, or a configuration of another robot, is
+    /// the error [`SolveError::StartMismatch`].
+    pub fn gradient(
+        &self,
+        q: &Config<T, N>,
+        load: &Load<T>,
+        out: &mut [Vector4<T>],
+    ) -> Result<(), SolveError> {
+        if out.len() < self.nodes || q.len != self.nodes {
+            return Err(SolveError::StartMismatch {
+                given: out.len().min(q.len),
+                nodes: self.nodes,
+            });
+        }
         let st = self.state(load);
         let (mut haa, mut hab, mut hbb) = (Matrix4::zeros(), Matrix4::zeros(), Matrix4::zeros());
         for g in out.iter_mut().take(self.nodes) {
@@ -603,6 +617,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             );
         }
         self.load_gradient(q, &st, 0, out, None);
+        Ok(())
     }
 
     /// The tangent (Hessian of `Π`) over the free nodes `1..n`.
@@ -613,7 +628,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         w.k
     }
 
-    fn state(&self, load: &Load<T>) -> LoadState<T> {
+    pub(crate) fn state(&self, load: &Load<T>) -> LoadState<T> {
         let mut torques = [T::zero(); MAX_SECTIONS];
         torques[..load.torques_n_m().len()].copy_from_slice(load.torques_n_m());
         LoadState {
@@ -624,7 +639,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         }
     }
 
-    fn work(&self) -> Work<T, N> {
+    pub(crate) fn work(&self) -> Work<T, N> {
         Work {
             k: BlockTridiag::zeros(self.nodes - 1),
             f: Factor::new(self.nodes - 1),
@@ -633,7 +648,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         }
     }
 
-    fn finish(
+    pub(crate) fn finish(
         &self,
         q: Config<T, N>,
         load: &Load<T>,
@@ -673,7 +688,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         self.load_gradient(q, st, 1, &mut w.r, None);
     }
 
-    fn residual_norm(&self, work: &Work<T, N>) -> T {
+    pub(crate) fn residual_norm(&self, work: &Work<T, N>) -> T {
         let mut m = T::zero();
         for r in work.r.iter().take(self.nodes - 1) {
             m = m.max(r.amax());
@@ -689,7 +704,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     /// Adds the load part of the gradient (gravity, tip force, torques) into `out`, whose
     /// entry 0 is node `first`; with `hess`, also the torque Hessian into the diagonal blocks
     /// (free-node indexing).
-    fn load_gradient(
+    pub(crate) fn load_gradient(
         &self,
         q: &Config<T, N>,
         st: &LoadState<T>,
@@ -739,7 +754,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     }
 
     /// Residual (energy gradient) and tangent over the free nodes.
-    fn assemble(&self, q: &Config<T, N>, st: &LoadState<T>, w: &mut Work<T, N>) {
+    pub(crate) fn assemble(&self, q: &Config<T, N>, st: &LoadState<T>, w: &mut Work<T, N>) {
         let m = self.nodes - 1;
         w.k.clear();
         for r in w.r.iter_mut().take(m) {
@@ -834,7 +849,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
 
     /// Scaled infinity norm of an update: positions over the robot length, gradients as
     /// they are.
-    fn step_norm(&self, dq: &[Vector4<T>]) -> T {
+    pub(crate) fn step_norm(&self, dq: &[Vector4<T>]) -> T {
         let inv_len = T::one() / self.length;
         let mut norm = T::zero();
         for d in dq.iter() {
@@ -1088,7 +1103,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     /// at second order in the rotation (`|r'|` grows like `1 + φ²/2`), and the large `EA`
     /// then sends Newton wandering; rotating node gradients and element chords keeps the
     /// prediction nearly inextensible.
-    fn rotate(&self, q: &Config<T, N>, dq: &[Vector4<T>], s: T) -> Config<T, N> {
+    pub(crate) fn rotate(&self, q: &Config<T, N>, dq: &[Vector4<T>], s: T) -> Config<T, N> {
         let mut out = *q;
         let mut prev_rot = T::zero();
         let mut carried = Vector2::zeros();
@@ -1117,7 +1132,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     }
 
     /// Largest node rotation rate `|dθ/dλ|` of a tangent, rad per unit load step.
-    fn rotation_rate(&self, q: &Config<T, N>, dq: &[Vector4<T>]) -> T {
+    pub(crate) fn rotation_rate(&self, q: &Config<T, N>, dq: &[Vector4<T>]) -> T {
         let mut rate = T::zero();
         for k in 1..self.nodes {
             let v = q.q[k];
@@ -1128,7 +1143,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         rate
     }
 
-    fn travel(&self, a: &Config<T, N>, b: &Config<T, N>) -> T {
+    pub(crate) fn travel(&self, a: &Config<T, N>, b: &Config<T, N>) -> T {
         let inv_len = T::one() / self.length;
         let mut norm = T::zero();
         for k in 1..self.nodes {
@@ -1145,7 +1160,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
 
 impl<T: RealField + Copy> LoadState<T> {
     /// `self − other`, component by component.
-    fn minus_state(&self, other: &Self) -> Self {
+    pub(crate) fn minus_state(&self, other: &Self) -> Self {
         let mut torques = self.torques;
         for (t, o) in torques.iter_mut().zip(other.torques.iter()) {
             *t -= *o;
