@@ -1,33 +1,4 @@
-//! # ancf-core
-//!
-//! Statics of planar, multi-section pneumatic soft continuum robots with variable curvature,
-//! by the absolute nodal coordinate formulation (ANCF): cubic Hermite cable elements, a
-//! Newton solver on the block-tridiagonal tangent, and the pressure ↔ torque mapping.
-//!
-//! `#![no_std]`, no `alloc`: every buffer is a fixed-size array whose node capacity `N` is a
-//! const generic, while the actual node count comes from the robot at run time. Generic over
-//! the float type (`f64` on hosts, `f32` on single-precision FPUs).
-//!
-//! ```
-//! use ancf_core::{Robot, Solver};
-//!
-//! let robot = Robot::<f64>::paper();                  // the paper's two-section arm
-//! let solver = Solver::<f64, 33>::new(&robot).unwrap(); // room for 33 nodes
-//! let load = robot
-//!     .load_from_pressures_pa(&[120e3, -80e3])           // signed pressures, Pa
-//!     .unwrap()
-//!     .with_payload_kg(0.03);
-//! let sol = solver.solve(&load).unwrap();
-//! let tip = sol.tip();
-//! assert!(sol.stable && tip.y_m < 0.0);
-//!
-//! // A 1 kPa step, warm-started from the previous equilibrium.
-//! let next = robot.load_from_pressures_pa(&[121e3, -80e3]).unwrap().with_payload_kg(0.03);
-//! let sol2 = solver.solve_from(&sol, &next).unwrap();
-//! assert!(sol2.iterations < sol.iterations);
-//! ```
-//!
-//! Units are SI throughout: m, N, N·m, Pa, kg, rad.
+#![doc = include_str!("../README.md")]
 #![no_std]
 #![warn(missing_docs)]
 // Small fixed-size kernels index several arrays with the same loop variable, as the

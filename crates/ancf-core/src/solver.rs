@@ -823,14 +823,6 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             if !step.is_finite() {
                 return Err(Fail::Diverged);
             }
-            #[cfg(feature = "trace")]
-            {
-                extern crate std;
-                std::eprintln!(
-                    "  newton step {:e}",
-                    nalgebra::try_convert::<T, f64>(step).unwrap()
-                );
-            }
             if step <= tol || (step <= near && step * c(4.0) > previous) {
                 w.factored = true;
                 return Ok(w.f.is_positive_definite());
@@ -942,16 +934,6 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 }
                 Err(_) => false,
             };
-            #[cfg(feature = "trace")]
-            {
-                extern crate std;
-                std::eprintln!(
-                    "{stage}: lambda {:.4} -> {:.4} accepted {accepted} travel {:e}",
-                    nalgebra::try_convert::<T, f64>(lambda).unwrap(),
-                    nalgebra::try_convert::<T, f64>(target).unwrap(),
-                    nalgebra::try_convert::<T, f64>(self.travel(&trial, &predicted)).unwrap()
-                );
-            }
             if accepted {
                 *q = trial;
                 lambda = target;
@@ -1076,16 +1058,6 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             }
             *q = self.rotate(q, &w.r[..m], -T::one());
             previous = Some(step);
-            #[cfg(feature = "trace")]
-            {
-                extern crate std;
-                std::eprintln!(
-                    "  descend shift {:e} applied {:e} step {:e}",
-                    nalgebra::try_convert::<T, f64>(shift).unwrap(),
-                    nalgebra::try_convert::<T, f64>(applied).unwrap(),
-                    nalgebra::try_convert::<T, f64>(step).unwrap()
-                );
-            }
             if step <= self.options.tolerance {
                 // Converged; confirm with the unshifted tangent that it is a minimum.
                 *total += 1;
