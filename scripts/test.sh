@@ -8,8 +8,11 @@ cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
 
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+
 step "Rust workspace tests (release profile)"
-cargo test --workspace --release
+cargo test --workspace --release 2>&1 | tee "$log"
 
 step "ancf-core without std for thumbv7em-none-eabihf (Cortex-M4F)"
 if rustup target list --installed 2>/dev/null | grep -qx thumbv7em-none-eabihf \
@@ -29,7 +32,13 @@ fi
 for extra in scripts/test-*.sh; do
     [ -e "$extra" ] || continue
     step "$extra"
-    bash "$extra"
+    bash "$extra" 2>&1 | tee -a "$log"
 done
 
+# One closing line for the whole run: the sums of every "test result" line above (the
+# extra scripts print theirs in the same "test result: ok. N passed; M failed" form).
+read -r passed failed < <(awk '/^test result:/ {
+    for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i }
+} END { print p + 0, f + 0 }' "$log")
 step "all tests passed"
+echo "total: ${passed} passed, ${failed} failed"
