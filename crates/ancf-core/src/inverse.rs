@@ -33,7 +33,7 @@ use crate::config::Config;
 use crate::load::Load;
 use crate::robot::MAX_SECTIONS;
 use crate::scalar::c;
-use crate::solver::{Fail, LoadState, PathEnd, Solution, SolveError, Solver, Tip, Work};
+use crate::solver::{Fail, LoadState, PathEnd, Progress, Solution, SolveError, Solver, Tip, Work};
 
 /// Most sections the inverse handles (3: position + angle).
 const MAX_INVERSE_SECTIONS: usize = 3;
@@ -481,8 +481,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     ) -> Result<bool, Fail> {
         let m = self.nodes - 1;
         let torque_scale = self.torque_scale();
-        let near = tol.sqrt();
-        let mut previous = T::max_value().unwrap_or(T::one() / tol);
+        let mut progress = Progress::new(tol);
         w.factored = false;
         for _ in 0..self
             .options
@@ -514,16 +513,13 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             if !step.is_finite() {
                 return Err(Fail::Diverged);
             }
-            if step <= tol || (step <= near && step * c(4.0) > previous) {
+            if progress.converged(step) {
                 w.factored = true;
                 return Ok(w.f.is_positive_definite());
             }
-            if let Some((a, bound)) = anchor {
-                if self.travel(q, a) > bound {
-                    return Err(Fail::Wandered);
-                }
+            if self.wandered(q, anchor) {
+                return Err(Fail::Wandered);
             }
-            previous = step;
         }
         Err(Fail::NotConverged)
     }

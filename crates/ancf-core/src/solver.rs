@@ -278,6 +278,31 @@ fn rotation_terms<T: RealField + Copy>(phi: T) -> (T, T, T) {
     }
 }
 
+/// The convergence test of the Newton loops: the scaled update falls below `tol`, or, past
+/// `sqrt(tol)`, stops shrinking fourfold (rounding noise has been reached).
+pub(crate) struct Progress<T> {
+    tol: T,
+    near: T,
+    previous: T,
+}
+
+impl<T: RealField + Copy> Progress<T> {
+    pub(crate) fn new(tol: T) -> Self {
+        Progress {
+            tol,
+            near: tol.sqrt(),
+            previous: T::max_value().unwrap_or(T::one() / tol),
+        }
+    }
+
+    /// Records an update's size; `true` when that update converged the iteration.
+    pub(crate) fn converged(&mut self, step: T) -> bool {
+        let done = step <= self.tol || (step <= self.near && step * c(4.0) > self.previous);
+        self.previous = step;
+        done
+    }
+}
+
 /// How a load path ended.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct PathEnd {
@@ -803,10 +828,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         anchor: Option<(&Config<T, N>, T)>,
     ) -> Result<bool, Fail> {
         let m = self.nodes - 1;
-        // Past sqrt(tol), an update that no longer shrinks fourfold means rounding noise has
-        // been reached: that counts as converged too.
-        let near = tol.sqrt();
-        let mut previous = T::max_value().unwrap_or(T::one() / tol);
+        let mut progress = Progress::new(tol);
         w.factored = false;
         for _ in 0..max_iter {
             if *total >= self.options.max_total_iterations {
@@ -823,20 +845,24 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             if !step.is_finite() {
                 return Err(Fail::Diverged);
             }
-            if step <= tol || (step <= near && step * c(4.0) > previous) {
+            if progress.converged(step) {
                 w.factored = true;
                 return Ok(w.f.is_positive_definite());
             }
-            if let Some((a, bound)) = anchor {
-                // A corrector that has left the prediction's neighbourhood is heading for
-                // another branch (or nowhere): stop now rather than after max_iter.
-                if self.travel(q, a) > bound {
-                    return Err(Fail::Wandered);
-                }
+            if self.wandered(q, anchor) {
+                return Err(Fail::Wandered);
             }
-            previous = step;
         }
         Err(Fail::NotConverged)
+    }
+
+    /// Whether a corrector has left the prediction's neighbourhood (`anchor`, bound): it is
+    /// heading for another branch (or nowhere), so stop now rather than after max_iter.
+    pub(crate) fn wandered(&self, q: &Config<T, N>, anchor: Option<(&Config<T, N>, T)>) -> bool {
+        match anchor {
+            Some((a, bound)) => self.travel(q, a) > bound,
+            None => false,
+        }
     }
 
     /// Scaled infinity norm of an update: positions over the robot length, gradients as
