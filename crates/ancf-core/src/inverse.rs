@@ -387,11 +387,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     }
 
     /// Factors `K` (already assembled in `w`) and builds `X = K⁻¹B` and `C X`.
+    /// (The problem is square: `dims` target rows, `dims` sections.)
     fn bordered(
         &self,
         q: &Config<T, N>,
         w: &mut Work<T, N>,
-        sections: usize,
         dims: usize,
     ) -> Option<Bordered<T, N>> {
         let m = self.nodes - 1;
@@ -402,7 +402,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             x: [[Vector4::zeros(); N]; MAX_INVERSE_SECTIONS],
             schur: Matrix3::identity(),
         };
-        for i in 0..sections {
+        for i in 0..dims {
             let mut unit = LoadState {
                 torques: [T::zero(); MAX_SECTIONS],
                 force: nalgebra::Vector2::zeros(),
@@ -428,7 +428,6 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         b: &Bordered<T, N>,
         rr: &mut [Vector4<T>],
         rg: Vector3<T>,
-        sections: usize,
         dims: usize,
     ) -> Option<Vector3<T>> {
         let m = self.nodes - 1;
@@ -443,7 +442,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             return None;
         }
         for j in 0..m {
-            for i in 0..sections {
+            for i in 0..dims {
                 rr[j] -= b.x[i][j] * dm[i];
             }
         }
@@ -495,14 +494,14 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             let mut st = *base;
             st.torques = *torques;
             self.assemble(q, &st, w);
-            let b = self.bordered(q, w, dims, dims).ok_or(Fail::Singular)?;
+            let b = self.bordered(q, w, dims).ok_or(Fail::Singular)?;
             let g = self.tip_values(q, target[2]) - target;
             for r in w.r.iter_mut().take(m) {
                 *r = -*r;
             }
             let mut rr = w.r;
             let dm = self
-                .bordered_solve(q, w, &b, &mut rr, -g, dims, dims)
+                .bordered_solve(q, w, &b, &mut rr, -g, dims)
                 .ok_or(Fail::Singular)?;
             let mut step = self.step_norm(&rr[..m]);
             for i in 0..dims {
@@ -593,7 +592,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             total += 1;
             self.assemble(&q, &st, &mut w);
             let b = self
-                .bordered(&q, &mut w, s, dims)
+                .bordered(&q, &mut w, dims)
                 .ok_or(SolveError::Singular)?;
             let mut rr = [Vector4::zeros(); N];
             self.load_gradient(&q, &delta_load, 1, &mut rr, None);
@@ -602,7 +601,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             }
             let dt = t1 - t0;
             let dm = self
-                .bordered_solve(&q, &w, &b, &mut rr, dt, s, dims)
+                .bordered_solve(&q, &w, &b, &mut rr, dt, dims)
                 .ok_or(SolveError::Singular)?;
             let rate = self.rotation_rate(&q, &rr[..m]);
             if rate * h > opts.max_predicted_rotation {
@@ -666,7 +665,6 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
 
     fn with_pressures(&self, sol: Solution<T, N>) -> Result<InverseSolution<T, N>, InverseError> {
         let mut p = [T::zero(); MAX_SECTIONS];
-        let s = self.robot().sections().len();
         for (i, sec) in self.robot().sections().iter().enumerate() {
             let m = sol.load.torques_n_m()[i];
             p[i] = match sec.signed_pressure_from_torque_pa(i, m) {
@@ -685,7 +683,6 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 Err(_) => return Err(InverseError::NoSolution),
             };
         }
-        let _ = s;
         Ok(InverseSolution {
             solution: sol,
             pressures_pa: p,
@@ -776,9 +773,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         atlas: &Atlas<T, A>,
         target: &Target<T>,
     ) -> Result<InverseSolution<T, N>, InverseError> {
-        let mut out = [None; SEEDS].map(|_: Option<()>| self.placeholder());
-        let n = self.inverse_all(atlas, target, &mut out)?;
-        debug_assert!(n > 0);
+        let mut out: [InverseSolution<T, N>; SEEDS] = core::array::from_fn(|_| self.placeholder());
+        // `inverse_all` errs rather than return no solution, so out[0] is a real one.
+        self.inverse_all(atlas, target, &mut out)?;
         Ok(out[0])
     }
 
