@@ -8,7 +8,10 @@
 
 pub mod forward;
 pub mod plot;
+pub mod replay;
 pub mod robot_file;
+pub mod track;
+pub mod trajectory_file;
 
 /// Collapses an error chain printed with `{:#}` to one line (for `error: …` on stderr).
 pub fn one_line_error(e: &anyhow::Error) -> String {

@@ -30,6 +30,10 @@ enum Command {
     Forward(ForwardArgs),
     /// Robot files.
     Robot(RobotArgs),
+    /// Feedforward pressures along a trajectory of tip targets (inverse statics, point by point).
+    Track(ancf_cli::track::TrackArgs),
+    /// Predicted tip path of a pressure sequence (forward statics, warm-started row by row).
+    Replay(ancf_cli::replay::ReplayArgs),
 }
 
 #[derive(Args, Debug)]
@@ -101,6 +105,8 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Forward(args) => run_forward(args),
+        Command::Track(args) => ancf_cli::track::run(args),
+        Command::Replay(args) => ancf_cli::replay::run(args),
         Command::Robot(args) => {
             if args.print_default {
                 emit(&robot_file::default_robot_toml())?;

@@ -11,6 +11,8 @@ use nalgebra::Vector4;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
+pub mod trajectory;
+
 /// Points per element along the drawn curve (the curve is the element's cubic, not a polyline
 /// through the nodes).
 const SAMPLES_PER_ELEMENT: usize = 16;
