@@ -147,3 +147,57 @@ fn f32_warm_start_follows_f64() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+#[test]
+fn f32_inverse_recovers_f64_targets() {
+    use ancf_core::{Atlas, Load, Target};
+    // The atlas-seeded inverse in f32: its forward-consistency check must allow for f32
+    // rounding (micrometres), and the pressures it finds must match the f64 ones.
+    let r32 = Robot::<f32>::paper();
+    let s32 = Solver::<f32, 17>::new(&r32).unwrap();
+    let r64 = Robot::<f64>::paper();
+    let s64 = Solver::<f64, 17>::new(&r64).unwrap();
+    let base = Load::<f32>::from_torques(&[0.0, 0.0])
+        .unwrap()
+        .with_payload_kg(0.03);
+    let atlas = Atlas::<f32, 81>::build(&s32, &base, 9).unwrap();
+    let base64 = Load::<f64>::from_torques(&[0.0, 0.0])
+        .unwrap()
+        .with_payload_kg(0.03);
+    let atlas64 = Atlas::<f64, 81>::build(&s64, &base64, 9).unwrap();
+    for p in [[60e3, 180e3], [120e3, -80e3], [-150e3, 100e3]] {
+        let tip = s64
+            .solve(
+                &r64.load_from_pressures_pa(&p)
+                    .unwrap()
+                    .with_payload_kg(0.03),
+            )
+            .unwrap()
+            .tip();
+        let inv = s32
+            .inverse(&atlas, &Target::position(tip.x_m as f32, tip.y_m as f32))
+            .unwrap_or_else(|e| panic!("{p:?}: {e}"));
+        // The same choice as in f64 (a target has 2–3 solutions; both pick the one with the
+        // smallest pressures), to f32 accuracy.
+        let inv64 = s64
+            .inverse(&atlas64, &Target::position(tip.x_m, tip.y_m))
+            .unwrap();
+        for (a, b) in inv.pressures_pa().iter().zip(inv64.pressures_pa()) {
+            assert!(
+                (*a as f64 - b).abs() < 100.0,
+                "{p:?}: f32 {a} Pa, f64 {b} Pa"
+            );
+        }
+        // And the f32 pressures, commanded in f64, hit the target.
+        let p32: Vec<f64> = inv.pressures_pa().iter().map(|v| *v as f64).collect();
+        let hit = s64
+            .solve(
+                &r64.load_from_pressures_pa(&p32)
+                    .unwrap()
+                    .with_payload_kg(0.03),
+            )
+            .unwrap()
+            .tip();
+        assert!((hit.x_m - tip.x_m).hypot(hit.y_m - tip.y_m) < 1e-4, "{p:?}");
+    }
+}

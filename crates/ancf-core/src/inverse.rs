@@ -704,7 +704,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let k = atlas.nearest(target, self.length, &mut seeds);
         let mut found = 0;
         let mut over_limit: Option<InverseError> = None;
-        let tol_pos = self.length * c(1e-7);
+        // Agreement tolerances: far below any physical effect in f64, and above the
+        // rounding floor of f32 (whose solves differ by micrometres).
+        let rel = (self.options.tolerance * c(5.0)).max(c(1e-7));
+        let tol_pos = self.length * rel;
+        let tol_torque = self.torque_scale() * rel * c(10.0);
         for &i in &seeds[..k] {
             let e = &atlas.entries()[i];
             let l = with_torques(atlas.load(), &e.torques_n_m[..s])?;
@@ -734,7 +738,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 o.torques_n_m()
                     .iter()
                     .zip(sol.torques_n_m())
-                    .all(|(a, b)| (*a - *b).abs() <= self.torque_scale() * c(1e-6))
+                    .all(|(a, b)| (*a - *b).abs() <= tol_torque)
             });
             if duplicate {
                 continue;

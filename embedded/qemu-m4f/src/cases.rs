@@ -1,0 +1,26 @@
+// The scenarios, shared by build.rs (solved in f64 on the host: the references) and
+// src/main.rs (solved in f32 on the Cortex-M4F). Plain f64 constants, no dependencies.
+
+/// Cold forward solves of the paper robot: signed pressures of sections 1 and 2 (Pa) and the
+/// payload at the tip (kg).
+pub const COLD: [(f64, f64, f64); 5] = [
+    (0.0, 0.0, 0.0),       // hanging straight
+    (120e3, -80e3, 0.03),  // the README example, 30 g
+    (200e3, 200e3, 0.0),   // both sections at the limit, curled up
+    (-200e3, 150e3, 0.03), // S shape, 30 g
+    (60e3, 180e3, 0.03),   // 30 g; also the target of the atlas inverse
+];
+
+/// The warm-started step starts from this cold case ...
+pub const WARM_FROM: usize = 1;
+/// ... and changes its pressures by this much, Pa (a 1 kPa step on section 1).
+pub const WARM_STEP_PA: (f64, f64) = (1e3, 0.0);
+
+/// The inverse trajectory step starts from the warm solution and moves the tip target by
+/// this much, m.
+pub const INVERSE_STEP_M: (f64, f64) = (3e-3, 2e-3);
+
+/// The cold inverse (atlas seeds) aims at the f64 tip of this cold case, with its payload.
+pub const ATLAS_TARGET_CASE: usize = 4;
+/// Atlas grid: pressures per section (9 × 9 = 81 entries).
+pub const ATLAS_PER_SECTION: usize = 9;
