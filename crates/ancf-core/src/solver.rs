@@ -10,9 +10,17 @@
 //!    equilibrium; otherwise the step is halved.
 //!
 //! Ramping every load at once snaps through on a horizontal robot with a heavy payload, and
-//! line searches stall in the narrow valley a large `EA` makes, so neither is used. Plain full
-//! Newton steps are used inside each corrector, and the first steps may overshoot to large
-//! strains before recovering: strain is deliberately not clamped.
+//! line searches stall in the narrow valley a large `EA` makes, so neither is used. Inside each
+//! corrector, full Newton steps are taken (the first ones may overshoot to large strains and
+//! recover: strain is deliberately not clamped), but each update is applied as a *rotation*
+//! of the node slopes and element chords rather than a linear increment: the two agree to
+//! first order, so Newton stays quadratic, while the rotated iterate stays nearly
+//! inextensible instead of climbing the `EA` valley wall. This halves the iteration count.
+//!
+//! Where the path meets a genuine limit point (the branch folds, or the robot buckles under
+//! its own weight), the robot snaps: a pseudo-transient descent finds the stable equilibrium
+//! it falls into, the path goes on from there, and [`Solution::snap_throughs`] counts it
+//! ([`SolverOptions::snap_through`] turns this into an error instead).
 //!
 //! A warm solve follows the straight load path from a previous solution's load to the new one,
 //! so a sequence of small load changes stays on one branch.
