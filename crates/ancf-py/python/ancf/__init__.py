@@ -1,0 +1,42 @@
+"""ancf: statics of planar pneumatic soft continuum robots (ANCF model), from a Rust core.
+
+>>> import ancf
+>>> robot = ancf.Robot.paper()
+>>> f = robot.forward(pressures_kpa=[120, -80], payload_kg=0.03)
+>>> f.tip_m.shape, f.nodes.shape
+((2,), (9, 4))
+
+Classes: Robot (forward, inverse, inverse_all, track, tracker, actuation_jacobian),
+ForwardResult, InverseResult, TrackResult, Tracker, ActuationJacobian.
+Errors: ValueError for bad input; AncfError (a RuntimeError) and its subclasses
+ConvergenceError and UnreachableError for solver outcomes, with the Rust message.
+Units are in the names: m, kg, N·m, kPa, degrees (base angle), rad (tip angles).
+"""
+
+from ancf._ancf import (
+    NODE_CAPACITY,
+    ActuationJacobian,
+    AncfError,
+    ConvergenceError,
+    ForwardResult,
+    InverseResult,
+    Robot,
+    Tracker,
+    TrackResult,
+    UnreachableError,
+    __version__,
+)
+
+__all__ = [
+    "NODE_CAPACITY",
+    "ActuationJacobian",
+    "AncfError",
+    "ConvergenceError",
+    "ForwardResult",
+    "InverseResult",
+    "Robot",
+    "Tracker",
+    "TrackResult",
+    "UnreachableError",
+    "__version__",
+]

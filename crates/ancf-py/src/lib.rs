@@ -1,0 +1,21 @@
+//! The Python module `ancf` (`import ancf`): a thin PyO3 layer over `ancf-core`, built into a
+//! wheel by maturin (`crates/ancf-py/pyproject.toml`).
+//!
+//! Two layers:
+//! - [`engine`]: plain Rust, always built: requests in Rust types, typed error kinds, the
+//!   caches (solver, atlases, tracker). `cargo test --workspace` tests it without Python.
+//! - `python` (feature `python`, which only maturin turns on): argument and array
+//!   conversion, exceptions, classes and docstrings.
+//!
+//! Robot files are read and written by the CLI's own `robot_file.rs` (included from
+//! `crates/ancf-cli/src`, so both front ends accept exactly the same keys, with the same
+//! messages), without depending on the CLI crate and its clap and plotters.
+#![warn(missing_docs)]
+
+pub mod engine;
+
+#[path = "../../ancf-cli/src/robot_file.rs"]
+pub mod robot_file;
+
+#[cfg(feature = "python")]
+mod python;
