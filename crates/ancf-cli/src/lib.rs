@@ -9,7 +9,8 @@
 pub mod forward;
 pub mod plot;
 pub mod replay;
-pub mod robot_file;
+/// Robot files (the `ancf-robot-file` crate, shared with the Python module).
+pub use ancf_robot_file as robot_file;
 pub mod track;
 pub mod trajectory_file;
 

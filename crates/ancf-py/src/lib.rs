@@ -7,15 +7,13 @@
 //! - `python` (feature `python`, which only maturin turns on): argument and array
 //!   conversion, exceptions, classes and docstrings.
 //!
-//! Robot files are read and written by the CLI's own `robot_file.rs` (included from
-//! `crates/ancf-cli/src`, so both front ends accept exactly the same keys, with the same
-//! messages), without depending on the CLI crate and its clap and plotters.
+//! Robot files are read and written by the `ancf-robot-file` crate, the CLI's own, so both
+//! front ends accept exactly the same keys, with the same messages.
 #![warn(missing_docs)]
 
 pub mod engine;
 
-#[path = "../../ancf-cli/src/robot_file.rs"]
-pub mod robot_file;
+pub use ancf_robot_file as robot_file;
 
 #[cfg(feature = "python")]
 mod python;

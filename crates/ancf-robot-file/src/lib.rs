@@ -19,8 +19,9 @@
 //!
 //! Unknown keys are refused, so that a typo (`lenght_m`) is an error rather than a silently
 //! ignored value. Values are checked by [`ancf_core::Robot::new`], whose errors name the key.
-//! Kept apart from the commands so that every command (and the Python module) reads robots
-//! the same way.
+//! A crate of its own so that every command of the CLI and the Python module read robots the
+//! same way.
+#![warn(missing_docs)]
 
 use std::f64::consts::PI;
 use std::fmt::{self, Write as _};
