@@ -262,28 +262,28 @@ fn the_tracker_flags_jumps_and_unreachable_points() {
         let a = 2.0 * std::f64::consts::PI * i as f64 / 38.0;
         Target::position(0.08 + r * a.cos(), -0.27 + r * a.sin())
     };
-    let mut small = Tracker::<f64, 17, 81>::new(&solver);
+    let mut small = Tracker::<f64, 17, 81>::new();
     for i in 0..=38 {
-        let p = small.step(&circle(0.02, i), 0.03);
+        let p = small.step(&solver, &circle(0.02, i), 0.03);
         assert_eq!(p.status, PointStatus::Ok, "2 cm circle, point {i}");
     }
-    let mut large = Tracker::<f64, 17, 81>::new(&solver);
+    let mut large = Tracker::<f64, 17, 81>::new();
     let statuses: Vec<PointStatus> = (0..=38)
-        .map(|i| large.step(&circle(0.03, i), 0.03).status)
+        .map(|i| large.step(&solver, &circle(0.03, i), 0.03).status)
         .collect();
     // Its lowest part is beyond the reach at 30 g (no forward tip within 8 mm of the lowest
     // point on an 81 × 81 pressure grid): the tracker must say so, not return pressures.
     let flagged = statuses.iter().filter(|s| **s != PointStatus::Ok).count();
     assert!(flagged >= 1, "{statuses:?}");
     // An unreachable point in the middle: reported, and the next point starts afresh.
-    let mut t = Tracker::<f64, 17, 81>::new(&solver);
-    assert_eq!(t.step(&circle(0.02, 0), 0.0).status, PointStatus::Ok);
-    let far = t.step(&Target::position(0.5, 0.5), 0.0);
+    let mut t = Tracker::<f64, 17, 81>::new();
+    assert_eq!(t.step(&solver, &circle(0.02, 0), 0.0).status, PointStatus::Ok);
+    let far = t.step(&solver, &Target::position(0.5, 0.5), 0.0);
     assert!(matches!(far.status, PointStatus::Unreachable(_)) && far.solution.is_none());
-    let back = t.step(&circle(0.02, 1), 0.0);
+    let back = t.step(&solver, &circle(0.02, 1), 0.0);
     assert_eq!(back.status, PointStatus::Ok);
     // Changing the payload mid-way is a load step on the same branch.
-    let heavier = t.step(&circle(0.02, 2), 0.03);
+    let heavier = t.step(&solver, &circle(0.02, 2), 0.03);
     assert_eq!(heavier.status, PointStatus::Ok);
     assert!((heavier.solution.unwrap().solution.load.payload_kg - 0.03).abs() < 1e-15);
 }

@@ -17,10 +17,10 @@ pub enum PointStatus {
     /// Solved, continuous with the previous point (or the first point, or the first after an
     /// unreachable one).
     Ok,
-    /// The previous point's branch folds before this target (or leaves the pressure limits):
-    /// the point was solved afresh on another branch, so the robot would jump here. The
-    /// pressures are given.
-    BranchJump,
+    /// The previous point's branch folds before this target (or leaves the pressure limits;
+    /// the error says which): the point was solved afresh on another branch, so the robot
+    /// would jump here. The pressures are given.
+    BranchJump(InverseError),
     /// No pressures within the limits put the tip there.
     Unreachable(InverseError),
 }
@@ -36,22 +36,29 @@ pub struct TrackPoint<T, const N: usize> {
 
 /// Solves a trajectory point by point. Holds the previous solution and the atlas of the
 /// current payload (rebuilt when the payload changes); `A` is the atlas capacity (81 for two
-/// sections on a 9 × 9 grid, 729 for three).
-pub struct Tracker<'s, T, const N: usize, const A: usize> {
-    solver: &'s Solver<T, N>,
+/// sections on a 9 × 9 grid, 729 for three). It owns no solver: pass the same one to every
+/// [`Tracker::step`].
+pub struct Tracker<T, const N: usize, const A: usize> {
     atlas: Option<(T, Atlas<T, A>)>,
     previous: Option<InverseSolution<T, N>>,
     grid: usize,
+    atlas_builds: usize,
 }
 
-impl<'s, T: RealField + Copy, const N: usize, const A: usize> Tracker<'s, T, N, A> {
+impl<T: RealField + Copy, const N: usize, const A: usize> Default for Tracker<T, N, A> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T: RealField + Copy, const N: usize, const A: usize> Tracker<T, N, A> {
     /// A tracker with an atlas grid of 9 pressures per section.
-    pub fn new(solver: &'s Solver<T, N>) -> Self {
+    pub fn new() -> Self {
         Tracker {
-            solver,
             atlas: None,
             previous: None,
             grid: 9,
+            atlas_builds: 0,
         }
     }
 
@@ -60,9 +67,29 @@ impl<'s, T: RealField + Copy, const N: usize, const A: usize> Tracker<'s, T, N, 
         self.previous = None;
     }
 
+    /// Makes `solution` the previous point: the next one continues from it.
+    pub fn continue_from(&mut self, solution: InverseSolution<T, N>) {
+        self.previous = Some(solution);
+    }
+
+    /// The previous point's solution, if it had one.
+    pub fn previous(&self) -> Option<&InverseSolution<T, N>> {
+        self.previous.as_ref()
+    }
+
+    /// How many atlases were built so far (one per payload change that needed a fresh solve).
+    pub fn atlas_builds(&self) -> usize {
+        self.atlas_builds
+    }
+
     /// Solves the next point of the trajectory with the given payload.
-    pub fn step(&mut self, target: &Target<T>, payload_kg: T) -> TrackPoint<T, N> {
-        let sections = self.solver.robot().sections().len();
+    pub fn step(
+        &mut self,
+        solver: &Solver<T, N>,
+        target: &Target<T>,
+        payload_kg: T,
+    ) -> TrackPoint<T, N> {
+        let sections = solver.robot().sections().len();
         let zeros = [T::zero(); MAX_SECTIONS];
         let load = match Load::from_torques(&zeros[..sections]) {
             Ok(l) => l.with_payload_kg(payload_kg),
@@ -71,14 +98,17 @@ impl<'s, T: RealField + Copy, const N: usize, const A: usize> Tracker<'s, T, N, 
         let continued = self
             .previous
             .as_ref()
-            .map(|prev| self.solver.inverse_from(&prev.solution, target, &load));
+            .map(|prev| solver.inverse_from(&prev.solution, target, &load));
         let (status, result) = match continued {
             Some(Ok(sol)) => (PointStatus::Ok, Ok(sol)),
             // The continuous solution ends (a fold) or leaves the pressure limits: solve
             // afresh; if that succeeds the robot has to jump, and if it fails the point is
             // unreachable.
-            Some(Err(_)) => (PointStatus::BranchJump, self.cold(target, &load)),
-            None => (PointStatus::Ok, self.cold(target, &load)),
+            Some(Err(why)) => (
+                PointStatus::BranchJump(why),
+                self.cold(solver, target, &load),
+            ),
+            None => (PointStatus::Ok, self.cold(solver, target, &load)),
         };
         match result {
             Ok(sol) => {
@@ -97,6 +127,7 @@ impl<'s, T: RealField + Copy, const N: usize, const A: usize> Tracker<'s, T, N, 
 
     fn cold(
         &mut self,
+        solver: &Solver<T, N>,
         target: &Target<T>,
         load: &Load<T>,
     ) -> Result<InverseSolution<T, N>, InverseError> {
@@ -106,10 +137,11 @@ impl<'s, T: RealField + Copy, const N: usize, const A: usize> Tracker<'s, T, N, 
             None => true,
         };
         if stale {
-            self.atlas = Some((payload, Atlas::build(self.solver, load, self.grid)?));
+            self.atlas = Some((payload, Atlas::build(solver, load, self.grid)?));
+            self.atlas_builds += 1;
         }
         match &self.atlas {
-            Some((_, atlas)) => self.solver.inverse(atlas, target),
+            Some((_, atlas)) => solver.inverse(atlas, target),
             None => Err(InverseError::NoSolution),
         }
     }

@@ -191,30 +191,24 @@ pub enum AnyAtlas {
     Three(Box<Atlas<f64, 729>>),
 }
 
-/// The core's trajectory state machine together with the solver it borrows.
+/// The core's trajectory state machine together with the solver it steps with.
 pub struct OwnedTracker {
-    // Declared before `solver`: fields drop in order, so the tracker goes first.
     inner: TrackerKind,
     last: Option<InvSol>,
     solver: Arc<ModelSolver>,
 }
 
 enum TrackerKind {
-    Two(Box<Tracker<'static, f64, N, 81>>),
-    Three(Box<Tracker<'static, f64, N, 729>>),
+    Two(Box<Tracker<f64, N, 81>>),
+    Three(Box<Tracker<f64, N, 729>>),
 }
 
 impl OwnedTracker {
     /// A tracker for a 2- or 3-section robot (others have no square inverse problem).
     fn new(solver: Arc<ModelSolver>) -> Result<Self, Error> {
-        // SAFETY: the reference points into the Arc's heap allocation, which never moves and
-        // which `self.solver` keeps alive for as long as `inner` exists (`inner` is dropped
-        // first, and the 'static borrow never leaves this struct: Tracker::step returns owned
-        // values).
-        let borrowed: &'static ModelSolver = unsafe { &*Arc::as_ptr(&solver) };
         let inner = match solver.robot().sections().len() {
-            2 => TrackerKind::Two(Box::new(Tracker::new(borrowed))),
-            3 => TrackerKind::Three(Box::new(Tracker::new(borrowed))),
+            2 => TrackerKind::Two(Box::default()),
+            3 => TrackerKind::Three(Box::default()),
             s => {
                 return Err(Error::value(format!(
                     "tracking needs a 2-section robot (tip positions) or a 3-section one (positions and angles); this one has {s}"
@@ -244,8 +238,8 @@ impl OwnedTracker {
 
     fn step(&mut self, target: &Target<f64>, payload_kg: f64) -> ancf_core::TrackPoint<f64, N> {
         let p = match &mut self.inner {
-            TrackerKind::Two(t) => t.step(target, payload_kg),
-            TrackerKind::Three(t) => t.step(target, payload_kg),
+            TrackerKind::Two(t) => t.step(&self.solver, target, payload_kg),
+            TrackerKind::Three(t) => t.step(&self.solver, target, payload_kg),
         };
         self.last = p.solution;
         p
@@ -692,7 +686,7 @@ impl Model {
             out.point_times.push(ti.elapsed());
             out.status.push(match p.status {
                 PointStatus::Ok => Status::Ok,
-                PointStatus::BranchJump => Status::BranchJump,
+                PointStatus::BranchJump(_) => Status::BranchJump,
                 PointStatus::Unreachable(e) => Status::Unreachable(reason(&e)),
             });
             out.solutions.push(p.solution);
