@@ -7,12 +7,14 @@
 #![warn(missing_docs)]
 
 pub mod forward;
+pub mod identify;
 pub mod plot;
 pub mod replay;
 /// Robot files (the `ancf-robot-file` crate, shared with the Python module).
 pub use ancf_robot_file as robot_file;
 pub mod track;
 pub mod trajectory_file;
+pub mod workspace;
 
 /// Collapses an error chain printed with `{:#}` to one line (for `error: …` on stderr).
 pub fn one_line_error(e: &anyhow::Error) -> String {

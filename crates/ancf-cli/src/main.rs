@@ -34,6 +34,10 @@ enum Command {
     Track(ancf_cli::track::TrackArgs),
     /// Predicted tip path of a pressure sequence (forward statics, warm-started row by row).
     Replay(ancf_cli::replay::ReplayArgs),
+    /// Reachable tip area and boundary by Monte Carlo over the pressure box, per payload.
+    Workspace(ancf_cli::workspace::WorkspaceArgs),
+    /// Section parameters (EI, chamber coefficients) from bench tests.
+    Identify(ancf_cli::identify::IdentifyArgs),
 }
 
 #[derive(Args, Debug)]
@@ -107,6 +111,8 @@ fn run(cli: Cli) -> Result<()> {
         Command::Forward(args) => run_forward(args),
         Command::Track(args) => ancf_cli::track::run(args),
         Command::Replay(args) => ancf_cli::replay::run(args),
+        Command::Workspace(args) => ancf_cli::workspace::run(args),
+        Command::Identify(args) => ancf_cli::identify::run(args),
         Command::Robot(args) => {
             if args.print_default {
                 emit(&robot_file::default_robot_toml())?;

@@ -8,6 +8,7 @@
 pub mod actuation;
 pub mod config;
 pub mod element;
+pub mod identify;
 pub mod inverse;
 pub mod load;
 pub mod robot;
