@@ -112,8 +112,8 @@ fn actuation_jacobian_matches_finite_differences() {
                 (tp.y_m - tm.y_m) / (2.0 * h),
                 (tp.angle_rad - tm.angle_rad) / (2.0 * h),
             ];
-            for r in 0..3 {
-                let (a, b) = (jac.tip[r][i], fd[r]);
+            for (r, &b) in fd.iter().enumerate() {
+                let a = jac.tip[r][i];
                 assert!(
                     (a - b).abs() <= 1e-6 * (1.0 + b.abs()),
                     "α = {angle}°, row {r}, section {i}: analytic {a}, FD {b}"
