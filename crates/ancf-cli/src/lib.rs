@@ -6,6 +6,7 @@
 //! forward problem and reports it, [`plot`] draws a backbone as SVG.
 #![warn(missing_docs)]
 
+pub mod device;
 pub mod forward;
 pub mod identify;
 pub mod plot;

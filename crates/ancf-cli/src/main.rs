@@ -38,6 +38,10 @@ enum Command {
     Workspace(ancf_cli::workspace::WorkspaceArgs),
     /// Section parameters (EI, chamber coefficients) from bench tests.
     Identify(ancf_cli::identify::IdentifyArgs),
+    /// Stream a pressure sequence (the CSV `ancf track` writes) to the regulator board, then vent.
+    Send(ancf_cli::device::SendArgs),
+    /// The regulator board: status, vent, or set and hold pressures.
+    Device(ancf_cli::device::DeviceArgs),
 }
 
 #[derive(Args, Debug)]
@@ -113,6 +117,8 @@ fn run(cli: Cli) -> Result<()> {
         Command::Replay(args) => ancf_cli::replay::run(args),
         Command::Workspace(args) => ancf_cli::workspace::run(args),
         Command::Identify(args) => ancf_cli::identify::run(args),
+        Command::Send(args) => ancf_cli::device::run_send(args),
+        Command::Device(args) => ancf_cli::device::run_device(args),
         Command::Robot(args) => {
             if args.print_default {
                 emit(&robot_file::default_robot_toml())?;

@@ -1,0 +1,715 @@
+//! `ancf send` and `ancf device`: the pressure rig from the command line (crate `ancf-hw`).
+//!
+//! - `ancf send (--port PATH | --mock) PRESSURES.csv [--rate-hz R]` streams a pressure
+//!   sequence (the CSV `ancf track` writes) to the regulator board, checking every
+//!   acknowledgement, then vents.
+//! - `ancf device (--port PATH | --mock) status | vent | set --pressures-kpa=P1,P2`.
+//!
+//! Safety, on this side (the board has its own clamps and watchdog): every pressure of the
+//! file is checked — finite, within the robot's limit (`--robot FILE`, or the built-in
+//! robot) and the board's own, the chamber existing — before the first one is sent; a file
+//! with rows that `track` could not solve is refused unless `--skip-not-ok`; the rig is
+//! vented at the end, on any error, and on Ctrl-C or SIGTERM (which only raise a flag that
+//! the loops poll at least every 20 ms; a second Ctrl-C exits at once and leaves the venting
+//! to the board's watchdog). `--mock` runs the board's state machine (the device model) in
+//! process, in real time, so the whole command can be tried and tested without hardware.
+
+use std::fmt::Write as _;
+use std::io::IsTerminal as _;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+use std::time::Duration;
+
+use ancf_core::Robot;
+use ancf_hw::client::{Client, ClientConfig, ClientError, Stats};
+use ancf_hw::device::DeviceConfig;
+use ancf_hw::serial::SerialTransport;
+use ancf_hw::sim::{FaultPlan, LineFaults, SimClock, SimLink, SimOptions};
+use ancf_hw::transport::Transport;
+use ancf_hw::{Pressures, Status};
+use anyhow::{anyhow, bail, Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
+
+use crate::replay::{pressure_rows, PressureRow};
+use crate::track::{emit, load_robot};
+use crate::trajectory_file::Table;
+
+/// How to reach the board (shared by `send` and `device`).
+#[derive(clap::Args, Debug, Clone)]
+#[command(group(clap::ArgGroup::new("link").required(true).args(["port", "mock"])))]
+pub struct LinkArgs {
+    /// Serial port of the regulator board (e.g. /dev/ttyUSB0 or /dev/ttyACM0).
+    #[arg(long, value_name = "PATH")]
+    pub port: Option<String>,
+    /// Talk to the built-in model of the board instead (same protocol and state machine,
+    /// real time): try a command without hardware.
+    #[arg(long)]
+    pub mock: bool,
+    /// Baud rate; must match the firmware's ANCF_BAUD.
+    #[arg(long, value_name = "B", default_value_t = 115_200)]
+    pub baud: u32,
+    /// Wait after opening the port, ms: an Arduino Nano resets when its port opens and
+    /// starts the sketch after its bootloader (about 1-2 s). 0 for boards that do not reset.
+    #[arg(long, value_name = "MS", default_value_t = 2000)]
+    pub boot_wait_ms: u64,
+    /// Time to wait for each reply before resending the request, ms.
+    #[arg(long, value_name = "MS", default_value_t = 200)]
+    pub reply_timeout_ms: u64,
+    /// Attempts per request before giving up.
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub attempts: u32,
+    /// Link watchdog time to ask the board for, ms (it vents when no valid frame arrives
+    /// for this long); 0 keeps the board's default (500 ms). The board allows 50-5000.
+    #[arg(long, value_name = "MS", default_value_t = 0)]
+    pub watchdog_ms: u16,
+    /// Robot file (TOML) whose per-section pressure limits apply; the built-in robot of the
+    /// paper if left out.
+    #[arg(long, value_name = "FILE")]
+    pub robot: Option<PathBuf>,
+    /// Testing: faults for the --mock board, e.g. `hang-at=5`, `cut-at=3`, `mute-at=3`,
+    /// `disconnect-at=4` (the n-th write), `drop=0.01`, `corrupt=0.01`, `seed=7`.
+    #[arg(long, value_name = "SPEC", hide = true)]
+    pub mock_faults: Option<String>,
+}
+
+/// Arguments of `ancf send`.
+#[derive(clap::Args, Debug)]
+pub struct SendArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub link: LinkArgs,
+    /// Pressure sequence: the CSV `ancf track` writes, or any CSV with columns p1_kpa..pS_kpa
+    /// (signed kPa: + chamber 1, - chamber 2) and optionally status.
+    #[arg(value_name = "PRESSURES.csv")]
+    pub pressures: PathBuf,
+    /// Rows per second.
+    #[arg(long, value_name = "R", default_value_t = 10.0)]
+    pub rate_hz: f64,
+    /// Skip rows whose status is not `ok` (the pressures of the row before stay on) instead
+    /// of refusing the file.
+    #[arg(long)]
+    pub skip_not_ok: bool,
+    /// Print one JSON object instead of the summary line.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `ancf device`.
+#[derive(clap::Args, Debug)]
+pub struct DeviceArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub link: LinkArgs,
+    #[command(subcommand)]
+    #[allow(missing_docs)]
+    pub action: DeviceAction,
+}
+
+/// What `ancf device` does.
+#[derive(clap::Subcommand, Debug)]
+pub enum DeviceAction {
+    /// Handshake (which vents the board) and print its status: firmware, limits, faults.
+    Status {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Set every setpoint to zero.
+    Vent,
+    /// Set pressures and hold them (keeping the board's watchdog fed) for --hold-s seconds
+    /// or until Ctrl-C, then vent.
+    Set {
+        /// Signed pressure per section, kPa (+ feeds chamber 1, - chamber 2), e.g. 100,-50.
+        #[arg(
+            long,
+            value_name = "P1,P2,...",
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            num_args = 1,
+            required = true
+        )]
+        pressures_kpa: Vec<f64>,
+        /// How long to hold, s; until Ctrl-C if left out.
+        #[arg(long, value_name = "S", allow_hyphen_values = true)]
+        hold_s: Option<f64>,
+    },
+}
+
+/// Ctrl-C or SIGTERM was received (set by the handler installed by [`install_interrupt`]).
+fn interrupted() -> bool {
+    interrupt_flag().load(Ordering::Relaxed)
+}
+
+fn interrupt_flag() -> &'static Arc<AtomicBool> {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| Arc::new(AtomicBool::new(false)))
+}
+
+/// Makes Ctrl-C and SIGTERM raise the interrupt flag instead of killing the process, so
+/// that the rig is vented first; a second one (flag already raised) exits at once.
+pub fn install_interrupt() -> Result<()> {
+    static DONE: OnceLock<()> = OnceLock::new();
+    if DONE.get().is_some() {
+        return Ok(());
+    }
+    let flag = interrupt_flag().clone();
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(sig, 1, flag.clone())
+            .and_then(|_| signal_hook::flag::register(sig, flag.clone()))
+            .context("cannot install the Ctrl-C handler")?;
+    }
+    let _ = DONE.set(());
+    Ok(())
+}
+
+/// Parses `--mock-faults` (`key=value` pairs separated by commas).
+fn parse_faults(spec: &str) -> Result<FaultPlan> {
+    let mut plan = FaultPlan::default();
+    let mut line = LineFaults::default();
+    for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let (k, v) = item
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--mock-faults: {item:?} is not key=value"))?;
+        let n = || {
+            v.parse::<u32>()
+                .map_err(|_| anyhow!("--mock-faults: {k}: {v:?} is not a count"))
+        };
+        let r = || {
+            v.parse::<f64>()
+                .ok()
+                .filter(|r| (0.0..=1.0).contains(r))
+                .ok_or_else(|| anyhow!("--mock-faults: {k}: {v:?} is not a probability"))
+        };
+        match k {
+            "hang-at" => plan.hang_at_write = Some(n()?),
+            "cut-at" => plan.cut_at_write = Some(n()?),
+            "mute-at" => plan.mute_at_write = Some(n()?),
+            "disconnect-at" => plan.disconnect_at_write = Some(n()?),
+            "drop" => line.drop_rate = r()?,
+            "corrupt" => line.corrupt_rate = r()?,
+            "seed" => plan.seed = n()? as u64,
+            _ => bail!("--mock-faults: unknown fault {k:?}"),
+        }
+    }
+    plan.to_device = line;
+    plan.to_host = line;
+    Ok(plan)
+}
+
+/// The robot, where it came from, and its limits per section (Pa).
+struct RobotLimits {
+    robot: Robot<f64>,
+    label: String,
+}
+
+impl RobotLimits {
+    fn load(link: &LinkArgs) -> Result<Self> {
+        let (robot, label) = load_robot(link.robot.as_deref())?;
+        Ok(RobotLimits { robot, label })
+    }
+
+    fn limits_pa(&self) -> Vec<f64> {
+        self.robot
+            .sections()
+            .iter()
+            .map(|s| s.max_pressure_pa)
+            .collect()
+    }
+
+    /// The robot's own checks (finite, limit, chamber), with `what` in front of the error.
+    fn check(&self, kpa: &[f64], what: &str) -> Result<()> {
+        let pa: Vec<f64> = kpa.iter().map(|p| p * 1e3).collect();
+        self.robot
+            .load_from_pressures_pa(&pa)
+            .map(|_| ())
+            .map_err(|e| anyhow!("{what}{e} ({})", self.label))
+    }
+}
+
+/// Opens the link and handshakes; the client has the robot's limits.
+fn connect(link: &LinkArgs, robot: &RobotLimits) -> Result<(Client<Box<dyn Transport>>, String)> {
+    if link.attempts == 0 {
+        bail!("--attempts must be at least 1");
+    }
+    if link.reply_timeout_ms == 0 {
+        bail!("--reply-timeout-ms must be positive");
+    }
+    let (transport, label): (Box<dyn Transport>, String) = match (&link.port, link.mock) {
+        (Some(port), false) => {
+            let t =
+                SerialTransport::open(port, link.baud, Duration::from_millis(link.boot_wait_ms))?;
+            (Box::new(t), port.clone())
+        }
+        (None, true) => {
+            let faults = match &link.mock_faults {
+                Some(spec) => parse_faults(spec)?,
+                None => FaultPlan::default(),
+            };
+            let device = DeviceConfig {
+                sections: robot.robot.sections().len() as u8,
+                ..DeviceConfig::default()
+            };
+            let (t, _handle) = SimLink::new(SimOptions {
+                device,
+                faults,
+                clock: SimClock::Real,
+                ..SimOptions::default()
+            });
+            (Box::new(t), "the mock board".to_string())
+        }
+        // clap's ArgGroup guarantees exactly one.
+        _ => bail!("give exactly one of --port and --mock"),
+    };
+    let config = ClientConfig {
+        reply_timeout: Duration::from_millis(link.reply_timeout_ms),
+        attempts: link.attempts,
+        watchdog_ms: link.watchdog_ms,
+        section_limits_pa: Some(robot.limits_pa()),
+        vent_on_drop: true,
+    };
+    let client =
+        Client::connect(transport, config).with_context(|| format!("{label}: handshake"))?;
+    Ok((client, label))
+}
+
+/// Vents and ends the session; says how that went, for the last message.
+fn vent_note(client: Client<Box<dyn Transport>>) -> String {
+    let watchdog = client.info().watchdog_ms;
+    match client.close() {
+        Ok(()) => "the rig was vented".into(),
+        Err(e) => format!(
+            "the vent was not acknowledged ({e}); the board vents by itself {watchdog} ms after its last valid frame"
+        ),
+    }
+}
+
+/// One row to send.
+struct Planned {
+    line: usize,
+    pressures: Pressures,
+}
+
+/// What `ancf send` reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct SendReport {
+    /// The file.
+    pub file: String,
+    /// Where the rows went.
+    pub target: String,
+    /// Rows in the file.
+    pub rows: usize,
+    /// Rows sent and acknowledged.
+    pub sent: usize,
+    /// Rows skipped (status not `ok`, with `--skip-not-ok`).
+    pub skipped: usize,
+    /// Rows sent later than one period after their time.
+    pub late: usize,
+    /// Rows per second asked for.
+    pub rate_hz: f64,
+    /// Time from the first row to the vent, s.
+    pub duration_s: f64,
+    /// Frames resent after a timeout.
+    pub retries: u64,
+    /// Median round trip of the requests, ms.
+    pub round_trip_median_ms: Option<f64>,
+    /// Longest round trip, ms.
+    pub round_trip_max_ms: Option<f64>,
+    /// The vent at the end was acknowledged.
+    pub vented: bool,
+}
+
+fn ms(d: Option<Duration>) -> Option<f64> {
+    d.map(|d| d.as_secs_f64() * 1e3)
+}
+
+/// A row of the file that will be sent: its line and signed pressures, kPa.
+struct KpaRow {
+    line: usize,
+    kpa: Vec<f64>,
+}
+
+/// The rows to send (the file's `ok` rows, each checked against the robot) and how many
+/// were skipped; refuses a file with rows that are not ok unless `skip_not_ok`.
+fn plan_rows(
+    rows: &[PressureRow],
+    label: &str,
+    skip_not_ok: bool,
+    robot: &RobotLimits,
+) -> Result<(Vec<KpaRow>, usize)> {
+    let not_ok: Vec<&PressureRow> = rows
+        .iter()
+        .filter(|r| r.pressures_kpa.is_none() || r.status.as_deref().is_some_and(|s| s != "ok"))
+        .collect();
+    if !not_ok.is_empty() && !skip_not_ok {
+        let first = not_ok[0];
+        let why = match (&first.status, &first.pressures_kpa) {
+            (Some(s), _) => format!("status {s:?}"),
+            (None, None) => "no pressures".to_string(),
+            (None, Some(_)) => unreachable!("a row with pressures and no status is ok"),
+        };
+        bail!(
+            "{label}: {} of {} rows are not ok (first: line {}, {why}); refusing to stream it \
+             (--skip-not-ok skips them, holding the pressures before)",
+            not_ok.len(),
+            rows.len(),
+            first.line
+        );
+    }
+    let mut out = Vec::new();
+    for r in rows {
+        let ok = r.status.as_deref().is_none_or(|s| s == "ok");
+        if let (Some(p), true) = (&r.pressures_kpa, ok) {
+            robot.check(p, &format!("{label}:{}: ", r.line))?;
+            out.push(KpaRow {
+                line: r.line,
+                kpa: p.clone(),
+            });
+        }
+    }
+    if out.is_empty() {
+        bail!("{label}: no row to send (every row is not ok)");
+    }
+    let skipped = rows.len() - out.len();
+    Ok((out, skipped))
+}
+
+/// Runs `ancf send`.
+pub fn run_send(args: SendArgs) -> Result<()> {
+    if !(args.rate_hz.is_finite() && args.rate_hz > 0.0 && args.rate_hz <= 1000.0) {
+        bail!("--rate-hz must be in (0, 1000] (got {})", args.rate_hz);
+    }
+    let robot = RobotLimits::load(&args.link)?;
+    let table = Table::read(&args.pressures)?;
+    let rows = pressure_rows(&table, robot.robot.sections().len())?;
+    let (rows_kpa, skipped) = plan_rows(&rows, &table.label, args.skip_not_ok, &robot)?;
+    install_interrupt()?;
+    let (mut client, target) = connect(&args.link, &robot)?;
+    // The board's own limit is known only now: check every row against it too, still before
+    // the first is sent.
+    let mut planned = Vec::with_capacity(rows_kpa.len());
+    for r in &rows_kpa {
+        let pressures = client
+            .check_pressures_kpa(&r.kpa)
+            .map_err(|e| anyhow!("{}:{}: {e}", table.label, r.line))?;
+        planned.push(Planned {
+            line: r.line,
+            pressures,
+        });
+    }
+    let period = Duration::from_secs_f64(1.0 / args.rate_hz);
+    let bar = if std::io::stderr().is_terminal() {
+        let bar =
+            ProgressBar::with_draw_target(Some(planned.len() as u64), ProgressDrawTarget::stderr());
+        if let Ok(style) =
+            ProgressStyle::with_template("send [{bar:40}] {pos}/{len} rows, {per_sec}, eta {eta}")
+        {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        Some(bar)
+    } else {
+        None
+    };
+    let t0 = client.now();
+    let mut late = 0;
+    let mut sent = 0;
+    let mut failure: Option<String> = None;
+    for (k, row) in planned.iter().enumerate() {
+        let due = t0 + period.mul_f64(k as f64);
+        match client.wait_until(due, &interrupted) {
+            Ok(true) => {}
+            Ok(false) => {
+                failure = Some(format!(
+                    "interrupted after {sent} of {} rows",
+                    planned.len()
+                ));
+                break;
+            }
+            Err(e) => {
+                failure = Some(format!("{}: before line {}: {e}", table.label, row.line));
+                break;
+            }
+        }
+        if client.now() > due + period {
+            late += 1;
+        }
+        if let Err(e) = client.set_pressures_hpa(row.pressures) {
+            failure = Some(format!("{}:{}: {e}", table.label, row.line));
+            break;
+        }
+        sent += 1;
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    }
+    if failure.is_none() {
+        // The last row gets its period too.
+        let end = t0 + period.mul_f64(planned.len() as f64);
+        match client.wait_until(end, &interrupted) {
+            Ok(true) => {}
+            Ok(false) => {
+                failure = Some(format!(
+                    "interrupted after {sent} of {} rows",
+                    planned.len()
+                ))
+            }
+            Err(e) => failure = Some(format!("{}: holding the last row: {e}", table.label)),
+        }
+    }
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let duration = client.now().saturating_sub(t0);
+    let stats: Stats = client.stats().clone();
+    let watchdog = client.info().watchdog_ms;
+    let vent = client.close();
+    if let Some(f) = failure {
+        let how = match vent {
+            Ok(()) => "the rig was vented".to_string(),
+            Err(_) => format!("the vent was not acknowledged; the board vents by itself {watchdog} ms after its last valid frame"),
+        };
+        bail!("{f}; {how}");
+    }
+    vent.map_err(|e| anyhow!("{target}: every row was sent, but the vent at the end failed: {e}"))?;
+    let report = SendReport {
+        file: table.label.clone(),
+        target,
+        rows: rows.len(),
+        sent,
+        skipped,
+        late,
+        rate_hz: args.rate_hz,
+        duration_s: duration.as_secs_f64(),
+        retries: stats.retries,
+        round_trip_median_ms: ms(stats.median_round_trip()),
+        round_trip_max_ms: ms(stats.quantile_round_trip(1.0)),
+        vented: true,
+    };
+    if args.json {
+        let mut t = serde_json::to_string(&report)?;
+        t.push('\n');
+        emit(&t)
+    } else {
+        emit(&send_text(&report))
+    }
+}
+
+fn send_text(r: &SendReport) -> String {
+    let mut s = format!(
+        "sent {} rows of {} to {} at {} Hz in {:.2} s: every setpoint acknowledged",
+        r.sent, r.file, r.target, r.rate_hz, r.duration_s
+    );
+    if r.retries > 0 {
+        let _ = write!(s, " ({} resent)", r.retries);
+    }
+    if let (Some(med), Some(max)) = (r.round_trip_median_ms, r.round_trip_max_ms) {
+        let _ = write!(s, ", round trip median {med:.2} ms, max {max:.2} ms");
+    }
+    if r.skipped > 0 {
+        let _ = write!(s, "; {} rows not ok skipped", r.skipped);
+    }
+    if r.late > 0 {
+        let _ = write!(
+            s,
+            "; {} rows late (the link is slower than --rate-hz)",
+            r.late
+        );
+    }
+    s.push_str("; vented\n");
+    s
+}
+
+/// `ancf device status` as JSON.
+#[derive(Clone, Debug, Serialize)]
+pub struct StatusJson {
+    /// The port, or the mock board.
+    pub device: String,
+    /// major.minor.patch
+    pub firmware: String,
+    /// Protocol version.
+    pub protocol: u8,
+    /// Sections driven.
+    pub sections: u8,
+    /// The board's own limit, kPa.
+    pub max_kpa: f64,
+    /// Link watchdog, ms.
+    pub watchdog_ms: u16,
+    /// Faults reported by the handshake (how the previous session ended).
+    pub faults_before: Vec<String>,
+    /// Faults since the handshake.
+    pub faults: Vec<String>,
+    /// Link watchdog trips since power-up.
+    pub watchdog_trips: u16,
+    /// Corrupted frames dropped since power-up.
+    pub bad_frames: u16,
+    /// One per section.
+    pub section: Vec<SectionJson>,
+}
+
+/// One section of [`StatusJson`].
+#[derive(Clone, Debug, Serialize)]
+pub struct SectionJson {
+    /// Signed target, kPa.
+    pub target_kpa: f64,
+    /// Regulator setpoint, kPa.
+    pub output_kpa: f64,
+    /// Open valve: 0 none, 1 chamber 1, 2 chamber 2.
+    pub valve: u8,
+    /// Switching phase.
+    pub phase: String,
+}
+
+fn names(f: ancf_hw::Faults) -> Vec<String> {
+    f.names().map(String::from).collect()
+}
+
+fn status_json(device: &str, info: &ancf_hw::DeviceInfo, s: &Status) -> StatusJson {
+    StatusJson {
+        device: device.to_string(),
+        firmware: format!(
+            "{}.{}.{}",
+            info.firmware[0], info.firmware[1], info.firmware[2]
+        ),
+        protocol: info.protocol_version,
+        sections: info.sections,
+        max_kpa: info.max_hpa as f64 / 10.0,
+        watchdog_ms: info.watchdog_ms,
+        faults_before: names(info.faults),
+        faults: names(s.faults),
+        watchdog_trips: s.watchdog_trips,
+        bad_frames: s.bad_frames,
+        section: s
+            .sections()
+            .iter()
+            .enumerate()
+            .map(|(i, x)| SectionJson {
+                target_kpa: x.target_hpa as f64 / 10.0,
+                output_kpa: x.output_hpa as f64 / 10.0,
+                valve: s.valve(i),
+                phase: x.phase.name().to_string(),
+            })
+            .collect(),
+    }
+}
+
+fn status_text(j: &StatusJson) -> String {
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "device: {} (firmware {}, protocol {})",
+        j.device, j.firmware, j.protocol
+    );
+    let _ = writeln!(
+        s,
+        "sections: {}, limit {:.1} kPa, watchdog {} ms",
+        j.sections, j.max_kpa, j.watchdog_ms
+    );
+    let _ = writeln!(s, "faults before this session: {}", list(&j.faults_before));
+    let _ = writeln!(s, "faults now: {}", list(&j.faults));
+    let _ = writeln!(
+        s,
+        "since power-up: {} watchdog trips, {} bad frames",
+        j.watchdog_trips, j.bad_frames
+    );
+    for (i, x) in j.section.iter().enumerate() {
+        let valve = match x.valve {
+            0 => "closed",
+            1 => "chamber 1 open",
+            2 => "chamber 2 open",
+            _ => "both open (fault)",
+        };
+        let _ = writeln!(
+            s,
+            "section {}: target {:+.1} kPa, output {:.1} kPa, valves {valve}, {}",
+            i + 1,
+            x.target_kpa,
+            x.output_kpa,
+            x.phase
+        );
+    }
+    s
+}
+
+/// Runs `ancf device`.
+pub fn run_device(args: DeviceArgs) -> Result<()> {
+    let robot = RobotLimits::load(&args.link)?;
+    match args.action {
+        DeviceAction::Status { json } => {
+            let (mut client, target) = connect(&args.link, &robot)?;
+            let status = client
+                .status()
+                .with_context(|| format!("{target}: status"))?;
+            let j = status_json(&target, client.info(), &status);
+            client.close().with_context(|| format!("{target}: vent"))?;
+            if json {
+                let mut t = serde_json::to_string(&j)?;
+                t.push('\n');
+                emit(&t)
+            } else {
+                emit(&status_text(&j))
+            }
+        }
+        DeviceAction::Vent => {
+            let (client, target) = connect(&args.link, &robot)?;
+            client.close().with_context(|| format!("{target}: vent"))?;
+            emit(&format!("{target}: vented\n"))
+        }
+        DeviceAction::Set {
+            pressures_kpa,
+            hold_s,
+        } => {
+            if let Some(h) = hold_s {
+                if !(h.is_finite() && h >= 0.0) {
+                    bail!("--hold-s must be a finite, non-negative time (got {h})");
+                }
+            }
+            robot.check(&pressures_kpa, "--pressures-kpa: ")?;
+            install_interrupt()?;
+            let (mut client, target) = connect(&args.link, &robot)?;
+            let t0 = client.now();
+            let held = client
+                .set_pressures_kpa(&pressures_kpa)
+                .map_err(|e| held_error(e, "set"))
+                .and_then(|_| {
+                    eprintln!(
+                        "{target}: holding {} kPa{}",
+                        pressures_kpa
+                            .iter()
+                            .map(|p| format!("{p:+.1}"))
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        if hold_s.is_none() {
+                            " until Ctrl-C"
+                        } else {
+                            ""
+                        }
+                    );
+                    let until = hold_s.map_or(Duration::MAX, Duration::from_secs_f64);
+                    client
+                        .wait_until(t0.saturating_add(until), &interrupted)
+                        .map_err(|e| held_error(e, "hold"))
+                });
+            let t = client.now().saturating_sub(t0).as_secs_f64();
+            let note = vent_note(client);
+            match held {
+                Ok(true) => emit(&format!("{target}: held for {t:.2} s; {note}\n")),
+                Ok(false) => emit(&format!(
+                    "{target}: stopped by Ctrl-C after {t:.2} s; {note}\n"
+                )),
+                Err(e) => Err(anyhow!("{target}: {e}; {note}")),
+            }
+        }
+    }
+}
+
+fn held_error(e: ClientError, what: &str) -> anyhow::Error {
+    anyhow!("{what}: {e}")
+}
