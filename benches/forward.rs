@@ -8,7 +8,11 @@ use std::hint::black_box;
 use ancf_core::{Robot, Solver, DEFAULT_NODE_CAPACITY};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
-const PAIRS_KPA: [(f64, f64, f64); 3] = [(100.0, -50.0, 0.03), (-150.0, 100.0, 0.0), (200.0, 200.0, 0.06)];
+const PAIRS_KPA: [(f64, f64, f64); 3] = [
+    (100.0, -50.0, 0.03),
+    (-150.0, 100.0, 0.0),
+    (200.0, 200.0, 0.06),
+];
 
 fn bench_capacity<const N: usize>(c: &mut Criterion, label: &str) {
     let robot = Robot::<f64>::paper();
@@ -29,7 +33,11 @@ fn bench_capacity<const N: usize>(c: &mut Criterion, label: &str) {
             .expect("in range")
             .with_payload_kg(m);
         group.bench_with_input(BenchmarkId::new("warm 1 kPa", &id), &next, |b, next| {
-            b.iter(|| solver.solve_from(black_box(&start), black_box(next)).expect("converges"))
+            b.iter(|| {
+                solver
+                    .solve_from(black_box(&start), black_box(next))
+                    .expect("converges")
+            })
         });
     }
     group.finish();

@@ -64,7 +64,11 @@ pub fn run(elements: usize, ea_factor: Option<f64>) -> Vec<CaseError> {
     }
     for k in [1.0, 2.0, 5.0, 10.0] {
         let p = k * ei / (l * l);
-        let (x, y) = tip(section(elements, 0.0, ea_factor), 0.0, &none.with_tip_force_n(0.0, -p));
+        let (x, y) = tip(
+            section(elements, 0.0, ea_factor),
+            0.0,
+            &none.with_tip_force_n(0.0, -p),
+        );
         let (xr, yr, _) = elastica_tip_load(k);
         out.push(CaseError {
             name: format!("tip load, PL²/EI = {k} (elastica)"),
@@ -78,7 +82,11 @@ pub fn run(elements: usize, ea_factor: Option<f64>) -> Vec<CaseError> {
         error: (-y / uniform_load_deflection(w, l, ei) - 1.0).abs(),
     });
     let p = 1e-3 * l * 3.0 * ei / l.powi(3);
-    let (_, y) = tip(section(elements, 0.0, ea_factor), 0.0, &none.with_tip_force_n(0.0, -p));
+    let (_, y) = tip(
+        section(elements, 0.0, ea_factor),
+        0.0,
+        &none.with_tip_force_n(0.0, -p),
+    );
     out.push(CaseError {
         name: "tip load, δ = 1e-3 L (PL³/3EI)".into(),
         error: (-y / tip_load_deflection(p, l, ei) - 1.0).abs(),

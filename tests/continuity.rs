@@ -124,7 +124,9 @@ fn pointing_up_buckles_under_its_own_weight_plus_payload() {
         .with_base_angle_rad(90f64.to_radians())
         .unwrap();
     let solver = S::new(&robot).unwrap();
-    let load = Load::from_torques(&[0.0, 0.0]).unwrap().with_payload_kg(0.06);
+    let load = Load::from_torques(&[0.0, 0.0])
+        .unwrap()
+        .with_payload_kg(0.06);
     let sol = solver.solve(&load).unwrap();
     assert!(sol.snap_throughs >= 1 && sol.stable);
     let tip = sol.tip();
@@ -151,7 +153,11 @@ fn warm_starts_follow_a_pressure_sweep_on_one_branch() {
     while p1 < 200e3 {
         p1 += 1e3;
         sol = solver.solve_from(&sol, &load(p1)).unwrap();
-        assert!(sol.iterations <= 6, "{p1} Pa: {} iterations", sol.iterations);
+        assert!(
+            sol.iterations <= 6,
+            "{p1} Pa: {} iterations",
+            sol.iterations
+        );
         if (p1 / 1e3).round() as i64 % 50 == 0 {
             let cold = solver.solve(&load(p1)).unwrap();
             let d = (cold.config.tip_position_m() - sol.config.tip_position_m()).norm();

@@ -277,7 +277,10 @@ fn the_tracker_flags_jumps_and_unreachable_points() {
     assert!(flagged >= 1, "{statuses:?}");
     // An unreachable point in the middle: reported, and the next point starts afresh.
     let mut t = Tracker::<f64, 17, 81>::new();
-    assert_eq!(t.step(&solver, &circle(0.02, 0), 0.0).status, PointStatus::Ok);
+    assert_eq!(
+        t.step(&solver, &circle(0.02, 0), 0.0).status,
+        PointStatus::Ok
+    );
     let far = t.step(&solver, &Target::position(0.5, 0.5), 0.0);
     assert!(matches!(far.status, PointStatus::Unreachable(_)) && far.solution.is_none());
     let back = t.step(&solver, &circle(0.02, 1), 0.0);

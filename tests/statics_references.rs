@@ -8,10 +8,20 @@ use ancf_suite::accuracy::run;
 fn eight_elements_within_two_per_mille_of_the_length() {
     for case in run(8, None) {
         println!("8 elements: {:<40} {:.2e}", case.name, case.error);
-        assert!(case.error <= 2e-3, "{}: error {:.3e} > 2e-3", case.name, case.error);
+        assert!(
+            case.error <= 2e-3,
+            "{}: error {:.3e} > 2e-3",
+            case.name,
+            case.error
+        );
         if case.name.contains("δ = 1e-3 L") {
             // Small deflection: linear theory holds to O((δ/L)²) = 1e-6.
-            assert!(case.error <= 1e-5, "{}: relative error {:.3e}", case.name, case.error);
+            assert!(
+                case.error <= 1e-5,
+                "{}: relative error {:.3e}",
+                case.name,
+                case.error
+            );
         }
     }
 }
@@ -21,7 +31,12 @@ fn four_elements_as_documented() {
     // README: with the paper's 4 elements the worst case (PL²/EI = 10) is 7.6e-3 of the length.
     for case in run(4, None) {
         println!("4 elements: {:<40} {:.2e}", case.name, case.error);
-        assert!(case.error <= 1e-2, "{}: error {:.3e} > 1e-2", case.name, case.error);
+        assert!(
+            case.error <= 1e-2,
+            "{}: error {:.3e} > 1e-2",
+            case.name,
+            case.error
+        );
     }
 }
 
