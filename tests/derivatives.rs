@@ -9,36 +9,13 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use ancf_core::element::{ElementParams, ElementTables};
 use ancf_core::tridiag::BlockTridiag;
 use ancf_core::{Base, Config, Load, Robot, Section, Solver, DEFAULT_EA_FACTOR};
+use ancf_suite::Rng;
 use nalgebra::{DMatrix, SMatrix, SVector, Vector4};
 
 /// Relative step of the central differences (of the coordinate's natural scale).
 const FD_STEP: f64 = 1e-6;
 /// Tolerance of a finite-difference comparison, relative to the largest entry compared.
 const FD_TOL: f64 = 1e-6;
-
-/// xorshift64: a tiny deterministic generator (no new crate).
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    fn next_u64(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.0 = x;
-        x
-    }
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-}
 
 fn amax<'a>(it: impl IntoIterator<Item = &'a f64>) -> f64 {
     it.into_iter().fold(0.0f64, |m, v| m.max(v.abs()))

@@ -9,7 +9,42 @@ use ancf_core::{
     ActuationError, Base, Config, Load, Robot, RobotError, Section, SolveError, Solver,
     MAX_SECTIONS,
 };
+use ancf_suite::Rng;
 use nalgebra::Vector4;
+
+/// A value that breaks things: random bits (often huge, tiny, NaN) or a special one.
+fn weird(rng: &mut Rng) -> f64 {
+    const SPECIAL: [f64; 14] = [
+        f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        0.0,
+        -0.0,
+        f64::MIN_POSITIVE,
+        5e-324,
+        f64::MAX,
+        f64::MIN,
+        1e300,
+        -1e300,
+        1e-300,
+        1.0,
+        -1.0,
+    ];
+    if rng.below(2) == 0 {
+        f64::from_bits(rng.next_u64())
+    } else {
+        SPECIAL[rng.below(SPECIAL.len())]
+    }
+}
+
+/// Mostly a plausible value in `[lo, hi]`, sometimes a weird one.
+fn value(rng: &mut Rng, lo: f64, hi: f64) -> f64 {
+    if rng.below(8) == 0 {
+        weird(rng)
+    } else {
+        lo + (hi - lo) * rng.unit()
+    }
+}
 
 fn good() -> Section<f64> {
     Robot::<f64>::paper().sections()[1]
@@ -479,69 +514,17 @@ fn torque_pressure_round_trip() {
 // Fuzz
 // ---------------------------------------------------------------------------------------------
 
-/// xorshift64: a tiny deterministic generator (no new crate).
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.0 = x;
-        x
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    /// A value that breaks things: random bits (often huge, tiny, NaN) or a special one.
-    fn weird(&mut self) -> f64 {
-        const SPECIAL: [f64; 14] = [
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            0.0,
-            -0.0,
-            f64::MIN_POSITIVE,
-            5e-324,
-            f64::MAX,
-            f64::MIN,
-            1e300,
-            -1e300,
-            1e-300,
-            1.0,
-            -1.0,
-        ];
-        if self.below(2) == 0 {
-            f64::from_bits(self.next_u64())
-        } else {
-            SPECIAL[self.below(SPECIAL.len())]
-        }
-    }
-    /// Mostly a plausible value in `[lo, hi]`, sometimes a weird one.
-    fn value(&mut self, lo: f64, hi: f64) -> f64 {
-        if self.below(8) == 0 {
-            self.weird()
-        } else {
-            lo + (hi - lo) * self.unit()
-        }
-    }
-}
-
 fn random_section(rng: &mut Rng, elements: usize) -> Section<f64> {
     let mut s = Section::new(
-        rng.value(0.02, 0.5),
+        value(rng, 0.02, 0.5),
         elements,
-        rng.value(1e-3, 0.1),
-        rng.value(0.0, 2.0),
-        [rng.value(1e-7, 3e-6), -rng.value(1e-7, 3e-6)],
-        rng.value(5e4, 5e5),
+        value(rng, 1e-3, 0.1),
+        value(rng, 0.0, 2.0),
+        [value(rng, 1e-7, 3e-6), -value(rng, 1e-7, 3e-6)],
+        value(rng, 5e4, 5e5),
     );
     if rng.below(4) == 0 {
-        s = s.with_ea_n(rng.value(1.0, 1e6));
+        s = s.with_ea_n(value(rng, 1.0, 1e6));
     }
     s.chambers = match rng.below(20) {
         0 => 0,
@@ -567,10 +550,10 @@ fn fuzz_case(rng: &mut Rng) -> &'static str {
         secs.push(random_section(rng, e));
     }
     let b = Base {
-        angle_rad: rng.value(-4.0, 4.0),
-        offset_m: rng.value(0.0, 0.05),
+        angle_rad: value(rng, -4.0, 4.0),
+        offset_m: value(rng, 0.0, 0.05),
     };
-    let robot = match Robot::new(&secs, b, rng.value(0.0, 20.0)) {
+    let robot = match Robot::new(&secs, b, value(rng, 0.0, 20.0)) {
         Ok(r) => r,
         Err(e) => {
             let _ = e.to_string();
@@ -586,8 +569,8 @@ fn fuzz_case(rng: &mut Rng) -> &'static str {
     };
     let n = robot.sections().len();
     let count = if rng.below(30) == 0 { n + 1 } else { n };
-    let pressures: Vec<f64> = (0..count).map(|_| rng.value(-3e5, 3e5)).collect();
-    let torques: Vec<f64> = (0..count).map(|_| rng.value(-0.4, 0.4)).collect();
+    let pressures: Vec<f64> = (0..count).map(|_| value(rng, -3e5, 3e5)).collect();
+    let torques: Vec<f64> = (0..count).map(|_| value(rng, -0.4, 0.4)).collect();
     if let Err(e) = robot.load_from_pressures_pa(&pressures) {
         let _ = e.to_string();
     }
@@ -599,8 +582,8 @@ fn fuzz_case(rng: &mut Rng) -> &'static str {
     }
     let load = match Load::from_torques(&torques) {
         Ok(l) => l
-            .with_payload_kg(rng.value(0.0, 0.1))
-            .with_tip_force_n(rng.value(-0.5, 0.5), rng.value(-0.5, 0.5)),
+            .with_payload_kg(value(rng, 0.0, 0.1))
+            .with_tip_force_n(value(rng, -0.5, 0.5), value(rng, -0.5, 0.5)),
         Err(_) => return "load error",
     };
     let _ = solver.arcs(load.torques_n_m());
@@ -616,7 +599,7 @@ fn fuzz_case(rng: &mut Rng) -> &'static str {
     };
     let _ = sol.tip();
     let next = Load::from_torques(&torques[..n.min(count)])
-        .map(|l| l.with_payload_kg(rng.value(0.0, 0.1)));
+        .map(|l| l.with_payload_kg(value(rng, 0.0, 0.1)));
     if let Ok(next) = next {
         let _ = solver.solve_from(&sol, &next).map_err(|e| e.to_string());
         let _ = solver.solve_newton_from(&sol.config, &next);
@@ -632,10 +615,10 @@ fn fuzz_case(rng: &mut Rng) -> &'static str {
     let start: Vec<Vector4<f64>> = (0..nodes)
         .map(|_| {
             Vector4::new(
-                rng.value(-0.5, 0.5),
-                rng.value(-0.5, 0.5),
-                rng.value(-1.5, 1.5),
-                rng.value(-1.5, 1.5),
+                value(rng, -0.5, 0.5),
+                value(rng, -0.5, 0.5),
+                value(rng, -1.5, 1.5),
+                value(rng, -1.5, 1.5),
             )
         })
         .collect();
@@ -651,13 +634,15 @@ fn fuzz_case(rng: &mut Rng) -> &'static str {
 
 #[test]
 fn fuzz_never_panics() {
-    let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+    let mut rng = Rng::from_state(0x2545_F491_4F6C_DD1D);
     let mut panics = Vec::new();
     let mut outcomes = std::collections::BTreeMap::new();
     let start = std::time::Instant::now();
     for case in 0..2000 {
         let seed = rng.next_u64();
-        let result = catch_unwind(AssertUnwindSafe(|| fuzz_case(&mut Rng(seed | 1))));
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            fuzz_case(&mut Rng::from_state(seed | 1))
+        }));
         match result {
             Ok(what) => *outcomes.entry(what).or_insert(0) += 1,
             Err(_) => panics.push((case, seed | 1)),
@@ -671,7 +656,7 @@ fn fuzz_never_panics() {
     );
     assert!(
         panics.is_empty(),
-        "{} of 2000 fuzz cases panicked (case, seed; replay with fuzz_case(&mut Rng(seed))): \
+        "{} of 2000 fuzz cases panicked (case, seed; replay with fuzz_case(&mut Rng::from_state(seed))): \
          {:?}; outcomes {outcomes:?}",
         panics.len(),
         &panics[..panics.len().min(20)]
@@ -683,13 +668,13 @@ fn fuzz_never_panics() {
 /// The same in single precision, fewer cases.
 #[test]
 fn fuzz_never_panics_f32() {
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let mut rng = Rng::from_state(0x9E37_79B9_7F4A_7C15);
     let mut panics = Vec::new();
     for case in 0..300 {
         let seed = rng.next_u64() | 1;
         let r = catch_unwind(AssertUnwindSafe(|| {
-            let mut rng = Rng(seed);
-            let mut v = |lo: f64, hi: f64| rng.value(lo, hi) as f32;
+            let mut rng = Rng::from_state(seed);
+            let mut v = |lo: f64, hi: f64| value(&mut rng, lo, hi) as f32;
             let s = Section::<f32>::new(
                 v(0.02, 0.5),
                 2,

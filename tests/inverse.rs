@@ -4,18 +4,9 @@
 //! three-section pose target; and the errors for what cannot be solved.
 
 use ancf_core::{Atlas, InverseError, Load, Robot, Section, Solver, Target};
+use ancf_suite::Rng;
 
 type S = Solver<f64, 17>;
-
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 fn payload_load(sections: usize, payload_kg: f64) -> Load<f64> {
     Load::from_torques(&vec![0.0; sections])
@@ -25,7 +16,7 @@ fn payload_load(sections: usize, payload_kg: f64) -> Load<f64> {
 
 #[test]
 fn random_forward_tips_are_recovered() {
-    let mut rng = Rng(0x5eed);
+    let mut rng = Rng::from_state(0x5eed);
     let (mut total, mut recovered) = (0, 0);
     for angle in [-90.0f64, 0.0] {
         let robot = Robot::<f64>::paper()
@@ -37,8 +28,8 @@ fn random_forward_tips_are_recovered() {
             let mut drawn = 0;
             while drawn < 20 {
                 let p = [
-                    (rng.uniform() * 2.0 - 1.0) * 200e3,
-                    (rng.uniform() * 2.0 - 1.0) * 200e3,
+                    (rng.unit() * 2.0 - 1.0) * 200e3,
+                    (rng.unit() * 2.0 - 1.0) * 200e3,
                 ];
                 let load = robot
                     .load_from_pressures_pa(&p)
@@ -138,11 +129,9 @@ fn three_sections_reach_a_pose() {
     let robot = Robot::new(&[s1, s2, s2], paper.base(), 9.81).unwrap();
     let solver = S::new(&robot).unwrap();
     let atlas = Atlas::<f64, 729>::build(&solver, &payload_load(3, 0.02), 9).unwrap();
-    let mut rng = Rng(77);
+    let mut rng = Rng::from_state(77);
     for _ in 0..8 {
-        let p: Vec<f64> = (0..3)
-            .map(|_| (rng.uniform() * 2.0 - 1.0) * 150e3)
-            .collect();
+        let p: Vec<f64> = (0..3).map(|_| (rng.unit() * 2.0 - 1.0) * 150e3).collect();
         let load = robot
             .load_from_pressures_pa(&p)
             .unwrap()

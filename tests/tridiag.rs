@@ -4,40 +4,23 @@
 //! Run with `cargo test --release --test tridiag`.
 
 use ancf_core::tridiag::{BlockTridiag, Factor};
+use ancf_suite::Rng;
 use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
 
-const CAP: usize = 20;
-
-/// xorshift64: a tiny deterministic generator (no new crate).
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    fn next_u64(&mut self) -> u64 {
-        let mut x = self.0;
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        self.0 = x;
-        x
-    }
-    /// Uniform in [-1, 1).
-    fn sym(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-    fn matrix(&mut self) -> Matrix4<f64> {
-        Matrix4::from_fn(|_, _| self.sym())
-    }
-    fn symmetric(&mut self) -> Matrix4<f64> {
-        let a = self.matrix();
-        (a + a.transpose()) * 0.5
-    }
-    fn vector(&mut self) -> Vector4<f64> {
-        Vector4::from_fn(|_, _| self.sym())
-    }
+fn matrix(rng: &mut Rng) -> Matrix4<f64> {
+    Matrix4::from_fn(|_, _| rng.sym())
 }
+
+fn symmetric(rng: &mut Rng) -> Matrix4<f64> {
+    let a = matrix(rng);
+    (a + a.transpose()) * 0.5
+}
+
+fn vector(rng: &mut Rng) -> Vector4<f64> {
+    Vector4::from_fn(|_, _| rng.sym())
+}
+
+const CAP: usize = 20;
 
 fn dense(k: &BlockTridiag<f64, CAP>) -> DMatrix<f64> {
     let m = k.len;
@@ -66,9 +49,9 @@ fn dominant(len: usize, rng: &mut Rng, signs: &[f64]) -> BlockTridiag<f64, CAP> 
     let mut k = BlockTridiag::<f64, CAP>::zeros(len);
     let scale = 10f64.powf(3.0 * rng.sym()); // overall scale 1e-3 .. 1e3
     for j in 0..len {
-        k.diag[j] = rng.symmetric() * scale;
+        k.diag[j] = symmetric(rng) * scale;
         if j + 1 < len {
-            k.upper[j] = rng.matrix() * scale;
+            k.upper[j] = matrix(rng) * scale;
         }
     }
     let d = dense(&k);
@@ -127,7 +110,7 @@ fn solves_match_dense_lu() {
             }
             let k = dominant(len, &mut rng, &signs);
             let kd = dense(&k);
-            let b: Vec<Vector4<f64>> = (0..len).map(|_| rng.vector()).collect();
+            let b: Vec<Vector4<f64>> = (0..len).map(|_| vector(&mut rng)).collect();
             let (ok, pd, x) = solve_with(&k, &b);
             assert!(ok, "{len} blocks, case {case}: factorisation failed");
             assert_eq!(pd, spd, "{len} blocks, case {case}: definiteness");
@@ -138,7 +121,7 @@ fn solves_match_dense_lu() {
                 "{len} blocks, case {case} (spd {spd}): solve differs from dense LU by {err:e}"
             );
             // mul_vec against the dense product.
-            let xs: Vec<Vector4<f64>> = (0..len).map(|_| rng.vector()).collect();
+            let xs: Vec<Vector4<f64>> = (0..len).map(|_| vector(&mut rng)).collect();
             let mut y = vec![Vector4::zeros(); len];
             k.mul_vec(&xs, &mut y);
             let yd = &kd * flat(&xs);
@@ -169,9 +152,9 @@ fn definiteness_matches_dense_eigenvalues() {
             } else {
                 let mut k = BlockTridiag::<f64, CAP>::zeros(len);
                 for j in 0..len {
-                    k.diag[j] = rng.symmetric() + Matrix4::identity() * (2.0 + 1.5 * rng.sym());
+                    k.diag[j] = symmetric(&mut rng) + Matrix4::identity() * (2.0 + 1.5 * rng.sym());
                     if j + 1 < len {
-                        k.upper[j] = rng.matrix() * 0.5;
+                        k.upper[j] = matrix(&mut rng) * 0.5;
                     }
                 }
                 k
@@ -207,7 +190,7 @@ fn definiteness_matches_dense_eigenvalues() {
             counts[want as usize] += 1;
             // The solve still works for well-conditioned ones, definite or not.
             if lmin.abs() > 1e-3 * lmax {
-                let b: Vec<Vector4<f64>> = (0..len).map(|_| rng.vector()).collect();
+                let b: Vec<Vector4<f64>> = (0..len).map(|_| vector(&mut rng)).collect();
                 let mut x = b.clone();
                 f.solve_in_place(&mut x);
                 let residual = (&kd * flat(&x) - flat(&b)).amax();
