@@ -2,32 +2,12 @@
 //! and one clear error line (never a panic) for each kind of bad input.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
-fn ancf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ancf"))
-        .args(args)
-        .output()
-        .expect("the ancf binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8(o.stdout.clone()).expect("stdout is UTF-8")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).expect("stderr is UTF-8")
-}
-
-/// A fresh path in Cargo's scratch directory for integration tests.
-fn scratch(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-{}-{name}", std::process::id()))
-}
+mod common;
+use common::{ancf, scratch, stderr, stdout, write_scratch};
 
 fn write_robot(name: &str, text: &str) -> PathBuf {
-    let p = scratch(name);
-    std::fs::write(&p, text).unwrap();
-    p
+    write_scratch(name, text)
 }
 
 fn default_robot_text() -> String {

@@ -3,31 +3,12 @@
 //! clear error line for bad input.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
-fn ancf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ancf"))
-        .args(args)
-        .output()
-        .expect("the ancf binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8(o.stdout.clone()).expect("stdout is UTF-8")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).expect("stderr is UTF-8")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("design-{}-{name}", std::process::id()))
-}
+mod common;
+use common::{ancf, scratch, stderr, stdout, write_scratch};
 
 fn write(name: &str, text: &str) -> String {
-    let p = scratch(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
+    write_scratch(name, text).display().to_string()
 }
 
 fn json(args: &[&str]) -> serde_json::Value {

@@ -3,36 +3,17 @@
 //! test process runs and inspects), including Ctrl-C, bad files and a board that stops
 //! answering. Every failure must be one `error:` line and exit code 1, in bounded time.
 
-use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use ancf_hw::device::DeviceConfig;
 use ancf_hw::serial::VirtualDevice;
 
-fn ancf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ancf"))
-        .args(args)
-        .output()
-        .expect("the ancf binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8(o.stdout.clone()).expect("stdout is UTF-8")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).expect("stderr is UTF-8")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("device-{}-{name}", std::process::id()))
-}
+mod common;
+use common::{ancf, stderr, stdout, write_scratch};
 
 fn write(name: &str, text: &str) -> String {
-    let p = scratch(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
+    write_scratch(name, text).display().to_string()
 }
 
 fn ok(args: &[&str]) -> String {

@@ -4,39 +4,21 @@
 //! line; unreachable targets and branch jumps are reported, never hidden.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use ancf_cli::trajectory_file::Table;
 use ancf_core::{Robot, Solver, DEFAULT_NODE_CAPACITY};
+
+mod common;
+use common::{ancf, scratch, stderr, stdout, write_scratch};
 
 /// Tip tolerance of the round trips, m.
 const ROUND_TRIP_M: f64 = 1e-6;
 const SHIPPED: [&str; 5] = ["S", "J", "T", "U", "circle"];
 const PAYLOADS: [f64; 2] = [0.0, 0.03];
 
-fn ancf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ancf"))
-        .args(args)
-        .output()
-        .expect("the ancf binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8(o.stdout.clone()).expect("stdout is UTF-8")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8(o.stderr.clone()).expect("stderr is UTF-8")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("track-{}-{name}", std::process::id()))
-}
-
 fn write(name: &str, text: &str) -> PathBuf {
-    let p = scratch(name);
-    std::fs::write(&p, text).unwrap();
-    p
+    write_scratch(name, text)
 }
 
 fn shipped(name: &str) -> PathBuf {

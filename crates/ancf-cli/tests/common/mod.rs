@@ -1,0 +1,40 @@
+//! What every CLI test file needs: run the built binary, read its output, write scratch files.
+// Each test binary uses its own subset.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// Runs the built `ancf` binary with `args`.
+pub fn ancf(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ancf"))
+        .args(args)
+        .output()
+        .expect("the ancf binary runs")
+}
+
+/// Its standard output.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8(o.stdout.clone()).expect("stdout is UTF-8")
+}
+
+/// Its standard error.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8(o.stderr.clone()).expect("stderr is UTF-8")
+}
+
+/// A fresh path in Cargo's scratch directory, distinct per test binary and process.
+pub fn scratch(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!(
+        "{}-{}-{name}",
+        env!("CARGO_CRATE_NAME"),
+        std::process::id()
+    ))
+}
+
+/// Writes `text` to a scratch file and returns its path.
+pub fn write_scratch(name: &str, text: &str) -> PathBuf {
+    let p = scratch(name);
+    std::fs::write(&p, text).expect("scratch file written");
+    p
+}
