@@ -6,8 +6,13 @@
 //! change an answer: the inverse atlases (one per payload, deterministic), the tracker that
 //! [`Model::track`] reuses (reset before each batch, so only its atlas carries over) and the
 //! model of the last other base angle asked for.
+//!
+//! The design tools are here too: [`Model::workspace`] (the `ancf-workspace` Monte Carlo,
+//! as `ancf workspace` runs it) and [`identify_flexural`] / [`identify_chambers`]
+//! (`ancf_core::identify`, as `ancf identify` runs it), with the CLI's JSON objects.
 
-use std::fmt;
+use std::fmt::{self, Write as _};
+use std::ops::ControlFlow;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -15,6 +20,13 @@ use ancf_core::{
     ActuationError, ActuationJacobian, Atlas, InverseError, InverseSolution, Load, PointStatus,
     Robot, RobotError, Solution, SolveError, Solver, Target, Tracker, DEFAULT_NODE_CAPACITY,
     MAX_SECTIONS,
+};
+
+use ancf_core::identify::{
+    fit_chambers, BendingTest, Cantilever, ChamberFits, FlexuralFit, IdentifyError, LoadingTest,
+};
+use ancf_workspace::{
+    analyse, reduction_pct, AreaOptions, Estimator, MonteCarlo, Workspace, WorkspaceError,
 };
 
 use crate::robot_file::{deg_to_rad, rad_to_deg, RobotFile, RobotFileError};
@@ -43,6 +55,8 @@ pub enum ErrorKind {
     /// No solution within the pressure limits (or on the branch followed):
     /// `ancf.UnreachableError`.
     Unreachable,
+    /// The caller asked to stop (Python: Ctrl-C): `KeyboardInterrupt`.
+    Interrupted,
 }
 
 /// An error with the Rust message and the exception it maps to.
@@ -805,6 +819,588 @@ pub fn forward_json(f: &ForwardOut) -> serde_json::Value {
     serde_json::Value::Object(o)
 }
 
+// ---------------------------------------------------------------------------------------
+// Workspace (the `ancf-workspace` library, as `ancf workspace` runs it)
+
+/// Samples between two questions to the caller whether to stop (Python: Ctrl-C).
+pub const INTERRUPT_EVERY: usize = 1024;
+
+/// The estimator of a name: `cells` (the default, [`Estimator::PressureCells`]) or `points`.
+pub fn parse_estimator(name: &str) -> Result<Estimator, Error> {
+    match name {
+        "cells" => Ok(Estimator::default()),
+        "points" => Ok(Estimator::Points),
+        other => Err(Error::value(format!(
+            "estimator must be \"cells\" or \"points\" (got {other:?})"
+        ))),
+    }
+}
+
+impl From<WorkspaceError> for Error {
+    fn from(e: WorkspaceError) -> Self {
+        match e {
+            WorkspaceError::Solver(s) => s.into(),
+            other => Error::value(other.to_string()),
+        }
+    }
+}
+
+/// A workspace analysis: the options of `ancf workspace`.
+#[derive(Clone, Debug)]
+pub struct WorkspaceRequest {
+    /// Payloads, kg; reductions are relative to the first.
+    pub payloads_kg: Vec<f64>,
+    /// Samples per payload, seed, threads, warm starts.
+    pub monte_carlo: MonteCarlo,
+    /// How the samples become an area.
+    pub estimator: Estimator,
+    /// Grid cell, mm; `None` for the estimator's default.
+    pub cell_mm: Option<f64>,
+    /// Keep every sample's tip and pressures.
+    pub return_samples: bool,
+}
+
+/// What the payloads of one analysis share.
+#[derive(Debug)]
+pub struct WorkspaceInfo {
+    /// The model sampled (base angle applied).
+    pub model: Arc<Model>,
+    /// Sampling used.
+    pub monte_carlo: MonteCarlo,
+    /// The estimator.
+    pub estimator: Estimator,
+    /// Grid cell, m.
+    pub cell_m: f64,
+}
+
+impl WorkspaceInfo {
+    /// The `estimator` line of `ancf workspace --json`.
+    pub fn description(&self) -> String {
+        format!(
+            "{}; {} samples per payload, seed {}, signed pressures uniform over each section's range (both chambers), {} solves",
+            self.estimator.describe(self.cell_m),
+            self.monte_carlo.samples,
+            self.monte_carlo.seed,
+            if self.monte_carlo.warm_start {
+                "warm-started"
+            } else {
+                "cold"
+            }
+        )
+    }
+}
+
+/// The workspace of one payload.
+#[derive(Clone, Debug)]
+pub struct PayloadWorkspace {
+    /// The library's result.
+    pub workspace: Workspace,
+    /// Reduction of the area relative to the first payload, % (0 for it).
+    pub reduction_pct: f64,
+    /// Every sample's tip, m, row-major (n, 2), NaN where no stable equilibrium was reached
+    /// (when samples were asked for).
+    pub tips_m: Option<Vec<f64>>,
+    /// Every sample's signed pressures, kPa, row-major (n, S) (when samples were asked for).
+    pub pressures_kpa: Option<Vec<f64>>,
+    /// Wall time of this payload's sampling.
+    pub time: Duration,
+}
+
+/// A workspace analysis: one result per payload, in request order.
+#[derive(Clone, Debug)]
+pub struct WorkspaceOut {
+    /// What the payloads share.
+    pub info: Arc<WorkspaceInfo>,
+    /// Per payload.
+    pub results: Vec<PayloadWorkspace>,
+}
+
+impl Model {
+    /// Samples the workspace for each payload (the same numbers as `ancf workspace`).
+    /// `stop` is asked every [`INTERRUPT_EVERY`] samples whether to give up; if it says yes
+    /// the analysis ends with an [`ErrorKind::Interrupted`] error.
+    pub fn workspace(
+        self: &Arc<Self>,
+        req: &WorkspaceRequest,
+        stop: &mut dyn FnMut() -> bool,
+    ) -> Result<WorkspaceOut, Error> {
+        if req.payloads_kg.is_empty() {
+            return Err(Error::value("payload_kg: give at least one payload"));
+        }
+        let many = req.payloads_kg.len() > 1;
+        for (i, &m) in req.payloads_kg.iter().enumerate() {
+            check_payload(m).map_err(|e| {
+                if many {
+                    e.context(&format!("payload {i}"))
+                } else {
+                    e
+                }
+            })?;
+        }
+        let mc = req.monte_carlo;
+        if mc.samples == 0 {
+            return Err(Error::value("samples must be at least 1"));
+        }
+        let cell_m = match req.cell_mm {
+            Some(h) if !(h.is_finite() && h > 0.0) => {
+                return Err(Error::value(format!(
+                    "cell_mm must be a positive size (got {h})"
+                )))
+            }
+            Some(h) => h * 1e-3,
+            None => req.estimator.default_cell_m(&self.robot, mc.samples),
+        };
+        let area = AreaOptions {
+            estimator: req.estimator,
+            cell_m: Some(cell_m),
+        };
+        let s = self.robot.sections().len();
+        let mut results: Vec<PayloadWorkspace> = Vec::with_capacity(req.payloads_kg.len());
+        for &payload in &req.payloads_kg {
+            let t0 = Instant::now();
+            let (mut tips, mut pressures) = if req.return_samples {
+                (
+                    Some(Vec::with_capacity(2 * mc.samples)),
+                    Some(Vec::with_capacity(s * mc.samples)),
+                )
+            } else {
+                (None, None)
+            };
+            let mut seen = 0usize;
+            let mut stopped = false;
+            let w = analyse(&self.robot, payload, &mc, &area, |sample| {
+                if let Some(t) = tips.as_mut() {
+                    t.extend(sample.tip_m().unwrap_or([f64::NAN; 2]));
+                }
+                if let Some(p) = pressures.as_mut() {
+                    p.extend(sample.pressures_pa().iter().map(|v| v / 1e3));
+                }
+                seen += 1;
+                if seen % INTERRUPT_EVERY == 0 && stop() {
+                    stopped = true;
+                    return ControlFlow::Break(());
+                }
+                ControlFlow::Continue(())
+            })?;
+            if stopped {
+                return Err(Error {
+                    kind: ErrorKind::Interrupted,
+                    message: format!(
+                        "workspace sampling interrupted after {seen} of {} samples",
+                        mc.samples
+                    ),
+                });
+            }
+            let reduction = match results.first() {
+                None => 0.0,
+                Some(r) => reduction_pct(r.workspace.area.area_m2, w.area.area_m2),
+            };
+            results.push(PayloadWorkspace {
+                workspace: w,
+                reduction_pct: reduction,
+                tips_m: tips,
+                pressures_kpa: pressures,
+                time: t0.elapsed(),
+            });
+        }
+        Ok(WorkspaceOut {
+            info: Arc::new(WorkspaceInfo {
+                model: Arc::clone(self),
+                monte_carlo: mc,
+                estimator: req.estimator,
+                cell_m,
+            }),
+            results,
+        })
+    }
+}
+
+/// One entry of `results` in `ancf workspace --json` (same keys and values).
+pub fn workspace_entry_json(p: &PayloadWorkspace) -> serde_json::Value {
+    let w = &p.workspace;
+    serde_json::json!({
+        "payload_kg": w.payload_kg,
+        "area_m2": w.area.area_m2,
+        "reduction_pct": p.reduction_pct,
+        "samples": w.stats.samples,
+        "failed": w.stats.failed,
+        "boundary_m": w.area.boundary_m,
+    })
+}
+
+/// The whole object of `ancf workspace --json`.
+pub fn workspace_json(out: &WorkspaceOut) -> serde_json::Value {
+    serde_json::json!({
+        "results": out.results.iter().map(workspace_entry_json).collect::<Vec<_>>(),
+        "estimator": out.info.description(),
+    })
+}
+
+// ---------------------------------------------------------------------------------------
+// Identification (`ancf_core::identify`, as `ancf identify` runs it)
+
+/// Chamber coefficients of a flexural snippet when none are given: the paper's section 1
+/// (marked as a placeholder, as the CLI does).
+const PLACEHOLDER_COEFFICIENTS_M3: [f64; 2] = [1.23e-6, -1.36e-6];
+/// The snippets' default pressure limit, kPa (the paper's).
+pub const DEFAULT_MAX_PRESSURE_KPA: f64 = 200.0;
+/// The chambers snippet's default linear density, kg/m (the built-in robot's assumption).
+const DEFAULT_DENSITY_KG_M: f64 = 0.5;
+
+/// Bad data are `ValueError`s; a forward-model failure is a `ConvergenceError` (unless the
+/// rig has more nodes than the solver: a `ValueError`).
+impl From<IdentifyError> for Error {
+    fn from(e: IdentifyError) -> Self {
+        Error {
+            kind: match e {
+                // A robot too large for the solver is bad input; the rest are solver outcomes.
+                IdentifyError::Solve { error, .. } => solve_error_kind(&error),
+                _ => ErrorKind::Value,
+            },
+            message: e.to_string(),
+        }
+    }
+}
+
+/// Shortest round-trip float, valid TOML (the CLI's snippet format).
+fn num(v: f64) -> String {
+    format!("{v:?}")
+}
+
+fn join_num(v: &[f64]) -> String {
+    v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+}
+
+/// A flexural identification and what it is based on.
+#[derive(Clone, Debug)]
+pub struct FlexuralOut {
+    /// The rig.
+    pub rig: Cantilever,
+    /// The tests.
+    pub tests: Vec<LoadingTest>,
+    /// The model deflection of each test at the identified EI, m.
+    pub model_m: Vec<f64>,
+    /// The fit.
+    pub fit: FlexuralFit,
+    /// Wall time, fit and model deflections.
+    pub time: Duration,
+}
+
+/// The loading tests of paired columns (the same length).
+pub fn loading_tests(tip_mass_kg: &[f64], deflection_m: &[f64]) -> Result<Vec<LoadingTest>, Error> {
+    if tip_mass_kg.len() != deflection_m.len() {
+        return Err(Error::value(format!(
+            "tip_mass_kg and deflection_m must have the same length (got {} and {})",
+            tip_mass_kg.len(),
+            deflection_m.len()
+        )));
+    }
+    Ok(tip_mass_kg
+        .iter()
+        .zip(deflection_m)
+        .map(|(&m, &y)| LoadingTest {
+            tip_mass_kg: m,
+            deflection_m: y,
+        })
+        .collect())
+}
+
+/// `EI` from loading tests (one: a root find; several: least squares), and the model
+/// deflection of each test at it: `ancf identify flexural`.
+pub fn identify_flexural(rig: &Cantilever, tests: &[LoadingTest]) -> Result<FlexuralOut, Error> {
+    let t0 = Instant::now();
+    let fit = rig.fit_ei::<N>(tests)?;
+    let model_m = tests
+        .iter()
+        .map(|t| rig.deflection_m::<N>(fit.ei_n_m2, t.tip_mass_kg))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(FlexuralOut {
+        rig: *rig,
+        tests: tests.to_vec(),
+        model_m,
+        fit,
+        time: t0.elapsed(),
+    })
+}
+
+impl FlexuralOut {
+    /// `EI` change per 1 mm of deflection error, N·m².
+    pub fn ei_per_mm_n_m2(&self) -> f64 {
+        self.fit.ei_per_deflection_n_m2_per_m * 1e-3
+    }
+
+    /// The object of `ancf identify flexural --json` (same keys and values, `toml_section`
+    /// with the placeholder chamber coefficients).
+    pub fn to_json(&self) -> serde_json::Value {
+        let f = &self.fit;
+        let rows: Vec<serde_json::Value> = self
+            .tests
+            .iter()
+            .zip(&self.model_m)
+            .map(|(t, m)| {
+                serde_json::json!({
+                    "tip_mass_kg": t.tip_mass_kg,
+                    "deflection_m": t.deflection_m,
+                    "model_deflection_m": m,
+                    "residual_m": m - t.deflection_m,
+                })
+            })
+            .collect();
+        serde_json::json!({
+            "ei_n_m2": f.ei_n_m2,
+            "residual_m": f.rms_residual_m,
+            "max_residual_m": f.max_residual_m,
+            "std_error_n_m2": f.std_error_n_m2,
+            "ci95_n_m2": f.ci95_n_m2().map(|(a, b)| vec![a, b]),
+            "ei_per_mm_n_m2": self.ei_per_mm_n_m2(),
+            "tests": rows,
+            "length_m": self.rig.length_m,
+            "linear_density_kg_m": self.rig.linear_density_kg_m,
+            "elements": self.rig.elements,
+            "ea_n": self.rig.ea_n,
+            "gravity_m_s2": self.rig.gravity_m_s2,
+            "solves": f.solves,
+            "toml_section": self.toml_section(None).unwrap_or_default(),
+        })
+    }
+
+    /// A `[[section]]` table for a robot file with the identified EI (the CLI's
+    /// `--toml`); chamber coefficients from `coefficients` (1 or 2, m³) or the paper's as a
+    /// marked placeholder.
+    pub fn toml_section(&self, coefficients: Option<&[f64]>) -> Result<String, Error> {
+        if let Some(s) = coefficients {
+            if s.is_empty() || s.len() > 2 || s.iter().any(|v| !v.is_finite()) {
+                return Err(Error::value(
+                    "chamber_coefficients_m3 takes 1 or 2 finite values",
+                ));
+            }
+        }
+        let f = &self.fit;
+        let mut o = String::new();
+        let _ = (|| -> fmt::Result {
+            writeln!(
+                o,
+                "# From `ancf identify flexural`: {} loading test(s), {} elements, EI = {:.6e} N·m²{}.",
+                f.tests,
+                self.rig.elements,
+                f.ei_n_m2,
+                match f.std_error_n_m2 {
+                    Some(se) => format!(" ± {se:.2e} (standard error)"),
+                    None => String::new(),
+                }
+            )?;
+            writeln!(o, "[[section]]")?;
+            writeln!(o, "length_m = {}", num(self.rig.length_m))?;
+            writeln!(o, "elements = {}", self.rig.elements)?;
+            writeln!(o, "ei_n_m2 = {}", num(f.ei_n_m2))?;
+            if let Some(ea) = self.rig.ea_n {
+                writeln!(o, "ea_n = {}", num(ea))?;
+            }
+            writeln!(
+                o,
+                "linear_density_kg_m = {}",
+                num(self.rig.linear_density_kg_m)
+            )?;
+            let s = match coefficients {
+                Some(s) => s.to_vec(),
+                None => {
+                    writeln!(
+                        o,
+                        "# Placeholder (the paper's section 1): replace with `ancf identify chambers`."
+                    )?;
+                    PLACEHOLDER_COEFFICIENTS_M3.to_vec()
+                }
+            };
+            writeln!(o, "chamber_coefficients_m3 = [{}]", join_num(&s))?;
+            writeln!(o, "max_pressure_kpa = {}", num(DEFAULT_MAX_PRESSURE_KPA))?;
+            Ok(())
+        })();
+        Ok(o)
+    }
+}
+
+/// A chamber identification and its data.
+#[derive(Clone, Debug)]
+pub struct ChambersOut {
+    /// The EI used, N·m².
+    pub ei_n_m2: f64,
+    /// The length used, m.
+    pub length_m: f64,
+    /// The tests.
+    pub tests: Vec<BendingTest>,
+    /// The fits, chamber 1 first.
+    pub fits: ChamberFits,
+}
+
+/// Bending tests from three columns of the same length: chamber numbers (whole numbers,
+/// checked as the CLI reads its CSV), gauge pressures (kPa) and bending angles (degrees).
+pub fn bending_tests(
+    chamber: &[f64],
+    pressure_kpa: &[f64],
+    angle_deg: &[f64],
+) -> Result<Vec<BendingTest>, Error> {
+    if chamber.len() != pressure_kpa.len() || chamber.len() != angle_deg.len() {
+        return Err(Error::value(format!(
+            "chamber, pressure_kpa and angle_deg must have the same length (got {}, {} and {})",
+            chamber.len(),
+            pressure_kpa.len(),
+            angle_deg.len()
+        )));
+    }
+    chamber
+        .iter()
+        .zip(pressure_kpa.iter().zip(angle_deg))
+        .enumerate()
+        .map(|(i, (&c, (&p, &a)))| {
+            if !(c.fract() == 0.0 && (0.0..=u32::MAX as f64).contains(&c)) {
+                return Err(Error::value(format!(
+                    "row {}: chamber {c} is not a chamber number; chambers are numbered 1 and 2",
+                    i + 1
+                )));
+            }
+            Ok(BendingTest {
+                chamber: c as u32,
+                pressure_kpa: p,
+                angle_deg: a,
+            })
+        })
+        .collect()
+}
+
+/// Chamber coefficients from horizontal bending tests with a known `EI` (N·m²) and length
+/// (m): `ancf identify chambers`.
+pub fn identify_chambers(
+    ei_n_m2: f64,
+    length_m: f64,
+    tests: &[BendingTest],
+) -> Result<ChambersOut, Error> {
+    let fits = fit_chambers(ei_n_m2, length_m, tests)?;
+    Ok(ChambersOut {
+        ei_n_m2,
+        length_m,
+        tests: tests.to_vec(),
+        fits,
+    })
+}
+
+impl ChambersOut {
+    /// The fitted bending angle of each test, degrees (NaN for a chamber without a fit).
+    pub fn fitted_angles_deg(&self) -> Vec<f64> {
+        self.tests
+            .iter()
+            .map(|t| {
+                self.fits
+                    .fits()
+                    .iter()
+                    .find(|f| f.chamber == t.chamber)
+                    .map_or(f64::NAN, |f| f.angle_deg_at(t.pressure_kpa))
+            })
+            .collect()
+    }
+
+    /// The object of `ancf identify chambers --json` (same keys and values, `toml_section`
+    /// with the CLI's defaults).
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::{json, Value};
+        let fits = self.fits.fits();
+        let residuals: Vec<Value> = self
+            .tests
+            .iter()
+            .zip(self.fitted_angles_deg())
+            .map(|(t, fitted)| {
+                json!({
+                    "chamber": t.chamber,
+                    "pressure_kpa": t.pressure_kpa,
+                    "angle_deg": t.angle_deg,
+                    "fitted_angle_deg": fitted,
+                    "residual_deg": t.angle_deg - fitted,
+                })
+            })
+            .collect();
+        json!({
+            "chamber_coefficients_m3": fits.iter().map(|f| f.coefficient_m3).collect::<Vec<_>>(),
+            "r_squared": fits.iter().map(|f| f.r_squared).collect::<Vec<_>>(),
+            "std_error_m3": fits.iter().map(|f| f.std_error_m3).collect::<Vec<_>>(),
+            "ci95_m3": fits.iter().map(|f| { let (a, b) = f.ci95_m3(); vec![a, b] }).collect::<Vec<_>>(),
+            "points": fits.iter().map(|f| f.points).collect::<Vec<_>>(),
+            "rms_residual_deg": fits.iter().map(|f| f.rms_residual_deg).collect::<Vec<_>>(),
+            "max_residual_deg": fits.iter().map(|f| f.max_residual_deg).collect::<Vec<_>>(),
+            "rms_residual_n_m": fits.iter().map(|f| f.rms_residual_n_m).collect::<Vec<_>>(),
+            "with_intercept": fits.iter().map(|f| match f.with_intercept {
+                Some(i) => json!({
+                    "slope_m3": i.slope_m3,
+                    "intercept_n_m": i.intercept_n_m,
+                    "r_squared": i.r_squared,
+                    "slope_std_error_m3": i.slope_std_error_m3,
+                    "intercept_std_error_n_m": i.intercept_std_error_n_m,
+                }),
+                None => Value::Null,
+            }).collect::<Vec<_>>(),
+            "residuals": residuals,
+            "ei_n_m2": self.ei_n_m2,
+            "length_m": self.length_m,
+            "toml_section": self
+                .toml_section(None, 4, DEFAULT_MAX_PRESSURE_KPA)
+                .unwrap_or_default(),
+        })
+    }
+
+    /// A `[[section]]` table for a robot file with the identified coefficients (the CLI's
+    /// `--toml`): `density` kg/m (`None`: the built-in 0.5, marked as assumed), `elements`,
+    /// the pressure limit in kPa.
+    pub fn toml_section(
+        &self,
+        density: Option<f64>,
+        elements: usize,
+        max_pressure_kpa: f64,
+    ) -> Result<String, Error> {
+        if let Some(rho) = density {
+            if !(rho.is_finite() && rho >= 0.0) {
+                return Err(Error::value(format!(
+                    "linear_density_kg_m must be finite and not negative (got {rho})"
+                )));
+            }
+        }
+        if elements == 0 {
+            return Err(Error::value("elements must be at least 1"));
+        }
+        if !(max_pressure_kpa.is_finite() && max_pressure_kpa > 0.0) {
+            return Err(Error::value(format!(
+                "max_pressure_kpa must be positive and finite (got {max_pressure_kpa})"
+            )));
+        }
+        let mut o = String::new();
+        let _ = (|| -> fmt::Result {
+            let fits = self.fits.fits();
+            writeln!(
+                o,
+                "# From `ancf identify chambers`: {} bending tests, EI = {} N·m².",
+                self.tests.len(),
+                num(self.ei_n_m2)
+            )?;
+            writeln!(o, "[[section]]")?;
+            writeln!(o, "length_m = {}", num(self.length_m))?;
+            writeln!(o, "elements = {elements}")?;
+            writeln!(o, "ei_n_m2 = {}", num(self.ei_n_m2))?;
+            match density {
+                Some(rho) => writeln!(o, "linear_density_kg_m = {}", num(rho))?,
+                None => {
+                    writeln!(
+                        o,
+                        "# Assumed (not identified here; the built-in robot's 0.5 kg/m): weigh the section."
+                    )?;
+                    writeln!(o, "linear_density_kg_m = {}", num(DEFAULT_DENSITY_KG_M))?;
+                }
+            }
+            let s: Vec<f64> = fits.iter().map(|f| f.coefficient_m3).collect();
+            writeln!(o, "chamber_coefficients_m3 = [{}]", join_num(&s))?;
+            writeln!(o, "max_pressure_kpa = {}", num(max_pressure_kpa))?;
+            Ok(())
+        })();
+        Ok(o)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -956,5 +1552,180 @@ mod tests {
         assert!(j.nodes_per_n_m[..8].iter().all(|v| *v == 0.0));
         // Section 1 at positive torque: chamber 1, 1.23e-6 m³ = 1.23e-3 N·m per kPa.
         assert!((j.tip_per_kpa[0] - j.tip_per_n_m[0] * 1.23e-3).abs() < 1e-15);
+    }
+
+    fn small_request(payloads_kg: Vec<f64>) -> WorkspaceRequest {
+        WorkspaceRequest {
+            payloads_kg,
+            monte_carlo: MonteCarlo {
+                samples: 300,
+                ..MonteCarlo::default()
+            },
+            estimator: Estimator::default(),
+            cell_mm: None,
+            return_samples: false,
+        }
+    }
+
+    #[test]
+    fn the_workspace_is_the_librarys_with_reductions_and_samples() {
+        let m = paper();
+        let mut req = small_request(vec![0.0, 0.03]);
+        req.return_samples = true;
+        let out = m.workspace(&req, &mut || false).unwrap();
+        assert_eq!(out.results.len(), 2);
+        let (a, b) = (&out.results[0], &out.results[1]);
+        assert_eq!(a.reduction_pct, 0.0);
+        assert_eq!(
+            b.reduction_pct,
+            reduction_pct(a.workspace.area.area_m2, b.workspace.area.area_m2)
+        );
+        assert!(b.workspace.area.area_m2 < a.workspace.area.area_m2);
+        // The library alone gives the same area.
+        let area = AreaOptions {
+            estimator: Estimator::default(),
+            cell_m: Some(out.info.cell_m),
+        };
+        let lib = analyse(m.robot(), 0.03, &req.monte_carlo, &area, |_| {
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        assert_eq!(lib.area, b.workspace.area);
+        let tips = a.tips_m.as_ref().unwrap();
+        let p = a.pressures_kpa.as_ref().unwrap();
+        assert_eq!((tips.len(), p.len()), (600, 600));
+        let reached = tips.chunks(2).filter(|t| !t[0].is_nan()).count();
+        assert_eq!(reached, a.workspace.stats.reached);
+        assert!(p.iter().all(|v| v.abs() <= 200.0));
+        let j = workspace_json(&out);
+        assert_eq!(j["results"][1]["samples"], 300);
+        assert!(j["estimator"]
+            .as_str()
+            .unwrap()
+            .ends_with("300 samples per payload, seed 1, signed pressures uniform over each section's range (both chambers), cold solves"));
+        // No samples unless asked for.
+        let out = m
+            .workspace(&small_request(vec![0.0]), &mut || false)
+            .unwrap();
+        assert!(out.results[0].tips_m.is_none() && out.results[0].pressures_kpa.is_none());
+    }
+
+    #[test]
+    fn workspace_errors_and_interrupts() {
+        let m = paper();
+        let kind = |req: WorkspaceRequest| m.workspace(&req, &mut || false).unwrap_err();
+        let e = kind(small_request(vec![]));
+        assert_eq!(e.kind, ErrorKind::Value);
+        let e = kind(small_request(vec![0.0, -1.0]));
+        assert!(e.message.starts_with("payload 1: payload_kg"), "{e}");
+        let mut req = small_request(vec![0.0]);
+        req.monte_carlo.samples = 0;
+        assert!(kind(req).message.contains("samples must be at least 1"));
+        let mut req = small_request(vec![0.0]);
+        req.cell_mm = Some(-1.0);
+        assert!(kind(req)
+            .message
+            .contains("cell_mm must be a positive size"));
+        let mut req = small_request(vec![0.0]);
+        req.cell_mm = Some(1e-6);
+        assert!(kind(req).message.contains("cell size"));
+        assert_eq!(parse_estimator("points").unwrap(), Estimator::Points);
+        assert!(parse_estimator("grid").is_err());
+        let mut req = small_request(vec![0.0]);
+        req.monte_carlo.samples = 3 * INTERRUPT_EVERY;
+        let mut asked = 0;
+        let e = m
+            .workspace(&req, &mut || {
+                asked += 1;
+                true
+            })
+            .unwrap_err();
+        assert_eq!((e.kind, asked), (ErrorKind::Interrupted, 1));
+    }
+
+    /// A one-section robot clamped horizontally: the flexural rig as a robot.
+    fn cantilever_robot(ei: f64, elements: usize, gravity: f64) -> Robot<f64> {
+        let s = ancf_core::Section::new(0.1528, elements, ei, 0.5, [1.23e-6, -1.36e-6], 200e3);
+        let base = ancf_core::Base {
+            angle_rad: 0.0,
+            offset_m: 0.0,
+        };
+        Robot::new(&[s], base, gravity).unwrap()
+    }
+
+    #[test]
+    fn flexural_identification_recovers_the_ei_of_a_forward_solve() {
+        let m = Model::new(cantilever_robot(0.0184, 5, 9.81)).unwrap();
+        let masses = [0.02, 0.05];
+        let ys: Vec<f64> = masses
+            .iter()
+            .map(|&kg| {
+                m.forward(Actuation::TorquesNm(&[0.0]), kg, None)
+                    .unwrap()
+                    .solution
+                    .tip()
+                    .y_m
+            })
+            .collect();
+        let rig = Cantilever::new(0.1528, 0.5).with_elements(5);
+        let one = identify_flexural(&rig, &loading_tests(&masses[..1], &ys[..1]).unwrap()).unwrap();
+        assert!(
+            (one.fit.ei_n_m2 / 0.0184 - 1.0).abs() < 1e-9,
+            "{}",
+            one.fit.ei_n_m2
+        );
+        assert!(one.fit.std_error_n_m2.is_none());
+        let both = identify_flexural(&rig, &loading_tests(&masses, &ys).unwrap()).unwrap();
+        assert!((both.fit.ei_n_m2 / 0.0184 - 1.0).abs() < 1e-9);
+        let j = both.to_json();
+        assert_eq!(j["tests"].as_array().unwrap().len(), 2);
+        assert!(j["ci95_n_m2"].is_array() && j["std_error_n_m2"].is_number());
+        assert!(j["toml_section"]
+            .as_str()
+            .unwrap()
+            .contains("# Placeholder"));
+        let t = both.toml_section(Some(&[1.2e-6])).unwrap();
+        assert!(t.contains("chamber_coefficients_m3 = [1.2e-6]\n") && !t.contains("Placeholder"));
+        assert!(both.toml_section(Some(&[])).is_err());
+        assert!(loading_tests(&[0.1], &[]).is_err());
+        let e = identify_flexural(&rig, &loading_tests(&[0.05], &[0.01]).unwrap()).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::Value);
+        assert!(e.message.contains("impossible"), "{e}");
+    }
+
+    #[test]
+    fn chamber_identification_recovers_the_coefficients_of_forward_solves() {
+        // Gravity off (a horizontal plane): the tip angle is the bending angle.
+        let ei = 0.0231;
+        let m = Model::new(cantilever_robot(ei, 8, 0.0)).unwrap();
+        let (mut c, mut p, mut a) = (Vec::new(), Vec::new(), Vec::new());
+        for kpa in [50.0, 100.0, 150.0, -50.0, -100.0, -150.0] {
+            let f = m
+                .forward(Actuation::PressuresKpa(&[kpa]), 0.0, None)
+                .unwrap();
+            c.push(if kpa > 0.0 { 1.0 } else { 2.0 });
+            p.push(f64::abs(kpa));
+            a.push(rad_to_deg(f.solution.tip().angle_rad));
+        }
+        let out = identify_chambers(ei, 0.1528, &bending_tests(&c, &p, &a).unwrap()).unwrap();
+        let s = out.fits.coefficients_m3();
+        // M = EI θ / L is the continuum's constant curvature; 8 ANCF elements under a pure
+        // moment bend within 5e-5 of it (2e-4 with 4, 1.3e-5 with 16).
+        assert!((s[0] / 1.23e-6 - 1.0).abs() < 1e-4, "{s:?}");
+        assert!((s[1] / -1.36e-6 - 1.0).abs() < 1e-4, "{s:?}");
+        let j = out.to_json();
+        assert_eq!(j["chamber_coefficients_m3"].as_array().unwrap().len(), 2);
+        assert_eq!(j["residuals"].as_array().unwrap().len(), 6);
+        assert!(out.toml_section(Some(-1.0), 4, 200.0).is_err());
+        let e = bending_tests(&[1.5], &[1.0], &[10.0]).unwrap_err();
+        assert!(e.message.starts_with("row 1: chamber 1.5"), "{e}");
+        assert!(bending_tests(&[1.0], &[1.0, 2.0], &[10.0]).is_err());
+        let e = identify_chambers(
+            ei,
+            0.1528,
+            &bending_tests(&[1.0], &[50.0], &[20.0]).unwrap(),
+        )
+        .unwrap_err();
+        assert!(e.message.contains("at least 2 needed"), "{e}");
     }
 }

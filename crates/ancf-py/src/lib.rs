@@ -1,5 +1,5 @@
-//! The Python module `ancf` (`import ancf`): a thin PyO3 layer over `ancf-core`, built into a
-//! wheel by maturin (`crates/ancf-py/pyproject.toml`).
+//! The Python module `ancf` (`import ancf`): a thin PyO3 layer over `ancf-core` and
+//! `ancf-workspace`, built into a wheel by maturin (`crates/ancf-py/pyproject.toml`).
 //!
 //! Two layers:
 //! - [`engine`]: plain Rust, always built: requests in Rust types, typed error kinds, the

@@ -1,20 +1,25 @@
 //! The PyO3 bindings: argument and array conversion, exceptions and classes. The work is in
-//! [`crate::engine`]; every solve runs with the GIL released.
+//! [`crate::engine`]; every solve (and the workspace sampling) runs with the GIL released.
 
+use std::num::NonZeroUsize;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
 use numpy::prelude::*;
 use numpy::{AllowTypeChange, PyArray, PyArray1, PyArray2, PyArray3, PyArrayLike1, PyArrayLike2};
 use pyo3::create_exception;
-use pyo3::exceptions::{PyIndexError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyIndexError, PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
+use ancf_core::identify::{Cantilever, STANDARD_GRAVITY_M_S2};
+
 use crate::engine::{
-    forward_json, robot_from_value, robot_to_value, target_for, Actuation, Error, ErrorKind,
-    ForwardOut, InverseOut, JacobianOut, Model, OwnedTracker, Payloads, Sol, Status, TrackOut,
+    self, bending_tests, forward_json, loading_tests, parse_estimator, robot_from_value,
+    robot_to_value, target_for, workspace_entry_json, Actuation, ChambersOut, Error, ErrorKind,
+    FlexuralOut, ForwardOut, InverseOut, JacobianOut, Model, OwnedTracker, PayloadWorkspace,
+    Payloads, Sol, Status, TrackOut, WorkspaceInfo, WorkspaceRequest, DEFAULT_MAX_PRESSURE_KPA,
 };
 use crate::robot_file::{self, RobotFile};
 
@@ -44,6 +49,7 @@ fn py_err(e: Error) -> PyErr {
         ErrorKind::Value => PyValueError::new_err(e.message),
         ErrorKind::Convergence => ConvergenceError::new_err(e.message),
         ErrorKind::Unreachable => UnreachableError::new_err(e.message),
+        ErrorKind::Interrupted => PyKeyboardInterrupt::new_err(e.message),
     }
 }
 
@@ -518,7 +524,7 @@ impl PyRobot {
     /// `ancf track`. Every call starts afresh; see `tracker()` to continue across calls.
     #[pyo3(
         signature = (targets_m, payload_kg=PayloadArg::All(0.0), base_angle_deg=None, *, target_angles_rad=None),
-        text_signature = "(self, targets_m, payload_kg=0.0, base_angle_deg=None, *, target_angles_rad=None)"
+        text_signature = "($self, targets_m, payload_kg=0.0, base_angle_deg=None, *, target_angles_rad=None)"
     )]
     fn track(
         &self,
@@ -570,6 +576,102 @@ impl PyRobot {
             })
             .map_err(py_err)?;
         Ok(PyJacobian::new(out))
+    }
+
+    /// Monte Carlo workspace analysis, as `ancf workspace`: each section's signed pressure is
+    /// sampled uniformly over its range (both chambers; `samples` per payload, from `seed`:
+    /// the same numbers on any machine and thread count), each sample's equilibrium solved,
+    /// and the area and boundary of the reachable tip positions estimated. `payload_kg`: one
+    /// mass (returns a WorkspaceResult) or a sequence (returns a list, reductions relative to
+    /// the first). `estimator`: "cells" (each sample marks the linearised tip image of its
+    /// share of the pressure box; the default) or "points" (the grid cell of each tip).
+    /// `cell_mm`: the grid cell, mm (default L/300 for "cells"). `threads`: worker threads
+    /// (default all cores). `warm_start`: start each solve from a neighbouring sample
+    /// (faster, not the CLI's default). `return_samples`: keep every sample's tip (n, 2) and
+    /// pressures (n, S) (memory: 8 (2 + S) bytes per sample). Runs on all cores with the GIL
+    /// released; Ctrl-C stops it (KeyboardInterrupt). Raises ValueError for bad input.
+    #[pyo3(
+        signature = (payload_kg=None, base_angle_deg=None, samples=20_000, seed=1, estimator="cells", cell_mm=None, threads=None, *, warm_start=false, return_samples=false),
+        text_signature = "($self, payload_kg=0.0, base_angle_deg=None, samples=20000, seed=1, estimator='cells', cell_mm=None, threads=None, *, warm_start=False, return_samples=False)"
+    )]
+    #[allow(clippy::too_many_arguments)]
+    fn workspace<'py>(
+        &self,
+        py: Python<'py>,
+        payload_kg: Option<&Bound<'py, PyAny>>,
+        base_angle_deg: Option<f64>,
+        samples: i64,
+        seed: i128,
+        estimator: &str,
+        cell_mm: Option<f64>,
+        threads: Option<i64>,
+        warm_start: bool,
+        return_samples: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (payloads_kg, one) = match payload_kg.filter(|o| !o.is_none()) {
+            Some(o) => number_or_floats(o, "payload_kg")?,
+            None => (vec![0.0], true),
+        };
+        let model = self.model_for(base_angle_deg)?;
+        if samples < 1 {
+            return Err(value_err(format!(
+                "samples must be at least 1 (got {samples})"
+            )));
+        }
+        let seed = u64::try_from(seed).map_err(|_| {
+            value_err(format!(
+                "seed must be a whole number from 0 to 2**64 - 1 (got {seed})"
+            ))
+        })?;
+        let threads = match threads {
+            None => None,
+            Some(t) => Some(
+                usize::try_from(t)
+                    .ok()
+                    .and_then(NonZeroUsize::new)
+                    .ok_or_else(|| value_err(format!("threads must be at least 1 (got {t})")))?,
+            ),
+        };
+        let req = WorkspaceRequest {
+            payloads_kg,
+            monte_carlo: ancf_workspace::MonteCarlo {
+                samples: usize::try_from(samples).unwrap_or(usize::MAX),
+                seed,
+                threads,
+                warm_start,
+            },
+            estimator: parse_estimator(estimator).map_err(py_err)?,
+            cell_mm,
+            return_samples,
+        };
+        // Ctrl-C: the sampling asks every few samples; the signal's own error is raised.
+        let mut interrupt: Option<PyErr> = None;
+        let result = py.detach(|| {
+            model.workspace(&req, &mut || {
+                Python::attach(|py| match py.check_signals() {
+                    Ok(()) => false,
+                    Err(e) => {
+                        interrupt = Some(e);
+                        true
+                    }
+                })
+            })
+        });
+        let out = match result {
+            Ok(out) => out,
+            Err(e) => return Err(interrupt.take().unwrap_or_else(|| py_err(e))),
+        };
+        let mut results: Vec<PyWorkspaceResult> = out
+            .results
+            .into_iter()
+            .map(|r| PyWorkspaceResult::new(Arc::clone(&out.info), r))
+            .collect();
+        if one {
+            if let Some(r) = results.pop() {
+                return Ok(Bound::new(py, r)?.into_any());
+            }
+        }
+        Ok(results.into_pyobject(py)?.into_any())
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
@@ -1230,7 +1332,7 @@ impl PyTracker {
     /// last point of the previous batch, if that was reached.
     #[pyo3(
         signature = (targets_m, payload_kg=PayloadArg::All(0.0), *, target_angles_rad=None),
-        text_signature = "(self, targets_m, payload_kg=0.0, *, target_angles_rad=None)"
+        text_signature = "($self, targets_m, payload_kg=0.0, *, target_angles_rad=None)"
     )]
     fn track(
         &self,
@@ -1294,6 +1396,665 @@ impl PyTracker {
     }
 }
 
+// ---------------------------------------------------------------------------------------
+// Workspace
+
+/// The workspace of one payload (`Robot.workspace`): reachable area and boundary, sample
+/// counts, and every sample's tip and pressures when they were asked for.
+#[pyclass(name = "WorkspaceResult", module = "ancf", frozen)]
+pub struct PyWorkspaceResult {
+    info: Arc<WorkspaceInfo>,
+    out: PayloadWorkspace,
+    boundary: PyOnceLock<Py<PyArray2<f64>>>,
+    tips: PyOnceLock<Py<PyArray2<f64>>>,
+    pressures: PyOnceLock<Py<PyArray2<f64>>>,
+}
+
+impl PyWorkspaceResult {
+    fn new(info: Arc<WorkspaceInfo>, out: PayloadWorkspace) -> Self {
+        PyWorkspaceResult {
+            info,
+            out,
+            boundary: PyOnceLock::new(),
+            tips: PyOnceLock::new(),
+            pressures: PyOnceLock::new(),
+        }
+    }
+}
+
+#[pymethods]
+impl PyWorkspaceResult {
+    /// Payload at the tip, kg.
+    #[getter]
+    fn payload_kg(&self) -> f64 {
+        self.out.workspace.payload_kg
+    }
+
+    /// Reachable area, m² (marked plus enclosed grid cells; see `estimator`).
+    #[getter]
+    fn area_m2(&self) -> f64 {
+        self.out.workspace.area.area_m2
+    }
+
+    /// Reduction of the area relative to the first payload of the call, % (0 for it).
+    #[getter]
+    fn reduction_pct(&self) -> f64 {
+        self.out.reduction_pct
+    }
+
+    /// Samples solved.
+    #[getter]
+    fn samples(&self) -> usize {
+        self.out.workspace.stats.samples
+    }
+
+    /// Samples that reached no stable equilibrium (solver failures and unstable ones).
+    #[getter]
+    fn failed(&self) -> usize {
+        self.out.workspace.stats.failed
+    }
+
+    /// Samples that reached a stable equilibrium.
+    #[getter]
+    fn reached(&self) -> usize {
+        self.out.workspace.stats.reached
+    }
+
+    /// Of `failed`, the samples whose equilibrium was unstable.
+    #[getter]
+    fn unstable(&self) -> usize {
+        self.out.workspace.stats.unstable
+    }
+
+    /// Of `reached`, the samples whose load path snapped through a limit point.
+    #[getter]
+    fn snapped(&self) -> usize {
+        self.out.workspace.stats.snapped
+    }
+
+    /// Newton iterations, all samples.
+    #[getter]
+    fn iterations(&self) -> u64 {
+        self.out.workspace.stats.iterations
+    }
+
+    /// Worker threads used (the numbers do not depend on it).
+    #[getter]
+    fn threads(&self) -> usize {
+        self.out.workspace.stats.threads
+    }
+
+    /// Seed of the pressure samples.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.info.monte_carlo.seed
+    }
+
+    /// Base angle used, degrees.
+    #[getter]
+    fn base_angle_deg(&self) -> f64 {
+        self.info.model.base_angle_deg()
+    }
+
+    /// The robot sampled (base angle applied).
+    #[getter]
+    fn robot(&self) -> PyRobot {
+        PyRobot {
+            model: Arc::clone(&self.info.model),
+        }
+    }
+
+    /// Grid cell of the area estimate, m.
+    #[getter]
+    fn cell_m(&self) -> f64 {
+        self.info.cell_m
+    }
+
+    /// Grid cells marked by the samples.
+    #[getter]
+    fn occupied_cells(&self) -> usize {
+        self.out.workspace.area.occupied_cells
+    }
+
+    /// Empty grid cells counted because the marked ones enclose them.
+    #[getter]
+    fn filled_cells(&self) -> usize {
+        self.out.workspace.area.filled_cells
+    }
+
+    /// Edge-connected patches of counted cells (1 for a connected workspace).
+    #[getter]
+    fn patches(&self) -> usize {
+        self.out.workspace.area.patches
+    }
+
+    /// Reached tips that fell off the grid (not counted; none for a sound model).
+    #[getter]
+    fn off_grid(&self) -> usize {
+        self.out.workspace.off_grid
+    }
+
+    /// The area estimator, its resolution and the sampling, in words: the `estimator` of
+    /// `ancf workspace --json`.
+    #[getter]
+    fn estimator(&self) -> String {
+        self.info.description()
+    }
+
+    /// Outer boundary of the largest patch, counter-clockwise, m, shape (k, 2) (closed
+    /// implicitly: the last vertex joins the first; (0, 2) if nothing was reached).
+    #[getter]
+    fn boundary_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        cached(py, &self.boundary, || {
+            let b = &self.out.workspace.area.boundary_m;
+            let flat: Vec<f64> = b.iter().flatten().copied().collect();
+            array(py, [b.len(), 2], &flat)
+        })
+    }
+
+    /// Every sample's tip (x, y), m, shape (n, 2), in sample order; NaN rows where no
+    /// stable equilibrium was reached. None unless `return_samples=True`.
+    #[getter]
+    fn tips_m<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
+        let t = self.out.tips_m.as_ref()?;
+        Some(cached(py, &self.tips, || array(py, [t.len() / 2, 2], t)))
+    }
+
+    /// Every sample's signed pressures, kPa (+ chamber 1, − chamber 2), shape (n, S), in
+    /// sample order. None unless `return_samples=True`.
+    #[getter]
+    fn pressures_kpa<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
+        let p = self.out.pressures_kpa.as_ref()?;
+        let s = self.info.model.robot().sections().len();
+        Some(cached(py, &self.pressures, || {
+            array(py, [p.len() / s, s], p)
+        }))
+    }
+
+    /// Wall time of this payload's sampling and area estimate, s.
+    #[getter]
+    fn solve_time_s(&self) -> f64 {
+        self.out.time.as_secs_f64()
+    }
+
+    /// The entry of this payload in `results` of `ancf workspace --json`: {"payload_kg",
+    /// "area_m2", "reduction_pct", "samples", "failed", "boundary_m"}. The whole object is
+    /// `{"results": [r.to_dict() for r in results], "estimator": results[0].estimator}`.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        from_value(py, &workspace_entry_json(&self.out))
+    }
+
+    fn __repr__(&self) -> String {
+        let w = &self.out.workspace;
+        format!(
+            "<ancf.WorkspaceResult: {} kg, {:.2} cm², {} samples, {} failed>",
+            w.payload_kg,
+            w.area.area_m2 * 1e4,
+            w.stats.samples,
+            w.stats.failed
+        )
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Identification
+
+/// A number (one value) or a 1-D sequence of numbers: the values, and whether it was one
+/// number.
+fn number_or_floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, bool)> {
+    let scalar = obj.cast::<PyFloat>().is_ok()
+        || obj.cast::<PyInt>().is_ok()
+        || obj
+            .getattr("ndim")
+            .ok()
+            .and_then(|n| n.extract::<usize>().ok())
+            == Some(0);
+    if scalar {
+        let v = obj.extract::<f64>().map_err(|e| {
+            value_err(format!(
+                "{name} must be a number or a 1-D sequence of numbers: {}",
+                e.value(obj.py())
+            ))
+        })?;
+        return Ok((vec![v], true));
+    }
+    Ok((floats(obj, name)?, false))
+}
+
+/// EI from static loading tests (`ancf.identify_flexural`).
+#[pyclass(name = "FlexuralResult", module = "ancf", frozen)]
+pub struct PyFlexuralResult {
+    out: FlexuralOut,
+}
+
+#[pymethods]
+impl PyFlexuralResult {
+    /// The identified flexural rigidity, N·m².
+    #[getter]
+    fn ei_n_m2(&self) -> f64 {
+        self.out.fit.ei_n_m2
+    }
+
+    /// Root mean square of the deflection residuals (model − measured), m; ~0 for one test.
+    #[getter]
+    fn residual_m(&self) -> f64 {
+        self.out.fit.rms_residual_m
+    }
+
+    /// Largest |deflection residual|, m.
+    #[getter]
+    fn max_residual_m(&self) -> f64 {
+        self.out.fit.max_residual_m
+    }
+
+    /// Standard error of EI, N·m² (from the residuals, n − 1 degrees of freedom); None for
+    /// a single test.
+    #[getter]
+    fn std_error_n_m2(&self) -> Option<f64> {
+        self.out.fit.std_error_n_m2
+    }
+
+    /// The 95 % confidence interval of EI, (low, high) N·m² (Student's t, n − 1 degrees of
+    /// freedom); None for a single test.
+    #[getter]
+    fn ci95_n_m2(&self) -> Option<(f64, f64)> {
+        self.out.fit.ci95_n_m2()
+    }
+
+    /// How much EI moves for 1 mm of error common to all deflections, N·m²: the confidence
+    /// figure of a single test (multiply by its uncertainty in mm).
+    #[getter]
+    fn ei_per_mm_n_m2(&self) -> f64 {
+        self.out.ei_per_mm_n_m2()
+    }
+
+    /// Tests used.
+    #[getter]
+    fn n_tests(&self) -> usize {
+        self.out.fit.tests
+    }
+
+    /// Tip mass of each test, kg, shape (n,).
+    #[getter]
+    fn tip_mass_kg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self.out.tests.iter().map(|t| t.tip_mass_kg).collect();
+        array(py, [v.len()], &v)
+    }
+
+    /// Measured deflection of each test, m (negative downwards), shape (n,).
+    #[getter]
+    fn deflection_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self.out.tests.iter().map(|t| t.deflection_m).collect();
+        array(py, [v.len()], &v)
+    }
+
+    /// The model's deflection of each test at the identified EI, m, shape (n,).
+    #[getter]
+    fn model_deflection_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array(py, [self.out.model_m.len()], &self.out.model_m)
+    }
+
+    /// Residual of each test, model − measured, m, shape (n,).
+    #[getter]
+    fn residuals_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self
+            .out
+            .tests
+            .iter()
+            .zip(&self.out.model_m)
+            .map(|(t, m)| m - t.deflection_m)
+            .collect();
+        array(py, [v.len()], &v)
+    }
+
+    /// Flexible length of the rig, m.
+    #[getter]
+    fn length_m(&self) -> f64 {
+        self.out.rig.length_m
+    }
+
+    /// Linear density of the section, kg/m.
+    #[getter]
+    fn linear_density_kg_m(&self) -> f64 {
+        self.out.rig.linear_density_kg_m
+    }
+
+    /// ANCF elements of the model.
+    #[getter]
+    fn elements(&self) -> usize {
+        self.out.rig.elements
+    }
+
+    /// Axial rigidity given, N; None for the core's default rule (700 EI / l²).
+    #[getter]
+    fn ea_n(&self) -> Option<f64> {
+        self.out.rig.ea_n
+    }
+
+    /// Gravity of the bench, m/s².
+    #[getter]
+    fn gravity_m_s2(&self) -> f64 {
+        self.out.rig.gravity_m_s2
+    }
+
+    /// Forward solves spent.
+    #[getter]
+    fn solves(&self) -> usize {
+        self.out.fit.solves
+    }
+
+    /// Wall time of the identification in Rust, s.
+    #[getter]
+    fn solve_time_s(&self) -> f64 {
+        self.out.time.as_secs_f64()
+    }
+
+    /// The keys and values of `ancf identify flexural --json` (its `toml_section` with the
+    /// placeholder chamber coefficients, as the CLI writes it without
+    /// `--chamber-coefficients-m3`).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        from_value(py, &self.out.to_json())
+    }
+
+    /// A `[[section]]` table for a robot file with the identified EI (`ancf identify
+    /// flexural --toml`): `chamber_coefficients_m3` (1 or 2 values, m³), or the paper's,
+    /// marked as a placeholder.
+    #[pyo3(signature = (chamber_coefficients_m3=None))]
+    fn toml_section(&self, chamber_coefficients_m3: Option<&Bound<'_, PyAny>>) -> PyResult<String> {
+        let s = opt_floats(chamber_coefficients_m3, "chamber_coefficients_m3")?;
+        self.out.toml_section(s.as_deref()).map_err(py_err)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "<ancf.FlexuralResult: EI = {:.6e} N·m², {} test(s), residual {:.3e} m>",
+            self.out.fit.ei_n_m2, self.out.fit.tests, self.out.fit.rms_residual_m
+        )
+    }
+}
+
+/// Flexural rigidity EI of a section from static loading tests (paper eq. 35), as
+/// `ancf identify flexural`: the section clamped horizontally, loaded by its own weight
+/// (`linear_density_kg_m`, kg/m) and a tip mass (`tip_mass_kg`, kg), with the measured
+/// vertical tip deflection (`deflection_m`, m, negative downwards). One test (two numbers):
+/// the EI whose model deflection equals it; several (equal-length sequences): least squares
+/// over all, with a standard error and a 95 % interval. The model is the robot's own ANCF
+/// statics with `elements` elements (use the robot file's count) and axial rigidity `ea_n`
+/// (N; None: the default rule). Raises ValueError for bad data (no tests, a deflection no EI
+/// gives, suspected millimetres, deflections not growing with the mass) with the Rust
+/// message; the GIL is released.
+#[pyfunction]
+#[pyo3(
+    signature = (length_m, linear_density_kg_m, tip_mass_kg, deflection_m, elements=4, ea_n=None, *, gravity_m_s2=STANDARD_GRAVITY_M_S2),
+    text_signature = "(length_m, linear_density_kg_m, tip_mass_kg, deflection_m, elements=4, ea_n=None, *, gravity_m_s2=9.81)"
+)]
+#[allow(clippy::too_many_arguments)]
+fn identify_flexural(
+    py: Python<'_>,
+    length_m: f64,
+    linear_density_kg_m: f64,
+    tip_mass_kg: &Bound<'_, PyAny>,
+    deflection_m: &Bound<'_, PyAny>,
+    elements: i64,
+    ea_n: Option<f64>,
+    gravity_m_s2: f64,
+) -> PyResult<PyFlexuralResult> {
+    let (masses, _) = number_or_floats(tip_mass_kg, "tip_mass_kg")?;
+    let (deflections, _) = number_or_floats(deflection_m, "deflection_m")?;
+    let tests = loading_tests(&masses, &deflections).map_err(py_err)?;
+    // A negative count becomes 0, which the core refuses ("elements must be at least 1").
+    let mut rig = Cantilever::new(length_m, linear_density_kg_m)
+        .with_elements(usize::try_from(elements).unwrap_or(0));
+    rig.ea_n = ea_n;
+    rig.gravity_m_s2 = gravity_m_s2;
+    let out = py
+        .detach(|| engine::identify_flexural(&rig, &tests))
+        .map_err(py_err)?;
+    Ok(PyFlexuralResult { out })
+}
+
+/// Chamber coefficients S_j from horizontal bending tests (`ancf.identify_chambers`).
+#[pyclass(name = "ChambersResult", module = "ancf", frozen)]
+pub struct PyChambersResult {
+    out: ChambersOut,
+}
+
+impl PyChambersResult {
+    fn per_fit<'py>(
+        &self,
+        py: Python<'py>,
+        f: impl Fn(&ancf_core::identify::ChamberFit) -> f64,
+    ) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self.out.fits.fits().iter().map(f).collect();
+        array(py, [v.len()], &v)
+    }
+}
+
+#[pymethods]
+impl PyChambersResult {
+    /// S_j through the origin, m³, one per chamber fitted (chamber 1 first), shape (k,):
+    /// a robot file's `chamber_coefficients_m3`.
+    #[getter]
+    fn chamber_coefficients_m3<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.per_fit(py, |f| f.coefficient_m3)
+    }
+
+    /// The chambers fitted, int64, shape (k,): [1] or [1, 2].
+    #[getter]
+    fn chambers<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let v: Vec<i64> = self
+            .out
+            .fits
+            .fits()
+            .iter()
+            .map(|f| i64::from(f.chamber))
+            .collect();
+        PyArray1::from_vec(py, v)
+    }
+
+    /// Uncentred R² of each fit through the origin, shape (k,).
+    #[getter]
+    fn r_squared<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.per_fit(py, |f| f.r_squared)
+    }
+
+    /// Standard error of each S_j, m³ (n − 1 degrees of freedom), shape (k,).
+    #[getter]
+    fn std_error_m3<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.per_fit(py, |f| f.std_error_m3)
+    }
+
+    /// 95 % confidence interval of each S_j, m³, shape (k, 2) (low, high).
+    #[getter]
+    fn ci95_m3<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let fits = self.out.fits.fits();
+        let v: Vec<f64> = fits
+            .iter()
+            .flat_map(|f| {
+                let (a, b) = f.ci95_m3();
+                [a, b]
+            })
+            .collect();
+        array(py, [fits.len(), 2], &v)
+    }
+
+    /// Tests of each chamber, int64, shape (k,).
+    #[getter]
+    fn points<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let v: Vec<i64> = self
+            .out
+            .fits
+            .fits()
+            .iter()
+            .map(|f| f.points as i64)
+            .collect();
+        PyArray1::from_vec(py, v)
+    }
+
+    /// RMS of the angle residuals of each chamber, degrees, shape (k,).
+    #[getter]
+    fn rms_residual_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.per_fit(py, |f| f.rms_residual_deg)
+    }
+
+    /// Largest |angle residual| of each chamber, degrees, shape (k,).
+    #[getter]
+    fn max_residual_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.per_fit(py, |f| f.max_residual_deg)
+    }
+
+    /// RMS of the torque residuals of each chamber, N·m, shape (k,).
+    #[getter]
+    fn rms_residual_n_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.per_fit(py, |f| f.rms_residual_n_m)
+    }
+
+    /// The intercept of the diagnostic fit M = M0 + S P of each chamber, N·m, shape (k,);
+    /// NaN where all pressures of a chamber are equal. A large one means a threshold
+    /// pressure or an angle reference that was off.
+    #[getter]
+    fn intercept_n_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.per_fit(py, |f| {
+            f.with_intercept.map_or(f64::NAN, |i| i.intercept_n_m)
+        })
+    }
+
+    /// The diagnostic fit with an intercept per chamber, as in the CLI's JSON: a dict
+    /// {"slope_m3", "intercept_n_m", "r_squared" (centred), "slope_std_error_m3",
+    /// "intercept_std_error_n_m" (None with 2 points)}, or None where all pressures of the
+    /// chamber are equal.
+    #[getter]
+    fn with_intercept<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        from_value(py, &self.out.to_json()["with_intercept"])
+    }
+
+    /// The chamber of each test, int64, shape (n,).
+    #[getter]
+    fn chamber<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
+        let v: Vec<i64> = self
+            .out
+            .tests
+            .iter()
+            .map(|t| i64::from(t.chamber))
+            .collect();
+        PyArray1::from_vec(py, v)
+    }
+
+    /// The gauge pressure of each test, kPa, shape (n,).
+    #[getter]
+    fn pressure_kpa<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self.out.tests.iter().map(|t| t.pressure_kpa).collect();
+        array(py, [v.len()], &v)
+    }
+
+    /// The measured bending angle of each test, degrees, shape (n,).
+    #[getter]
+    fn angle_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self.out.tests.iter().map(|t| t.angle_deg).collect();
+        array(py, [v.len()], &v)
+    }
+
+    /// The fitted bending angle of each test, degrees, shape (n,).
+    #[getter]
+    fn fitted_angle_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v = self.out.fitted_angles_deg();
+        array(py, [v.len()], &v)
+    }
+
+    /// Residual of each test, measured − fitted angle, degrees, shape (n,).
+    #[getter]
+    fn residuals_deg<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self
+            .out
+            .tests
+            .iter()
+            .zip(self.out.fitted_angles_deg())
+            .map(|(t, f)| t.angle_deg - f)
+            .collect();
+        array(py, [v.len()], &v)
+    }
+
+    /// The EI used, N·m².
+    #[getter]
+    fn ei_n_m2(&self) -> f64 {
+        self.out.ei_n_m2
+    }
+
+    /// The flexible length used, m.
+    #[getter]
+    fn length_m(&self) -> f64 {
+        self.out.length_m
+    }
+
+    /// The keys and values of `ancf identify chambers --json` (its `toml_section` with the
+    /// CLI's defaults).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        from_value(py, &self.out.to_json())
+    }
+
+    /// A `[[section]]` table for a robot file with the identified coefficients (`ancf
+    /// identify chambers --toml`): `linear_density_kg_m` (kg/m; None: the built-in 0.5,
+    /// marked as assumed), `elements`, `max_pressure_kpa` (kPa).
+    #[pyo3(
+        signature = (linear_density_kg_m=None, elements=4, max_pressure_kpa=DEFAULT_MAX_PRESSURE_KPA),
+        text_signature = "($self, linear_density_kg_m=None, elements=4, max_pressure_kpa=200.0)"
+    )]
+    fn toml_section(
+        &self,
+        linear_density_kg_m: Option<f64>,
+        elements: i64,
+        max_pressure_kpa: f64,
+    ) -> PyResult<String> {
+        self.out
+            .toml_section(
+                linear_density_kg_m,
+                usize::try_from(elements).unwrap_or(0),
+                max_pressure_kpa,
+            )
+            .map_err(py_err)
+    }
+
+    fn __repr__(&self) -> String {
+        let s: Vec<String> = self
+            .out
+            .fits
+            .fits()
+            .iter()
+            .map(|f| format!("{:+.4e}", f.coefficient_m3))
+            .collect();
+        format!(
+            "<ancf.ChambersResult: S = [{}] m³, {} tests>",
+            s.join(", "),
+            self.out.tests.len()
+        )
+    }
+}
+
+/// Chamber coefficients S_j from horizontal bending tests (paper eqs. 36–37), as
+/// `ancf identify chambers`: with EI (N·m², e.g. from `identify_flexural`) and the flexible
+/// length (m) known, each test's bending angle θ gives the torque M = EI θ / L, and
+/// M = S_j P is fitted per chamber through the origin. `chamber` (1 or 2), `pressure_kpa`
+/// (gauge pressure, kPa, not signed) and `angle_deg` (total bending angle, degrees,
+/// counter-clockwise positive) are equal-length sequences, one entry per test. Chamber 1
+/// needs at least 2 tests; chamber 2 is optional (0 or at least 2). Raises ValueError for
+/// bad data (too few tests, a coefficient of the wrong sign, suspected pascals or radians)
+/// with the Rust message.
+#[pyfunction]
+fn identify_chambers(
+    ei_n_m2: f64,
+    length_m: f64,
+    chamber: &Bound<'_, PyAny>,
+    pressure_kpa: &Bound<'_, PyAny>,
+    angle_deg: &Bound<'_, PyAny>,
+) -> PyResult<PyChambersResult> {
+    let c = floats(chamber, "chamber")?;
+    let p = floats(pressure_kpa, "pressure_kpa")?;
+    let a = floats(angle_deg, "angle_deg")?;
+    let tests = bending_tests(&c, &p, &a).map_err(py_err)?;
+    let out = engine::identify_chambers(ei_n_m2, length_m, &tests).map_err(py_err)?;
+    Ok(PyChambersResult { out })
+}
+
 /// `import ancf`: the native part (`ancf._ancf`); `ancf/__init__.py` re-exports it.
 #[pymodule]
 fn _ancf(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -1309,5 +2070,10 @@ fn _ancf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTrackResult>()?;
     m.add_class::<PyJacobian>()?;
     m.add_class::<PyTracker>()?;
+    m.add_class::<PyWorkspaceResult>()?;
+    m.add_class::<PyFlexuralResult>()?;
+    m.add_class::<PyChambersResult>()?;
+    m.add_function(wrap_pyfunction!(identify_flexural, m)?)?;
+    m.add_function(wrap_pyfunction!(identify_chambers, m)?)?;
     Ok(())
 }

@@ -6,8 +6,10 @@
 >>> f.tip_m.shape, f.nodes.shape
 ((2,), (9, 4))
 
-Classes: Robot (forward, inverse, inverse_all, track, tracker, actuation_jacobian),
-ForwardResult, InverseResult, TrackResult, Tracker, ActuationJacobian.
+Classes: Robot (forward, inverse, inverse_all, track, tracker, actuation_jacobian,
+workspace), ForwardResult, InverseResult, TrackResult, Tracker, ActuationJacobian,
+WorkspaceResult. Identification from bench tests: identify_flexural (EI, N·m²) and
+identify_chambers (chamber coefficients, m³), returning FlexuralResult and ChambersResult.
 Errors: ValueError for bad input; AncfError (a RuntimeError) and its subclasses
 ConvergenceError and UnreachableError for solver outcomes, with the Rust message.
 Units are in the names: m, kg, N·m, kPa, degrees (base angle), rad (tip angles).
@@ -17,26 +19,36 @@ from ancf._ancf import (
     NODE_CAPACITY,
     ActuationJacobian,
     AncfError,
+    ChambersResult,
     ConvergenceError,
+    FlexuralResult,
     ForwardResult,
     InverseResult,
     Robot,
     Tracker,
     TrackResult,
     UnreachableError,
+    WorkspaceResult,
     __version__,
+    identify_chambers,
+    identify_flexural,
 )
 
 __all__ = [
     "NODE_CAPACITY",
     "ActuationJacobian",
     "AncfError",
+    "ChambersResult",
     "ConvergenceError",
+    "FlexuralResult",
     "ForwardResult",
     "InverseResult",
     "Robot",
     "Tracker",
     "TrackResult",
     "UnreachableError",
+    "WorkspaceResult",
     "__version__",
+    "identify_chambers",
+    "identify_flexural",
 ]

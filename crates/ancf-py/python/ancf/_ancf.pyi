@@ -4,10 +4,14 @@ Units are in the names: m, kg, N·m, kPa (signed pressures: + feeds chamber 1, �
 degrees for base angles, rad for tip angles. Arrays are numpy float64 unless noted; S is the
 number of sections, n the number of nodes, m the number of trajectory points. Array
 arguments accept lists, tuples and any array-like numpy converts.
+
+Design tools: ``Robot.workspace`` (Monte Carlo workspace, as ``ancf workspace``),
+``identify_flexural`` and ``identify_chambers`` (section parameters from bench tests, as
+``ancf identify``).
 """
 
 import os
-from typing import Any, Mapping, Optional, Sequence, Union, final
+from typing import Any, Literal, Mapping, Optional, Sequence, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -16,14 +20,19 @@ __all__ = [
     "NODE_CAPACITY",
     "ActuationJacobian",
     "AncfError",
+    "ChambersResult",
     "ConvergenceError",
+    "FlexuralResult",
     "ForwardResult",
     "InverseResult",
     "Robot",
     "Tracker",
     "TrackResult",
     "UnreachableError",
+    "WorkspaceResult",
     "__version__",
+    "identify_chambers",
+    "identify_flexural",
 ]
 
 __version__: str
@@ -31,6 +40,7 @@ __version__: str
 NODE_CAPACITY: int
 
 _F64 = npt.NDArray[np.float64]
+_I64 = npt.NDArray[np.int64]
 _ArrayLike = Union[npt.ArrayLike, Sequence[float]]
 _Start = Union["ForwardResult", "InverseResult"]
 
@@ -151,6 +161,45 @@ class Robot:
         base_angle_deg: Optional[float] = None,
     ) -> ActuationJacobian:
         """The actuation Jacobian at the forward equilibrium of these pressures or torques."""
+    @overload
+    def workspace(
+        self,
+        payload_kg: float = 0.0,
+        base_angle_deg: Optional[float] = None,
+        samples: int = 20000,
+        seed: int = 1,
+        estimator: Literal["cells", "points"] = "cells",
+        cell_mm: Optional[float] = None,
+        threads: Optional[int] = None,
+        *,
+        warm_start: bool = False,
+        return_samples: bool = False,
+    ) -> WorkspaceResult: ...
+    @overload
+    def workspace(
+        self,
+        payload_kg: _ArrayLike,
+        base_angle_deg: Optional[float] = None,
+        samples: int = 20000,
+        seed: int = 1,
+        estimator: Literal["cells", "points"] = "cells",
+        cell_mm: Optional[float] = None,
+        threads: Optional[int] = None,
+        *,
+        warm_start: bool = False,
+        return_samples: bool = False,
+    ) -> list[WorkspaceResult]:
+        """Monte Carlo workspace, as ``ancf workspace``: ``samples`` signed pressures per
+        payload, uniform over each section's range (from ``seed``; the same numbers on any
+        machine and thread count), each solved cold, and the area (m²) and boundary (m) of
+        the reachable tips estimated. ``payload_kg``: one mass, kg (a WorkspaceResult) or a
+        sequence (a list; ``reduction_pct`` relative to the first). ``estimator``: "cells"
+        (linearised tip images of each sample's pressure cell; default) or "points" (the
+        grid cell of each tip). ``cell_mm``: grid cell, mm (default L/300 with "cells",
+        0.2 L / N^(1/3) with "points"). ``threads``: default all cores. ``warm_start``:
+        faster, not the CLI's default. ``return_samples``: also keep every sample's tip
+        (n, 2) and pressures (n, S). The GIL is released; Ctrl-C raises KeyboardInterrupt.
+        Bad input raises ValueError."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
 
@@ -308,3 +357,232 @@ class ActuationJacobian:
     @property
     def nodes_per_n_m(self) -> _F64:
         """∂q_k/∂M_i, shape (n, 4, S) (base rows zero)."""
+
+@final
+class WorkspaceResult:
+    """The workspace of one payload (``Robot.workspace``)."""
+
+    @property
+    def payload_kg(self) -> float:
+        """Payload at the tip, kg."""
+    @property
+    def area_m2(self) -> float:
+        """Reachable area, m² (marked plus enclosed grid cells)."""
+    @property
+    def reduction_pct(self) -> float:
+        """Area reduction relative to the first payload of the call, % (0 for it)."""
+    @property
+    def samples(self) -> int:
+        """Samples solved."""
+    @property
+    def failed(self) -> int:
+        """Samples that reached no stable equilibrium."""
+    @property
+    def reached(self) -> int:
+        """Samples that reached a stable equilibrium."""
+    @property
+    def unstable(self) -> int:
+        """Of ``failed``, those whose equilibrium was unstable."""
+    @property
+    def snapped(self) -> int:
+        """Of ``reached``, those whose load path snapped through."""
+    @property
+    def iterations(self) -> int:
+        """Newton iterations, all samples."""
+    @property
+    def threads(self) -> int:
+        """Worker threads used (the numbers do not depend on it)."""
+    @property
+    def seed(self) -> int: ...
+    @property
+    def base_angle_deg(self) -> float: ...
+    @property
+    def robot(self) -> Robot:
+        """The robot sampled (base angle applied)."""
+    @property
+    def cell_m(self) -> float:
+        """Grid cell of the area estimate, m."""
+    @property
+    def occupied_cells(self) -> int: ...
+    @property
+    def filled_cells(self) -> int:
+        """Empty cells counted because they are enclosed."""
+    @property
+    def patches(self) -> int:
+        """Edge-connected patches of counted cells (1: connected)."""
+    @property
+    def off_grid(self) -> int:
+        """Reached tips off the grid (not counted; 0 for a sound model)."""
+    @property
+    def estimator(self) -> str:
+        """The estimator and sampling in words (``estimator`` of ``ancf workspace --json``)."""
+    @property
+    def boundary_m(self) -> _F64:
+        """Outer boundary, counter-clockwise, m, shape (k, 2) (closed implicitly)."""
+    @property
+    def tips_m(self) -> Optional[_F64]:
+        """Every sample's tip, m, shape (n, 2), NaN rows where not reached; None unless
+        ``return_samples=True``."""
+    @property
+    def pressures_kpa(self) -> Optional[_F64]:
+        """Every sample's signed pressures, kPa, shape (n, S); None unless
+        ``return_samples=True``."""
+    @property
+    def solve_time_s(self) -> float:
+        """Wall time of this payload's sampling and estimate, s."""
+    def to_dict(self) -> dict[str, Any]:
+        """This payload's entry of ``results`` in ``ancf workspace --json``: {"payload_kg",
+        "area_m2", "reduction_pct", "samples", "failed", "boundary_m"}."""
+
+@final
+class FlexuralResult:
+    """EI from static loading tests (``identify_flexural``)."""
+
+    @property
+    def ei_n_m2(self) -> float:
+        """The identified flexural rigidity, N·m²."""
+    @property
+    def residual_m(self) -> float:
+        """RMS of the deflection residuals (model − measured), m."""
+    @property
+    def max_residual_m(self) -> float:
+        """Largest |residual|, m."""
+    @property
+    def std_error_n_m2(self) -> Optional[float]:
+        """Standard error of EI, N·m²; None for a single test."""
+    @property
+    def ci95_n_m2(self) -> Optional[tuple[float, float]]:
+        """95 % confidence interval of EI, N·m²; None for a single test."""
+    @property
+    def ei_per_mm_n_m2(self) -> float:
+        """EI change per 1 mm of deflection error common to all tests, N·m²."""
+    @property
+    def n_tests(self) -> int: ...
+    @property
+    def tip_mass_kg(self) -> _F64:
+        """Tip mass per test, kg, shape (n,)."""
+    @property
+    def deflection_m(self) -> _F64:
+        """Measured deflection per test, m, shape (n,)."""
+    @property
+    def model_deflection_m(self) -> _F64:
+        """Model deflection per test at the identified EI, m, shape (n,)."""
+    @property
+    def residuals_m(self) -> _F64:
+        """Model − measured per test, m, shape (n,)."""
+    @property
+    def length_m(self) -> float: ...
+    @property
+    def linear_density_kg_m(self) -> float: ...
+    @property
+    def elements(self) -> int: ...
+    @property
+    def ea_n(self) -> Optional[float]:
+        """Axial rigidity given, N; None for the default rule."""
+    @property
+    def gravity_m_s2(self) -> float: ...
+    @property
+    def solves(self) -> int:
+        """Forward solves spent."""
+    @property
+    def solve_time_s(self) -> float: ...
+    def to_dict(self) -> dict[str, Any]:
+        """The keys and values of ``ancf identify flexural --json``."""
+    def toml_section(self, chamber_coefficients_m3: Optional[_ArrayLike] = None) -> str:
+        """A ``[[section]]`` table for a robot file (``--toml``); 1 or 2 coefficients, m³,
+        or the paper's as a marked placeholder."""
+
+@final
+class ChambersResult:
+    """Chamber coefficients from bending tests (``identify_chambers``); k chambers fitted
+    (chamber 1 first), n tests."""
+
+    @property
+    def chamber_coefficients_m3(self) -> _F64:
+        """S_j through the origin, m³, shape (k,)."""
+    @property
+    def chambers(self) -> _I64:
+        """The chambers fitted, shape (k,)."""
+    @property
+    def r_squared(self) -> _F64:
+        """Uncentred R² per chamber, shape (k,)."""
+    @property
+    def std_error_m3(self) -> _F64:
+        """Standard error of S_j, m³, shape (k,)."""
+    @property
+    def ci95_m3(self) -> _F64:
+        """95 % confidence interval of S_j, m³, shape (k, 2)."""
+    @property
+    def points(self) -> _I64:
+        """Tests per chamber, shape (k,)."""
+    @property
+    def rms_residual_deg(self) -> _F64:
+        """RMS angle residual per chamber, degrees, shape (k,)."""
+    @property
+    def max_residual_deg(self) -> _F64:
+        """Largest |angle residual| per chamber, degrees, shape (k,)."""
+    @property
+    def rms_residual_n_m(self) -> _F64:
+        """RMS torque residual per chamber, N·m, shape (k,)."""
+    @property
+    def intercept_n_m(self) -> _F64:
+        """Intercept of the diagnostic fit M = M0 + S P, N·m, shape (k,) (NaN if none)."""
+    @property
+    def with_intercept(self) -> list[Optional[dict[str, Any]]]:
+        """The diagnostic fit per chamber (slope_m3, intercept_n_m, r_squared,
+        slope_std_error_m3, intercept_std_error_n_m), or None."""
+    @property
+    def chamber(self) -> _I64:
+        """Chamber per test, shape (n,)."""
+    @property
+    def pressure_kpa(self) -> _F64:
+        """Gauge pressure per test, kPa, shape (n,)."""
+    @property
+    def angle_deg(self) -> _F64:
+        """Measured bending angle per test, degrees, shape (n,)."""
+    @property
+    def fitted_angle_deg(self) -> _F64:
+        """Fitted bending angle per test, degrees, shape (n,)."""
+    @property
+    def residuals_deg(self) -> _F64:
+        """Measured − fitted angle per test, degrees, shape (n,)."""
+    @property
+    def ei_n_m2(self) -> float: ...
+    @property
+    def length_m(self) -> float: ...
+    def to_dict(self) -> dict[str, Any]:
+        """The keys and values of ``ancf identify chambers --json``."""
+    def toml_section(
+        self,
+        linear_density_kg_m: Optional[float] = None,
+        elements: int = 4,
+        max_pressure_kpa: float = 200.0,
+    ) -> str:
+        """A ``[[section]]`` table for a robot file (``--toml``)."""
+
+def identify_flexural(
+    length_m: float,
+    linear_density_kg_m: float,
+    tip_mass_kg: Union[float, _ArrayLike],
+    deflection_m: Union[float, _ArrayLike],
+    elements: int = 4,
+    ea_n: Optional[float] = None,
+    *,
+    gravity_m_s2: float = 9.81,
+) -> FlexuralResult:
+    """EI (N·m²) of a section clamped horizontally, from its own weight (kg/m), tip masses
+    (kg) and measured vertical tip deflections (m, negative downwards): one test (numbers)
+    or least squares over several (equal-length sequences), with the robot's ANCF model of
+    ``elements`` elements (as ``ancf identify flexural``). ValueError for bad data."""
+
+def identify_chambers(
+    ei_n_m2: float,
+    length_m: float,
+    chamber: _ArrayLike,
+    pressure_kpa: _ArrayLike,
+    angle_deg: _ArrayLike,
+) -> ChambersResult:
+    """Chamber coefficients S_j (m³) from horizontal bending tests of a section of known EI
+    (N·m²) and length (m): per test the chamber (1 or 2), gauge pressure (kPa) and total
+    bending angle (degrees, counter-clockwise positive); M = EI θ / L fitted as S_j P
+    through the origin (as ``ancf identify chambers``). ValueError for bad data."""
