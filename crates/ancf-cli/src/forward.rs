@@ -119,6 +119,10 @@ pub struct TipJson {
     pub angle_rad: f64,
 }
 
+/// Above this `max_stretch` the report warns: the loads stretch the backbone far beyond the
+/// nearly inextensible layer the model stands for.
+pub const STRETCH_WARNING: f64 = 1e-2;
+
 /// The JSON report of `ancf forward --json` (its keys are a contract).
 #[derive(Clone, Debug, Serialize)]
 pub struct ForwardJson {
@@ -141,6 +145,9 @@ pub struct ForwardJson {
     pub residual: f64,
     /// Whether the equilibrium is stable (positive definite tangent).
     pub stable: bool,
+    /// Largest `| |r'| − 1 |` over the nodes (1): the model assumes a nearly inextensible
+    /// backbone, so values beyond 1e-2 flag loads outside it.
+    pub max_stretch: f64,
 }
 
 impl ForwardResult {
@@ -167,6 +174,7 @@ impl ForwardResult {
             iterations: s.iterations,
             residual: s.residual,
             stable: s.stable,
+            max_stretch: s.config.max_stretch(),
         }
     }
 
@@ -238,6 +246,16 @@ impl ForwardResult {
                 s.iterations,
                 s.residual,
                 if s.stable { "stable" } else { "NOT stable" }
+            )?;
+            writeln!(
+                o,
+                "stretch    max | |r'| - 1 | = {:.2e}{}",
+                s.config.max_stretch(),
+                if s.config.max_stretch() > STRETCH_WARNING {
+                    "  (beyond the nearly inextensible backbone the model stands for)"
+                } else {
+                    ""
+                }
             )?;
             writeln!(o, "nodes      (base first; x', y' = tangent dr/dX)")?;
             writeln!(

@@ -152,6 +152,13 @@ fn run_forward(args: ForwardArgs) -> Result<()> {
     if let Some(path) = &args.svg {
         write_svg(path, &result)?;
     }
+    let stretch = result.solution.config.max_stretch();
+    if stretch > forward::STRETCH_WARNING {
+        eprintln!(
+            "warning: the backbone stretches by up to {:.1} %: the loads are far outside the nearly inextensible robot the model stands for",
+            stretch * 100.0
+        );
+    }
     if args.json {
         let mut text = serde_json::to_string(&result.to_json())?;
         text.push('\n');

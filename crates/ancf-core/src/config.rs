@@ -44,6 +44,15 @@ impl<T: RealField + Copy, const N: usize> Config<T, N> {
         t[3].atan2(t[2])
     }
 
+    /// Largest `| |r'| − 1 |` over the nodes: how far the backbone stretches or shortens.
+    /// The model stands for a nearly inextensible middle layer, so a value beyond about
+    /// 1e-2 means the loads are outside what it describes (e.g. an absurd payload).
+    pub fn max_stretch(&self) -> T {
+        self.nodes().iter().fold(T::zero(), |m, q| {
+            m.max(((q[2] * q[2] + q[3] * q[3]).sqrt() - T::one()).abs())
+        })
+    }
+
     /// Tangent angle at node `k`, rad.
     pub fn node_angle_rad(&self, k: usize) -> T {
         let t = self.q[k];

@@ -816,6 +816,7 @@ pub fn forward_json(f: &ForwardOut) -> serde_json::Value {
     o.insert("iterations".into(), sol.iterations.into());
     o.insert("residual".into(), sol.residual.into());
     o.insert("stable".into(), sol.stable.into());
+    o.insert("max_stretch".into(), sol.config.max_stretch().into());
     serde_json::Value::Object(o)
 }
 
