@@ -16,7 +16,9 @@
 //! - a point that no solution reaches within the limits is `unreachable: <reason>`, with no
 //!   pressures; the next point starts cold.
 //!
-//! Atlases are built lazily, one per payload value, and kept.
+//! The policy is the core's [`Continuity`] (also behind the Python `Robot.track`, so both
+//! answer alike); this command supplies the cold solves, with atlases built lazily, one per
+//! payload value, and kept.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -24,7 +26,8 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use ancf_core::{
-    Atlas, InverseError, InverseSolution, Load, Robot, Solver, Target, DEFAULT_NODE_CAPACITY,
+    Atlas, Continuity, InverseError, InverseSolution, Load, PointStatus as CorePointStatus, Robot,
+    Solver, Target, DEFAULT_NODE_CAPACITY,
 };
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
@@ -268,10 +271,9 @@ pub fn track(req: &TrackRequest) -> Result<TrackResult> {
             }
         ),
     }
-    let zeros = vec![0.0; sections];
     let start = Instant::now();
     let mut atlases = Atlases::new();
-    let mut prev: Option<CliInverse> = None;
+    let mut continuity = Continuity::default();
     let mut points = Vec::with_capacity(traj.points.len());
     for p in &traj.points {
         let payload_kg = p.payload_kg.unwrap_or(req.payload_kg);
@@ -283,26 +285,22 @@ pub fn track(req: &TrackRequest) -> Result<TrackResult> {
             },
             None => Target::position(p.x_m, p.y_m),
         };
-        let load = Load::from_torques(&zeros)?.with_payload_kg(payload_kg);
         let t0 = Instant::now();
         let atlas_before = atlases.build_time;
-        let (status, solution) = match &prev {
-            Some(pr) => match solver.inverse_from(&pr.solution, &target, &load) {
-                Ok(s) => (PointStatus::Ok, Some(s)),
-                Err(warm) => match atlases.inverse(&solver, &target, payload_kg) {
-                    Ok(s) => (PointStatus::BranchJump(reason(&warm)), Some(s)),
-                    Err(cold) => (PointStatus::Unreachable(reason(&cold)), None),
-                },
-            },
-            None => match atlases.inverse(&solver, &target, payload_kg) {
-                Ok(s) => (PointStatus::Ok, Some(s)),
-                Err(cold) => (PointStatus::Unreachable(reason(&cold)), None),
-            },
+        // The core's policy (continue, else solve afresh and say so); the cold solves go
+        // through this command's per-payload atlas cache.
+        let point = continuity.step(&solver, &target, payload_kg, |t, load| {
+            atlases.inverse(&solver, t, load.payload_kg)
+        });
+        let status = match &point.status {
+            CorePointStatus::Ok => PointStatus::Ok,
+            CorePointStatus::BranchJump(why) => PointStatus::BranchJump(reason(why)),
+            CorePointStatus::Unreachable(why) => PointStatus::Unreachable(reason(why)),
         };
+        let solution = point.solution;
         let solve_time = t0
             .elapsed()
             .saturating_sub(atlases.build_time - atlas_before);
-        prev = solution;
         points.push(TrackPoint {
             line: p.line,
             x_m: p.x_m,

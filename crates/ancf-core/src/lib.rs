@@ -27,7 +27,7 @@ pub use inverse::{ActuationJacobian, Atlas, InverseError, InverseSolution, Targe
 pub use load::Load;
 pub use robot::{Base, Robot, RobotError, Section, DEFAULT_EA_FACTOR, MAX_CHAMBERS, MAX_SECTIONS};
 pub use solver::{Solution, SolveError, Solver, SolverOptions, Tip};
-pub use track::{PointStatus, TrackPoint, Tracker};
+pub use track::{Continuity, PointStatus, TrackPoint, Tracker};
 
 /// Node capacity that suits hosts: up to 64 elements in all.
 pub const DEFAULT_NODE_CAPACITY: usize = 65;
