@@ -3,7 +3,8 @@
 //! figure that covers the truth, and each kind of bad data is a clear, typed error.
 
 use ancf_core::identify::{
-    fit_chambers, BendingTest, Cantilever, IdentifyError, LoadingTest, SUSPECT_PA_ABOVE_KPA,
+    fit_chambers, fit_chambers_model, BendingTest, Cantilever, IdentifyError, LoadingTest,
+    SUSPECT_PA_ABOVE_KPA,
 };
 use ancf_core::{Base, Robot, Section, Solver, DEFAULT_NODE_CAPACITY as N};
 
@@ -235,6 +236,18 @@ fn chamber_fit_on_ancf_angles_is_within_the_discretisation_error() {
             f.chamber
         );
         assert!(rel.abs() < 1e-3, "{f:?}");
+    }
+    // Against the model itself (torques from inverting the same forward model), the same
+    // data give S back to 1e-6 relative and better.
+    let mut scratch = tests.clone();
+    let fits = fit_chambers_model::<N>(ei, l, 4, None, &tests, &mut scratch).unwrap();
+    for (f, &sj) in fits.fits().iter().zip(&s) {
+        let rel = f.coefficient_m3 / sj - 1.0;
+        println!(
+            "model torques, chamber {}: S relative error {rel:.2e}",
+            f.chamber
+        );
+        assert!(rel.abs() < 1e-6, "{f:?}");
     }
 }
 

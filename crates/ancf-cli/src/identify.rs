@@ -14,8 +14,8 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use ancf_core::identify::{
-    fit_chambers, student_t_975, BendingTest, Cantilever, ChamberFits, FlexuralFit, IdentifyError,
-    LoadingTest,
+    fit_chambers, fit_chambers_model, student_t_975, BendingTest, Cantilever, ChamberFits,
+    FlexuralFit, IdentifyError, LoadingTest,
 };
 use ancf_core::DEFAULT_NODE_CAPACITY;
 use anyhow::{anyhow, bail, Context, Result};
@@ -116,9 +116,17 @@ pub struct ChambersArgs {
     /// Linear density for the --toml snippet, kg/m (default 0.5, the built-in assumption).
     #[arg(long, value_name = "RHO")]
     linear_density_kg_m: Option<f64>,
-    /// Elements for the --toml snippet.
+    /// Elements for the --toml snippet (and the model of `--torque-from model`).
     #[arg(long, value_name = "N", default_value_t = 4)]
     elements: usize,
+    /// How a bending angle becomes a torque: `arc`, `M = EI θ / L` (paper eq. 37, an exact
+    /// inextensible arc), or `model`, inverting the forward model itself (`--elements`,
+    /// `--ea-n`), so that S suits that model exactly (they differ by ~3e-4 with 4 elements).
+    #[arg(long, value_name = "HOW", default_value = "arc", value_parser = ["arc", "model"])]
+    torque_from: String,
+    /// Axial rigidity of the model for `--torque-from model`, N (default: the core's rule).
+    #[arg(long, value_name = "EA")]
+    ea_n: Option<f64>,
     /// Pressure limit for the --toml snippet, kPa.
     #[arg(long, value_name = "P", default_value_t = DEFAULT_MAX_PRESSURE_KPA)]
     max_pressure_kpa: f64,
@@ -177,8 +185,20 @@ fn run_flexural(a: FlexuralArgs) -> Result<()> {
 
 fn run_chambers(a: ChambersArgs) -> Result<()> {
     let tests = read_bending_tests(&a.data)?;
-    let fits = fit_chambers(a.ei_n_m2, a.length_m, &tests)
-        .map_err(|e| locate(e, Some(&a.data), &data_lines(Some(&a.data))))?;
+    let fitted = if a.torque_from == "model" {
+        let mut scratch = tests.clone();
+        fit_chambers_model::<DEFAULT_NODE_CAPACITY>(
+            a.ei_n_m2,
+            a.length_m,
+            a.elements,
+            a.ea_n,
+            &tests,
+            &mut scratch,
+        )
+    } else {
+        fit_chambers(a.ei_n_m2, a.length_m, &tests)
+    };
+    let fits = fitted.map_err(|e| locate(e, Some(&a.data), &data_lines(Some(&a.data))))?;
     let report = ChambersReport {
         ei_n_m2: a.ei_n_m2,
         length_m: a.length_m,

@@ -373,3 +373,58 @@ fn identify_bad_data_is_one_line() {
     let rad_col = write("radcol.csv", "chamber,pressure_kpa,angle_rad\n1,50,0.4\n");
     run(chambers(&rad_col), &["angle_rad", "convert it to deg"]);
 }
+
+#[test]
+fn chambers_against_the_model_itself_recover_s_exactly() {
+    use ancf_core::{Base, Robot, Section, Solver};
+    // Bending angles synthesised with the forward model (weightless, horizontal, 4 elements):
+    // `--torque-from model` gives S back to 1e-6 relative; the arc formula only to ~3e-4.
+    let (ei, l, s) = (0.0231, 0.1528, [1.23e-6, -1.36e-6]);
+    let section = Section::new(l, 4, ei, 0.0, s, 200e3);
+    let base = Base {
+        angle_rad: 0.0,
+        offset_m: 0.0,
+    };
+    let robot = Robot::new(&[section], base, 0.0).unwrap();
+    let solver = Solver::<f64, 9>::new(&robot).unwrap();
+    let mut csv = String::from("chamber,pressure_kpa,angle_deg\n");
+    for (chamber, sign) in [(1, 1.0), (2, -1.0)] {
+        for p in [50.0, 100.0, 150.0, 200.0] {
+            let load = robot.load_from_pressures_pa(&[sign * p * 1e3]).unwrap();
+            let theta = solver.solve(&load).unwrap().tip().angle_rad.to_degrees();
+            csv.push_str(&format!("{chamber},{p},{theta:.17}\n"));
+        }
+    }
+    let data = write("model-bending.csv", &csv);
+    let coefficients = |how: &str| -> Vec<f64> {
+        let o = ancf(&[
+            "identify",
+            "chambers",
+            "--ei-n-m2",
+            "0.0231",
+            "--length-m",
+            "0.1528",
+            "--data",
+            &data,
+            "--torque-from",
+            how,
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        v["chamber_coefficients_m3"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    for (got, want) in coefficients("model").iter().zip(s) {
+        assert!((got / want - 1.0).abs() < 1e-6, "model: {got} vs {want}");
+    }
+    let arc = coefficients("arc");
+    assert!(
+        (arc[0] / s[0] - 1.0).abs() > 1e-5,
+        "the arc formula should differ: {arc:?}"
+    );
+}

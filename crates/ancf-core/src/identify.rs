@@ -1123,6 +1123,94 @@ fn fit_one(
     })
 }
 
+/// The torque that bends a weightless section of the forward model to `angle_rad` at its tip
+/// (horizontal bending tests: gravity acts out of the bending plane). `M = EI θ / L` is the
+/// exact answer for an inextensible continuum; the ANCF model (finite elements, the `EA`
+/// penalty) bends slightly differently (≈1e-4 relative with 4 elements), so identifying
+/// against the model itself needs this inverse. Newton on `θ(M)` with the arc slope `L/EI`,
+/// warm-started, to 1e-13 rad.
+pub fn model_torque_for_angle<const N: usize>(
+    length_m: f64,
+    elements: usize,
+    ei_n_m2: f64,
+    ea_n: Option<f64>,
+    angle_rad: f64,
+) -> Result<f64, IdentifyError> {
+    let mut sec = Section::new(length_m, elements, ei_n_m2, 0.0, [1.0, -1.0], 1.0);
+    sec.ea_n = ea_n;
+    let base = Base {
+        angle_rad: 0.0,
+        offset_m: 0.0,
+    };
+    let invalid = |field, reason| IdentifyError::InvalidParameter { field, reason };
+    if !(angle_rad.is_finite() && angle_rad.abs() < core::f64::consts::PI) {
+        return Err(invalid("angle_deg", "must be finite and within ±180°"));
+    }
+    let robot = Robot::new(&[sec], base, 0.0).map_err(|_| {
+        invalid(
+            "length_m, elements, ei_n_m2 or ea_n",
+            "are not a valid section",
+        )
+    })?;
+    let solver =
+        Solver::<f64, N>::new(&robot).map_err(|error| IdentifyError::Solve { ei_n_m2, error })?;
+    let slope = length_m / ei_n_m2;
+    let fail = |error| IdentifyError::Solve { ei_n_m2, error };
+    let mut m = angle_rad / slope;
+    let load = Load::from_torques(&[m]).map_err(fail)?;
+    let mut sol = solver.solve(&load).map_err(fail)?;
+    for _ in 0..50 {
+        let miss = sol.tip().angle_rad - angle_rad;
+        if miss.abs() <= 1e-13 {
+            return Ok(m);
+        }
+        m -= miss / slope;
+        let load = Load::from_torques(&[m]).map_err(fail)?;
+        sol = solver.solve_from(&sol, &load).map_err(fail)?;
+    }
+    Err(fail(SolveError::NotConverged {
+        iterations: 50,
+        residual: f64::NAN,
+    }))
+}
+
+/// [`fit_chambers`] with each test's torque from the forward model
+/// ([`model_torque_for_angle`]) instead of `M = EI θ / L`: data synthesised with the same
+/// model (`elements`, `ea_n`) are identified back exactly. The fit reports angles through
+/// `L/EI` as before.
+pub fn fit_chambers_model<const N: usize>(
+    ei_n_m2: f64,
+    length_m: f64,
+    elements: usize,
+    ea_n: Option<f64>,
+    tests: &[BendingTest],
+    scratch: &mut [BendingTest],
+) -> Result<ChamberFits, IdentifyError> {
+    if scratch.len() < tests.len() {
+        return Err(IdentifyError::InvalidParameter {
+            field: "scratch",
+            reason: "needs one entry per test",
+        });
+    }
+    // Checks the data (units, chambers, signs) on the measured angles first.
+    fit_chambers(ei_n_m2, length_m, tests)?;
+    for (out, t) in scratch.iter_mut().zip(tests) {
+        let m = model_torque_for_angle::<N>(
+            length_m,
+            elements,
+            ei_n_m2,
+            ea_n,
+            t.angle_deg.to_radians(),
+        )?;
+        // The angle an exact arc would show under that torque: the arc formula then gives m.
+        *out = BendingTest {
+            angle_deg: (m * length_m / ei_n_m2).to_degrees(),
+            ..*t
+        };
+    }
+    fit_chambers(ei_n_m2, length_m, &scratch[..tests.len()])
+}
+
 /// The 97.5 % quantile of Student's t distribution with `dof` degrees of freedom (the
 /// half-width factor of a two-sided 95 % interval): a table to 30, then the Cornish–Fisher
 /// expansion (error below 1e-4 there). `dof = 0` gives infinity.
