@@ -386,3 +386,35 @@ fn exactly_one_actuation_is_required() {
     assert!(!both.status.success());
     assert!(!stderr(&both).contains("panicked"));
 }
+
+#[test]
+fn shipped_robot_files_load_and_solve() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/robots");
+    // paper.toml is `ancf robot --print-default`: the same JSON as the built-in robot.
+    let paper = format!("{dir}/paper.toml");
+    let built_in = ancf(&["forward", "--pressures-kpa=80,-40", "--json"]);
+    let from_file = ancf(&[
+        "forward",
+        "--robot",
+        &paper,
+        "--pressures-kpa=80,-40",
+        "--json",
+    ]);
+    assert!(built_in.status.success() && from_file.status.success());
+    assert_eq!(stdout(&built_in), stdout(&from_file));
+    let printed = ancf(&["robot", "--print-default"]);
+    assert_eq!(stdout(&printed), std::fs::read_to_string(&paper).unwrap());
+    // three-section.toml: three sections, solved and stable.
+    let three = format!("{dir}/three-section.toml");
+    let o = ancf(&[
+        "forward",
+        "--robot",
+        &three,
+        "--pressures-kpa=50,-50,100",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["torques_n_m"].as_array().unwrap().len(), 3);
+    assert_eq!(v["stable"], serde_json::Value::Bool(true));
+}
