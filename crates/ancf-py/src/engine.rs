@@ -23,7 +23,8 @@ use ancf_core::{
 };
 
 use ancf_core::identify::{
-    fit_chambers, BendingTest, Cantilever, ChamberFits, FlexuralFit, IdentifyError, LoadingTest,
+    fit_chambers, fit_chambers_model, BendingTest, Cantilever, ChamberFits, FlexuralFit,
+    IdentifyError, LoadingTest,
 };
 use ancf_workspace::{
     analyse, reduction_pct, AreaOptions, Estimator, MonteCarlo, Workspace, WorkspaceError,
@@ -1270,12 +1271,22 @@ pub fn bending_tests(
 
 /// Chamber coefficients from horizontal bending tests with a known `EI` (N·m²) and length
 /// (m): `ancf identify chambers`.
+///
+/// `model` = `Some((elements, ea_n))` takes each torque from the forward model of that
+/// section instead of `M = EI θ / L` (the CLI's `--torque-from model`).
 pub fn identify_chambers(
     ei_n_m2: f64,
     length_m: f64,
     tests: &[BendingTest],
+    model: Option<(usize, Option<f64>)>,
 ) -> Result<ChambersOut, Error> {
-    let fits = fit_chambers(ei_n_m2, length_m, tests)?;
+    let fits = match model {
+        Some((elements, ea_n)) => {
+            let mut scratch = tests.to_vec();
+            fit_chambers_model::<N>(ei_n_m2, length_m, elements, ea_n, tests, &mut scratch)?
+        }
+        None => fit_chambers(ei_n_m2, length_m, tests)?,
+    };
     Ok(ChambersOut {
         ei_n_m2,
         length_m,
@@ -1708,12 +1719,19 @@ mod tests {
             p.push(f64::abs(kpa));
             a.push(rad_to_deg(f.solution.tip().angle_rad));
         }
-        let out = identify_chambers(ei, 0.1528, &bending_tests(&c, &p, &a).unwrap()).unwrap();
+        let tests = bending_tests(&c, &p, &a).unwrap();
+        let out = identify_chambers(ei, 0.1528, &tests, None).unwrap();
         let s = out.fits.coefficients_m3();
         // M = EI θ / L is the continuum's constant curvature; 8 ANCF elements under a pure
         // moment bend within 5e-5 of it (2e-4 with 4, 1.3e-5 with 16).
         assert!((s[0] / 1.23e-6 - 1.0).abs() < 1e-4, "{s:?}");
         assert!((s[1] / -1.36e-6 - 1.0).abs() < 1e-4, "{s:?}");
+        // Against the same model (8 elements here), S comes back exactly.
+        let elements = m.robot().sections()[0].elements;
+        let exact = identify_chambers(ei, 0.1528, &tests, Some((elements, None))).unwrap();
+        let s = exact.fits.coefficients_m3();
+        assert!((s[0] / 1.23e-6 - 1.0).abs() < 1e-9, "{s:?}");
+        assert!((s[1] / -1.36e-6 - 1.0).abs() < 1e-9, "{s:?}");
         let j = out.to_json();
         assert_eq!(j["chamber_coefficients_m3"].as_array().unwrap().len(), 2);
         assert_eq!(j["residuals"].as_array().unwrap().len(), 6);
@@ -1725,6 +1743,7 @@ mod tests {
             ei,
             0.1528,
             &bending_tests(&[1.0], &[50.0], &[20.0]).unwrap(),
+            None,
         )
         .unwrap_err();
         assert!(e.message.contains("at least 2 needed"), "{e}");

@@ -2038,20 +2038,39 @@ impl PyChambersResult {
 /// counter-clockwise positive) are equal-length sequences, one entry per test. Chamber 1
 /// needs at least 2 tests; chamber 2 is optional (0 or at least 2). Raises ValueError for
 /// bad data (too few tests, a coefficient of the wrong sign, suspected pascals or radians)
-/// with the Rust message.
+/// with the Rust message. ``torque_from="model"`` takes each torque from the forward model
+/// of the section (``elements``, ``ea_n`` in N) instead of M = EI θ / L, so that S suits
+/// that model exactly (the CLI's ``--torque-from model``).
 #[pyfunction]
+#[pyo3(
+    signature = (ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from="arc", elements=4, ea_n=None),
+    text_signature = "(ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from='arc', elements=4, ea_n=None)"
+)]
+#[allow(clippy::too_many_arguments)]
 fn identify_chambers(
     ei_n_m2: f64,
     length_m: f64,
     chamber: &Bound<'_, PyAny>,
     pressure_kpa: &Bound<'_, PyAny>,
     angle_deg: &Bound<'_, PyAny>,
+    torque_from: &str,
+    elements: usize,
+    ea_n: Option<f64>,
 ) -> PyResult<PyChambersResult> {
     let c = floats(chamber, "chamber")?;
     let p = floats(pressure_kpa, "pressure_kpa")?;
     let a = floats(angle_deg, "angle_deg")?;
     let tests = bending_tests(&c, &p, &a).map_err(py_err)?;
-    let out = engine::identify_chambers(ei_n_m2, length_m, &tests).map_err(py_err)?;
+    let model = match torque_from {
+        "arc" => None,
+        "model" => Some((elements, ea_n)),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "torque_from must be \"arc\" or \"model\", not {other:?}"
+            )))
+        }
+    };
+    let out = engine::identify_chambers(ei_n_m2, length_m, &tests, model).map_err(py_err)?;
     Ok(PyChambersResult { out })
 }
 

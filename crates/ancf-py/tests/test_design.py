@@ -349,6 +349,25 @@ def test_chambers_equal_cli_json(cli, tmp_path):
     assert s == fit.chamber_coefficients_m3.tolist()
 
 
+def test_chambers_model_torques_equal_cli_json(cli, tmp_path):
+    path = csv(tmp_path / "bending.csv", "chamber,pressure_kpa,angle_deg", BENDING)
+    args = ["identify", "chambers", "--ei-n-m2", 0.0231, "--length-m", L, "--data", path,
+            "--torque-from", "model", "--elements", 6]
+    expected = cli.json(*args, "--json")
+    c, p, a = np.array(BENDING).T
+    fit = ancf.identify_chambers(0.0231, L, c.astype(int), p, a, torque_from="model", elements=6)
+    got = fit.to_dict()
+    # The CLI's --elements also sets its snippet's element count; in Python that is
+    # toml_section(elements=...).
+    assert got.pop("toml_section") != expected["toml_section"]
+    assert fit.toml_section(elements=6) == expected.pop("toml_section")
+    assert got == expected
+    arc = ancf.identify_chambers(0.0231, L, c.astype(int), p, a)
+    assert fit.chamber_coefficients_m3.tolist() != arc.chamber_coefficients_m3.tolist()
+    with pytest.raises(ValueError, match="torque_from"):
+        ancf.identify_chambers(0.0231, L, c.astype(int), p, a, torque_from="exact")
+
+
 def test_chambers_result_has_the_documented_shapes():
     c, p, a = (list(x) for x in zip(*BENDING))
     fit = ancf.identify_chambers(0.0231, L, c, p, a)

@@ -581,6 +581,10 @@ def identify_chambers(
     chamber: _ArrayLike,
     pressure_kpa: _ArrayLike,
     angle_deg: _ArrayLike,
+    *,
+    torque_from: str = "arc",
+    elements: int = 4,
+    ea_n: float | None = None,
 ) -> ChambersResult:
     """Chamber coefficients S_j (m³) from horizontal bending tests of a section of known EI
     (N·m²) and length (m): per test the chamber (1 or 2), gauge pressure (kPa) and total
