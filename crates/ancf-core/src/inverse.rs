@@ -33,7 +33,9 @@ use crate::config::Config;
 use crate::load::Load;
 use crate::robot::MAX_SECTIONS;
 use crate::scalar::c;
-use crate::solver::{Fail, LoadState, PathEnd, Progress, Solution, SolveError, Solver, Tip, Work};
+use crate::solver::{
+    Fail, LoadState, PathEnd, PathStep, Progress, Solution, SolveError, Solver, Tip, Work,
+};
 
 /// Most sections the inverse handles (3: position + angle).
 const MAX_INVERSE_SECTIONS: usize = 3;
@@ -573,11 +575,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         };
         let mut w = self.work();
         let mut total = 0;
-        let mut lambda = T::zero();
-        let mut h = T::one();
+        let mut path = PathStep::new();
         let mut stable = true;
         let delta_load = to_load.minus_state(&from_load);
-        while lambda < T::one() {
+        while !path.done() {
+            let lambda = path.lambda;
             if total >= opts.max_total_iterations {
                 return Err(SolveError::NotConverged {
                     iterations: total,
@@ -603,11 +605,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             let dm = self
                 .bordered_solve(&q, &w, &b, &mut rr, dt, dims)
                 .ok_or(SolveError::Singular)?;
-            let rate = self.rotation_rate(&q, &rr[..m]);
-            if rate * h > opts.max_predicted_rotation {
-                h = (opts.max_predicted_rotation / rate).max(opts.min_step);
-            }
-            let target_l = (lambda + h).min(T::one());
+            let target_l = path.propose(self.rotation_rate(&q, &rr[..m]), &opts);
             let step = target_l - lambda;
             let mut trial = self.rotate(&q, &rr[..m], step);
             let mut trial_m = torques;
@@ -615,11 +613,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 trial_m[i] += dm[i] * step;
             }
             let predicted = trial;
-            let tol = if target_l < T::one() {
-                opts.path_tolerance
-            } else {
-                opts.tolerance
-            };
+            let tol = PathStep::tolerance(target_l, &opts);
             let goal = t0 + dt * target_l;
             let before = total;
             let mut base = from_load.lerp(&to_load, target_l);
@@ -644,17 +638,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             if accepted {
                 q = trial;
                 torques = trial_m;
-                lambda = target_l;
-                if total - before <= 4 {
-                    h = (h * c(2.0)).min(T::one());
-                }
-            } else {
-                h *= c(0.5);
-                if h < opts.min_step {
-                    return Err(InverseError::Fold {
-                        target_fraction: nalgebra::try_convert(lambda).unwrap_or(f64::NAN),
-                    });
-                }
+                path.accept(target_l, total - before);
+            } else if !path.reject(&opts) {
+                return Err(InverseError::Fold {
+                    target_fraction: nalgebra::try_convert(lambda).unwrap_or(f64::NAN),
+                });
             }
         }
         let load = with_torques(&load, &torques[..s])?;

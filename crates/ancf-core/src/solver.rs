@@ -311,6 +311,67 @@ impl<T: RealField + Copy> Progress<T> {
     }
 }
 
+/// Step-size control of a path parameter λ from 0 to 1 (loads for the forward solve, target
+/// and payload for the inverse): the predictor's step is capped so that no node is predicted
+/// to turn more than `max_predicted_rotation`, doubled after a quick corrector and halved
+/// after a failed one, down to `min_step` (a limit point).
+pub(crate) struct PathStep<T> {
+    pub(crate) lambda: T,
+    h: T,
+}
+
+impl<T: RealField + Copy> PathStep<T> {
+    pub(crate) fn new() -> Self {
+        PathStep {
+            lambda: T::zero(),
+            h: T::one(),
+        }
+    }
+
+    pub(crate) fn done(&self) -> bool {
+        self.lambda >= T::one()
+    }
+
+    /// The next λ to try, given the predicted rotation rate (rad per unit λ).
+    pub(crate) fn propose(&mut self, rate: T, opts: &SolverOptions<T>) -> T {
+        if rate * self.h > opts.max_predicted_rotation {
+            self.h = (opts.max_predicted_rotation / rate).max(opts.min_step);
+        }
+        (self.lambda + self.h).min(T::one())
+    }
+
+    /// The corrector's tolerance at `target`: loose on the way (the points only guide the
+    /// path), tight at the end.
+    pub(crate) fn tolerance(target: T, opts: &SolverOptions<T>) -> T {
+        if target < T::one() {
+            opts.path_tolerance
+        } else {
+            opts.tolerance
+        }
+    }
+
+    /// The step to `target` was kept; a corrector of at most 4 iterations doubles the next.
+    pub(crate) fn accept(&mut self, target: T, iterations: usize) {
+        self.lambda = target;
+        if iterations <= 4 {
+            self.h = (self.h * c(2.0)).min(T::one());
+        }
+    }
+
+    /// The step failed: halve it. `false` when it fell below `min_step`: a limit point at
+    /// `lambda`.
+    pub(crate) fn reject(&mut self, opts: &SolverOptions<T>) -> bool {
+        self.h *= c(0.5);
+        self.h >= opts.min_step
+    }
+
+    /// Goes on from `lambda` (past a snap) with a small step.
+    pub(crate) fn resume(&mut self, lambda: T) {
+        self.lambda = lambda;
+        self.h = c(1.0 / 16.0);
+    }
+}
+
 /// How a load path ended.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct PathEnd {
@@ -906,14 +967,14 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let m = self.nodes - 1;
         let opts = self.options;
         let delta = to.minus_state(from);
-        let mut lambda = T::zero();
-        let mut h = T::one();
+        let mut path = PathStep::new();
         let mut tangent: [Vector4<T>; N] = [Vector4::zeros(); N];
         let mut have_tangent = false;
         let mut rate = T::zero();
         let mut stable = true;
         let mut snaps = 0;
-        while lambda < T::one() {
+        while !path.done() {
+            let lambda = path.lambda;
             if *total >= opts.max_total_iterations {
                 return Err(SolveError::NotConverged {
                     iterations: *total,
@@ -939,19 +1000,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 rate = self.rotation_rate(q, &tangent[..m]);
                 have_tangent = true;
             }
-            // Keep the predicted rotation of every node within `max_predicted_rotation`.
-            if rate * h > opts.max_predicted_rotation {
-                h = (opts.max_predicted_rotation / rate).max(opts.min_step);
-            }
-            let target = (lambda + h).min(T::one());
+            let target = path.propose(rate, &opts);
             let mut trial = self.rotate(q, &tangent[..m], lambda - target);
             let predicted = trial;
             let before = *total;
-            let tol = if target < T::one() {
-                opts.path_tolerance
-            } else {
-                opts.tolerance
-            };
+            let tol = PathStep::tolerance(target, &opts);
             let outcome = self.newton(
                 &mut trial,
                 &from.lerp(to, target),
@@ -970,44 +1023,38 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             };
             if accepted {
                 *q = trial;
-                lambda = target;
+                path.accept(target, *total - before);
                 have_tangent = false;
-                if *total - before <= 4 {
-                    h = (h * c(2.0)).min(T::one());
+            } else if !path.reject(&opts) {
+                let limit = SolveError::LimitPoint {
+                    load_fraction: nalgebra::try_convert(lambda).unwrap_or(f64::NAN),
+                    stage,
+                };
+                if !opts.snap_through || snaps >= MAX_SNAPS {
+                    return Err(limit);
                 }
-            } else {
-                h *= c(0.5);
-                if h < opts.min_step {
-                    let limit = SolveError::LimitPoint {
-                        load_fraction: nalgebra::try_convert(lambda).unwrap_or(f64::NAN),
-                        stage,
-                    };
-                    if !opts.snap_through || snaps >= MAX_SNAPS {
-                        return Err(limit);
-                    }
-                    // Just past the limit point the branch is gone: let the robot fall into
-                    // the stable equilibrium below it, then go on along the path.
-                    let past = (lambda + opts.min_step * c(4.0)).min(T::one());
-                    let mut fallen = *q;
-                    if !self.descend(&mut fallen, &from.lerp(to, past), w, total) {
-                        return Err(limit);
-                    }
-                    *q = fallen;
-                    lambda = past;
-                    snaps += 1;
-                    stable = true;
-                    have_tangent = false;
-                    h = c(1.0 / 16.0);
+                // Just past the limit point the branch is gone: let the robot fall into
+                // the stable equilibrium below it, then go on along the path.
+                let past = (lambda + opts.min_step * c(4.0)).min(T::one());
+                let mut fallen = *q;
+                if !self.descend(&mut fallen, &from.lerp(to, past), w, total) {
+                    return Err(limit);
                 }
+                *q = fallen;
+                path.resume(past);
+                snaps += 1;
+                stable = true;
+                have_tangent = false;
             }
         }
         Ok(PathEnd { stable, snaps })
     }
 
     /// Pseudo-transient continuation to a stable equilibrium at a fixed load: implicit
-    /// gradient-flow steps `(K + s·M) Δ = −R` with a diagonal metric `M` and a shift `s` that
-    /// shrinks as the residual falls (switched evolution relaxation), so it ends as plain
-    /// Newton. The shift keeps every step's matrix positive definite, so it cannot settle on
+    /// gradient-flow steps `(K + s·M) Δ = −R` with a diagonal metric `M` and a shift `s` (the
+    /// inverse time step) set by the size of the last step: steps of about `DESCENT_STEP`
+    /// while the robot falls, and the shift shrinks to zero (plain Newton) as it settles. The
+    /// shift keeps every step's matrix positive definite, so it cannot settle on
     /// a saddle; treating the stiff axial term implicitly is what lets it cross the narrow
     /// valley a large `EA` makes, where energy line searches crawl. `true` on convergence to a
     /// stable point.
