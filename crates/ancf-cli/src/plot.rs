@@ -69,15 +69,15 @@ pub fn sample_backbone(robot: &Robot<f64>, nodes: &[Vector4<f64>]) -> Vec<Vec<(f
 
 /// Axis-aligned bounds of a set of points.
 #[derive(Clone, Copy, Debug)]
-struct Bounds {
-    x0: f64,
-    x1: f64,
-    y0: f64,
-    y1: f64,
+pub(crate) struct Bounds {
+    pub(crate) x0: f64,
+    pub(crate) x1: f64,
+    pub(crate) y0: f64,
+    pub(crate) y1: f64,
 }
 
 impl Bounds {
-    fn of(points: impl IntoIterator<Item = (f64, f64)>) -> Self {
+    pub(crate) fn of(points: impl IntoIterator<Item = (f64, f64)>) -> Self {
         let mut b = Bounds {
             x0: f64::INFINITY,
             x1: f64::NEG_INFINITY,
@@ -97,7 +97,7 @@ impl Bounds {
 
     /// Grown by `pad` on every side, then widened in x or y so that `w × h` pixels show both
     /// axes at one scale.
-    fn equal_aspect(self, pad: f64, w: f64, h: f64) -> Self {
+    pub(crate) fn equal_aspect(self, pad: f64, w: f64, h: f64) -> Self {
         let (cx, cy) = ((self.x0 + self.x1) / 2.0, (self.y0 + self.y1) / 2.0);
         let dx = self.x1 - self.x0 + 2.0 * pad;
         let dy = self.y1 - self.y0 + 2.0 * pad;
@@ -183,31 +183,13 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
         let pw = aw.saturating_sub(2 * margin + y_labels).max(10) as f64;
         let ph = ah.saturating_sub(2 * margin + x_labels).max(10) as f64;
         let r = data.equal_aspect(0.08 * length, pw, ph);
-        let x_decimals = tick_decimals(r.x1 - r.x0);
-        let y_decimals = tick_decimals(r.y1 - r.y0);
-        let x_ticks = move |v: &f64| tick(*v, x_decimals);
-        let y_ticks = move |v: &f64| tick(*v, y_decimals);
-
         let mut chart = ChartBuilder::on(&area)
             .margin(margin)
             .x_label_area_size(x_labels)
             .y_label_area_size(y_labels)
             .build_cartesian_2d(r.x0..r.x1, r.y0..r.y1)
             .map_err(draw_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("x [m]")
-            .y_desc("y [m]")
-            .x_label_formatter(&x_ticks)
-            .y_label_formatter(&y_ticks)
-            .label_style(font(13))
-            .axis_desc_style(font(15))
-            .set_all_tick_mark_size(px(5))
-            .axis_style(BLACK.stroke_width(px(1)))
-            .bold_line_style(RGBColor(215, 215, 215).stroke_width(px(1)))
-            .light_line_style(RGBColor(242, 242, 242).stroke_width(px(1)))
-            .draw()
-            .map_err(draw_err)?;
+        draw_metre_axes(&mut chart, &r)?;
 
         // Legend entries: a short line or a marker, at the scaled size.
         let line_entry = |colour: RGBColor, w: u32| {
@@ -366,10 +348,10 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
 /// Supersampling: plotters snaps every coordinate to an integer pixel, which makes a smooth
 /// curve visibly jagged. Drawing on an `S`-times larger canvas and declaring the display size
 /// in the `<svg>` header (the `viewBox` keeps the drawing units) gives `1/S`-pixel precision.
-const S: u32 = 4;
+pub(crate) const S: u32 = 4;
 
 /// A length in display pixels, in canvas units.
-fn px(v: u32) -> u32 {
+pub(crate) fn px(v: u32) -> u32 {
     v * S
 }
 
@@ -379,12 +361,12 @@ fn ipx(v: i32) -> i32 {
 }
 
 /// A sans-serif font of `size` display pixels.
-fn font(size: u32) -> TextStyle<'static> {
+pub(crate) fn font(size: u32) -> TextStyle<'static> {
     ("sans-serif", f64::from(px(size))).into_font().into()
 }
 
 /// Rewrites the `width`/`height` of plotters' `<svg>` header to the display size.
-fn display_size(svg: String, width: u32, height: u32) -> String {
+pub(crate) fn display_size(svg: String, width: u32, height: u32) -> String {
     let canvas = format!(r#"<svg width="{}" height="{}" "#, width * S, height * S);
     let display = format!(r#"<svg width="{width}" height="{height}" "#);
     if svg.starts_with(&canvas) {
@@ -392,6 +374,35 @@ fn display_size(svg: String, width: u32, height: u32) -> String {
     } else {
         svg
     }
+}
+
+/// The axes and grid of every plot: x and y in metres, tick labels with enough decimals to
+/// tell the ticks of `r` apart, light grid lines.
+pub(crate) fn draw_metre_axes<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    r: &Bounds,
+) -> Result<()> {
+    let (xd, yd) = (tick_decimals(r.x1 - r.x0), tick_decimals(r.y1 - r.y0));
+    let x_ticks = move |v: &f64| tick(*v, xd);
+    let y_ticks = move |v: &f64| tick(*v, yd);
+    chart
+        .configure_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .x_label_formatter(&x_ticks)
+        .y_label_formatter(&y_ticks)
+        .label_style(font(13))
+        .axis_desc_style(font(15))
+        .set_all_tick_mark_size(px(5))
+        .axis_style(BLACK.stroke_width(px(1)))
+        .bold_line_style(RGBColor(215, 215, 215).stroke_width(px(1)))
+        .light_line_style(RGBColor(242, 242, 242).stroke_width(px(1)))
+        .draw()
+        .map_err(draw_err)
 }
 
 /// Decimals that tell ticks of a span apart (plotters puts about ten on an axis).
@@ -414,10 +425,15 @@ fn tick(v: f64, decimals: usize) -> String {
     }
 }
 
-/// `30`, `12.5`: a number without trailing zeros (at most 3 decimals).
-fn trim_number(v: f64) -> String {
+/// `30`, `-90`, `12.5`: a number without trailing zeros (at most 3 decimals; never `-0`).
+pub(crate) fn trim_number(v: f64) -> String {
     let s = format!("{v:.3}");
-    s.trim_end_matches('0').trim_end_matches('.').to_string()
+    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
 }
 
 /// The corner of the plot farthest from everything drawn, for the legend.
@@ -444,6 +460,7 @@ fn legend_corner(points: &[(f64, f64)], r: &Bounds) -> SeriesLabelPosition {
     best.1
 }
 
-fn draw_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+/// A plotters error as the one-line error of the command.
+pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("cannot draw the SVG: {e}")
 }

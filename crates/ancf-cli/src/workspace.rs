@@ -23,7 +23,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plotters::prelude::*;
 use serde::Serialize;
 
-use crate::plot::sample_backbone;
+use crate::plot::{
+    display_size, draw_err, draw_metre_axes, font, px, sample_backbone, trim_number, Bounds, S,
+};
 use crate::robot_file::{self, deg_to_rad, rad_to_deg};
 
 /// At most this many sample points per payload are drawn in the SVG (every k-th reached
@@ -345,7 +347,7 @@ impl WorkspaceReport {
                 self.robot_label,
                 self.robot.sections().len(),
                 self.robot.length_m(),
-                trim(rad_to_deg(self.robot.base().angle_rad))
+                trim_number(rad_to_deg(self.robot.base().angle_rad))
             )?;
             writeln!(
                 o,
@@ -377,7 +379,7 @@ impl WorkspaceReport {
                 writeln!(
                     o,
                     "  {:>12}  {:>12.2}  {:>10}  {:>8}  {:>7}  {:>8}  {:>9}",
-                    trim(w.payload_kg * 1e3),
+                    trim_number(w.payload_kg * 1e3),
                     w.area.area_m2 * 1e4,
                     if std::ptr::eq(r, &self.results[0]) {
                         "-".to_string()
@@ -505,22 +507,6 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-/// Supersampling factor: plotters snaps to integer pixels, so draw `S` times larger and
-/// declare the display size in the header.
-const S: u32 = 4;
-
-fn px(v: u32) -> u32 {
-    v * S
-}
-
-fn font(size: u32) -> TextStyle<'static> {
-    ("sans-serif", f64::from(px(size))).into_font().into()
-}
-
-fn draw_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow!("cannot draw the SVG: {e}")
-}
-
 /// The paper's Fig. 9 for our model: per payload the sample cloud, the boundary polygon and
 /// the unactuated shape, on equal axes in metres.
 pub fn workspace_svg(report: &WorkspaceReport) -> Result<String> {
@@ -531,13 +517,6 @@ pub fn workspace_svg(report: &WorkspaceReport) -> Result<String> {
         all.extend(r.points.iter().map(|p| (p[0], p[1])));
         all.extend(r.unactuated.iter().flatten().copied());
     }
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in &all {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
     let pad = 0.08 * length;
     let (width, height) = (900u32, 900u32);
     let (margin, x_labels, y_labels, legend_h) = (px(16), px(50), px(70), px(26));
@@ -547,7 +526,7 @@ pub fn workspace_svg(report: &WorkspaceReport) -> Result<String> {
         root.fill(&WHITE).map_err(draw_err)?;
         let title = format!(
             "ancf workspace: base {}°, {} samples per payload (seed {})",
-            trim(rad_to_deg(report.robot.base().angle_rad)),
+            trim_number(rad_to_deg(report.robot.base().angle_rad)),
             report.monte_carlo.samples,
             report.monte_carlo.seed
         );
@@ -559,43 +538,16 @@ pub fn workspace_svg(report: &WorkspaceReport) -> Result<String> {
             ah.saturating_sub(2 * margin + x_labels + legend_rows * legend_h)
                 .max(10),
         );
-        // Equal scales: widen the short side of the data box.
-        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-        let scale = ((x1 - x0 + 2.0 * pad) / pw).max((y1 - y0 + 2.0 * pad) / ph);
-        let (hx, hy) = (scale * pw / 2.0, scale * ph / 2.0);
-        let (rx0, rx1, ry0, ry1) = (cx - hx, cx + hx, cy - hy, cy + hy);
+        let r = Bounds::of(all.iter().copied()).equal_aspect(pad, pw, ph);
         let (plot_area, legend_area) =
             area.split_vertically(ah.saturating_sub(legend_rows * legend_h + margin));
         let mut chart = ChartBuilder::on(&plot_area)
             .margin(margin)
             .x_label_area_size(x_labels)
             .y_label_area_size(y_labels)
-            .build_cartesian_2d(rx0..rx1, ry0..ry1)
+            .build_cartesian_2d(r.x0..r.x1, r.y0..r.y1)
             .map_err(draw_err)?;
-        let decimals = |span: f64| {
-            let step = span / 10.0;
-            if step > 0.0 {
-                (-step.log10()).ceil().clamp(0.0, 6.0) as usize
-            } else {
-                2
-            }
-        };
-        let (dx, dy) = (decimals(rx1 - rx0), decimals(ry1 - ry0));
-        let xf = move |v: &f64| format!("{v:.dx$}");
-        let yf = move |v: &f64| format!("{v:.dy$}");
-        chart
-            .configure_mesh()
-            .x_desc("x [m]")
-            .y_desc("y [m]")
-            .x_label_formatter(&xf)
-            .y_label_formatter(&yf)
-            .label_style(font(13))
-            .axis_desc_style(font(15))
-            .axis_style(BLACK.stroke_width(px(1)))
-            .bold_line_style(RGBColor(215, 215, 215).stroke_width(px(1)))
-            .light_line_style(RGBColor(242, 242, 242).stroke_width(px(1)))
-            .draw()
-            .map_err(draw_err)?;
+        draw_metre_axes(&mut chart, &r)?;
         // Clouds first (heaviest payload last would hide the others: draw in reverse so the
         // reference cloud, usually the largest, is at the back).
         for (k, r) in report.results.iter().enumerate().rev() {
@@ -652,7 +604,7 @@ pub fn workspace_svg(report: &WorkspaceReport) -> Result<String> {
             let x = (margin + y_labels) as i32;
             let text = format!(
                 "{} g: area {:.1} cm²{}; {} samples, {} failed; cloud, boundary, unactuated shape",
-                trim(w.payload_kg * 1e3),
+                trim_number(w.payload_kg * 1e3),
                 w.area.area_m2 * 1e4,
                 if k == 0 {
                     String::new()
@@ -678,24 +630,7 @@ pub fn workspace_svg(report: &WorkspaceReport) -> Result<String> {
         }
         root.present().map_err(draw_err)?;
     }
-    let canvas = format!(r#"<svg width="{}" height="{}" "#, width * S, height * S);
-    let display = format!(r#"<svg width="{width}" height="{height}" "#);
-    Ok(if svg.starts_with(&canvas) {
-        svg.replacen(&canvas, &display, 1)
-    } else {
-        svg
-    })
-}
-
-/// `30`, `-90`, `12.5`: at most 3 decimals, no trailing zeros.
-fn trim(v: f64) -> String {
-    let s = format!("{v:.3}");
-    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
-    if s == "-0" {
-        "0".into()
-    } else {
-        s
-    }
+    Ok(display_size(svg, width, height))
 }
 
 /// Writes an SVG of `report` (helper for tests and scripts).

@@ -9,7 +9,7 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use super::{
-    display_size, draw_err, font, ipx, px, sample_backbone, tick, tick_decimals, Bounds, GREY, S,
+    display_size, draw_err, draw_metre_axes, font, ipx, px, sample_backbone, Bounds, GREY, S,
     SECTION_COLOURS, TIP_COLOUR,
 };
 
@@ -241,9 +241,6 @@ pub fn trajectory_svg(plot: &TrajectoryPlot<'_>) -> Result<String> {
                 all.push((0.0, 0.0));
                 Bounds::of(all).equal_aspect(0.06 * length, pw, ph)
             };
-            let (xd, yd) = (tick_decimals(r.x1 - r.x0), tick_decimals(r.y1 - r.y0));
-            let x_ticks = move |v: &f64| tick(*v, xd);
-            let y_ticks = move |v: &f64| tick(*v, yd);
             let mut chart = ChartBuilder::on(panel)
                 .margin(margin)
                 .caption(
@@ -258,20 +255,7 @@ pub fn trajectory_svg(plot: &TrajectoryPlot<'_>) -> Result<String> {
                 .y_label_area_size(y_labels)
                 .build_cartesian_2d(r.x0..r.x1, r.y0..r.y1)
                 .map_err(draw_err)?;
-            chart
-                .configure_mesh()
-                .x_desc("x [m]")
-                .y_desc("y [m]")
-                .x_label_formatter(&x_ticks)
-                .y_label_formatter(&y_ticks)
-                .label_style(font(13))
-                .axis_desc_style(font(15))
-                .set_all_tick_mark_size(px(5))
-                .axis_style(BLACK.stroke_width(px(1)))
-                .bold_line_style(RGBColor(215, 215, 215).stroke_width(px(1)))
-                .light_line_style(RGBColor(242, 242, 242).stroke_width(px(1)))
-                .draw()
-                .map_err(draw_err)?;
+            draw_metre_axes(&mut chart, &r)?;
             let mut drawn: Vec<(f64, f64)> = path_points.clone();
             let labels: Vec<String> = if close_up {
                 let mut l = vec![
