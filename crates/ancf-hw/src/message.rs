@@ -1,10 +1,11 @@
 //! Messages: what the payload of each frame kind means (docs/protocol.md §3).
 //!
 //! Integers are little-endian. Pressures are **signed hectopascals** (`i16`, 1 hPa =
-//! 0.1 kPa): `+P` feeds chamber 1 of the section, `−P` chamber 2 (DESIGN.md §1.3), ±3276.7 kPa
-//! of range for regulators of at most 900 kPa, and a resolution finer than the Arduino's
-//! setpoint output. Every length is checked exactly on decoding: a payload one byte short or
-//! long is an error, never a guess.
+//! 0.1 kPa): `+P` feeds chamber 1 of the section, `−P` chamber 2 (see the model page of
+//! ancf-core, `docs/model.md`, section *Signed pressures*), ±3276.7 kPa of range for
+//! regulators of at most 900 kPa, and a resolution finer than the Arduino's setpoint output.
+//! Every length is checked exactly on decoding: a payload one byte short or long is an error,
+//! never a guess.
 
 use crate::frame::{Frame, MAX_PAYLOAD};
 

@@ -1,9 +1,10 @@
 //! # ancf-workspace
 //!
-//! Monte Carlo workspace analysis of planar pneumatic soft continuum robots (paper §V-A,
-//! DESIGN.md §1.4): sample each section's signed pressure uniformly over its range (both
-//! chambers), solve each sample's equilibrium with [`ancf_core`], and estimate the area and
-//! boundary of the set of reachable tip positions, for a given payload and base angle.
+//! Monte Carlo workspace analysis of planar pneumatic soft continuum robots (paper §V-A; see
+//! the model page of ancf-core, `docs/model.md`, section *Workspace*): sample each section's
+//! signed pressure uniformly over its range (both chambers), solve each sample's equilibrium
+//! with [`ancf_core`], and estimate the area and boundary of the set of reachable tip
+//! positions, for a given payload and base angle.
 //!
 //! - [`sample`]: reproducible, multi-threaded sampling that streams the samples in index order
 //!   through a callback (memory bounded by a few chunks, not by the sample count);
@@ -18,7 +19,9 @@
 //! independent check (the two agree as samples grow; the point grid is far slower to get
 //! there).
 //!
-//! # The paper robot (DESIGN.md §1.5), 20 000 samples, seed 1
+//! # The paper robot, 20 000 samples, seed 1
+//!
+//! (The robot: the model page of ancf-core, `docs/model.md`, section *The paper robot*.)
 //!
 //! | base | 0 g | 30 g | 60 g |
 //! |------|-----|------|------|
@@ -35,8 +38,8 @@
 //!   plates (0.1528 m flexible), and the plates' lengths and masses sit exactly where they
 //!   shorten and load the arm most;
 //! - section 1's EI (0.0231 N·m²) fits the paper's own loading test only with an implausible
-//!   density in this model (DESIGN.md §1.5), so the paper's EI and ours need not describe the
-//!   same arm;
+//!   density in this model (see the model page of ancf-core, `docs/model.md`, section
+//!   *Linear density*), so the paper's EI and ours need not describe the same arm;
 //! - the paper states neither its sample count nor how it measured the area of its cloud.
 //!
 //! Each sample is a **cold** solve from the unloaded robot ([`ancf_core::Solver::solve`]),
