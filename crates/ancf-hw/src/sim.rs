@@ -20,10 +20,14 @@
 //! through a valve open for the settle time, a valve closes only after its chamber was vented
 //! for the vent time, and no setpoint ever exceeds the limit. [`SimHandle`] lets a test
 //! look at all of it, and at the device, while the client owns the link.
+//!
+//! Link and handle share their state behind a mutex, so both are `Send`: a client on the
+//! real clock can run in another thread (as [`crate::rig::Rig`]'s heartbeat does) while a
+//! test watches the device through the handle. The handle's views are snapshots (copies),
+//! so a test can hold one and still call the handle.
 
-use std::cell::{Ref, RefCell};
 use std::collections::VecDeque;
-use std::rc::Rc;
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use crate::device::{Device, DeviceConfig, ResetCause};
@@ -470,15 +474,23 @@ impl SimState {
     }
 }
 
+/// Locks the shared state. A panic while it was held (a failed assertion in a test that
+/// held it) leaves the state as consistent as the panicking step left it: carry on.
+fn lock(state: &Mutex<SimState>) -> MutexGuard<'_, SimState> {
+    state
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
 /// The host's end of a simulated link (a [`Transport`]).
 pub struct SimLink {
-    state: Rc<RefCell<SimState>>,
+    state: Arc<Mutex<SimState>>,
 }
 
 /// A test's view of a simulated link: time, the device, the recorder.
 #[derive(Clone)]
 pub struct SimHandle {
-    state: Rc<RefCell<SimState>>,
+    state: Arc<Mutex<SimState>>,
 }
 
 impl SimLink {
@@ -506,7 +518,7 @@ impl SimLink {
             sent_sets: Vec::new(),
             rec,
         };
-        let state = Rc::new(RefCell::new(state));
+        let state = Arc::new(Mutex::new(state));
         (
             SimLink {
                 state: state.clone(),
@@ -518,7 +530,7 @@ impl SimLink {
 
 impl Transport for SimLink {
     fn write_all(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
-        let mut s = self.state.borrow_mut();
+        let mut s = lock(&self.state);
         s.advance();
         if s.disconnected {
             return Err(LinkError::Disconnected("simulated disconnect".into()));
@@ -549,9 +561,9 @@ impl Transport for SimLink {
     }
 
     fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, LinkError> {
-        let deadline = self.state.borrow().now_us() + timeout.as_micros() as u64;
+        let deadline = lock(&self.state).now_us() + timeout.as_micros() as u64;
         loop {
-            let mut s = self.state.borrow_mut();
+            let mut s = lock(&self.state);
             s.advance();
             if s.disconnected {
                 return Err(LinkError::Disconnected("simulated disconnect".into()));
@@ -582,26 +594,26 @@ impl Transport for SimLink {
     }
 
     fn now(&self) -> Duration {
-        Duration::from_micros(self.state.borrow().now_us())
+        Duration::from_micros(lock(&self.state).now_us())
     }
 
     fn sleep(&mut self, d: Duration) {
-        let clock = self.state.borrow().opts.clock;
+        let clock = lock(&self.state).opts.clock;
         match clock {
             SimClock::Virtual => {
-                let mut s = self.state.borrow_mut();
+                let mut s = lock(&self.state);
                 s.virtual_us += d.as_micros() as u64;
                 s.advance();
             }
             SimClock::Real => {
                 std::thread::sleep(d);
-                self.state.borrow_mut().advance();
+                lock(&self.state).advance();
             }
         }
     }
 
     fn discard_input(&mut self) -> Result<(), LinkError> {
-        let mut s = self.state.borrow_mut();
+        let mut s = lock(&self.state);
         s.advance();
         let now = s.now_us();
         while s.to_host.queue.front().is_some_and(|&(at, _)| at <= now) {
@@ -618,73 +630,71 @@ impl Transport for SimLink {
 impl SimHandle {
     /// Lets `d` of link time pass (virtual: instantly; real: sleeps), stepping the device.
     pub fn advance(&self, d: Duration) {
-        let clock = self.state.borrow().opts.clock;
+        let clock = lock(&self.state).opts.clock;
         match clock {
-            SimClock::Virtual => self.state.borrow_mut().virtual_us += d.as_micros() as u64,
+            SimClock::Virtual => lock(&self.state).virtual_us += d.as_micros() as u64,
             SimClock::Real => std::thread::sleep(d),
         }
-        self.state.borrow_mut().advance();
+        lock(&self.state).advance();
     }
 
     /// Link time, ms since the start.
     pub fn now_ms(&self) -> u64 {
-        self.sync();
-        self.state.borrow().stepped_ms
+        self.synced().stepped_ms
     }
 
-    /// Steps the device up to now, unless a [`Ref`] from this handle is still held.
-    fn sync(&self) {
-        if let Ok(mut s) = self.state.try_borrow_mut() {
-            s.advance();
-        }
+    /// The state, with the device stepped up to now.
+    fn synced(&self) -> MutexGuard<'_, SimState> {
+        let mut s = lock(&self.state);
+        s.advance();
+        s
     }
 
-    /// The device (stepped up to now).
-    pub fn device(&self) -> Ref<'_, Device> {
-        self.sync();
-        Ref::map(self.state.borrow(), |s| &s.device)
+    /// A copy of the device, stepped up to now (a copy, so that holding it never blocks
+    /// the link).
+    pub fn device(&self) -> Device {
+        self.synced().device.clone()
     }
 
-    /// The recorder (stepped up to now).
-    pub fn recorder(&self) -> Ref<'_, Recorder> {
-        self.sync();
-        Ref::map(self.state.borrow(), |s| &s.rec)
+    /// A copy of the recorder, stepped up to now.
+    pub fn recorder(&self) -> Recorder {
+        self.synced().rec.clone()
     }
 
     /// Regulator setpoint of section `i` now, hPa.
     pub fn output_hpa(&self, i: usize) -> u16 {
-        self.device().output_hpa(i)
+        self.synced().device.output_hpa(i)
     }
 
     /// Target of section `i` now, hPa.
     pub fn target_hpa(&self, i: usize) -> i16 {
-        self.device().target_hpa(i)
+        self.synced().device.target_hpa(i)
     }
 
     /// The device's status now (read directly, not over the link).
     pub fn status(&self) -> Status {
-        self.device().status()
+        self.synced().device.status()
     }
 
     /// Every SET_PRESSURES the host sent (decoded before the line's faults).
     pub fn sent_sets(&self) -> Vec<Pressures> {
-        self.state.borrow().sent_sets.clone()
+        lock(&self.state).sent_sets.clone()
     }
 
     /// The host's writes so far.
     pub fn writes(&self) -> u32 {
-        self.state.borrow().writes
+        lock(&self.state).writes
     }
 
     /// Replaces the fault plan (e.g. to start corrupting after the handshake). Write counts
     /// keep counting from the start of the link.
     pub fn set_faults(&self, faults: FaultPlan) {
-        self.state.borrow_mut().opts.faults = faults;
+        lock(&self.state).opts.faults = faults;
     }
 
     /// Puts raw bytes on the line to the device, bypassing the client (crafted frames).
     pub fn inject_to_device(&self, bytes: &[u8]) {
-        let mut s = self.state.borrow_mut();
+        let mut s = lock(&self.state);
         s.advance();
         let now = s.now_us();
         let SimState { to_device, rng, .. } = &mut *s;
@@ -693,7 +703,7 @@ impl SimHandle {
 
     /// Takes the bytes waiting for the host (e.g. replies to injected frames).
     pub fn take_to_host(&self) -> Vec<u8> {
-        let mut s = self.state.borrow_mut();
+        let mut s = lock(&self.state);
         s.advance();
         s.to_host.queue.drain(..).map(|(_, b)| b).collect()
     }
