@@ -510,6 +510,13 @@ impl<T: Transport> Client<T> {
         Duration::from_millis((self.info.watchdog_ms as u64 / 4).max(10))
     }
 
+    /// When [`Client::keep_alive`] will next send a heartbeat (link time): one
+    /// [`Client::keep_alive_period`] after the last frame sent. A thread that feeds the
+    /// watchdog sleeps until then instead of polling.
+    pub fn keep_alive_due(&self) -> Duration {
+        self.last_tx + self.keep_alive_period()
+    }
+
     /// Sends a heartbeat if nothing was sent for [`Client::keep_alive_period`].
     pub fn keep_alive(&mut self) -> Result<(), ClientError> {
         if self.link.now().saturating_sub(self.last_tx) >= self.keep_alive_period() {

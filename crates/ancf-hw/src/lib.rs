@@ -12,6 +12,9 @@
 //!   clamps, chamber-switching sequence and link watchdog as `firmware/`.
 //! - [`client`] (feature `std`): connect, handshake, set pressures, vent, status, with
 //!   timeouts and bounded retries over a [`transport::Transport`]; vents when dropped.
+//! - [`rig`] (feature `std`): a live, thread-safe rig over the client, its watchdog fed
+//!   by a heartbeat thread however slowly the caller calls; fails, vents and stays failed
+//!   when the board stops answering, within a documented time; vents on close and drop.
 //! - [`sim`] (feature `std`): the device model behind a simulated link with fault
 //!   injection (dropped, corrupted, delayed and inserted bytes, a device that hangs, a cut
 //!   line, a disconnect), in virtual or real time.
@@ -42,6 +45,8 @@ pub mod message;
 
 #[cfg(feature = "std")]
 pub mod client;
+#[cfg(feature = "std")]
+pub mod rig;
 #[cfg(feature = "serial")]
 pub mod serial;
 #[cfg(feature = "std")]

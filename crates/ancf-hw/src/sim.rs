@@ -71,6 +71,57 @@ pub struct FaultPlan {
     pub seed: u64,
 }
 
+/// Why a fault spec (`hang-at=5,drop=0.01`) was refused: one line naming the item.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FaultSpecError(pub String);
+
+impl std::fmt::Display for FaultSpecError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for FaultSpecError {}
+
+impl std::str::FromStr for FaultPlan {
+    type Err = FaultSpecError;
+
+    /// Parses `key=value` items separated by commas, as the CLI's `--mock-faults` and
+    /// Python's `Rig.mock(faults=…)` take them: `hang-at`, `cut-at`, `mute-at`,
+    /// `disconnect-at` (the n-th host write), `drop`, `corrupt` (per-byte probabilities,
+    /// both directions), `seed`. An empty spec is no fault.
+    fn from_str(spec: &str) -> Result<FaultPlan, FaultSpecError> {
+        let mut plan = FaultPlan::default();
+        let mut line = LineFaults::default();
+        for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let bad = |what: &str| FaultSpecError(format!("fault {item:?}: {what}"));
+            let (k, v) = item.split_once('=').ok_or_else(|| bad("not key=value"))?;
+            let n = || v.parse::<u32>().map_err(|_| bad("not a count"));
+            let r = || {
+                v.parse::<f64>()
+                    .ok()
+                    .filter(|r| (0.0..=1.0).contains(r))
+                    .ok_or_else(|| bad("not a probability"))
+            };
+            match k {
+                "hang-at" => plan.hang_at_write = Some(n()?),
+                "cut-at" => plan.cut_at_write = Some(n()?),
+                "mute-at" => plan.mute_at_write = Some(n()?),
+                "disconnect-at" => plan.disconnect_at_write = Some(n()?),
+                "drop" => line.drop_rate = r()?,
+                "corrupt" => line.corrupt_rate = r()?,
+                "seed" => plan.seed = n()? as u64,
+                _ => return Err(bad(
+                    "unknown fault (hang-at, cut-at, mute-at, disconnect-at, drop, corrupt, seed)",
+                )),
+            }
+        }
+        plan.to_device = line;
+        plan.to_host = line;
+        Ok(plan)
+    }
+}
+
 /// Which clock the link runs on.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum SimClock {
@@ -491,6 +542,23 @@ pub struct SimLink {
 #[derive(Clone)]
 pub struct SimHandle {
     state: Arc<Mutex<SimState>>,
+}
+
+impl std::fmt::Debug for SimLink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimLink").finish_non_exhaustive()
+    }
+}
+
+impl std::fmt::Debug for SimHandle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = lock(&self.state);
+        f.debug_struct("SimHandle")
+            .field("clock", &s.opts.clock)
+            .field("stepped_ms", &s.stepped_ms)
+            .field("writes", &s.writes)
+            .finish_non_exhaustive()
+    }
 }
 
 impl SimLink {
