@@ -17,3 +17,5 @@ pub use ancf_robot_file as robot_file;
 
 #[cfg(feature = "python")]
 mod python;
+#[cfg(feature = "python")]
+mod rig;

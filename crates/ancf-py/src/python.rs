@@ -2094,5 +2094,6 @@ fn _ancf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyChambersResult>()?;
     m.add_function(wrap_pyfunction!(identify_flexural, m)?)?;
     m.add_function(wrap_pyfunction!(identify_chambers, m)?)?;
+    crate::rig::register(m)?;
     Ok(())
 }

@@ -12,6 +12,10 @@ WorkspaceResult. Identification from bench tests: identify_flexural (EI, N·m²)
 identify_chambers (chamber coefficients, m³), returning FlexuralResult and ChambersResult.
 Errors: ValueError for bad input; AncfError (a RuntimeError) and its subclasses
 ConvergenceError and UnreachableError for solver outcomes, with the Rust message.
+The rig: Rig.open(port) / Rig.mock() drive the regulator board live (set_pressures, vent,
+status -> RigStatus, close; a with block vents), its watchdog fed by a Rust heartbeat
+thread; a board that stops answering raises RigError (an AncfError) within
+rig.detection_bound_s.
 Units are in the names: m, kg, N·m, kPa, degrees (base angle), rad (tip angles).
 """
 
@@ -24,6 +28,10 @@ from ancf._ancf import (
     FlexuralResult,
     ForwardResult,
     InverseResult,
+    Rig,
+    RigError,
+    RigInfo,
+    RigStatus,
     Robot,
     Tracker,
     TrackResult,
@@ -43,6 +51,10 @@ __all__ = [
     "FlexuralResult",
     "ForwardResult",
     "InverseResult",
+    "Rig",
+    "RigError",
+    "RigInfo",
+    "RigStatus",
     "Robot",
     "Tracker",
     "TrackResult",

@@ -8,6 +8,10 @@ arguments accept lists, tuples and any array-like numpy converts.
 Design tools: ``Robot.workspace`` (Monte Carlo workspace, as ``ancf workspace``),
 ``identify_flexural`` and ``identify_chambers`` (section parameters from bench tests, as
 ``ancf identify``).
+
+The rig: ``Rig`` (the regulator board live, over the same protocol client as ``ancf send``;
+a Rust heartbeat thread keeps its watchdog fed; vents on close), ``RigStatus``, ``RigInfo``,
+``RigError``.
 """
 
 import os
@@ -25,6 +29,10 @@ __all__ = [
     "FlexuralResult",
     "ForwardResult",
     "InverseResult",
+    "Rig",
+    "RigError",
+    "RigInfo",
+    "RigStatus",
     "Robot",
     "Tracker",
     "TrackResult",
@@ -54,6 +62,10 @@ class ConvergenceError(AncfError):
 class UnreachableError(AncfError):
     """No solution within the pressure limits puts the tip at the target (for this payload
     and base angle), or, from a start, the solution branch folds before the target."""
+
+class RigError(AncfError):
+    """The rig failed: the handshake did not succeed, the board stopped answering (the rig
+    then tried to vent and stays failed: every later call raises this), or it is closed."""
 
 @final
 class Robot:
@@ -590,3 +602,91 @@ def identify_chambers(
     (N·m²) and length (m): per test the chamber (1 or 2), gauge pressure (kPa) and total
     bending angle (degrees, counter-clockwise positive); M = EI θ / L fitted as S_j P
     through the origin (as ``ancf identify chambers``). ValueError for bad data."""
+
+@final
+class RigInfo:
+    """What the board reported in the handshake, and the limits the host enforces."""
+    @property
+    def firmware(self) -> str:
+        """Firmware version, "major.minor.patch"."""
+    @property
+    def protocol_version(self) -> int: ...
+    @property
+    def sections(self) -> int:
+        """Sections (regulators) the board drives."""
+    @property
+    def max_kpa(self) -> float:
+        """The board's own pressure limit, kPa."""
+    @property
+    def watchdog_ms(self) -> int:
+        """The link watchdog time in force, ms."""
+    @property
+    def limits_kpa(self) -> _F64:
+        """The limit enforced on the host per section, kPa (lower of robot and board), (S,)."""
+    @property
+    def link(self) -> str:
+        """The port, or "simulated device"."""
+
+@final
+class RigStatus:
+    """The board's status, as it reported it."""
+    @property
+    def targets_kpa(self) -> _F64:
+        """Signed targets the board holds, kPa (+ chamber 1, − chamber 2), (S,)."""
+    @property
+    def outputs_kpa(self) -> _F64:
+        """Regulator setpoints now, kPa (unsigned), (S,)."""
+    @property
+    def armed(self) -> bool:
+        """In a session (false after the board's watchdog tripped or a reset)."""
+    @property
+    def vented(self) -> bool:
+        """Every target is zero."""
+    @property
+    def watchdog_trips(self) -> int:
+        """Link watchdog trips since the board powered up."""
+    @property
+    def bad_frames(self) -> int: ...
+    @property
+    def faults(self) -> list[str]:
+        """Sticky faults since the handshake, by name."""
+
+@final
+class Rig:
+    """The regulator board, live. A Rust thread sends a heartbeat whenever nothing was sent
+    for a quarter of the watchdog time, so the board stays armed however slowly Python
+    calls. A board that stops answering is detected within ``detection_bound_s`` (heartbeat
+    period + reply timeout × attempts: 0.725 s with a 500 ms watchdog) even with no call
+    under way; the rig then tries to vent and every later call raises RigError. ``close()``,
+    leaving a ``with`` block and garbage collection vent. Pressures above the robot's or the
+    board's limit raise ValueError and nothing is sent. Every I/O call releases the GIL."""
+    @staticmethod
+    def open(
+        port: str, robot: Optional[Robot] = None, baud: int = 115200, watchdog_ms: int = 500
+    ) -> Rig:
+        """Opens the serial port, waits 2 s for an Arduino bootloader, handshakes (which
+        vents and arms the board) and starts the heartbeat. ``robot``: the limits checked on
+        the host (the built-in robot if None); it must have the board's section count."""
+    @staticmethod
+    def mock(robot: Optional[Robot] = None, faults: Optional[str] = None) -> Rig:
+        """The built-in board model on the wall clock (its 500 ms watchdog really trips).
+        Testing hook: ``faults`` as ``ancf device --mock-faults``, e.g. "hang-at=5"."""
+    @property
+    def info(self) -> RigInfo: ...
+    @property
+    def detection_bound_s(self) -> float:
+        """Longest time, s, from the board's last answer to the rig knowing it failed."""
+    @property
+    def heartbeat_period_s(self) -> float: ...
+    @property
+    def failed(self) -> bool:
+        """The rig has failed (no I/O): the next call raises RigError."""
+    def set_pressures(self, kpa: Sequence[float]) -> _F64:
+        """Sets each section's signed pressure, kPa; returns the accepted targets, kPa."""
+    def vent(self) -> None:
+        """Every setpoint to zero; the session and the heartbeat go on."""
+    def status(self) -> RigStatus: ...
+    def close(self) -> None:
+        """Vents, stops the heartbeat, ends the session; RigError if the rig had failed."""
+    def __enter__(self) -> Rig: ...
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> bool: ...
