@@ -25,7 +25,7 @@ use ancf_core::Robot;
 use ancf_hw::client::{Client, ClientConfig, ClientError, Stats};
 use ancf_hw::device::DeviceConfig;
 use ancf_hw::serial::SerialTransport;
-use ancf_hw::sim::{FaultPlan, LineFaults, SimClock, SimLink, SimOptions};
+use ancf_hw::sim::{FaultPlan, SimClock, SimLink, SimOptions};
 use ancf_hw::transport::Transport;
 use ancf_hw::{Pressures, Status};
 use anyhow::{anyhow, bail, Context, Result};
@@ -164,38 +164,9 @@ pub fn install_interrupt() -> Result<()> {
     Ok(())
 }
 
-/// Parses `--mock-faults` (`key=value` pairs separated by commas).
+/// Parses `--mock-faults` (`key=value` pairs separated by commas; `FaultPlan`'s syntax).
 fn parse_faults(spec: &str) -> Result<FaultPlan> {
-    let mut plan = FaultPlan::default();
-    let mut line = LineFaults::default();
-    for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let (k, v) = item
-            .split_once('=')
-            .ok_or_else(|| anyhow!("--mock-faults: {item:?} is not key=value"))?;
-        let n = || {
-            v.parse::<u32>()
-                .map_err(|_| anyhow!("--mock-faults: {k}: {v:?} is not a count"))
-        };
-        let r = || {
-            v.parse::<f64>()
-                .ok()
-                .filter(|r| (0.0..=1.0).contains(r))
-                .ok_or_else(|| anyhow!("--mock-faults: {k}: {v:?} is not a probability"))
-        };
-        match k {
-            "hang-at" => plan.hang_at_write = Some(n()?),
-            "cut-at" => plan.cut_at_write = Some(n()?),
-            "mute-at" => plan.mute_at_write = Some(n()?),
-            "disconnect-at" => plan.disconnect_at_write = Some(n()?),
-            "drop" => line.drop_rate = r()?,
-            "corrupt" => line.corrupt_rate = r()?,
-            "seed" => plan.seed = n()? as u64,
-            _ => bail!("--mock-faults: unknown fault {k:?}"),
-        }
-    }
-    plan.to_device = line;
-    plan.to_host = line;
-    Ok(plan)
+    spec.parse().map_err(|e| anyhow!("--mock-faults: {e}"))
 }
 
 /// The robot, where it came from, and its limits per section (Pa).
