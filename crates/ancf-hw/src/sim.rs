@@ -20,10 +20,14 @@
 //! through a valve open for the settle time, a valve closes only after its chamber was vented
 //! for the vent time, and no setpoint ever exceeds the limit. [`SimHandle`] lets a test
 //! look at all of it, and at the device, while the client owns the link.
+//!
+//! Link and handle share their state behind a mutex, so both are `Send`: a client on the
+//! real clock can run in another thread (as [`crate::rig::Rig`]'s heartbeat does) while a
+//! test watches the device through the handle. The handle's views are snapshots (copies),
+//! so a test can hold one and still call the handle.
 
-use std::cell::{Ref, RefCell};
 use std::collections::VecDeque;
-use std::rc::Rc;
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use crate::device::{Device, DeviceConfig, ResetCause};
@@ -65,6 +69,57 @@ pub struct FaultPlan {
     pub disconnect_at_write: Option<u32>,
     /// Seed of the fault generator (runs are reproducible).
     pub seed: u64,
+}
+
+/// Why a fault spec (`hang-at=5,drop=0.01`) was refused: one line naming the item.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FaultSpecError(pub String);
+
+impl std::fmt::Display for FaultSpecError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for FaultSpecError {}
+
+impl std::str::FromStr for FaultPlan {
+    type Err = FaultSpecError;
+
+    /// Parses `key=value` items separated by commas, as the CLI's `--mock-faults` and
+    /// Python's `Rig.mock(faults=…)` take them: `hang-at`, `cut-at`, `mute-at`,
+    /// `disconnect-at` (the n-th host write), `drop`, `corrupt` (per-byte probabilities,
+    /// both directions), `seed`. An empty spec is no fault.
+    fn from_str(spec: &str) -> Result<FaultPlan, FaultSpecError> {
+        let mut plan = FaultPlan::default();
+        let mut line = LineFaults::default();
+        for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let bad = |what: &str| FaultSpecError(format!("fault {item:?}: {what}"));
+            let (k, v) = item.split_once('=').ok_or_else(|| bad("not key=value"))?;
+            let n = || v.parse::<u32>().map_err(|_| bad("not a count"));
+            let r = || {
+                v.parse::<f64>()
+                    .ok()
+                    .filter(|r| (0.0..=1.0).contains(r))
+                    .ok_or_else(|| bad("not a probability"))
+            };
+            match k {
+                "hang-at" => plan.hang_at_write = Some(n()?),
+                "cut-at" => plan.cut_at_write = Some(n()?),
+                "mute-at" => plan.mute_at_write = Some(n()?),
+                "disconnect-at" => plan.disconnect_at_write = Some(n()?),
+                "drop" => line.drop_rate = r()?,
+                "corrupt" => line.corrupt_rate = r()?,
+                "seed" => plan.seed = n()? as u64,
+                _ => return Err(bad(
+                    "unknown fault (hang-at, cut-at, mute-at, disconnect-at, drop, corrupt, seed)",
+                )),
+            }
+        }
+        plan.to_device = line;
+        plan.to_host = line;
+        Ok(plan)
+    }
 }
 
 /// Which clock the link runs on.
@@ -470,15 +525,40 @@ impl SimState {
     }
 }
 
+/// Locks the shared state. A panic while it was held (a failed assertion in a test that
+/// held it) leaves the state as consistent as the panicking step left it: carry on.
+fn lock(state: &Mutex<SimState>) -> MutexGuard<'_, SimState> {
+    state
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
 /// The host's end of a simulated link (a [`Transport`]).
 pub struct SimLink {
-    state: Rc<RefCell<SimState>>,
+    state: Arc<Mutex<SimState>>,
 }
 
 /// A test's view of a simulated link: time, the device, the recorder.
 #[derive(Clone)]
 pub struct SimHandle {
-    state: Rc<RefCell<SimState>>,
+    state: Arc<Mutex<SimState>>,
+}
+
+impl std::fmt::Debug for SimLink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimLink").finish_non_exhaustive()
+    }
+}
+
+impl std::fmt::Debug for SimHandle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = lock(&self.state);
+        f.debug_struct("SimHandle")
+            .field("clock", &s.opts.clock)
+            .field("stepped_ms", &s.stepped_ms)
+            .field("writes", &s.writes)
+            .finish_non_exhaustive()
+    }
 }
 
 impl SimLink {
@@ -506,7 +586,7 @@ impl SimLink {
             sent_sets: Vec::new(),
             rec,
         };
-        let state = Rc::new(RefCell::new(state));
+        let state = Arc::new(Mutex::new(state));
         (
             SimLink {
                 state: state.clone(),
@@ -518,7 +598,7 @@ impl SimLink {
 
 impl Transport for SimLink {
     fn write_all(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
-        let mut s = self.state.borrow_mut();
+        let mut s = lock(&self.state);
         s.advance();
         if s.disconnected {
             return Err(LinkError::Disconnected("simulated disconnect".into()));
@@ -549,9 +629,9 @@ impl Transport for SimLink {
     }
 
     fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, LinkError> {
-        let deadline = self.state.borrow().now_us() + timeout.as_micros() as u64;
+        let deadline = lock(&self.state).now_us() + timeout.as_micros() as u64;
         loop {
-            let mut s = self.state.borrow_mut();
+            let mut s = lock(&self.state);
             s.advance();
             if s.disconnected {
                 return Err(LinkError::Disconnected("simulated disconnect".into()));
@@ -582,26 +662,26 @@ impl Transport for SimLink {
     }
 
     fn now(&self) -> Duration {
-        Duration::from_micros(self.state.borrow().now_us())
+        Duration::from_micros(lock(&self.state).now_us())
     }
 
     fn sleep(&mut self, d: Duration) {
-        let clock = self.state.borrow().opts.clock;
+        let clock = lock(&self.state).opts.clock;
         match clock {
             SimClock::Virtual => {
-                let mut s = self.state.borrow_mut();
+                let mut s = lock(&self.state);
                 s.virtual_us += d.as_micros() as u64;
                 s.advance();
             }
             SimClock::Real => {
                 std::thread::sleep(d);
-                self.state.borrow_mut().advance();
+                lock(&self.state).advance();
             }
         }
     }
 
     fn discard_input(&mut self) -> Result<(), LinkError> {
-        let mut s = self.state.borrow_mut();
+        let mut s = lock(&self.state);
         s.advance();
         let now = s.now_us();
         while s.to_host.queue.front().is_some_and(|&(at, _)| at <= now) {
@@ -618,73 +698,71 @@ impl Transport for SimLink {
 impl SimHandle {
     /// Lets `d` of link time pass (virtual: instantly; real: sleeps), stepping the device.
     pub fn advance(&self, d: Duration) {
-        let clock = self.state.borrow().opts.clock;
+        let clock = lock(&self.state).opts.clock;
         match clock {
-            SimClock::Virtual => self.state.borrow_mut().virtual_us += d.as_micros() as u64,
+            SimClock::Virtual => lock(&self.state).virtual_us += d.as_micros() as u64,
             SimClock::Real => std::thread::sleep(d),
         }
-        self.state.borrow_mut().advance();
+        lock(&self.state).advance();
     }
 
     /// Link time, ms since the start.
     pub fn now_ms(&self) -> u64 {
-        self.sync();
-        self.state.borrow().stepped_ms
+        self.synced().stepped_ms
     }
 
-    /// Steps the device up to now, unless a [`Ref`] from this handle is still held.
-    fn sync(&self) {
-        if let Ok(mut s) = self.state.try_borrow_mut() {
-            s.advance();
-        }
+    /// The state, with the device stepped up to now.
+    fn synced(&self) -> MutexGuard<'_, SimState> {
+        let mut s = lock(&self.state);
+        s.advance();
+        s
     }
 
-    /// The device (stepped up to now).
-    pub fn device(&self) -> Ref<'_, Device> {
-        self.sync();
-        Ref::map(self.state.borrow(), |s| &s.device)
+    /// A copy of the device, stepped up to now (a copy, so that holding it never blocks
+    /// the link).
+    pub fn device(&self) -> Device {
+        self.synced().device.clone()
     }
 
-    /// The recorder (stepped up to now).
-    pub fn recorder(&self) -> Ref<'_, Recorder> {
-        self.sync();
-        Ref::map(self.state.borrow(), |s| &s.rec)
+    /// A copy of the recorder, stepped up to now.
+    pub fn recorder(&self) -> Recorder {
+        self.synced().rec.clone()
     }
 
     /// Regulator setpoint of section `i` now, hPa.
     pub fn output_hpa(&self, i: usize) -> u16 {
-        self.device().output_hpa(i)
+        self.synced().device.output_hpa(i)
     }
 
     /// Target of section `i` now, hPa.
     pub fn target_hpa(&self, i: usize) -> i16 {
-        self.device().target_hpa(i)
+        self.synced().device.target_hpa(i)
     }
 
     /// The device's status now (read directly, not over the link).
     pub fn status(&self) -> Status {
-        self.device().status()
+        self.synced().device.status()
     }
 
     /// Every SET_PRESSURES the host sent (decoded before the line's faults).
     pub fn sent_sets(&self) -> Vec<Pressures> {
-        self.state.borrow().sent_sets.clone()
+        lock(&self.state).sent_sets.clone()
     }
 
     /// The host's writes so far.
     pub fn writes(&self) -> u32 {
-        self.state.borrow().writes
+        lock(&self.state).writes
     }
 
     /// Replaces the fault plan (e.g. to start corrupting after the handshake). Write counts
     /// keep counting from the start of the link.
     pub fn set_faults(&self, faults: FaultPlan) {
-        self.state.borrow_mut().opts.faults = faults;
+        lock(&self.state).opts.faults = faults;
     }
 
     /// Puts raw bytes on the line to the device, bypassing the client (crafted frames).
     pub fn inject_to_device(&self, bytes: &[u8]) {
-        let mut s = self.state.borrow_mut();
+        let mut s = lock(&self.state);
         s.advance();
         let now = s.now_us();
         let SimState { to_device, rng, .. } = &mut *s;
@@ -693,7 +771,7 @@ impl SimHandle {
 
     /// Takes the bytes waiting for the host (e.g. replies to injected frames).
     pub fn take_to_host(&self) -> Vec<u8> {
-        let mut s = self.state.borrow_mut();
+        let mut s = lock(&self.state);
         s.advance();
         s.to_host.queue.drain(..).map(|(_, b)| b).collect()
     }
