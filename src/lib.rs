@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 
 pub mod accuracy;
+pub mod kirchhoff;
 
 /// xorshift64: the tests' tiny deterministic generator (no crate needed for it).
 #[derive(Clone, Debug)]

@@ -1,0 +1,1635 @@
+//! The exact planar, inextensible, unshearable Kirchhoff rod (the elastica) of several
+//! sections with rigid end plates, distributed weight, a tip payload and section torque pairs:
+//! the reference that the multi-section ANCF results (plates, robot cases, calibration) are
+//! measured against. Nothing here uses the finite-element model.
+//!
+//! # Model and conventions
+//!
+//! x right, y up, gravity `g` along −y; angles counter-clockwise from +x. The rod is clamped at
+//! the origin with tangent angle `α` (−90° hangs down). Going out from the clamp it is made of
+//!
+//! 1. a rigid, massless **base plate** of length `offset_m` along `α`;
+//! 2. for each section `k = 1..S`: a **flexible part** of length `L_k`, flexural rigidity
+//!    `EI_k` and linear density `ρ_k`, followed by a rigid straight **end plate** of length
+//!    `d_k ≥ 0` and mass `m_k ≥ 0` (weight at its middle), along the tangent at the end of
+//!    the flexible part;
+//! 3. the **tip**: the far end of the last plate, carrying the payload mass `m_p`.
+//!
+//! Section `k` is actuated by a torque pair `M_k` (N·m, positive bends counter-clockwise):
+//! the energy contains `−M_k (θ(b_k) − θ(a_k))` with `a_k`, `b_k` the ends of the flexible
+//! part, so the weightless rod bends into arcs of curvature `M_k / EI_k`.
+//!
+//! # Equations
+//!
+//! With `s` the arc length, `θ(s)` the tangent angle and `W(s)` the mass beyond `s` (payload,
+//! plates and flexible parts distal to `s`), the internal force is known in closed form,
+//! `n(s) = (0, −g W(s))` (the distal part carries only dead vertical loads). Call
+//! `m(s) = EI_k θ' − M_k` inside section `k`'s flexible part (the contact moment with that
+//! section's torque pair taken out); it is continuous along the whole rod and `m = 0` at the
+//! free tip. Then on each flexible part
+//!
+//! - `θ' = (m + M_k) / EI_k`,
+//! - `m' = g W(s) cos θ` (moment balance `m' + r' × n = 0`),
+//! - `x' = cos θ`, `y' = sin θ`,
+//!
+//! with `θ(0) = α`, `x(0) = y(0) = 0`, `m(0) = m₀` unknown, and `m(tip) = 0`.
+//!
+//! **Across a rigid plate** of length `d`, mass `m_d` and angle `θ`, with `W_B` the mass beyond
+//! its far end: `θ` is unchanged, `(x, y)` jumps by `d (cos θ, sin θ)`, and the plate's moment
+//! balance gives `m_far = m_near + g cos θ · d (W_B + m_d / 2)`. The base plate is the same
+//! with `m_d = 0` and `W_B` the whole mass.
+//!
+//! `m₀` is the bending moment at the clamp: the moment the rod exerts on its mount
+//! (counter-clockwise positive); the mount holds the rod with `−m₀`. The torque pairs are
+//! internal, so the global balance about the clamp is `m₀ = −g Σ mᵢ xᵢ` over every mass of
+//! the rod ([`Shape::gravity_moment_about_clamp_n_m`]).
+//!
+//! # Solution
+//!
+//! A one-parameter shooting problem `F(m₀) = m(tip) = 0`. The ODE is integrated with the
+//! classical 4th-order Runge–Kutta method (or, as an independent check, the 3-stage
+//! Gauss–Legendre collocation method of order 6) together with its variational equations
+//! `u' = v / EI`, `v' = −g W sin θ · u` (`u = ∂θ/∂m₀`, `v = ∂m/∂m₀`), so `F'(m₀) = v(tip)`
+//! drives Newton's method. The step count of each flexible part follows from a bound on the
+//! curvature there, `(|M_k| + |g| W(a_k) R_k) / EI_k` with `R_k` the arc length from `a_k` to
+//! the tip, so that `h κ ≤ 4·10⁻³` (RK4; 2.5·10⁻² for Gauss–Legendre), at least 32 steps.
+//!
+//! Several equilibria can exist (a buckled rod pointing up, large loads):
+//!
+//! - [`Rod::solve`] follows the load path: gravity and payload are ramped by a factor `λ`
+//!   from 0 (arcs, `m₀ = 0` exactly) to 1 with a secant predictor, Newton corrector and step
+//!   halving, keeping only stable equilibria, so it returns the branch continuous with the
+//!   unloaded rod — the one the ANCF solver reports — or [`KirchhoffError::LostStability`]
+//!   where that branch ends (a fold or a bifurcation);
+//! - [`Rod::solve_near`] returns the equilibrium nearest a guess for `m₀`: every root lies in
+//!   `|m₀| ≤ |g| W R` (`R` the whole length), which is scanned outward from the guess in
+//!   steps growing from `2⁻²⁴` of that bound to `1/16` of it, then bracketed and refined by
+//!   safeguarded Newton to machine precision.
+//!
+//! [`Shape::stable`] is the exact stability test of the equilibrium (the second variation is
+//! positive definite): the Jacobi field `u` stays positive on `(0, tip]` and `v(tip) > 0`.
+//!
+//! # Accuracy and cost
+//!
+//! Measured by this module's tests (release build, this machine): the two integrators agree
+//! on the paper robot with plates (hanging and horizontal, 0/30/60 g, ±200 kPa) to
+//! 1.6·10⁻¹³ m at the tip; the one-section horizontal tip load agrees with
+//! [`crate::elastica_tip_load`] to 2.7·10⁻¹⁵ (unit length); chained arcs, plates as
+//! point loads and the global moment balance agree to 10⁻¹⁴ or better. A load-path solve of
+//! the two-section robot takes about 0.5 ms, a solve near a good guess about 0.2 ms.
+
+use core::fmt;
+
+/// Standard gravity, m/s² (the robot files' default).
+pub const STANDARD_GRAVITY_M_S2: f64 = 9.81;
+
+/// `h κ` the automatic step count aims at: RK4's global error scales as `(h κ)⁴`.
+const RK4_STEP_CURVATURE: f64 = 1.5e-2;
+/// The same for Butcher's explicit order-6 method.
+const RK6_STEP_CURVATURE: f64 = 5e-2;
+/// The same for the order-6 Gauss–Legendre method.
+const GL6_STEP_CURVATURE: f64 = 0.1;
+/// Fewest steps per flexible part (automatic rule).
+const MIN_STEPS: usize = 32;
+/// Most steps per flexible part: a bound on memory and time for absurd inputs.
+const MAX_STEPS: usize = 1 << 20;
+/// The load path runs on this fraction of the final step count: it only has to stay on the
+/// branch, the final Newton solve at full load is on the fine grid.
+const PATH_COARSENING: usize = 8;
+
+/// One section: a flexible part and the rigid plate after it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Section {
+    /// Length of the flexible part, m.
+    pub length_m: f64,
+    /// Flexural rigidity of the flexible part, N·m².
+    pub ei_n_m2: f64,
+    /// Mass per unit length of the flexible part, kg/m.
+    pub linear_density_kg_m: f64,
+    /// Torque pair actuating the section, N·m (positive bends counter-clockwise).
+    pub torque_n_m: f64,
+    /// Length of the rigid plate after the flexible part, m (0: none).
+    pub plate_length_m: f64,
+    /// Mass of that plate, kg (its weight acts at its middle).
+    pub plate_mass_kg: f64,
+}
+
+impl Section {
+    /// A weightless, unactuated section without plate.
+    pub fn new(length_m: f64, ei_n_m2: f64) -> Self {
+        Section {
+            length_m,
+            ei_n_m2,
+            linear_density_kg_m: 0.0,
+            torque_n_m: 0.0,
+            plate_length_m: 0.0,
+            plate_mass_kg: 0.0,
+        }
+    }
+
+    /// The same section with a linear density, kg/m.
+    pub fn with_density(mut self, kg_m: f64) -> Self {
+        self.linear_density_kg_m = kg_m;
+        self
+    }
+
+    /// The same section with a torque pair, N·m.
+    pub fn with_torque(mut self, n_m: f64) -> Self {
+        self.torque_n_m = n_m;
+        self
+    }
+
+    /// The same section with an end plate of this length (m) and mass (kg).
+    pub fn with_plate(mut self, length_m: f64, mass_kg: f64) -> Self {
+        self.plate_length_m = length_m;
+        self.plate_mass_kg = mass_kg;
+        self
+    }
+}
+
+/// The whole rod: sections from the base out, mounting, gravity and payload.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rod {
+    /// Sections from the base to the tip.
+    pub sections: Vec<Section>,
+    /// Tangent angle at the clamp, rad (−π/2 hangs down).
+    pub base_angle_rad: f64,
+    /// Length of the rigid, massless base plate before the first section, m.
+    pub base_offset_m: f64,
+    /// Gravitational acceleration along −y, m/s².
+    pub gravity_m_s2: f64,
+    /// Mass hanging at the tip, kg.
+    pub payload_kg: f64,
+}
+
+impl Rod {
+    /// A rod of these sections clamped at `base_angle_rad`, no base plate, standard gravity,
+    /// no payload.
+    pub fn new(sections: Vec<Section>, base_angle_rad: f64) -> Self {
+        Rod {
+            sections,
+            base_angle_rad,
+            base_offset_m: 0.0,
+            gravity_m_s2: STANDARD_GRAVITY_M_S2,
+            payload_kg: 0.0,
+        }
+    }
+
+    /// The same rod with a base plate of this length, m.
+    pub fn with_base_offset(mut self, m: f64) -> Self {
+        self.base_offset_m = m;
+        self
+    }
+
+    /// The same rod under this gravity, m/s² (0: weightless).
+    pub fn with_gravity(mut self, m_s2: f64) -> Self {
+        self.gravity_m_s2 = m_s2;
+        self
+    }
+
+    /// The same rod with a payload at the tip, kg.
+    pub fn with_payload(mut self, kg: f64) -> Self {
+        self.payload_kg = kg;
+        self
+    }
+
+    /// Total arc length from the clamp to the tip, plates included, m.
+    pub fn length_m(&self) -> f64 {
+        self.base_offset_m
+            + self
+                .sections
+                .iter()
+                .map(|s| s.length_m + s.plate_length_m)
+                .sum::<f64>()
+    }
+
+    /// Total mass, payload included, kg.
+    pub fn mass_kg(&self) -> f64 {
+        self.payload_kg
+            + self
+                .sections
+                .iter()
+                .map(|s| s.linear_density_kg_m * s.length_m + s.plate_mass_kg)
+                .sum::<f64>()
+    }
+
+    /// The equilibrium continuous with the unloaded rod (load path), default options.
+    pub fn solve(&self) -> Result<Shape, KirchhoffError> {
+        self.solve_with(&Options::default())
+    }
+
+    /// The equilibrium whose clamp moment is nearest `base_moment_guess_n_m`, default options.
+    pub fn solve_near(&self, base_moment_guess_n_m: f64) -> Result<Shape, KirchhoffError> {
+        self.solve_near_with(base_moment_guess_n_m, &Options::default())
+    }
+
+    /// [`Rod::solve`] with explicit options.
+    pub fn solve_with(&self, options: &Options) -> Result<Shape, KirchhoffError> {
+        let p = Problem::new(self, options)?;
+        if p.weightless() {
+            return p.finish(0.0, 1.0);
+        }
+        let m0 = p.follow_load_path(options.load_steps)?;
+        p.finish(m0, 1.0)
+    }
+
+    /// [`Rod::solve_near`] with explicit options.
+    pub fn solve_near_with(
+        &self,
+        base_moment_guess_n_m: f64,
+        options: &Options,
+    ) -> Result<Shape, KirchhoffError> {
+        if !base_moment_guess_n_m.is_finite() {
+            return Err(KirchhoffError::InvalidInput {
+                what: "base moment guess".into(),
+                reason: "must be finite",
+            });
+        }
+        let p = Problem::new(self, options)?;
+        if p.weightless() {
+            return p.finish(0.0, 1.0);
+        }
+        let m0 = p.nearest_root(base_moment_guess_n_m)?;
+        p.finish(m0, 1.0)
+    }
+
+    fn validate(&self) -> Result<(), KirchhoffError> {
+        let bad = |what: String, reason| Err(KirchhoffError::InvalidInput { what, reason });
+        if self.sections.is_empty() {
+            return bad("sections".into(), "at least one section is needed");
+        }
+        for (i, s) in self.sections.iter().enumerate() {
+            let k = i + 1;
+            if !(s.length_m.is_finite() && s.length_m > 0.0) {
+                return bad(
+                    format!("section {k} length_m"),
+                    "must be finite and positive",
+                );
+            }
+            if !(s.ei_n_m2.is_finite() && s.ei_n_m2 > 0.0) {
+                return bad(
+                    format!("section {k} ei_n_m2"),
+                    "must be finite and positive",
+                );
+            }
+            for (v, name) in [
+                (s.linear_density_kg_m, "linear_density_kg_m"),
+                (s.plate_length_m, "plate_length_m"),
+                (s.plate_mass_kg, "plate_mass_kg"),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return bad(
+                        format!("section {k} {name}"),
+                        "must be finite and not negative",
+                    );
+                }
+            }
+            if !s.torque_n_m.is_finite() {
+                return bad(format!("section {k} torque_n_m"), "must be finite");
+            }
+        }
+        if !self.base_angle_rad.is_finite() {
+            return bad("base_angle_rad".into(), "must be finite");
+        }
+        if !self.gravity_m_s2.is_finite() {
+            return bad("gravity_m_s2".into(), "must be finite");
+        }
+        for (v, name) in [
+            (self.base_offset_m, "base_offset_m"),
+            (self.payload_kg, "payload_kg"),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(name.into(), "must be finite and not negative");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Which integrator runs along the flexible parts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// Butcher's explicit 7-stage Runge–Kutta method of order 6 (the default).
+    #[default]
+    Rk6,
+    /// Classical explicit Runge–Kutta, order 4 (a check of a different order).
+    Rk4,
+    /// Implicit 3-stage Gauss–Legendre collocation, order 6 (the independent check).
+    GaussLegendre6,
+}
+
+/// How to solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// The integrator.
+    pub integrator: Integrator,
+    /// Steps per flexible part (rounded up to even); `None` derives them from a curvature
+    /// bound (module docs).
+    pub steps_per_section: Option<usize>,
+    /// Load steps the load path starts with (it halves them where needed and doubles them
+    /// after easy steps).
+    pub load_steps: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            integrator: Integrator::Rk6,
+            steps_per_section: None,
+            load_steps: 4,
+        }
+    }
+}
+
+/// Why no equilibrium was returned.
+#[derive(Clone, Debug, PartialEq)]
+pub enum KirchhoffError {
+    /// A rod or option value is out of range.
+    InvalidInput {
+        /// Which value.
+        what: String,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// No sign change of the tip moment was found over the whole range of clamp moments.
+    NoEquilibrium,
+    /// An iteration did not converge.
+    NotConverged {
+        /// Which one.
+        what: &'static str,
+    },
+    /// The branch continuous with the unloaded rod stops being stable (a fold or a
+    /// bifurcation) before full load.
+    LostStability {
+        /// The last load factor `λ` (gravity and payload scaled by it) solved stably.
+        load_fraction: f64,
+    },
+}
+
+impl fmt::Display for KirchhoffError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            KirchhoffError::InvalidInput { what, reason } => write!(f, "{what} {reason}"),
+            KirchhoffError::NoEquilibrium => {
+                write!(f, "no equilibrium found: the tip moment never changes sign")
+            }
+            KirchhoffError::NotConverged { what } => write!(f, "{what} did not converge"),
+            KirchhoffError::LostStability { load_fraction } => write!(
+                f,
+                "the equilibrium branch of the unloaded rod loses stability after {:.6} of \
+                 the load",
+                load_fraction
+            ),
+        }
+    }
+}
+
+impl std::error::Error for KirchhoffError {}
+
+/// Position and tangent angle of one point of the rod.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// x, m.
+    pub x_m: f64,
+    /// y, m.
+    pub y_m: f64,
+    /// Tangent angle, rad, counter-clockwise from +x (continuous, not wrapped).
+    pub angle_rad: f64,
+}
+
+/// The marked points of one section.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SectionPoses {
+    /// Start of the flexible part (the previous plate's far end, or the base plate's).
+    pub start: Pose,
+    /// End of the flexible part (the plate's near face).
+    pub flexible_end: Pose,
+    /// Far end of the plate (the distal face: calibration's marker `s_k`, or the tip).
+    pub plate_end: Pose,
+}
+
+/// One point of the backbone with its bending moment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Arc length from the clamp, plates included, m.
+    pub arc_length_m: f64,
+    /// x, m.
+    pub x_m: f64,
+    /// y, m.
+    pub y_m: f64,
+    /// Tangent angle, rad.
+    pub angle_rad: f64,
+    /// The continuous bending moment `m` (module docs), N·m.
+    pub moment_n_m: f64,
+}
+
+/// An equilibrium of a [`Rod`].
+#[derive(Clone, Debug)]
+pub struct Shape {
+    /// The far end of the last plate.
+    pub tip: Pose,
+    /// Per section, from the base out.
+    pub sections: Vec<SectionPoses>,
+    /// Bending moment at the clamp `m₀`, N·m (the rod's moment on its mount).
+    pub base_moment_n_m: f64,
+    /// `m(tip)` left by the shooting, N·m (0 up to rounding).
+    pub tip_moment_residual_n_m: f64,
+    /// Whether the equilibrium is stable (second variation positive definite).
+    pub stable: bool,
+    rod: Rod,
+    flex: Vec<FlexRecord>,
+    samples: Vec<Sample>,
+    integrator: Integrator,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct FlexRecord {
+    part: Flex,
+    /// Arc length at the start of the flexible part, m.
+    s0: f64,
+    steps: usize,
+    /// Index of its first node in `samples`.
+    first: usize,
+}
+
+impl Shape {
+    /// The rod this is an equilibrium of.
+    pub fn rod(&self) -> &Rod {
+        &self.rod
+    }
+
+    /// The backbone at the integrator's nodes: the clamp, every step of every flexible part
+    /// and every plate's far end, in order of arc length.
+    pub fn samples(&self) -> &[Sample] {
+        &self.samples
+    }
+
+    /// The backbone at arc length `s_m` from the clamp (plates included), as accurate as the
+    /// nodes (one partial integrator step from the node before); `None` outside the rod.
+    pub fn sample(&self, s_m: f64) -> Option<Sample> {
+        let total = self.samples.last()?.arc_length_m;
+        if !(0.0..=total).contains(&s_m) {
+            return None;
+        }
+        let along = |a: &Sample, ds: f64| Sample {
+            arc_length_m: s_m,
+            x_m: a.x_m + ds * a.angle_rad.cos(),
+            y_m: a.y_m + ds * a.angle_rad.sin(),
+            angle_rad: a.angle_rad,
+            moment_n_m: f64::NAN,
+        };
+        // Rigid parts: the node before is the clamp or a plate's near face; the moment
+        // varies linearly along a plate (constant shear), so interpolate it.
+        let rigid = |a: &Sample, b: &Sample| {
+            let ds = s_m - a.arc_length_m;
+            let t = if b.arc_length_m > a.arc_length_m {
+                ds / (b.arc_length_m - a.arc_length_m)
+            } else {
+                0.0
+            };
+            Sample {
+                moment_n_m: a.moment_n_m + t * (b.moment_n_m - a.moment_n_m),
+                ..along(a, ds)
+            }
+        };
+        let first_flex = self.flex.first()?;
+        if s_m <= first_flex.s0 {
+            return Some(rigid(&self.samples[0], &self.samples[first_flex.first]));
+        }
+        for (k, f) in self.flex.iter().enumerate() {
+            let end = f.s0 + f.part.len;
+            if s_m <= end {
+                let h = f.part.len / f.steps as f64;
+                let i = (((s_m - f.s0) / h) as usize).min(f.steps - 1);
+                let node = &self.samples[f.first + i];
+                let y0 = [
+                    node.angle_rad,
+                    node.moment_n_m,
+                    node.x_m,
+                    node.y_m,
+                    0.0,
+                    0.0,
+                ];
+                let y = step(
+                    self.integrator,
+                    &f.part,
+                    i as f64 * h,
+                    &y0,
+                    s_m - node.arc_length_m,
+                );
+                return Some(Sample {
+                    arc_length_m: s_m,
+                    x_m: y[2],
+                    y_m: y[3],
+                    angle_rad: y[0],
+                    moment_n_m: y[1],
+                });
+            }
+            let near = &self.samples[f.first + f.steps];
+            let plate_end = end + self.rod.sections[k].plate_length_m;
+            if s_m <= plate_end {
+                return Some(rigid(near, &self.samples[f.first + f.steps + 1]));
+            }
+        }
+        self.samples.last().copied()
+    }
+
+    /// `−g Σ mᵢ xᵢ` over every mass of the rod (3-point Gauss–Legendre quadrature on each
+    /// step of the flexible parts, through [`Shape::sample`]; plates at their middles, the
+    /// payload at the tip), N·m: the moment of the weights about the clamp, which
+    /// equilibrium makes equal to [`Shape::base_moment_n_m`].
+    pub fn gravity_moment_about_clamp_n_m(&self) -> f64 {
+        let r = (0.6f64).sqrt() / 2.0;
+        let gauss = [
+            (0.5 - r, 5.0 / 18.0),
+            (0.5, 4.0 / 9.0),
+            (0.5 + r, 5.0 / 18.0),
+        ];
+        let mut first_moment = self.rod.payload_kg * self.tip.x_m;
+        for (k, f) in self.flex.iter().enumerate() {
+            let n = f.steps;
+            let h = f.part.len / n as f64;
+            let mut sum = 0.0;
+            for i in 0..n {
+                for (t, w) in gauss {
+                    let s = f.s0 + (i as f64 + t) * h;
+                    sum += w * self.sample(s).map_or(f64::NAN, |p| p.x_m);
+                }
+            }
+            first_moment += f.part.rho * h * sum;
+            let s = &self.rod.sections[k];
+            let near = &self.samples[f.first + n];
+            let middle = near.x_m + 0.5 * s.plate_length_m * near.angle_rad.cos();
+            first_moment += s.plate_mass_kg * middle;
+        }
+        -self.rod.gravity_m_s2 * first_moment
+    }
+}
+
+/// ODE state: `[θ, m, x, y, u, v]` with `u = ∂θ/∂m₀`, `v = ∂m/∂m₀`.
+type State = [f64; 6];
+
+/// One flexible part, with the load factor already applied to gravity.
+#[derive(Clone, Copy, Debug)]
+struct Flex {
+    len: f64,
+    ei: f64,
+    torque: f64,
+    rho: f64,
+    /// Gravity times load factor, m/s².
+    g: f64,
+    /// Mass beyond the end of the flexible part (its plate included), kg.
+    w_end: f64,
+}
+
+impl Flex {
+    /// Right-hand side at local arc length `s` (from the part's start).
+    #[inline]
+    fn rhs(&self, s: f64, y: &State) -> State {
+        let (sn, cs) = y[0].sin_cos();
+        let gw = self.g * (self.w_end + self.rho * (self.len - s));
+        [
+            (y[1] + self.torque) / self.ei,
+            gw * cs,
+            cs,
+            sn,
+            y[5] / self.ei,
+            -gw * sn * y[4],
+        ]
+    }
+}
+
+#[inline]
+fn axpy(y: &State, h: f64, k: &State) -> State {
+    core::array::from_fn(|i| y[i] + h * k[i])
+}
+
+fn rk4_step(f: &Flex, s: f64, y: &State, h: f64) -> State {
+    let k1 = f.rhs(s, y);
+    let k2 = f.rhs(s + 0.5 * h, &axpy(y, 0.5 * h, &k1));
+    let k3 = f.rhs(s + 0.5 * h, &axpy(y, 0.5 * h, &k2));
+    let k4 = f.rhs(s + h, &axpy(y, h, &k3));
+    core::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]))
+}
+
+/// One step of Butcher's 7-stage explicit method of order 6 (J. C. Butcher, "On Runge–Kutta
+/// processes of high order", J. Austral. Math. Soc. 4, 1964).
+fn rk6_step(f: &Flex, s: f64, y: &State, h: f64) -> State {
+    let k1 = f.rhs(s, y);
+    let k2 = f.rhs(s + h / 3.0, &axpy(y, h / 3.0, &k1));
+    let k3 = f.rhs(s + 2.0 * h / 3.0, &axpy(y, 2.0 * h / 3.0, &k2));
+    let y4 = core::array::from_fn(|i| y[i] + h * (k1[i] / 12.0 + k2[i] / 3.0 - k3[i] / 12.0));
+    let k4 = f.rhs(s + h / 3.0, &y4);
+    let y5 = core::array::from_fn(|i| {
+        y[i] + h * (-k1[i] / 16.0 + 9.0 / 8.0 * k2[i] - 3.0 / 16.0 * k3[i] - 3.0 / 8.0 * k4[i])
+    });
+    let k5 = f.rhs(s + h / 2.0, &y5);
+    let y6 = core::array::from_fn(|i| {
+        y[i] + h * (9.0 / 8.0 * k2[i] - 3.0 / 8.0 * k3[i] - 3.0 / 4.0 * k4[i] + k5[i] / 2.0)
+    });
+    let k6 = f.rhs(s + h / 2.0, &y6);
+    let y7 = core::array::from_fn(|i| {
+        y[i] + h
+            * (9.0 / 44.0 * k1[i] - 9.0 / 11.0 * k2[i] + 63.0 / 44.0 * k3[i] + 18.0 / 11.0 * k4[i]
+                - 16.0 / 11.0 * k6[i])
+    });
+    let k7 = f.rhs(s + h, &y7);
+    core::array::from_fn(|i| {
+        y[i] + h
+            * (11.0 / 120.0 * (k1[i] + k7[i]) + 27.0 / 40.0 * (k3[i] + k4[i])
+                - 4.0 / 15.0 * (k5[i] + k6[i]))
+    })
+}
+
+/// One step of the 3-stage Gauss–Legendre method; the stage equations are solved by
+/// fixed-point iteration, which contracts by about `h κ` per sweep at these step sizes.
+fn gl6_step(f: &Flex, s: f64, y: &State, h: f64) -> State {
+    let r15 = 15f64.sqrt();
+    let c = [0.5 - r15 / 10.0, 0.5, 0.5 + r15 / 10.0];
+    let a = [
+        [5.0 / 36.0, 2.0 / 9.0 - r15 / 15.0, 5.0 / 36.0 - r15 / 30.0],
+        [5.0 / 36.0 + r15 / 24.0, 2.0 / 9.0, 5.0 / 36.0 - r15 / 24.0],
+        [5.0 / 36.0 + r15 / 30.0, 2.0 / 9.0 + r15 / 15.0, 5.0 / 36.0],
+    ];
+    let b = [5.0 / 18.0, 4.0 / 9.0, 5.0 / 18.0];
+    let k0 = f.rhs(s + 0.5 * h, y);
+    let mut k = [k0; 3];
+    for _ in 0..100 {
+        let mut change = 0.0f64;
+        let mut scale = 0.0f64;
+        let mut next = k;
+        for i in 0..3 {
+            let yi: State = core::array::from_fn(|j| {
+                y[j] + h * (a[i][0] * k[0][j] + a[i][1] * k[1][j] + a[i][2] * k[2][j])
+            });
+            next[i] = f.rhs(s + c[i] * h, &yi);
+            for j in 0..6 {
+                change = change.max((next[i][j] - k[i][j]).abs());
+                scale = scale.max(next[i][j].abs());
+            }
+        }
+        k = next;
+        if change <= 1e-16 * scale {
+            break;
+        }
+    }
+    core::array::from_fn(|j| y[j] + h * (b[0] * k[0][j] + b[1] * k[1][j] + b[2] * k[2][j]))
+}
+
+fn step(integrator: Integrator, f: &Flex, s: f64, y: &State, h: f64) -> State {
+    match integrator {
+        Integrator::Rk6 => rk6_step(f, s, y, h),
+        Integrator::Rk4 => rk4_step(f, s, y, h),
+        Integrator::GaussLegendre6 => gl6_step(f, s, y, h),
+    }
+}
+
+/// What one shot from the clamp returns.
+#[derive(Clone, Copy, Debug)]
+struct Shot {
+    /// `F(m₀) = m(tip)`, N·m.
+    m_tip: f64,
+    /// `F'(m₀) = v(tip)`.
+    slope: f64,
+    /// The Jacobi field `u` stayed positive beyond the clamp.
+    u_positive: bool,
+}
+
+/// A validated rod with its mass tables and step counts.
+struct Problem<'a> {
+    rod: &'a Rod,
+    integrator: Integrator,
+    steps: Vec<usize>,
+    coarse_steps: Vec<usize>,
+    /// Mass beyond the end of each flexible part (plate included), kg.
+    w_flex_end: Vec<f64>,
+    /// Mass beyond each plate's far end, kg.
+    w_plate_end: Vec<f64>,
+    w_total: f64,
+    length: f64,
+    /// Bound on `|m₀|` over all equilibria at full load, N·m.
+    moment_bound: f64,
+    /// A moment scale for tolerances, N·m.
+    moment_scale: f64,
+}
+
+impl<'a> Problem<'a> {
+    fn new(rod: &'a Rod, options: &Options) -> Result<Self, KirchhoffError> {
+        rod.validate()?;
+        if options.load_steps == 0 {
+            return Err(KirchhoffError::InvalidInput {
+                what: "load_steps".into(),
+                reason: "must be at least 1",
+            });
+        }
+        let n = rod.sections.len();
+        let mut w_flex_end = vec![0.0; n];
+        let mut w_plate_end = vec![0.0; n];
+        let mut beyond = rod.payload_kg;
+        for (k, s) in rod.sections.iter().enumerate().rev() {
+            w_plate_end[k] = beyond;
+            beyond += s.plate_mass_kg;
+            w_flex_end[k] = beyond;
+            beyond += s.linear_density_kg_m * s.length_m;
+        }
+        let length = rod.length_m();
+        let g = rod.gravity_m_s2.abs();
+        let moment_bound = g * beyond * length;
+        let max_torque = rod
+            .sections
+            .iter()
+            .map(|s| s.torque_n_m.abs())
+            .fold(0.0, f64::max);
+        let max_ei = rod.sections.iter().map(|s| s.ei_n_m2).fold(0.0, f64::max);
+        let moment_scale = moment_bound + max_torque + 1e-6 * max_ei / length;
+        let target = match options.integrator {
+            Integrator::Rk6 => RK6_STEP_CURVATURE,
+            Integrator::Rk4 => RK4_STEP_CURVATURE,
+            Integrator::GaussLegendre6 => GL6_STEP_CURVATURE,
+        };
+        let mut steps = Vec::with_capacity(n);
+        let mut remaining = length - rod.base_offset_m;
+        for (k, s) in rod.sections.iter().enumerate() {
+            let w_start = w_flex_end[k] + s.linear_density_kg_m * s.length_m;
+            let n_k = match options.steps_per_section {
+                Some(n) => n,
+                None => {
+                    let kappa = (s.torque_n_m.abs() + g * w_start * remaining) / s.ei_n_m2
+                        + (g * w_start / s.ei_n_m2).sqrt();
+                    let n = (s.length_m * kappa / target).ceil();
+                    if n.is_finite() {
+                        (n as usize).clamp(MIN_STEPS, MAX_STEPS)
+                    } else {
+                        MAX_STEPS
+                    }
+                }
+            };
+            if !(2..=MAX_STEPS).contains(&n_k) {
+                return Err(KirchhoffError::InvalidInput {
+                    what: "steps_per_section".into(),
+                    reason: "must be between 2 and 2^20",
+                });
+            }
+            steps.push(n_k + n_k % 2);
+            remaining -= s.length_m + s.plate_length_m;
+        }
+        let coarse_steps = steps
+            .iter()
+            .map(|&n| (n / PATH_COARSENING).max(8).min(n))
+            .collect();
+        Ok(Problem {
+            rod,
+            integrator: options.integrator,
+            steps,
+            coarse_steps,
+            w_flex_end,
+            w_plate_end,
+            w_total: beyond,
+            length,
+            moment_bound,
+            moment_scale,
+        })
+    }
+
+    fn weightless(&self) -> bool {
+        self.moment_bound == 0.0
+    }
+
+    fn flex(&self, k: usize, load: f64) -> Flex {
+        let s = &self.rod.sections[k];
+        Flex {
+            len: s.length_m,
+            ei: s.ei_n_m2,
+            torque: s.torque_n_m,
+            rho: s.linear_density_kg_m,
+            g: load * self.rod.gravity_m_s2,
+            w_end: self.w_flex_end[k],
+        }
+    }
+
+    /// Integrates from the clamp with `m(0) = m0` under `load · g`; records the nodes into
+    /// `record` when given.
+    fn shoot(
+        &self,
+        m0: f64,
+        load: f64,
+        steps: &[usize],
+        mut record: Option<&mut Vec<Sample>>,
+    ) -> Shot {
+        #[cfg(test)]
+        tests::SHOTS.with(|c| c.set(c.get() + 1));
+        #[cfg(test)]
+        tests::SHOTS.with(|c| c.set(c.get() + 1));
+        let rod = self.rod;
+        let g = load * rod.gravity_m_s2;
+        let a = rod.base_angle_rad;
+        let (sa, ca) = a.sin_cos();
+        let d0 = rod.base_offset_m;
+        let mut arc = 0.0;
+        if let Some(r) = record.as_deref_mut() {
+            r.push(Sample {
+                arc_length_m: 0.0,
+                x_m: 0.0,
+                y_m: 0.0,
+                angle_rad: a,
+                moment_n_m: m0,
+            });
+        }
+        // Base plate: massless, everything beyond it; u = 0 there, so v does not jump.
+        let mut y: State = [
+            a,
+            m0 + g * ca * d0 * self.w_total,
+            d0 * ca,
+            d0 * sa,
+            0.0,
+            1.0,
+        ];
+        arc += d0;
+        let mut u_positive = true;
+        for (k, &n) in steps.iter().enumerate() {
+            let f = self.flex(k, load);
+            let h = f.len / n as f64;
+            let push = |r: &mut Vec<Sample>, arc: f64, y: &State| {
+                r.push(Sample {
+                    arc_length_m: arc,
+                    x_m: y[2],
+                    y_m: y[3],
+                    angle_rad: y[0],
+                    moment_n_m: y[1],
+                })
+            };
+            if let Some(r) = record.as_deref_mut() {
+                if k == 0 && d0 > 0.0 {
+                    push(r, arc, &y);
+                }
+            }
+            for i in 0..n {
+                y = step(self.integrator, &f, i as f64 * h, &y, h);
+                u_positive &= y[4] > 0.0;
+                if let Some(r) = record.as_deref_mut() {
+                    push(r, arc + (i + 1) as f64 * h, &y);
+                }
+            }
+            arc += f.len;
+            let s = &rod.sections[k];
+            let d = s.plate_length_m;
+            let (sn, cs) = y[0].sin_cos();
+            let lever = g * d * (self.w_plate_end[k] + 0.5 * s.plate_mass_kg);
+            y[1] += lever * cs;
+            y[5] -= lever * sn * y[4];
+            y[2] += d * cs;
+            y[3] += d * sn;
+            arc += d;
+            if let Some(r) = record.as_deref_mut() {
+                push(r, arc, &y);
+            }
+        }
+        Shot {
+            m_tip: y[1],
+            slope: y[5],
+            u_positive,
+        }
+    }
+
+    fn stable(shot: &Shot) -> bool {
+        shot.u_positive && shot.slope > 0.0
+    }
+
+    /// Newton's method from `guess` at load factor `load`; fails unless the corrections
+    /// contract (so it stays on the branch it starts next to). Returns the root and the
+    /// shot there.
+    fn newton(&self, guess: f64, load: f64, steps: &[usize]) -> Option<(f64, Shot)> {
+        let tol = 1e-14 * self.moment_scale;
+        // Rounding leaves about this much in `m(tip)`; near a critical point (slope → 0)
+        // the Newton steps it causes do not contract.
+        let floor = 4.0 * f64::EPSILON * self.moment_scale;
+        let mut m = guess;
+        let mut last = f64::INFINITY;
+        for _ in 0..30 {
+            let shot = self.shoot(m, load, steps, None);
+            if !(shot.m_tip.is_finite() && shot.slope.is_finite()) || shot.slope == 0.0 {
+                return None;
+            }
+            let dm = -shot.m_tip / shot.slope;
+            if dm.abs() <= tol || shot.m_tip.abs() <= floor {
+                // The last correction is below 1e-14 of the scale: the shot here tells the
+                // root's stability as well as one at the root would.
+                return Some((m + dm, shot));
+            }
+            if last.is_finite() && dm.abs() > 0.5 * last {
+                return None;
+            }
+            last = dm.abs();
+            m += dm;
+        }
+        None
+    }
+
+    /// The load path from the weightless arcs (`m₀ = 0`) to full load on the coarse grid,
+    /// then Newton on the fine grid.
+    fn follow_load_path(&self, load_steps: usize) -> Result<f64, KirchhoffError> {
+        let min_step = 1e-6;
+        let mut lam = 0.0;
+        let mut m = 0.0;
+        let mut previous: Option<(f64, f64)> = None;
+        let mut dl = 1.0 / load_steps as f64;
+        while lam < 1.0 {
+            let target = (lam + dl).min(1.0);
+            let predicted = match previous {
+                Some((lp, mp)) => m + (m - mp) / (lam - lp) * (target - lam),
+                None => m,
+            };
+            match self.newton(predicted, target, &self.coarse_steps) {
+                Some((root, shot)) if Self::stable(&shot) => {
+                    previous = Some((lam, m));
+                    lam = target;
+                    m = root;
+                    dl *= 2.0;
+                }
+                found => {
+                    dl *= 0.5;
+                    if dl < min_step {
+                        return Err(match found {
+                            Some(_) => KirchhoffError::LostStability { load_fraction: lam },
+                            None => KirchhoffError::NotConverged {
+                                what: "the load path's Newton corrector",
+                            },
+                        });
+                    }
+                }
+            }
+        }
+        if self.coarse_steps == self.steps {
+            return Ok(m);
+        }
+        match self.newton(m, 1.0, &self.steps) {
+            Some((root, _)) => Ok(root),
+            None => Err(KirchhoffError::NotConverged {
+                what: "Newton's method on the fine grid",
+            }),
+        }
+    }
+
+    /// The root of `F` nearest `guess` (module docs), to machine precision.
+    fn nearest_root(&self, guess: f64) -> Result<f64, KirchhoffError> {
+        let b = self.moment_bound;
+        let eval = |m: f64| self.shoot(m, 1.0, &self.steps, None);
+        let x0 = guess.clamp(-b, b);
+        let first = eval(x0);
+        let f0 = first.m_tip;
+        if f0 == 0.0 {
+            return Ok(x0);
+        }
+        // Start the scan at half the Newton step: then the first doublings bracket the root
+        // Newton points to, and any root nearer the guess on either side is seen first.
+        let newton = (f0 / first.slope).abs();
+        let floor = b * (2f64).powi(-30);
+        let start = if newton.is_finite() {
+            (0.5 * newton).clamp(floor, b / 16.0)
+        } else {
+            floor
+        };
+        // Outward scan, both sides at once; the first side to see a sign change wins.
+        // `ends[0]` is the upper end reached so far, `ends[1]` the lower one.
+        let mut ends = [(x0, f0); 2];
+        let mut offset = start;
+        let mut bracket = None;
+        while bracket.is_none() && (ends[0].0 < b || ends[1].0 > -b) {
+            let mut found: [Option<(f64, f64, f64, f64)>; 2] = [None, None];
+            for (side, dir) in [1.0, -1.0].into_iter().enumerate() {
+                let (p, fp) = ends[side];
+                let x = (x0 + dir * offset).clamp(-b, b);
+                if x == p {
+                    continue;
+                }
+                let fx = eval(x).m_tip;
+                if fx.signum() != fp.signum() || fx == 0.0 {
+                    found[side] = Some((p, fp, x, fx));
+                }
+                ends[side] = (x, fx);
+            }
+            let distance = |c: &(f64, f64, f64, f64)| {
+                let (p, fp, x, fx) = *c;
+                let root = if fx == fp {
+                    x
+                } else {
+                    p - fp * (x - p) / (fx - fp)
+                };
+                (root - x0).abs()
+            };
+            bracket = match found {
+                [Some(u), Some(d)] => Some(if distance(&u) <= distance(&d) { u } else { d }),
+                [Some(u), None] => Some(u),
+                [None, d] => d,
+            };
+            offset = if offset < b / 16.0 {
+                2.0 * offset
+            } else {
+                offset + b / 16.0
+            };
+        }
+        let (p, fp, x, fx) = bracket.ok_or(KirchhoffError::NoEquilibrium)?;
+        if fx == 0.0 {
+            return Ok(x);
+        }
+        self.refine(p, fp, x, fx)
+    }
+
+    /// Safeguarded Newton on a sign-changing bracket `[p, x]`.
+    fn refine(&self, p: f64, fp: f64, x: f64, fx: f64) -> Result<f64, KirchhoffError> {
+        let (mut neg, mut pos) = if fp < 0.0 { (p, x) } else { (x, p) };
+        debug_assert!(fp.signum() != fx.signum());
+        let tiny = 1e-300 + f64::EPSILON * 1e-6 * self.moment_bound;
+        // Start from the secant estimate.
+        let mut m = p - fp * (x - p) / (fx - fp);
+        let mut last_step = (x - p).abs();
+        for _ in 0..200 {
+            let shot = self.shoot(m, 1.0, &self.steps, None);
+            let f = shot.m_tip;
+            if f == 0.0 {
+                return Ok(m);
+            }
+            if f < 0.0 {
+                neg = m;
+            } else {
+                pos = m;
+            }
+            let (lo, hi) = if neg < pos { (neg, pos) } else { (pos, neg) };
+            let newton = m - f / shot.slope;
+            let next = if newton > lo && newton < hi && (newton - m).abs() < 0.5 * last_step {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            let dm = (next - m).abs();
+            last_step = dm.max(f64::MIN_POSITIVE);
+            m = next;
+            if dm <= 2.0 * f64::EPSILON * m.abs() + tiny || hi - lo <= tiny {
+                return Ok(m);
+            }
+        }
+        Err(KirchhoffError::NotConverged {
+            what: "the bracketed root search",
+        })
+    }
+
+    /// Records the shape at `m0`.
+    fn finish(&self, m0: f64, load: f64) -> Result<Shape, KirchhoffError> {
+        let total: usize = self.steps.iter().sum::<usize>() + 2 * self.steps.len() + 1;
+        let mut samples = Vec::with_capacity(total);
+        let shot = self.shoot(m0, load, &self.steps, Some(&mut samples));
+        let residual = shot.m_tip;
+        if !residual.is_finite() || residual.abs() > 1e-9 * self.moment_scale {
+            return Err(KirchhoffError::NotConverged {
+                what: "the shooting (tip moment not zero)",
+            });
+        }
+        let mut flex = Vec::with_capacity(self.steps.len());
+        let mut sections = Vec::with_capacity(self.steps.len());
+        let pose = |s: &Sample| Pose {
+            x_m: s.x_m,
+            y_m: s.y_m,
+            angle_rad: s.angle_rad,
+        };
+        let mut first = if self.rod.base_offset_m > 0.0 { 1 } else { 0 };
+        for (k, &n) in self.steps.iter().enumerate() {
+            let start = &samples[first];
+            flex.push(FlexRecord {
+                part: self.flex(k, load),
+                s0: start.arc_length_m,
+                steps: n,
+                first,
+            });
+            sections.push(SectionPoses {
+                start: pose(start),
+                flexible_end: pose(&samples[first + n]),
+                plate_end: pose(&samples[first + n + 1]),
+            });
+            first += n + 1;
+        }
+        let tip = sections
+            .last()
+            .map(|s| s.plate_end)
+            .ok_or(KirchhoffError::InvalidInput {
+                what: "sections".into(),
+                reason: "at least one section is needed",
+            })?;
+        debug_assert!((samples[samples.len() - 1].arc_length_m - self.length).abs() < 1e-12);
+        Ok(Shape {
+            tip,
+            sections,
+            base_moment_n_m: m0,
+            tip_moment_residual_n_m: residual,
+            stable: Self::stable(&shot),
+            rod: self.rod.clone(),
+            flex,
+            samples,
+            integrator: self.integrator,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{arc_tip, elastica_tip_load, tip_load_deflection, uniform_load_deflection};
+    use std::f64::consts::{FRAC_PI_2, PI};
+    use std::time::Instant;
+
+    thread_local! {
+        /// Shots fired on this thread (cost accounting).
+        pub(super) static SHOTS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
+
+    fn shots() -> usize {
+        SHOTS.with(|c| c.get())
+    }
+
+    /// The paper robot: sections 0.1528 m, EI 0.0231 / 0.0184 N·m², 0.5 kg/m; a signed
+    /// pressure (kPa) feeds one chamber, `M = S · P`; with `plates`, 11 mm / 10 g end plates
+    /// and an 11 mm base plate ((175 − 152.8) mm / 2 per face).
+    fn paper(base_deg: f64, p_kpa: [f64; 2], payload_kg: f64, plates: bool) -> Rod {
+        let chambers = [[1.23e-6, -1.36e-6], [1.44e-6, -1.51e-6]];
+        let ei = [0.0231, 0.0184];
+        let sections = (0..2)
+            .map(|k| {
+                let p = p_kpa[k];
+                let s_m3 = if p >= 0.0 {
+                    chambers[k][0]
+                } else {
+                    chambers[k][1]
+                };
+                let s = Section::new(0.1528, ei[k])
+                    .with_density(0.5)
+                    .with_torque(s_m3 * p.abs() * 1e3);
+                if plates {
+                    s.with_plate(0.011, 0.010)
+                } else {
+                    s
+                }
+            })
+            .collect();
+        let rod = Rod::new(sections, base_deg.to_radians()).with_payload(payload_kg);
+        if plates {
+            rod.with_base_offset(0.011)
+        } else {
+            rod
+        }
+    }
+
+    /// Hanging and horizontal, 0/30/60 g, pressures up to ±200 kPa, with plates.
+    fn paper_cases() -> Vec<Rod> {
+        let mut out = Vec::new();
+        for base in [-90.0, 0.0] {
+            for payload in [0.0, 0.03, 0.06] {
+                for p in [
+                    [200.0, 200.0],
+                    [-200.0, 200.0],
+                    [200.0, -200.0],
+                    [-200.0, -200.0],
+                    [100.0, 0.0],
+                ] {
+                    out.push(paper(base, p, payload, true));
+                }
+            }
+        }
+        out
+    }
+
+    fn dist(a: Pose, b: Pose) -> f64 {
+        (a.x_m - b.x_m).hypot(a.y_m - b.y_m)
+    }
+
+    fn weightless(sections: Vec<Section>, base_rad: f64) -> Rod {
+        Rod::new(sections, base_rad).with_gravity(0.0)
+    }
+
+    #[test]
+    fn reduces_to_the_tip_loaded_elastica() {
+        let mut worst = 0.0f64;
+        for k in [0.5, 1.0, 2.0, 5.0, 10.0] {
+            let rod = Rod::new(vec![Section::new(1.0, 1.0)], 0.0).with_payload(k / 9.81);
+            let shape = rod.solve().expect("solves");
+            let (x, y, th) = elastica_tip_load(k);
+            let e = (shape.tip.x_m - x)
+                .abs()
+                .max((shape.tip.y_m - y).abs())
+                .max((shape.tip.angle_rad - th).abs());
+            worst = worst.max(e);
+            assert!(shape.stable);
+        }
+        println!("tip-loaded elastica: worst difference {worst:.2e} (unit length)");
+        assert!(worst < 1e-12, "{worst:.3e}");
+    }
+
+    #[test]
+    fn reduces_to_circular_arcs() {
+        let (l, ei) = (0.175, 0.02);
+        let mut worst = 0.0f64;
+        for deg in [30.0f64, 90.0, 180.0, 270.0, 360.0, -135.0] {
+            let th = deg.to_radians();
+            let rod = weightless(vec![Section::new(l, ei).with_torque(ei * th / l)], 0.0);
+            let shape = rod.solve().expect("solves");
+            let (x, y) = arc_tip(l, th);
+            worst = worst
+                .max((shape.tip.x_m - x).hypot(shape.tip.y_m - y))
+                .max((shape.tip.angle_rad - th).abs());
+            assert_eq!(shape.base_moment_n_m, 0.0);
+        }
+        println!("arcs: worst difference {worst:.2e} m");
+        assert!(worst < 1e-12, "{worst:.3e}");
+    }
+
+    /// Weightless sections under torques are arcs of curvature `M/EI` joined by straight
+    /// plates: the exact shape in closed form, at the markers and at any arc length.
+    #[test]
+    fn chained_arcs_and_plates_in_closed_form() {
+        let base = 30f64.to_radians();
+        let offset = 0.02;
+        let spec = [
+            (0.15, 0.0231, 0.3, 0.011),
+            (0.12, 0.0184, -0.25, 0.0),
+            (0.10, 0.05, 0.4, 0.02),
+        ];
+        let sections = spec
+            .iter()
+            .map(|&(l, ei, m, d)| Section::new(l, ei).with_torque(m).with_plate(d, 0.0))
+            .collect();
+        let rod = weightless(sections, base).with_base_offset(offset);
+        let shape = rod.solve().expect("solves");
+        // Closed form at arc length s.
+        let exact = |s: f64| {
+            let (mut x, mut y, mut th) = (0.0, 0.0, base);
+            let mut left = s;
+            let straight = |x: &mut f64, y: &mut f64, th: f64, d: f64, left: &mut f64| {
+                let t = left.min(d);
+                *x += t * th.cos();
+                *y += t * th.sin();
+                *left -= t;
+            };
+            straight(&mut x, &mut y, th, offset, &mut left);
+            for &(l, ei, m, d) in &spec {
+                let t = left.min(l);
+                let k = m / ei;
+                x += ((th + k * t).sin() - th.sin()) / k;
+                y += (th.cos() - (th + k * t).cos()) / k;
+                th += k * t;
+                left -= t;
+                straight(&mut x, &mut y, th, d, &mut left);
+            }
+            Pose {
+                x_m: x,
+                y_m: y,
+                angle_rad: th,
+            }
+        };
+        let mut worst = 0.0f64;
+        let mut check = |a: Pose, b: Pose| {
+            worst = worst.max(dist(a, b)).max((a.angle_rad - b.angle_rad).abs());
+        };
+        let mut s = offset;
+        for (k, &(l, _, _, d)) in spec.iter().enumerate() {
+            check(shape.sections[k].start, exact(s));
+            check(shape.sections[k].flexible_end, exact(s + l));
+            check(shape.sections[k].plate_end, exact(s + l + d));
+            s += l + d;
+        }
+        check(shape.tip, exact(s));
+        assert!((rod.length_m() - s).abs() < 1e-15);
+        for i in 0..=1000 {
+            let si = rod.length_m() * i as f64 / 1000.0;
+            let p = shape.sample(si).expect("on the rod");
+            check(
+                Pose {
+                    x_m: p.x_m,
+                    y_m: p.y_m,
+                    angle_rad: p.angle_rad,
+                },
+                exact(si),
+            );
+            assert_eq!(p.moment_n_m, 0.0);
+        }
+        assert!(shape.sample(-1e-9).is_none() && shape.sample(s + 1e-9).is_none());
+        println!("chained arcs and plates: worst difference {worst:.2e}");
+        assert!(worst < 1e-12, "{worst:.3e}");
+    }
+
+    /// A plate's weight acts at its middle: a plate of length d and mass m at the tip equals
+    /// a massless plate of length d/2 carrying m as the payload, at any deflection.
+    #[test]
+    fn plate_weight_is_a_point_load_at_its_middle() {
+        let (d, m) = (0.04, 0.08);
+        let mut worst = 0.0f64;
+        for base_deg in [0.0, -60.0, 45.0] {
+            let s = Section::new(0.2, 0.02).with_density(0.4).with_torque(0.03);
+            let a = Rod::new(vec![s.with_plate(d, m)], f64::to_radians(base_deg));
+            let b = Rod::new(vec![s.with_plate(0.5 * d, 0.0)], f64::to_radians(base_deg))
+                .with_payload(m);
+            let (sa, sb) = (a.solve().expect("solves"), b.solve().expect("solves"));
+            let fa = sa.sections[0].flexible_end;
+            let fb = sb.sections[0].flexible_end;
+            let far = Pose {
+                x_m: sb.tip.x_m + 0.5 * d * fb.angle_rad.cos(),
+                y_m: sb.tip.y_m + 0.5 * d * fb.angle_rad.sin(),
+                angle_rad: fb.angle_rad,
+            };
+            worst = worst
+                .max(dist(fa, fb))
+                .max((fa.angle_rad - fb.angle_rad).abs())
+                .max(dist(sa.tip, far))
+                .max((sa.base_moment_n_m - sb.base_moment_n_m).abs());
+        }
+        println!("plate weight vs point load at its middle: worst difference {worst:.2e}");
+        assert!(worst < 1e-13, "{worst:.3e}");
+    }
+
+    /// Small deflection of a weightless, unactuated section carrying a plate (length d, mass
+    /// m_d) and a payload P: the plate is a rigid lever, so the flexible end carries the shear
+    /// `F = g (m_d + P)` and the moment `C = g d (m_d / 2 + P)`, and the tip drops by
+    /// `F L³/3EI + C L²/2EI + d (F L²/2EI + C L/EI)`.
+    #[test]
+    fn plate_is_a_rigid_lever() {
+        let (l, ei, d, md, p): (f64, f64, f64, f64, f64) = (0.15, 0.02, 0.03, 2e-5, 1e-5);
+        let g = STANDARD_GRAVITY_M_S2;
+        let rod = Rod::new(vec![Section::new(l, ei).with_plate(d, md)], 0.0).with_payload(p);
+        let shape = rod.solve().expect("solves");
+        let (f, c) = (g * (md + p), g * d * (0.5 * md + p));
+        let slope = f * l * l / (2.0 * ei) + c * l / ei;
+        let drop = f * l.powi(3) / (3.0 * ei) + c * l * l / (2.0 * ei) + d * slope;
+        let rel = (-shape.tip.y_m / drop - 1.0).abs();
+        let slope_rel = (-shape.tip.angle_rad / slope - 1.0).abs();
+        // The base moment of the lever: every weight times its lever arm.
+        let lever = -g * (md * (l + 0.5 * d) + p * (l + d));
+        let moment_rel = (shape.base_moment_n_m / lever - 1.0).abs();
+        println!(
+            "rigid lever: drop {drop:.3e} m, relative errors: drop {rel:.1e}, slope \
+             {slope_rel:.1e}, base moment {moment_rel:.1e}"
+        );
+        // Nonlinear corrections are O(slope²) ≈ 1e-8 of the linear figures.
+        assert!(rel < 1e-7 && slope_rel < 1e-7 && moment_rel < 1e-7);
+
+        // A very stiff flexible part is a rigid link: straight, with the lever's moment.
+        let stiff = Rod::new(
+            vec![Section::new(l, 1e9).with_density(0.5).with_plate(d, 0.01)],
+            0.0,
+        )
+        .with_payload(0.05);
+        let shape = stiff.solve().expect("solves");
+        let lever = -g * (0.5 * l * l * 0.5 + 0.01 * (l + 0.5 * d) + 0.05 * (l + d));
+        assert!((shape.tip.x_m - (l + d)).abs() < 1e-12);
+        assert!(shape.tip.y_m.abs() < 1e-9);
+        assert!((shape.base_moment_n_m / lever - 1.0).abs() < 1e-8);
+    }
+
+    /// A zero-length plate of mass m is a point load at its place: a cantilever of length
+    /// L loaded at distance a sags at the tip by `P a² (3L − a) / 6EI` (small deflection).
+    #[test]
+    fn point_load_inside_the_span() {
+        let (l, a, ei): (f64, f64, f64) = (0.3, 0.12, 0.02);
+        let g = STANDARD_GRAVITY_M_S2;
+        let p = 1e-5 * l * 6.0 * ei / (a * a * (3.0 * l - a)); // tip drop 1e-5 L
+        let rod = Rod::new(
+            vec![
+                Section::new(a, ei).with_plate(0.0, p / g),
+                Section::new(l - a, ei),
+            ],
+            0.0,
+        );
+        let shape = rod.solve().expect("solves");
+        let exact = p * a * a * (3.0 * l - a) / (6.0 * ei);
+        let rel = (-shape.tip.y_m / exact - 1.0).abs();
+        println!("point load at a: relative error {rel:.1e}");
+        assert!(rel < 1e-8, "{rel:.3e}");
+    }
+
+    #[test]
+    fn small_deflection_cantilevers_and_splitting_into_sections() {
+        let (l, ei): (f64, f64) = (0.25, 0.03);
+        let g = STANDARD_GRAVITY_M_S2;
+        // Own weight, tip drop 1e-5 L.
+        let w = 1e-5 * l * 8.0 * ei / l.powi(4);
+        let rod = Rod::new(vec![Section::new(l, ei).with_density(w / g)], 0.0);
+        let y = rod.solve().expect("solves").tip.y_m;
+        let rel_w = (-y / uniform_load_deflection(w, l, ei) - 1.0).abs();
+        // Tip load, tip drop 1e-5 L.
+        let p = 1e-5 * l * 3.0 * ei / l.powi(3);
+        let rod = Rod::new(vec![Section::new(l, ei)], 0.0).with_payload(p / g);
+        let y = rod.solve().expect("solves").tip.y_m;
+        let rel_p = (-y / tip_load_deflection(p, l, ei) - 1.0).abs();
+        println!("wL⁴/8EI: relative error {rel_w:.1e}; PL³/3EI: {rel_p:.1e}");
+        assert!(rel_w < 1e-8 && rel_p < 1e-8, "{rel_w:.3e} {rel_p:.3e}");
+
+        // Large deflection: one section and the same cut into three agree exactly.
+        let rho = 3.0 * ei / (g * l.powi(3)); // w L³ / EI = 3
+        let payload = 2.0 * ei / (g * l * l); // P L² / EI = 2
+        let one = Rod::new(vec![Section::new(l, ei).with_density(rho)], -0.3)
+            .with_payload(payload)
+            .solve()
+            .expect("solves");
+        let three = Rod::new(vec![Section::new(l / 3.0, ei).with_density(rho); 3], -0.3)
+            .with_payload(payload)
+            .solve()
+            .expect("solves");
+        let e = dist(one.tip, three.tip).max((one.tip.angle_rad - three.tip.angle_rad).abs());
+        println!(
+            "one section vs three: {e:.2e} (tip drop {:.3} m)",
+            -one.tip.y_m
+        );
+        assert!(e < 1e-12, "{e:.3e}");
+    }
+
+    /// The independent check: the default explicit order-6 method against the implicit
+    /// Gauss–Legendre collocation (order 6) and classical RK4 (order 4), each with its own
+    /// step rule, on the paper robot with plates.
+    #[test]
+    fn three_integrators_agree_on_the_paper_robot() {
+        let with = |integrator| Options {
+            integrator,
+            ..Options::default()
+        };
+        let mut worst = [0.0f64; 2];
+        for rod in paper_cases() {
+            let a = rod.solve().expect("solves");
+            for (i, other) in [Integrator::GaussLegendre6, Integrator::Rk4]
+                .into_iter()
+                .enumerate()
+            {
+                let b = rod.solve_with(&with(other)).expect("solves");
+                let mut e = dist(a.tip, b.tip).max((a.tip.angle_rad - b.tip.angle_rad).abs());
+                for (sa, sb) in a.sections.iter().zip(&b.sections) {
+                    e = e.max(dist(sa.flexible_end, sb.flexible_end));
+                    e = e.max(dist(sa.plate_end, sb.plate_end));
+                }
+                assert!(a.stable && b.stable);
+                worst[i] = worst[i].max(e);
+            }
+        }
+        println!(
+            "paper robot, worst difference: RK6 vs Gauss-Legendre {:.2e}, RK6 vs RK4 {:.2e}",
+            worst[0], worst[1]
+        );
+        assert!(worst[0] <= 1e-10 && worst[1] <= 1e-10, "{worst:?}");
+    }
+
+    /// Each integrator converges at its order towards the same shape (so the agreement above
+    /// is not a shared error).
+    #[test]
+    fn integrators_converge_at_their_orders() {
+        let rod = paper(0.0, [-200.0, 200.0], 0.06, true);
+        let with = |integrator, n| {
+            rod.solve_with(&Options {
+                integrator,
+                steps_per_section: Some(n),
+                ..Options::default()
+            })
+            .expect("solves")
+            .tip
+        };
+        let reference = with(Integrator::GaussLegendre6, 1000);
+        let order = |integrator, n| {
+            let e1 = dist(with(integrator, n), reference);
+            let e2 = dist(with(integrator, 2 * n), reference);
+            (e1, (e1 / e2).log2())
+        };
+        let (e6, p6) = order(Integrator::Rk6, 16);
+        let (e_gl, p_gl) = order(Integrator::GaussLegendre6, 16);
+        let (e4, p4) = order(Integrator::Rk4, 32);
+        println!(
+            "observed order: RK6 {p6:.2} (16 steps: {e6:.1e} m), Gauss-Legendre {p_gl:.2} \
+             (16 steps: {e_gl:.1e} m), RK4 {p4:.2} (32 steps: {e4:.1e} m)"
+        );
+        assert!((p6 - 6.0).abs() < 0.3 && (p_gl - 6.0).abs() < 0.3 && (p4 - 4.0).abs() < 0.2);
+    }
+
+    /// Equilibrium as a whole: the clamp moment equals the moment of all weights about the
+    /// clamp (the torque pairs are internal), computed from the shape by quadrature.
+    #[test]
+    fn global_moment_balance() {
+        let mut worst = 0.0f64;
+        for rod in paper_cases() {
+            let shape = rod.solve().expect("solves");
+            let e = (shape.base_moment_n_m - shape.gravity_moment_about_clamp_n_m()).abs();
+            worst = worst.max(e);
+            assert!(shape.tip_moment_residual_n_m.abs() < 1e-14);
+        }
+        println!("global moment balance: worst difference {worst:.2e} N·m");
+        assert!(worst < 1e-12, "{worst:.3e}");
+    }
+
+    /// An upright rod past its buckling load has three equilibria: the load path's (bent the
+    /// way the torque bends it), its mirror image, and the unstable near-straight one.
+    #[test]
+    fn several_equilibria_of_an_upright_rod() {
+        let k = 2.0 * PI * PI / 4.0; // P L²/EI: twice the Euler load of a clamped column
+        let rod = Rod::new(vec![Section::new(1.0, 1.0).with_torque(0.01)], FRAC_PI_2)
+            .with_payload(k / STANDARD_GRAVITY_M_S2);
+        let path = rod.solve().expect("solves");
+        assert!(path.stable && path.tip.x_m < -0.3, "{:?}", path.tip);
+        let mirror = rod.solve_near(-path.base_moment_n_m).expect("solves");
+        assert!(mirror.stable && mirror.tip.x_m > 0.3, "{:?}", mirror.tip);
+        let straight = rod.solve_near(0.0).expect("solves");
+        assert!(
+            !straight.stable && straight.tip.x_m.abs() < 0.05,
+            "{:?}",
+            straight.tip
+        );
+        let near = rod.solve_near(0.9 * path.base_moment_n_m).expect("solves");
+        assert!((near.base_moment_n_m - path.base_moment_n_m).abs() < 1e-13);
+        for s in [&path, &mirror, &straight] {
+            let e = (s.base_moment_n_m - s.gravity_moment_about_clamp_n_m()).abs();
+            assert!(e < 1e-12 && s.tip_moment_residual_n_m.abs() < 1e-14);
+        }
+
+        // Without the torque the straight branch loses stability at the Euler load.
+        let perfect = Rod::new(vec![Section::new(1.0, 1.0)], FRAC_PI_2)
+            .with_payload(k / STANDARD_GRAVITY_M_S2);
+        match perfect.solve() {
+            Err(KirchhoffError::LostStability { load_fraction }) => {
+                assert!((load_fraction - 0.5).abs() < 1e-5, "{load_fraction}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn sampling_between_nodes() {
+        let rod = paper(0.0, [200.0, -200.0], 0.03, true);
+        let shape = rod.solve().expect("solves");
+        for node in shape.samples() {
+            let p = shape.sample(node.arc_length_m).expect("on the rod");
+            assert!((p.x_m - node.x_m).hypot(p.y_m - node.y_m) < 1e-15);
+        }
+        // A partial step against a solve whose nodes fall on the sampled points.
+        let n = shape.flex[0].steps;
+        let fine = rod
+            .solve_with(&Options {
+                steps_per_section: Some(3 * n),
+                ..Options::default()
+            })
+            .expect("solves");
+        let mut worst = 0.0f64;
+        for node in fine.samples() {
+            let p = shape.sample(node.arc_length_m).expect("on the rod");
+            worst = worst
+                .max((p.x_m - node.x_m).hypot(p.y_m - node.y_m))
+                .max((p.angle_rad - node.angle_rad).abs());
+        }
+        println!("sampling between nodes: {worst:.2e}");
+        assert!(worst < 1e-11, "{worst:.3e}");
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let good = Section::new(0.1, 0.02);
+        let cases = [
+            Rod::new(vec![], 0.0),
+            Rod::new(vec![Section::new(-0.1, 0.02)], 0.0),
+            Rod::new(vec![Section::new(0.1, 0.0)], 0.0),
+            Rod::new(vec![good.with_density(f64::NAN)], 0.0),
+            Rod::new(vec![good.with_plate(-0.01, 0.0)], 0.0),
+            Rod::new(vec![good.with_plate(0.01, -1.0)], 0.0),
+            Rod::new(vec![good.with_torque(f64::INFINITY)], 0.0),
+            Rod::new(vec![good], f64::NAN),
+            Rod::new(vec![good], 0.0).with_payload(-1.0),
+            Rod::new(vec![good], 0.0).with_base_offset(-1.0),
+        ];
+        for rod in cases {
+            let e = rod.solve().expect_err("rejected");
+            assert!(matches!(e, KirchhoffError::InvalidInput { .. }), "{e}");
+            assert!(!e.to_string().is_empty());
+        }
+        let opts = Options {
+            steps_per_section: Some(1),
+            ..Options::default()
+        };
+        assert!(Rod::new(vec![good], 0.0).solve_with(&opts).is_err());
+        assert!(Rod::new(vec![good], 0.0).solve_near(f64::NAN).is_err());
+    }
+
+    /// Cost per solve on the paper robot (printed; bounded loosely against regressions).
+    #[test]
+    fn cost_per_solve() {
+        let cases = paper_cases();
+        let n = cases.len() as f64;
+        SHOTS.with(|c| c.set(0));
+        let t = Instant::now();
+        let roots: Vec<f64> = cases
+            .iter()
+            .map(|r| r.solve().expect("solves").base_moment_n_m)
+            .collect();
+        let path_ms = t.elapsed().as_secs_f64() * 1e3 / n;
+        let path_shots = shots() as f64 / n;
+        SHOTS.with(|c| c.set(0));
+        let t = Instant::now();
+        for (rod, m) in cases.iter().zip(&roots) {
+            rod.solve_near(m * 1.01).expect("solves");
+        }
+        let near_ms = t.elapsed().as_secs_f64() * 1e3 / n;
+        let near_shots = shots() as f64 / n;
+        println!(
+            "load path: {path_ms:.3} ms, {path_shots:.1} shots per solve; near a 1 % guess: \
+             {near_ms:.3} ms, {near_shots:.1} shots"
+        );
+        assert!(path_ms < 20.0 && near_ms < 20.0);
+    }
+}
