@@ -93,9 +93,17 @@ const GL6_STEP_CURVATURE: f64 = 0.1;
 const MIN_STEPS: usize = 32;
 /// Most steps per flexible part: a bound on memory and time for absurd inputs.
 const MAX_STEPS: usize = 1 << 20;
-/// The load path runs on this fraction of the final step count: it only has to stay on the
-/// branch, the final Newton solve at full load is on the fine grid.
-const PATH_COARSENING: usize = 8;
+/// Largest growth exponent `∫ √(g W / EI) ds` of one multiple-shooting segment.
+const MAX_SEGMENT_GROWTH: f64 = 2.0;
+/// Most segments per flexible part.
+const MAX_SEGMENTS: usize = 32;
+/// Newton stops when the scaled correction (rad; moment / moment scale) is below this...
+const NEWTON_TOLERANCE: f64 = 1e-13;
+/// ...or when it stops shrinking below this (rounding noise).
+const NEWTON_NOISE: f64 = 1e-10;
+/// `h κ` of the load path's grid: it only has to stay on the branch, the final Newton solve
+/// at full load is on the fine grid.
+const PATH_STEP_CURVATURE: f64 = 0.25;
 
 /// One section: a flexible part and the rigid plate after it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -226,11 +234,12 @@ impl Rod {
     /// [`Rod::solve`] with explicit options.
     pub fn solve_with(&self, options: &Options) -> Result<Shape, KirchhoffError> {
         let p = Problem::new(self, options)?;
-        if p.weightless() {
-            return p.finish(0.0, 1.0);
-        }
-        let m0 = p.follow_load_path(options.load_steps)?;
-        p.finish(m0, 1.0)
+        let z = if p.weightless() {
+            p.unloaded()
+        } else {
+            p.follow_load_path(options.load_steps)?
+        };
+        p.finish(&z, 1.0)
     }
 
     /// [`Rod::solve_near`] with explicit options.
@@ -246,11 +255,12 @@ impl Rod {
             });
         }
         let p = Problem::new(self, options)?;
-        if p.weightless() {
-            return p.finish(0.0, 1.0);
-        }
-        let m0 = p.nearest_root(base_moment_guess_n_m)?;
-        p.finish(m0, 1.0)
+        let z = if p.weightless() {
+            p.unloaded()
+        } else {
+            p.nearest_root(base_moment_guess_n_m)?
+        };
+        p.finish(&z, 1.0)
     }
 
     fn validate(&self) -> Result<(), KirchhoffError> {
@@ -445,6 +455,8 @@ pub struct Shape {
 #[derive(Clone, Copy, Debug)]
 struct FlexRecord {
     part: Flex,
+    /// Mass beyond the far end of the section's plate, kg.
+    w_plate_end: f64,
     /// Arc length at the start of the flexible part, m.
     s0: f64,
     steps: usize,
@@ -478,9 +490,8 @@ impl Shape {
             angle_rad: a.angle_rad,
             moment_n_m: f64::NAN,
         };
-        // Rigid parts: the node before is the clamp or a plate's near face; the moment
-        // varies linearly along a plate (constant shear), so interpolate it.
-        let rigid = |a: &Sample, b: &Sample| {
+        // The base plate: massless, so the moment varies linearly along it.
+        let base = |a: &Sample, b: &Sample| {
             let ds = s_m - a.arc_length_m;
             let t = if b.arc_length_m > a.arc_length_m {
                 ds / (b.arc_length_m - a.arc_length_m)
@@ -492,9 +503,21 @@ impl Shape {
                 ..along(a, ds)
             }
         };
+        // A section's plate: `m' = g W cos θ`, with the plate's weight at its middle.
+        let plate = |a: &Sample, f: &FlexRecord, d: f64, mass: f64| {
+            let t = s_m - a.arc_length_m;
+            let g_cos = f.part.g * a.angle_rad.cos();
+            let near = t.min(0.5 * d);
+            let far = (t - 0.5 * d).max(0.0);
+            Sample {
+                moment_n_m: a.moment_n_m
+                    + g_cos * ((f.w_plate_end + mass) * near + f.w_plate_end * far),
+                ..along(a, t)
+            }
+        };
         let first_flex = self.flex.first()?;
         if s_m <= first_flex.s0 {
-            return Some(rigid(&self.samples[0], &self.samples[first_flex.first]));
+            return Some(base(&self.samples[0], &self.samples[first_flex.first]));
         }
         for (k, f) in self.flex.iter().enumerate() {
             let end = f.s0 + f.part.len;
@@ -502,14 +525,8 @@ impl Shape {
                 let h = f.part.len / f.steps as f64;
                 let i = (((s_m - f.s0) / h) as usize).min(f.steps - 1);
                 let node = &self.samples[f.first + i];
-                let y0 = [
-                    node.angle_rad,
-                    node.moment_n_m,
-                    node.x_m,
-                    node.y_m,
-                    0.0,
-                    0.0,
-                ];
+                let mut y0 = [0.0; 10];
+                y0[..4].copy_from_slice(&[node.angle_rad, node.moment_n_m, node.x_m, node.y_m]);
                 let y = step(
                     self.integrator,
                     &f.part,
@@ -526,9 +543,9 @@ impl Shape {
                 });
             }
             let near = &self.samples[f.first + f.steps];
-            let plate_end = end + self.rod.sections[k].plate_length_m;
-            if s_m <= plate_end {
-                return Some(rigid(near, &self.samples[f.first + f.steps + 1]));
+            let s = &self.rod.sections[k];
+            if s_m <= end + s.plate_length_m {
+                return Some(plate(near, f, s.plate_length_m, s.plate_mass_kg));
             }
         }
         self.samples.last().copied()
@@ -566,8 +583,13 @@ impl Shape {
     }
 }
 
-/// ODE state: `[θ, m, x, y, u, v]` with `u = ∂θ/∂m₀`, `v = ∂m/∂m₀`.
-type State = [f64; 6];
+/// ODE state: `[θ, m, x, y]` and three variational columns `(u, v)` of `∂(θ, m)`: with
+/// respect to the segment's initial `θ`, to its initial `m`, and the Jacobi field of the
+/// stability test (module docs).
+type State = [f64; 10];
+
+/// Where the first variational column sits in a [`State`].
+const COLUMNS: [usize; 3] = [4, 6, 8];
 
 /// One flexible part, with the load factor already applied to gravity.
 #[derive(Clone, Copy, Debug)]
@@ -588,13 +610,18 @@ impl Flex {
     fn rhs(&self, s: f64, y: &State) -> State {
         let (sn, cs) = y[0].sin_cos();
         let gw = self.g * (self.w_end + self.rho * (self.len - s));
+        let gws = gw * sn;
         [
             (y[1] + self.torque) / self.ei,
             gw * cs,
             cs,
             sn,
             y[5] / self.ei,
-            -gw * sn * y[4],
+            -gws * y[4],
+            y[7] / self.ei,
+            -gws * y[6],
+            y[9] / self.ei,
+            -gws * y[8],
         ]
     }
 }
@@ -654,24 +681,38 @@ fn gl6_step(f: &Flex, s: f64, y: &State, h: f64) -> State {
     let b = [5.0 / 18.0, 4.0 / 9.0, 5.0 / 18.0];
     let k0 = f.rhs(s + 0.5 * h, y);
     let mut k = [k0; 3];
+    // Per component: the largest change of a stage derivative over its size.
+    let mut worst = f64::INFINITY;
     for _ in 0..100 {
-        let mut change = 0.0f64;
-        let mut scale = 0.0f64;
         let mut next = k;
-        for i in 0..3 {
+        for (i, n) in next.iter_mut().enumerate() {
             let yi: State = core::array::from_fn(|j| {
                 y[j] + h * (a[i][0] * k[0][j] + a[i][1] * k[1][j] + a[i][2] * k[2][j])
             });
-            next[i] = f.rhs(s + c[i] * h, &yi);
-            for j in 0..6 {
-                change = change.max((next[i][j] - k[i][j]).abs());
-                scale = scale.max(next[i][j].abs());
-            }
+            *n = f.rhs(s + c[i] * h, &yi);
         }
+        worst = (0..y.len())
+            .map(|j| {
+                let size = (0..3).map(|i| next[i][j].abs()).fold(0.0, f64::max);
+                let change = (0..3)
+                    .map(|i| (next[i][j] - k[i][j]).abs())
+                    .fold(0.0, f64::max);
+                if change == 0.0 {
+                    0.0
+                } else {
+                    change / size
+                }
+            })
+            .fold(0.0, f64::max);
         k = next;
-        if change <= 1e-16 * scale {
+        if worst <= 4.0 * f64::EPSILON {
             break;
         }
+    }
+    // (Written so that NaN fails too.)
+    if worst.is_nan() || worst > 1e-12 {
+        // The iteration does not contract (a step far too long): fail the shot.
+        return [f64::NAN; 10];
     }
     core::array::from_fn(|j| y[j] + h * (b[0] * k[0][j] + b[1] * k[1][j] + b[2] * k[2][j]))
 }
@@ -684,29 +725,80 @@ fn step(integrator: Integrator, f: &Flex, s: f64, y: &State, h: f64) -> State {
     }
 }
 
-/// What one shot from the clamp returns.
+/// A stretch of one flexible part integrated from its own initial `(θ, m)` (multiple
+/// shooting); the base plate comes before segment 0, a section's plate after its last
+/// segment.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Segment {
+    section: usize,
+    /// Index of its first step in the section's flexible part.
+    first: usize,
+    steps: usize,
+}
+
+/// Step counts per flexible part and their segments.
+#[derive(Clone, Debug, PartialEq)]
+struct Grid {
+    steps: Vec<usize>,
+    segments: Vec<Segment>,
+}
+
+impl Grid {
+    /// Section `k` cut into `pieces[k]` segments of `per_piece[k]` steps each.
+    fn new(pieces: &[usize], per_piece: &[usize]) -> Self {
+        let mut segments = Vec::new();
+        for (section, (&p, &q)) in pieces.iter().zip(per_piece).enumerate() {
+            for i in 0..p {
+                segments.push(Segment {
+                    section,
+                    first: i * q,
+                    steps: q,
+                });
+            }
+        }
+        let steps = pieces.iter().zip(per_piece).map(|(p, q)| p * q).collect();
+        Grid { steps, segments }
+    }
+
+    /// Unknowns of the multiple-shooting system: `m₀`, then `(θ, m)` at each later
+    /// segment's start.
+    fn unknowns(&self) -> usize {
+        2 * self.segments.len() - 1
+    }
+}
+
+/// What a single shot from the clamp returns.
 #[derive(Clone, Copy, Debug)]
 struct Shot {
     /// `F(m₀) = m(tip)`, N·m.
     m_tip: f64,
-    /// `F'(m₀) = v(tip)`.
+    /// `F'(m₀) = v(tip)` (the Jacobi field, not normalised).
     slope: f64,
-    /// The Jacobi field `u` stayed positive beyond the clamp.
-    u_positive: bool,
 }
 
-/// A validated rod with its mass tables and step counts.
+/// The multiple-shooting residual at some unknowns.
+struct Residual {
+    /// Continuity defects `(θ, m)` at each later segment's start, then `m(tip)`.
+    values: Vec<f64>,
+    /// Row-major Jacobian of `values` with respect to the unknowns.
+    jacobian: Vec<f64>,
+    /// The stability test (module docs) passed.
+    stable: bool,
+}
+
+/// A validated rod with its mass tables and grids.
 struct Problem<'a> {
     rod: &'a Rod,
     integrator: Integrator,
-    steps: Vec<usize>,
-    coarse_steps: Vec<usize>,
+    fine: Grid,
+    coarse: Grid,
     /// Mass beyond the end of each flexible part (plate included), kg.
     w_flex_end: Vec<f64>,
     /// Mass beyond each plate's far end, kg.
     w_plate_end: Vec<f64>,
     w_total: f64,
-    length: f64,
+    /// Arc length at the start of each flexible part, m.
+    flex_start: Vec<f64>,
     /// Bound on `|m₀|` over all equilibria at full load, N·m.
     moment_bound: f64,
     /// A moment scale for tolerances, N·m.
@@ -723,18 +815,29 @@ impl<'a> Problem<'a> {
             });
         }
         let n = rod.sections.len();
+        let g = rod.gravity_m_s2.abs();
+        // Walking in from the tip: the mass beyond the current point and its first moment
+        // about it along the arc, `Q = Σ mᵢ (sᵢ − s)`; `|x(sᵢ) − x(s)| ≤ sᵢ − s` makes
+        // `g Q` a bound on the moment of the weights about any point of the rod.
         let mut w_flex_end = vec![0.0; n];
         let mut w_plate_end = vec![0.0; n];
-        let mut beyond = rod.payload_kg;
+        let mut w_flex_start = vec![0.0; n];
+        let mut q_flex_start = vec![0.0; n];
+        let (mut w, mut q) = (rod.payload_kg, 0.0);
         for (k, s) in rod.sections.iter().enumerate().rev() {
-            w_plate_end[k] = beyond;
-            beyond += s.plate_mass_kg;
-            w_flex_end[k] = beyond;
-            beyond += s.linear_density_kg_m * s.length_m;
+            w_plate_end[k] = w;
+            q += w * s.plate_length_m + 0.5 * s.plate_mass_kg * s.plate_length_m;
+            w += s.plate_mass_kg;
+            w_flex_end[k] = w;
+            let rho_l = s.linear_density_kg_m * s.length_m;
+            q += w * s.length_m + 0.5 * rho_l * s.length_m;
+            w += rho_l;
+            w_flex_start[k] = w;
+            q_flex_start[k] = q;
         }
+        q += w * rod.base_offset_m;
         let length = rod.length_m();
-        let g = rod.gravity_m_s2.abs();
-        let moment_bound = g * beyond * length;
+        let moment_bound = g * q;
         let max_torque = rod
             .sections
             .iter()
@@ -747,45 +850,54 @@ impl<'a> Problem<'a> {
             Integrator::Rk4 => RK4_STEP_CURVATURE,
             Integrator::GaussLegendre6 => GL6_STEP_CURVATURE,
         };
-        let mut steps = Vec::with_capacity(n);
-        let mut remaining = length - rod.base_offset_m;
+        let mut pieces = Vec::with_capacity(n);
+        let mut fine = Vec::with_capacity(n);
+        let mut coarse = Vec::with_capacity(n);
+        let mut flex_start = Vec::with_capacity(n);
+        let mut arc = rod.base_offset_m;
         for (k, s) in rod.sections.iter().enumerate() {
-            let w_start = w_flex_end[k] + s.linear_density_kg_m * s.length_m;
-            let n_k = match options.steps_per_section {
-                Some(n) => n,
-                None => {
-                    let kappa = (s.torque_n_m.abs() + g * w_start * remaining) / s.ei_n_m2
-                        + (g * w_start / s.ei_n_m2).sqrt();
-                    let n = (s.length_m * kappa / target).ceil();
-                    if n.is_finite() {
-                        (n as usize).clamp(MIN_STEPS, MAX_STEPS)
-                    } else {
-                        MAX_STEPS
-                    }
+            flex_start.push(arc);
+            arc += s.length_m + s.plate_length_m;
+            // The linearised equations grow at most like exp(∫ √(g W / EI) ds): segments
+            // of growth ≤ e² keep each initial-value problem well conditioned.
+            let growth = s.length_m * (g * w_flex_start[k] / s.ei_n_m2).sqrt();
+            let p = (growth / MAX_SEGMENT_GROWTH).ceil().max(1.0);
+            // A bound on the curvature and on the Jacobi field's wave number in the part.
+            let kappa = (s.torque_n_m.abs() + g * q_flex_start[k]) / s.ei_n_m2
+                + (g * w_flex_start[k] / s.ei_n_m2).sqrt();
+            let count = |n: f64| {
+                if n.is_finite() {
+                    (n.max(1.0) as usize).min(MAX_STEPS)
+                } else {
+                    MAX_STEPS
                 }
             };
-            if !(2..=MAX_STEPS).contains(&n_k) {
-                return Err(KirchhoffError::InvalidInput {
-                    what: "steps_per_section".into(),
-                    reason: "must be between 2 and 2^20",
-                });
-            }
-            steps.push(n_k + n_k % 2);
-            remaining -= s.length_m + s.plate_length_m;
+            let p = count(p).min(MAX_SEGMENTS);
+            let n_fine = match options.steps_per_section {
+                Some(n) if !(2..=MAX_STEPS).contains(&n) => {
+                    return Err(KirchhoffError::InvalidInput {
+                        what: "steps_per_section".into(),
+                        reason: "must be between 2 and 2^20",
+                    })
+                }
+                Some(n) => n,
+                None => count((s.length_m * kappa / target).ceil()).max(MIN_STEPS),
+            };
+            let n_coarse = count((s.length_m * kappa / PATH_STEP_CURVATURE).ceil()).max(8);
+            let q_fine = n_fine.div_ceil(p);
+            pieces.push(p);
+            fine.push(q_fine);
+            coarse.push(n_coarse.div_ceil(p).min(q_fine));
         }
-        let coarse_steps = steps
-            .iter()
-            .map(|&n| (n / PATH_COARSENING).max(8).min(n))
-            .collect();
         Ok(Problem {
             rod,
             integrator: options.integrator,
-            steps,
-            coarse_steps,
+            fine: Grid::new(&pieces, &fine),
+            coarse: Grid::new(&pieces, &coarse),
             w_flex_end,
             w_plate_end,
-            w_total: beyond,
-            length,
+            w_total: w,
+            flex_start,
             moment_bound,
             moment_scale,
         })
@@ -793,6 +905,13 @@ impl<'a> Problem<'a> {
 
     fn weightless(&self) -> bool {
         self.moment_bound == 0.0
+    }
+
+    /// The unknowns of the weightless rod (arcs, `m ≡ 0`) on the fine grid.
+    fn unloaded(&self) -> Vec<f64> {
+        let mut z = Vec::new();
+        self.shoot(0.0, 0.0, &self.fine, Some(&mut z));
+        z
     }
 
     fn flex(&self, k: usize, load: f64) -> Flex {
@@ -807,162 +926,251 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// Integrates from the clamp with `m(0) = m0` under `load · g`; records the nodes into
-    /// `record` when given.
-    fn shoot(
+    /// Integrates segment `j` of `grid` from `y` (at the clamp for `j = 0`, else at the
+    /// segment's start), applying the base plate before segment 0 and the section's plate
+    /// after its last segment; records the nodes after `y` into `record` when given. Returns
+    /// the end state and whether the Jacobi field's `u` stayed positive.
+    fn run(
         &self,
-        m0: f64,
+        grid: &Grid,
+        j: usize,
         load: f64,
-        steps: &[usize],
+        mut y: State,
         mut record: Option<&mut Vec<Sample>>,
-    ) -> Shot {
-        #[cfg(test)]
-        tests::SHOTS.with(|c| c.set(c.get() + 1));
-        #[cfg(test)]
-        tests::SHOTS.with(|c| c.set(c.get() + 1));
-        let rod = self.rod;
-        let g = load * rod.gravity_m_s2;
-        let a = rod.base_angle_rad;
-        let (sa, ca) = a.sin_cos();
-        let d0 = rod.base_offset_m;
-        let mut arc = 0.0;
-        if let Some(r) = record.as_deref_mut() {
+    ) -> (State, bool) {
+        let seg = grid.segments[j];
+        let k = seg.section;
+        let f = self.flex(k, load);
+        let n = grid.steps[k];
+        let h = f.len / n as f64;
+        let push = |r: &mut Vec<Sample>, arc: f64, y: &State| {
             r.push(Sample {
-                arc_length_m: 0.0,
-                x_m: 0.0,
-                y_m: 0.0,
-                angle_rad: a,
-                moment_n_m: m0,
-            });
-        }
-        // Base plate: massless, everything beyond it; u = 0 there, so v does not jump.
-        let mut y: State = [
-            a,
-            m0 + g * ca * d0 * self.w_total,
-            d0 * ca,
-            d0 * sa,
-            0.0,
-            1.0,
-        ];
-        arc += d0;
-        let mut u_positive = true;
-        for (k, &n) in steps.iter().enumerate() {
-            let f = self.flex(k, load);
-            let h = f.len / n as f64;
-            let push = |r: &mut Vec<Sample>, arc: f64, y: &State| {
-                r.push(Sample {
-                    arc_length_m: arc,
-                    x_m: y[2],
-                    y_m: y[3],
-                    angle_rad: y[0],
-                    moment_n_m: y[1],
-                })
-            };
-            if let Some(r) = record.as_deref_mut() {
-                if k == 0 && d0 > 0.0 {
-                    push(r, arc, &y);
-                }
-            }
-            for i in 0..n {
-                y = step(self.integrator, &f, i as f64 * h, &y, h);
-                u_positive &= y[4] > 0.0;
-                if let Some(r) = record.as_deref_mut() {
-                    push(r, arc + (i + 1) as f64 * h, &y);
-                }
-            }
-            arc += f.len;
-            let s = &rod.sections[k];
-            let d = s.plate_length_m;
+                arc_length_m: arc,
+                x_m: y[2],
+                y_m: y[3],
+                angle_rad: y[0],
+                moment_n_m: y[1],
+            })
+        };
+        if j == 0 {
+            // Massless base plate carrying everything: u = 0 along it, so no column jumps.
+            let d = self.rod.base_offset_m;
             let (sn, cs) = y[0].sin_cos();
-            let lever = g * d * (self.w_plate_end[k] + 0.5 * s.plate_mass_kg);
-            y[1] += lever * cs;
-            y[5] -= lever * sn * y[4];
+            y[1] += f.g * cs * d * self.w_total;
             y[2] += d * cs;
             y[3] += d * sn;
-            arc += d;
             if let Some(r) = record.as_deref_mut() {
-                push(r, arc, &y);
+                if d > 0.0 {
+                    push(r, d, &y);
+                }
             }
+        }
+        let mut u_positive = true;
+        let s0 = self.flex_start[k];
+        for i in seg.first..seg.first + seg.steps {
+            y = step(self.integrator, &f, i as f64 * h, &y, h);
+            u_positive &= y[8] > 0.0;
+            if let Some(r) = record.as_deref_mut() {
+                push(r, s0 + (i + 1) as f64 * h, &y);
+            }
+        }
+        if seg.first + seg.steps == n {
+            let s = &self.rod.sections[k];
+            let d = s.plate_length_m;
+            let (sn, cs) = y[0].sin_cos();
+            let lever = f.g * d * (self.w_plate_end[k] + 0.5 * s.plate_mass_kg);
+            y[1] += lever * cs;
+            for c in COLUMNS {
+                y[c + 1] -= lever * sn * y[c];
+            }
+            y[2] += d * cs;
+            y[3] += d * sn;
+            if let Some(r) = record {
+                push(r, s0 + f.len + d, &y);
+            }
+        }
+        (y, u_positive)
+    }
+
+    /// Single shooting from the clamp with `m(0) = m0`; writes the unknowns of the
+    /// multiple-shooting system along this trajectory into `unknowns` when given.
+    fn shoot(&self, m0: f64, load: f64, grid: &Grid, mut unknowns: Option<&mut Vec<f64>>) -> Shot {
+        #[cfg(test)]
+        tests::SHOTS.with(|c| c.set(c.get() + 1));
+        let mut y: State = [0.0; 10];
+        y[0] = self.rod.base_angle_rad;
+        y[1] = m0;
+        y[9] = 1.0;
+        if let Some(z) = unknowns.as_deref_mut() {
+            z.clear();
+            z.push(m0);
+        }
+        for j in 0..grid.segments.len() {
+            if j > 0 {
+                if let Some(z) = unknowns.as_deref_mut() {
+                    z.extend([y[0], y[1]]);
+                }
+            }
+            y = self.run(grid, j, load, y, None).0;
         }
         Shot {
             m_tip: y[1],
-            slope: y[5],
-            u_positive,
+            slope: y[9],
         }
     }
 
-    fn stable(shot: &Shot) -> bool {
-        shot.u_positive && shot.slope > 0.0
+    /// The segment start state for the unknowns `z`, with the Jacobi field `jacobi`
+    /// scaled to unit size (only its sign pattern matters) and positions `(x, y)`.
+    fn start(&self, z: &[f64], j: usize, jacobi: (f64, f64), position: (f64, f64)) -> State {
+        let (theta, m) = if j == 0 {
+            (self.rod.base_angle_rad, z[0])
+        } else {
+            (z[2 * j - 1], z[2 * j])
+        };
+        let size = jacobi.0.hypot(jacobi.1);
+        [
+            theta,
+            m,
+            position.0,
+            position.1,
+            1.0,
+            0.0,
+            0.0,
+            1.0,
+            jacobi.0 / size,
+            jacobi.1 / size,
+        ]
     }
 
-    /// Newton's method from `guess` at load factor `load`; fails unless the corrections
-    /// contract (so it stays on the branch it starts next to). Returns the root and the
-    /// shot there.
-    fn newton(&self, guess: f64, load: f64, steps: &[usize]) -> Option<(f64, Shot)> {
-        let tol = 1e-14 * self.moment_scale;
-        // Rounding leaves about this much in `m(tip)`; near a critical point (slope → 0)
-        // the Newton steps it causes do not contract.
-        let floor = 4.0 * f64::EPSILON * self.moment_scale;
-        let mut m = guess;
+    /// The multiple-shooting residual and Jacobian at `z`.
+    fn residual(&self, z: &[f64], load: f64, grid: &Grid) -> Residual {
+        #[cfg(test)]
+        tests::SHOTS.with(|c| c.set(c.get() + 1));
+        let n = grid.unknowns();
+        let last = grid.segments.len() - 1;
+        let mut values = vec![0.0; n];
+        let mut jacobian = vec![0.0; n * n];
+        let mut jacobi = (0.0, 1.0);
+        let mut stable = true;
+        for j in 0..=last {
+            let (e, positive) = self.run(grid, j, load, self.start(z, j, jacobi, (0.0, 0.0)), None);
+            stable &= positive;
+            jacobi = (e[8], e[9]);
+            // Rows 2j, 2j + 1: the end (θ, m) of segment j minus the next start.
+            let rows: &[(usize, usize)] = if j < last {
+                &[(2 * j, 0), (2 * j + 1, 1)]
+            } else {
+                &[(2 * j, 1)]
+            };
+            for &(row, what) in rows {
+                values[row] = e[what] - if j < last { z[2 * j + 1 + what] } else { 0.0 };
+                let at = |col: usize| row * n + col;
+                // Columns: ∂/∂θ_j at e[4 + what], ∂/∂m_j at e[6 + what] (θ_0 is fixed).
+                if j == 0 {
+                    jacobian[at(0)] = e[6 + what];
+                } else {
+                    jacobian[at(2 * j - 1)] = e[4 + what];
+                    jacobian[at(2 * j)] = e[6 + what];
+                }
+                if j < last {
+                    jacobian[at(2 * j + 1 + what)] = -1.0;
+                }
+            }
+        }
+        Residual {
+            values,
+            jacobian,
+            stable: stable && jacobi.1 > 0.0,
+        }
+    }
+
+    /// Scaled size of a change of the unknowns: radians for angles, the moment scale for
+    /// moments.
+    fn size(&self, dz: &[f64]) -> f64 {
+        dz.iter()
+            .enumerate()
+            .map(|(i, d)| {
+                if i % 2 == 1 {
+                    d.abs()
+                } else {
+                    d.abs() / self.moment_scale
+                }
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// Newton's method on the multiple-shooting system from `z`; fails unless the
+    /// corrections contract (so it stays on the branch it starts next to). Returns the root
+    /// and whether it is stable.
+    fn newton(&self, mut z: Vec<f64>, load: f64, grid: &Grid) -> Option<(Vec<f64>, bool)> {
         let mut last = f64::INFINITY;
         for _ in 0..30 {
-            let shot = self.shoot(m, load, steps, None);
-            if !(shot.m_tip.is_finite() && shot.slope.is_finite()) || shot.slope == 0.0 {
+            let r = self.residual(&z, load, grid);
+            if r.values.iter().any(|v| !v.is_finite()) {
                 return None;
             }
-            let dm = -shot.m_tip / shot.slope;
-            if dm.abs() <= tol || shot.m_tip.abs() <= floor {
-                // The last correction is below 1e-14 of the scale: the shot here tells the
-                // root's stability as well as one at the root would.
-                return Some((m + dm, shot));
-            }
-            if last.is_finite() && dm.abs() > 0.5 * last {
+            let mut dz: Vec<f64> = r.values.iter().map(|v| -v).collect();
+            let mut a = r.jacobian;
+            if !solve_dense(&mut a, &mut dz) {
                 return None;
             }
-            last = dm.abs();
-            m += dm;
+            let size = self.size(&dz);
+            for (zi, d) in z.iter_mut().zip(&dz) {
+                *zi += d;
+            }
+            // Converged: the correction is at rounding level (the residual's rounding keeps
+            // it from shrinking further), or below 1e-13 of the scales, where the shot
+            // before it tells the stability as well as one at the root would.
+            if size <= NEWTON_TOLERANCE || (size >= 0.5 * last && last <= NEWTON_NOISE) {
+                return Some((z, r.stable));
+            }
+            if size >= 0.5 * last {
+                return None;
+            }
+            last = size;
         }
         None
     }
 
     /// The load path from the weightless arcs (`m₀ = 0`) to full load on the coarse grid,
-    /// then Newton on the fine grid.
-    fn follow_load_path(&self, load_steps: usize) -> Result<f64, KirchhoffError> {
+    /// then Newton on the fine grid; returns the fine grid's unknowns.
+    fn follow_load_path(&self, load_steps: usize) -> Result<Vec<f64>, KirchhoffError> {
         let min_step = 1e-6;
         let mut lam = 0.0;
-        let mut m = 0.0;
-        let mut previous: Option<(f64, f64)> = None;
+        let mut z = Vec::new();
+        self.shoot(0.0, 0.0, &self.coarse, Some(&mut z));
+        let mut previous: Option<(f64, Vec<f64>)> = None;
         let mut dl = 1.0 / load_steps as f64;
         while lam < 1.0 {
             let target = (lam + dl).min(1.0);
-            let predicted = match previous {
-                Some((lp, mp)) => m + (m - mp) / (lam - lp) * (target - lam),
-                None => m,
+            let predicted = match &previous {
+                Some((lp, zp)) => {
+                    let t = (target - lam) / (lam - lp);
+                    z.iter().zip(zp).map(|(a, b)| a + (a - b) * t).collect()
+                }
+                None => z.clone(),
             };
-            match self.newton(predicted, target, &self.coarse_steps) {
-                Some((root, shot)) if Self::stable(&shot) => {
-                    previous = Some((lam, m));
+            match self.newton(predicted, target, &self.coarse) {
+                Some((root, true)) => {
+                    previous = Some((lam, std::mem::replace(&mut z, root)));
                     lam = target;
-                    m = root;
                     dl *= 2.0;
                 }
-                found => {
+                _ => {
                     dl *= 0.5;
                     if dl < min_step {
-                        return Err(match found {
-                            Some(_) => KirchhoffError::LostStability { load_fraction: lam },
-                            None => KirchhoffError::NotConverged {
-                                what: "the load path's Newton corrector",
-                            },
-                        });
+                        // Steps this short fail past a loss of stability (the root found
+                        // is unstable) and at a fold (no root nearby: the rod snaps).
+                        return Err(KirchhoffError::LostStability { load_fraction: lam });
                     }
                 }
             }
         }
-        if self.coarse_steps == self.steps {
-            return Ok(m);
+        if self.coarse == self.fine {
+            return Ok(z);
         }
-        match self.newton(m, 1.0, &self.steps) {
+        // Same segments on both grids: the unknowns carry over.
+        match self.newton(z, 1.0, &self.fine) {
             Some((root, _)) => Ok(root),
             None => Err(KirchhoffError::NotConverged {
                 what: "Newton's method on the fine grid",
@@ -970,81 +1178,93 @@ impl<'a> Problem<'a> {
         }
     }
 
-    /// The root of `F` nearest `guess` (module docs), to machine precision.
-    fn nearest_root(&self, guess: f64) -> Result<f64, KirchhoffError> {
+    /// The root of `F` nearest `guess` (module docs), to machine precision by single
+    /// shooting, then polished by multiple shooting; returns the unknowns.
+    fn nearest_root(&self, guess: f64) -> Result<Vec<f64>, KirchhoffError> {
         let b = self.moment_bound;
-        let eval = |m: f64| self.shoot(m, 1.0, &self.steps, None);
+        let eval = |m: f64| self.shoot(m, 1.0, &self.fine, None);
         let x0 = guess.clamp(-b, b);
         let first = eval(x0);
         let f0 = first.m_tip;
-        if f0 == 0.0 {
-            return Ok(x0);
-        }
-        // Start the scan at half the Newton step: then the first doublings bracket the root
-        // Newton points to, and any root nearer the guess on either side is seen first.
-        let newton = (f0 / first.slope).abs();
-        let floor = b * (2f64).powi(-30);
-        let start = if newton.is_finite() {
-            (0.5 * newton).clamp(floor, b / 16.0)
+        let m0 = if f0 == 0.0 {
+            x0
         } else {
-            floor
-        };
-        // Outward scan, both sides at once; the first side to see a sign change wins.
-        // `ends[0]` is the upper end reached so far, `ends[1]` the lower one.
-        let mut ends = [(x0, f0); 2];
-        let mut offset = start;
-        let mut bracket = None;
-        while bracket.is_none() && (ends[0].0 < b || ends[1].0 > -b) {
-            let mut found: [Option<(f64, f64, f64, f64)>; 2] = [None, None];
-            for (side, dir) in [1.0, -1.0].into_iter().enumerate() {
-                let (p, fp) = ends[side];
-                let x = (x0 + dir * offset).clamp(-b, b);
-                if x == p {
-                    continue;
-                }
-                let fx = eval(x).m_tip;
-                if fx.signum() != fp.signum() || fx == 0.0 {
-                    found[side] = Some((p, fp, x, fx));
-                }
-                ends[side] = (x, fx);
-            }
-            let distance = |c: &(f64, f64, f64, f64)| {
-                let (p, fp, x, fx) = *c;
-                let root = if fx == fp {
-                    x
-                } else {
-                    p - fp * (x - p) / (fx - fp)
-                };
-                (root - x0).abs()
-            };
-            bracket = match found {
-                [Some(u), Some(d)] => Some(if distance(&u) <= distance(&d) { u } else { d }),
-                [Some(u), None] => Some(u),
-                [None, d] => d,
-            };
-            offset = if offset < b / 16.0 {
-                2.0 * offset
+            // Start the scan at half the Newton step: then the first doublings bracket the
+            // root Newton points to, and any root nearer the guess on either side is seen
+            // first.
+            let newton = (f0 / first.slope).abs();
+            let floor = b * (2f64).powi(-30);
+            let mut offset = if newton.is_finite() {
+                (0.5 * newton).clamp(floor, b / 16.0)
             } else {
-                offset + b / 16.0
+                floor
             };
+            // Outward scan, both sides at once; the first side to see a sign change wins.
+            // `ends[0]` is the upper end reached so far, `ends[1]` the lower one.
+            let mut ends = [(x0, f0); 2];
+            let mut bracket = None;
+            while bracket.is_none() && (ends[0].0 < b || ends[1].0 > -b) {
+                let mut found: [Option<(f64, f64, f64, f64)>; 2] = [None, None];
+                for (side, dir) in [1.0, -1.0].into_iter().enumerate() {
+                    let (p, fp) = ends[side];
+                    let x = (x0 + dir * offset).clamp(-b, b);
+                    if x == p {
+                        continue;
+                    }
+                    let fx = eval(x).m_tip;
+                    if fx.signum() != fp.signum() || fx == 0.0 {
+                        found[side] = Some((p, fp, x, fx));
+                    }
+                    ends[side] = (x, fx);
+                }
+                let distance = |c: &(f64, f64, f64, f64)| {
+                    let (p, fp, x, fx) = *c;
+                    let root = if fx == fp {
+                        x
+                    } else {
+                        p - fp * (x - p) / (fx - fp)
+                    };
+                    (root - x0).abs()
+                };
+                bracket = match found {
+                    [Some(u), Some(d)] => Some(if distance(&u) <= distance(&d) { u } else { d }),
+                    [Some(u), None] => Some(u),
+                    [None, d] => d,
+                };
+                offset = if offset < b / 16.0 {
+                    2.0 * offset
+                } else {
+                    offset + b / 16.0
+                };
+            }
+            let (p, fp, x, fx) = bracket.ok_or(KirchhoffError::NoEquilibrium)?;
+            if fx == 0.0 {
+                x
+            } else {
+                self.refine(p, fp, x, fx)?
+            }
+        };
+        let mut z = Vec::new();
+        self.shoot(m0, 1.0, &self.fine, Some(&mut z));
+        if z.len() == 1 {
+            return Ok(z);
         }
-        let (p, fp, x, fx) = bracket.ok_or(KirchhoffError::NoEquilibrium)?;
-        if fx == 0.0 {
-            return Ok(x);
-        }
-        self.refine(p, fp, x, fx)
+        self.newton(z, 1.0, &self.fine)
+            .map(|(z, _)| z)
+            .ok_or(KirchhoffError::NotConverged {
+                what: "the multiple-shooting polish",
+            })
     }
 
-    /// Safeguarded Newton on a sign-changing bracket `[p, x]`.
+    /// Safeguarded Newton on a sign-changing bracket `[p, x]` of single shooting.
     fn refine(&self, p: f64, fp: f64, x: f64, fx: f64) -> Result<f64, KirchhoffError> {
         let (mut neg, mut pos) = if fp < 0.0 { (p, x) } else { (x, p) };
-        debug_assert!(fp.signum() != fx.signum());
         let tiny = 1e-300 + f64::EPSILON * 1e-6 * self.moment_bound;
         // Start from the secant estimate.
         let mut m = p - fp * (x - p) / (fx - fp);
         let mut last_step = (x - p).abs();
         for _ in 0..200 {
-            let shot = self.shoot(m, 1.0, &self.steps, None);
+            let shot = self.shoot(m, 1.0, &self.fine, None);
             let f = shot.m_tip;
             if f == 0.0 {
                 return Ok(m);
@@ -1073,29 +1293,55 @@ impl<'a> Problem<'a> {
         })
     }
 
-    /// Records the shape at `m0`.
-    fn finish(&self, m0: f64, load: f64) -> Result<Shape, KirchhoffError> {
-        let total: usize = self.steps.iter().sum::<usize>() + 2 * self.steps.len() + 1;
+    /// Records the shape at the unknowns `z`.
+    fn finish(&self, z: &[f64], load: f64) -> Result<Shape, KirchhoffError> {
+        let grid = &self.fine;
+        let total: usize = grid.steps.iter().sum::<usize>() + grid.steps.len() + 2;
         let mut samples = Vec::with_capacity(total);
-        let shot = self.shoot(m0, load, &self.steps, Some(&mut samples));
-        let residual = shot.m_tip;
-        if !residual.is_finite() || residual.abs() > 1e-9 * self.moment_scale {
+        samples.push(Sample {
+            arc_length_m: 0.0,
+            x_m: 0.0,
+            y_m: 0.0,
+            angle_rad: self.rod.base_angle_rad,
+            moment_n_m: z[0],
+        });
+        let last = grid.segments.len() - 1;
+        let (mut jacobi, mut position) = ((0.0, 1.0), (0.0, 0.0));
+        let (mut stable, mut defect, mut residual) = (true, 0.0f64, 0.0);
+        for j in 0..=last {
+            let y0 = self.start(z, j, jacobi, position);
+            let (e, positive) = self.run(grid, j, load, y0, Some(&mut samples));
+            stable &= positive;
+            jacobi = (e[8], e[9]);
+            position = (e[2], e[3]);
+            if j < last {
+                defect = defect
+                    .max((e[0] - z[2 * j + 1]).abs())
+                    .max((e[1] - z[2 * j + 2]).abs() / self.moment_scale);
+            } else {
+                residual = e[1];
+            }
+        }
+        stable &= jacobi.1 > 0.0;
+        let reached = defect <= 1e-9 && residual.abs() <= 1e-9 * self.moment_scale;
+        if !reached {
             return Err(KirchhoffError::NotConverged {
-                what: "the shooting (tip moment not zero)",
+                what: "the shooting (equilibrium not reached)",
             });
         }
-        let mut flex = Vec::with_capacity(self.steps.len());
-        let mut sections = Vec::with_capacity(self.steps.len());
+        let mut flex = Vec::with_capacity(grid.steps.len());
+        let mut sections = Vec::with_capacity(grid.steps.len());
         let pose = |s: &Sample| Pose {
             x_m: s.x_m,
             y_m: s.y_m,
             angle_rad: s.angle_rad,
         };
         let mut first = if self.rod.base_offset_m > 0.0 { 1 } else { 0 };
-        for (k, &n) in self.steps.iter().enumerate() {
+        for (k, &n) in grid.steps.iter().enumerate() {
             let start = &samples[first];
             flex.push(FlexRecord {
                 part: self.flex(k, load),
+                w_plate_end: self.w_plate_end[k],
                 s0: start.arc_length_m,
                 steps: n,
                 first,
@@ -1114,19 +1360,57 @@ impl<'a> Problem<'a> {
                 what: "sections".into(),
                 reason: "at least one section is needed",
             })?;
-        debug_assert!((samples[samples.len() - 1].arc_length_m - self.length).abs() < 1e-12);
         Ok(Shape {
             tip,
             sections,
-            base_moment_n_m: m0,
+            base_moment_n_m: z[0],
             tip_moment_residual_n_m: residual,
-            stable: Self::stable(&shot),
+            stable,
             rod: self.rod.clone(),
             flex,
             samples,
             integrator: self.integrator,
         })
     }
+}
+
+/// Solves `a x = b` in place (`a` row-major `n × n`, `b` becomes `x`) by Gaussian
+/// elimination with partial pivoting; `false` if `a` is singular. Partial pivoting, not
+/// the block recursion of the shooting chain, is what keeps multiple shooting well
+/// conditioned.
+fn solve_dense(a: &mut [f64], b: &mut [f64]) -> bool {
+    let n = b.len();
+    for c in 0..n {
+        let p = (c..n)
+            .max_by(|&i, &j| a[i * n + c].abs().total_cmp(&a[j * n + c].abs()))
+            .unwrap_or(c);
+        if a[p * n + c] == 0.0 || !a[p * n + c].is_finite() {
+            return false;
+        }
+        if p != c {
+            for k in 0..n {
+                a.swap(p * n + k, c * n + k);
+            }
+            b.swap(p, c);
+        }
+        for r in c + 1..n {
+            let f = a[r * n + c] / a[c * n + c];
+            if f != 0.0 {
+                for k in c..n {
+                    a[r * n + k] -= f * a[c * n + k];
+                }
+                b[r] -= f * b[c];
+            }
+        }
+    }
+    for c in (0..n).rev() {
+        let mut s = b[c];
+        for k in c + 1..n {
+            s -= a[c * n + k] * b[k];
+        }
+        b[c] = s / a[c * n + c];
+    }
+    true
 }
 
 #[cfg(test)]
@@ -1604,6 +1888,141 @@ mod tests {
         };
         assert!(Rod::new(vec![good], 0.0).solve_with(&opts).is_err());
         assert!(Rod::new(vec![good], 0.0).solve_near(f64::NAN).is_err());
+    }
+
+    fn random_rod(rng: &mut crate::Rng, sections: usize, soft: bool) -> Rod {
+        let (l_max, ei_min, rho_max) = if soft {
+            (0.5, 0.005, 1.5)
+        } else {
+            (0.25, 0.01, 1.0)
+        };
+        let sections = (0..sections)
+            .map(|_| {
+                Section::new(rng.range(0.05, l_max), rng.range(ei_min, 0.1))
+                    .with_density(rng.range(0.0, rho_max))
+                    .with_torque(0.4 * rng.sym())
+                    .with_plate(rng.range(0.0, 0.03), rng.range(0.0, 0.05))
+            })
+            .collect();
+        Rod::new(sections, PI * rng.sym())
+            .with_payload(rng.range(0.0, if soft { 0.2 } else { 0.1 }))
+            .with_base_offset(rng.range(0.0, 0.02))
+    }
+
+    /// Random robot-like rods (1–3 sections of 5–25 cm, EI 0.01–0.1 N·m², up to 1 kg/m,
+    /// plates, torques up to 0.4 N·m, any base angle): every load path ends at full load or
+    /// reports a loss of stability; every answer is an equilibrium (moment balance), agrees
+    /// with the other integrator, and is what `solve_near` returns from a guess 3 % off.
+    #[test]
+    fn random_robot_like_rods() {
+        let mut rng = crate::Rng::new(7);
+        let gl = Options {
+            integrator: Integrator::GaussLegendre6,
+            ..Options::default()
+        };
+        let (mut solved, mut worst_gl, mut worst_balance) = (0, 0.0f64, 0.0f64);
+        for _ in 0..200 {
+            let n = 1 + rng.below(3);
+            let rod = random_rod(&mut rng, n, false);
+            let a = match rod.solve() {
+                Ok(a) => a,
+                Err(KirchhoffError::LostStability { .. }) => continue,
+                Err(e) => panic!("{e}: {rod:?}"),
+            };
+            solved += 1;
+            let b = rod.solve_with(&gl).expect("the other integrator solves");
+            worst_gl = worst_gl.max(dist(a.tip, b.tip));
+            let balance = a.base_moment_n_m - a.gravity_moment_about_clamp_n_m();
+            worst_balance = worst_balance.max(balance.abs());
+            let near = rod.solve_near(0.97 * a.base_moment_n_m).expect("solves");
+            assert!((near.base_moment_n_m - a.base_moment_n_m).abs() < 1e-12);
+        }
+        println!(
+            "random robot-like rods: {solved}/200 solved, Gauss-Legendre {worst_gl:.1e} m, \
+             balance {worst_balance:.1e} N·m"
+        );
+        assert!(solved >= 190 && worst_gl < 1e-10 && worst_balance < 1e-12);
+    }
+
+    /// Long, soft, heavy rods (up to 8 sections, 2 m, EI down to 0.005 N·m², ropes more
+    /// than robots) have many equilibria, some with base moments within 1e-9 N·m of each
+    /// other; the answers must still be equilibria (or errors), and the other integrator,
+    /// started from the same multiple-shooting unknowns, must find the same shape.
+    #[test]
+    fn floppy_rods_give_equilibria_or_errors() {
+        let mut rng = crate::Rng::new(11);
+        let gl = Options {
+            integrator: Integrator::GaussLegendre6,
+            ..Options::default()
+        };
+        let (mut solved, mut worst_gl, mut worst_balance) = (0, 0.0f64, 0.0f64);
+        for _ in 0..20 {
+            let n = 1 + rng.below(8);
+            let rod = random_rod(&mut rng, n, true);
+            let (p, q) = (
+                Problem::new(&rod, &Options::default()).expect("valid"),
+                Problem::new(&rod, &gl).expect("valid"),
+            );
+            assert_eq!(p.fine.segments.len(), q.fine.segments.len());
+            for z in [p.follow_load_path(4), p.nearest_root(0.5 * rng.sym())] {
+                let Ok(z) = z else { continue };
+                let a = p.finish(&z, 1.0).expect("an equilibrium");
+                solved += 1;
+                let balance = a.base_moment_n_m - a.gravity_moment_about_clamp_n_m();
+                worst_balance = worst_balance.max(balance.abs());
+                let (z, _) = q.newton(z, 1.0, &q.fine).expect("converges");
+                let b = q.finish(&z, 1.0).expect("an equilibrium");
+                worst_gl = worst_gl.max(dist(a.tip, b.tip));
+            }
+        }
+        println!(
+            "floppy rods: {solved}/40 solved, Gauss-Legendre {worst_gl:.1e} m, balance \
+             {worst_balance:.1e} N·m"
+        );
+        assert!(worst_gl < 1e-10 && worst_balance < 1e-12);
+    }
+
+    /// Eight soft, heavy sections hanging: the linearised equations grow by e^40 along the
+    /// rod, far beyond what single shooting resolves; multiple shooting does.
+    #[test]
+    fn long_soft_hanging_chain() {
+        let sections = (0..8)
+            .map(|k| {
+                Section::new(0.175, 0.005)
+                    .with_density(0.8)
+                    .with_torque(if k % 2 == 0 { 0.05 } else { -0.03 })
+                    .with_plate(0.011, 0.01)
+            })
+            .collect();
+        let rod = Rod::new(sections, -FRAC_PI_2).with_payload(0.1);
+        let p = Problem::new(&rod, &Options::default()).expect("valid");
+        let growth: f64 = rod
+            .sections
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let w = p.w_flex_end[k] + s.linear_density_kg_m * s.length_m;
+                s.length_m * (9.81 * w / s.ei_n_m2).sqrt()
+            })
+            .sum();
+        let a = rod.solve().expect("solves");
+        let b = rod
+            .solve_with(&Options {
+                integrator: Integrator::GaussLegendre6,
+                ..Options::default()
+            })
+            .expect("solves");
+        let e = dist(a.tip, b.tip);
+        let balance = (a.base_moment_n_m - a.gravity_moment_about_clamp_n_m()).abs();
+        println!(
+            "hanging chain: growth exponent ≤ {growth:.0}, {} segments, tip ({:.4}, {:.4}), \
+             Gauss-Legendre {e:.1e} m, balance {balance:.1e} N·m, stable {}",
+            p.fine.segments.len(),
+            a.tip.x_m,
+            a.tip.y_m,
+            a.stable
+        );
+        assert!(growth > 30.0 && a.stable && e < 1e-10 && balance < 1e-12);
     }
 
     /// Cost per solve on the paper robot (printed; bounded loosely against regressions).
