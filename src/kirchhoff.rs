@@ -46,37 +46,65 @@
 //!
 //! # Solution
 //!
-//! A one-parameter shooting problem `F(m₀) = m(tip) = 0`. The ODE is integrated with the
-//! classical 4th-order Runge–Kutta method (or, as an independent check, the 3-stage
-//! Gauss–Legendre collocation method of order 6) together with its variational equations
-//! `u' = v / EI`, `v' = −g W sin θ · u` (`u = ∂θ/∂m₀`, `v = ∂m/∂m₀`), so `F'(m₀) = v(tip)`
-//! drives Newton's method. The step count of each flexible part follows from a bound on the
-//! curvature there, `(|M_k| + |g| W(a_k) R_k) / EI_k` with `R_k` the arc length from `a_k` to
-//! the tip, so that `h κ ≤ 4·10⁻³` (RK4; 2.5·10⁻² for Gauss–Legendre), at least 32 steps.
+//! A one-parameter shooting problem `F(m₀) = m(tip) = 0`. The ODE is integrated with
+//! Butcher's explicit 7-stage Runge–Kutta method of order 6 (the default), the implicit
+//! 3-stage Gauss–Legendre collocation method of order 6, or classical RK4 ([`Integrator`]),
+//! together with the variational equations `u' = v / EI`, `v' = −g W sin θ · u` (`u`, `v`
+//! the changes of `θ`, `m`), whose plate jump is `v_far = v_near − g sin θ · d (W_B + m_d/2) u`.
+//!
+//! - **Steps.** Inside section `k` the curvature is at most
+//!   `κ_k = (|M_k| + |g| Q_k) / EI_k` with `Q_k = Σ mᵢ (sᵢ − a_k)` the first moment, along
+//!   the arc, of the mass beyond the section's start (`|xᵢ − x(s)| ≤ sᵢ − s`); the step `h`
+//!   makes `h (κ_k + √(|g| W(a_k) / EI_k)) ≤ 0.05` (RK6; 0.1 Gauss–Legendre, 0.015 RK4), at
+//!   least 32 steps per flexible part.
+//! - **Multiple shooting.** The linearised equations grow like `exp ∫ √(g W |sin θ| / EI) ds`:
+//!   about e³ on the paper robot, but e⁵⁰ on eight soft hanging sections, where no double
+//!   `m₀` makes `m(tip)` small. So each flexible part is cut into segments of growth at most
+//!   e², with unknowns `m₀` and `(θ, m)` at every later segment start, continuity of
+//!   `(θ, m)` and `m(tip) = 0` as equations, and Newton's method on them (Jacobian from the
+//!   variational equations, dense LU with partial pivoting).
 //!
 //! Several equilibria can exist (a buckled rod pointing up, large loads):
 //!
 //! - [`Rod::solve`] follows the load path: gravity and payload are ramped by a factor `λ`
-//!   from 0 (arcs, `m₀ = 0` exactly) to 1 with a secant predictor, Newton corrector and step
-//!   halving, keeping only stable equilibria, so it returns the branch continuous with the
-//!   unloaded rod — the one the ANCF solver reports — or [`KirchhoffError::LostStability`]
-//!   where that branch ends (a fold or a bifurcation);
+//!   from 0 (arcs, `m ≡ 0` exactly) to 1 with a secant predictor, a Newton corrector that
+//!   must contract, and step halving, keeping only stable equilibria, on a grid of
+//!   `h κ ≤ 0.25`; then Newton on the fine grid at `λ = 1`. It returns the branch continuous
+//!   with the unloaded rod — the one the ANCF solver reports — or
+//!   [`KirchhoffError::LostStability`] where that branch ends (a bifurcation, or a fold where
+//!   the rod snaps).
 //! - [`Rod::solve_near`] returns the equilibrium nearest a guess for `m₀`: every root lies in
-//!   `|m₀| ≤ |g| W R` (`R` the whole length), which is scanned outward from the guess in
-//!   steps growing from `2⁻²⁴` of that bound to `1/16` of it, then bracketed and refined by
-//!   safeguarded Newton to machine precision.
+//!   `|m₀| ≤ |g| Q₀` (the first moment about the clamp), which is scanned outward from the
+//!   guess on both sides, in steps starting at half the Newton step and doubling up to 1/16
+//!   of that bound; the first sign change of `F` is refined by safeguarded Newton to machine
+//!   precision, then polished by multiple shooting. Roots closer together than the scan's
+//!   step can be passed over: long, soft, heavy rods have so many equilibria that "nearest"
+//!   is only the nearest the scan sees.
 //!
-//! [`Shape::stable`] is the exact stability test of the equilibrium (the second variation is
-//! positive definite): the Jacobi field `u` stays positive on `(0, tip]` and `v(tip) > 0`.
+//! [`Shape::stable`] is the exact stability test (the second variation is positive definite,
+//! by the Riccati argument): the Jacobi field with `u(0) = 0`, `v(0) = 1` keeps `u > 0` on
+//! `(0, tip]` and ends with `v(tip) > 0`; `v(tip)` changes sign exactly where an eigenvalue
+//! of the second variation crosses zero.
 //!
 //! # Accuracy and cost
 //!
-//! Measured by this module's tests (release build, this machine): the two integrators agree
-//! on the paper robot with plates (hanging and horizontal, 0/30/60 g, ±200 kPa) to
-//! 1.6·10⁻¹³ m at the tip; the one-section horizontal tip load agrees with
-//! [`crate::elastica_tip_load`] to 2.7·10⁻¹⁵ (unit length); chained arcs, plates as
-//! point loads and the global moment balance agree to 10⁻¹⁴ or better. A load-path solve of
-//! the two-section robot takes about 0.5 ms, a solve near a good guess about 0.2 ms.
+//! Measured by this module's tests (release build, this machine, tip positions):
+//!
+//! | check | difference |
+//! |---|---|
+//! | RK6 vs Gauss–Legendre, paper robot with plates (hanging and horizontal, 0/30/60 g, ±200 kPa; 30 cases) | 2.7·10⁻¹³ m |
+//! | RK6 vs RK4, the same | 1.2·10⁻¹¹ m |
+//! | RK6 vs Gauss–Legendre, 200 random robot-like rods (1–3 sections) | 4.2·10⁻¹⁴ m |
+//! | tip-loaded elastica [`crate::elastica_tip_load`], `PL²/EI` = 0.5…10 | 3.2·10⁻¹⁴ L |
+//! | arcs [`crate::arc_tip`] 30°…360°; chained arcs and plates (closed form, 1001 samples) | 1.6·10⁻¹⁴ m; 3.3·10⁻¹⁵ m |
+//! | plate weight vs the same mass as payload at its middle | 4·10⁻¹⁸ m |
+//! | one section vs the same cut into three (large deflection) | 4.4·10⁻¹⁵ m |
+//! | global moment balance `m₀ + g Σ mᵢ xᵢ`, paper robot | 1.4·10⁻¹⁴ N·m |
+//! | small-deflection formulas at `δ = 10⁻⁵ L` (`wL⁴/8EI`, `PL³/3EI`, `Pa²(3L − a)/6EI`) | ≤ 1.0·10⁻¹⁰ relative, the size of the nonlinear terms |
+//!
+//! Observed orders: RK6 5.98, Gauss–Legendre 6.00, RK4 4.01. A load-path solve of the
+//! two-section robot takes about 0.25 ms (17 passes along the rod, most on the coarse grid),
+//! a solve near a guess 1 % off about 0.6 ms (14 passes).
 
 use core::fmt;
 
@@ -101,6 +129,8 @@ const MAX_SEGMENTS: usize = 32;
 const NEWTON_TOLERANCE: f64 = 1e-13;
 /// ...or when it stops shrinking below this (rounding noise).
 const NEWTON_NOISE: f64 = 1e-10;
+/// Most load steps (accepted or not) of one load path.
+const MAX_LOAD_STEPS: usize = 2000;
 /// `h κ` of the load path's grid: it only has to stay on the branch, the final Newton solve
 /// at full load is on the fine grid.
 const PATH_STEP_CURVATURE: f64 = 0.25;
@@ -226,7 +256,8 @@ impl Rod {
         self.solve_with(&Options::default())
     }
 
-    /// The equilibrium whose clamp moment is nearest `base_moment_guess_n_m`, default options.
+    /// The equilibrium whose clamp moment is nearest `base_moment_guess_n_m` (N·m; clamped
+    /// to the range every equilibrium lies in), default options.
     pub fn solve_near(&self, base_moment_guess_n_m: f64) -> Result<Shape, KirchhoffError> {
         self.solve_near_with(base_moment_guess_n_m, &Options::default())
     }
@@ -333,11 +364,12 @@ pub enum Integrator {
 pub struct Options {
     /// The integrator.
     pub integrator: Integrator,
-    /// Steps per flexible part (rounded up to even); `None` derives them from a curvature
-    /// bound (module docs).
+    /// Steps per flexible part (rounded up to a multiple of its shooting segments, which
+    /// is 1 unless it is long, soft and heavy); `None` derives them from a curvature bound
+    /// (module docs).
     pub steps_per_section: Option<usize>,
-    /// Load steps the load path starts with (it halves them where needed and doubles them
-    /// after easy steps).
+    /// The load path's first step is `1 / load_steps` of the load; the step doubles after
+    /// each accepted one and halves after each rejected one, down to 10⁻⁶.
     pub load_steps: usize,
 }
 
@@ -1141,7 +1173,10 @@ impl<'a> Problem<'a> {
         self.shoot(0.0, 0.0, &self.coarse, Some(&mut z));
         let mut previous: Option<(f64, Vec<f64>)> = None;
         let mut dl = 1.0 / load_steps as f64;
-        while lam < 1.0 {
+        for _ in 0..MAX_LOAD_STEPS {
+            if lam >= 1.0 {
+                break;
+            }
             let target = (lam + dl).min(1.0);
             let predicted = match &previous {
                 Some((lp, zp)) => {
@@ -1165,6 +1200,11 @@ impl<'a> Problem<'a> {
                     }
                 }
             }
+        }
+        if lam < 1.0 {
+            return Err(KirchhoffError::NotConverged {
+                what: "the load path (too many load steps)",
+            });
         }
         if self.coarse == self.fine {
             return Ok(z);
@@ -1275,7 +1315,12 @@ impl<'a> Problem<'a> {
                 pos = m;
             }
             let (lo, hi) = if neg < pos { (neg, pos) } else { (pos, neg) };
-            let newton = m - f / shot.slope;
+            // (An overflowing slope, on absurdly long soft rods, leaves bisection.)
+            let newton = if shot.slope.is_finite() && shot.slope != 0.0 {
+                m - f / shot.slope
+            } else {
+                f64::NAN
+            };
             let next = if newton > lo && newton < hi && (newton - m).abs() < 0.5 * last_step {
                 newton
             } else {
@@ -1829,6 +1874,7 @@ mod tests {
             .with_payload(k / STANDARD_GRAVITY_M_S2);
         match perfect.solve() {
             Err(KirchhoffError::LostStability { load_fraction }) => {
+                println!("perfect column: stability lost at λ = {load_fraction:.7} (Euler: 0.5)");
                 assert!((load_fraction - 0.5).abs() < 1e-5, "{load_fraction}");
             }
             other => panic!("{other:?}"),
