@@ -6,7 +6,9 @@
 #![warn(missing_docs)]
 
 pub mod accuracy;
+pub mod json;
 pub mod kirchhoff;
+pub mod study;
 
 /// xorshift64: the tests' tiny deterministic generator (no crate needed for it).
 #[derive(Clone, Debug)]
