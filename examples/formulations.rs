@@ -42,7 +42,12 @@ fn read_peer(path: &str) -> (String, Peer) {
     let name = doc.get("peer").and_then(Json::as_str).unwrap_or("peer");
     let mut peer = Peer::new();
     for r in doc.get("results").and_then(Json::as_array).unwrap_or(&[]) {
-        let s = |k: &str| r.get(k).and_then(Json::as_str).unwrap_or_default().to_string();
+        let s = |k: &str| {
+            r.get(k)
+                .and_then(Json::as_str)
+                .unwrap_or_default()
+                .to_string()
+        };
         let elements = r.get("elements").and_then(Json::as_f64).unwrap_or(0.0) as usize;
         let tip = r.get("tip_m").and_then(Json::as_array).and_then(|t| {
             let x = t.first()?.as_f64()?;
@@ -158,7 +163,11 @@ fn print_group(study: &Study, g: Group, peer: Option<&(String, Peer)>, repeats: 
             );
             for (what, f) in [("best", &best), ("default", &default)] {
                 if !f.failed.is_empty() {
-                    eprintln!("({}) {n} el, peer {what}: failed {:?}", g.letter(), f.failed);
+                    eprintln!(
+                        "({}) {n} el, peer {what}: failed {:?}",
+                        g.letter(),
+                        f.failed
+                    );
                 }
             }
             let tb = peer_time_s(study, p, "best", g, n);

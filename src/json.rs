@@ -188,7 +188,9 @@ impl Parser<'_> {
     /// `\uXXXX`, with surrogate pairs.
     fn unicode(&mut self) -> Result<char, String> {
         let hex = |p: &mut Self| -> Result<u32, String> {
-            let h = p.s.get(p.i..p.i + 4).ok_or_else(|| p.error("4 hex digits"))?;
+            let h =
+                p.s.get(p.i..p.i + 4)
+                    .ok_or_else(|| p.error("4 hex digits"))?;
             p.i += 4;
             std::str::from_utf8(h)
                 .ok()
@@ -207,7 +209,10 @@ impl Parser<'_> {
     fn number(&mut self) -> Result<Json, String> {
         let start = self.i;
         while self.i < self.s.len()
-            && matches!(self.s[self.i], b'-' | b'+' | b'.' | b'e' | b'E' | b'0'..=b'9')
+            && matches!(
+                self.s[self.i],
+                b'-' | b'+' | b'.' | b'e' | b'E' | b'0'..=b'9'
+            )
         {
             self.i += 1;
         }

@@ -400,8 +400,7 @@ impl Study {
                 Outcome::Tip((x, y)) => {
                     out.solved += 1;
                     let e = (x - k.reference.0).hypot(y - k.reference.1);
-                    // (`!(e <= worst)` also takes the first value over NaN.)
-                    if !(e <= out.worst_m) {
+                    if out.worst_m.is_nan() || e > out.worst_m {
                         out.worst_m = e;
                         out.worst_per_length = e / c.length_m();
                         out.worst_case = c.name.clone();
@@ -465,7 +464,10 @@ mod tests {
             skipped: vec![],
         };
         let e = one.group_errors(Group::TipLoad, 8, |_, r, l| paper_formulation(r, l));
-        assert!(e.worst_per_length < 1e-4 && e.worst_per_length > 1e-6, "{e:?}");
+        assert!(
+            e.worst_per_length < 1e-4 && e.worst_per_length > 1e-6,
+            "{e:?}"
+        );
         for g in Group::ALL {
             let errors: Vec<GroupErrors> = ELEMENT_COUNTS
                 .iter()
@@ -475,7 +477,10 @@ mod tests {
                 assert!(e.failed.is_empty(), "{g:?}: {:?}", e.failed);
             }
             // Refining from 4 to 16 elements gains at least a factor 8 (order ≥ 1.5).
-            assert!(errors[1].worst_m > 8.0 * errors[3].worst_m, "{g:?}: {errors:?}");
+            assert!(
+                errors[1].worst_m > 8.0 * errors[3].worst_m,
+                "{g:?}: {errors:?}"
+            );
             assert!(errors[3].worst_per_length < 1e-3, "{g:?}: {errors:?}");
         }
     }
