@@ -83,7 +83,6 @@ def build(case, elements, integration, ea_factor):
     ca, sa = math.cos(alpha), math.sin(alpha)
     nodes = []
     s_along = 0.0
-    k = 0
     lengths = [0.0]
     for sec in case["sections"]:
         for _ in range(elements):
@@ -151,6 +150,8 @@ def settings(absolute_tolerance_n):
     s.staticSolver.newton.absoluteTolerance = absolute_tolerance_n
     s.staticSolver.newton.maxIterations = 50
     s.staticSolver.verboseMode = 0
+    # (Otherwise Exudyn writes solution/coordinatesSolution.txt into the working directory.)
+    s.solutionSettings.writeSolutionToFile = False
     s.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     return s
 
