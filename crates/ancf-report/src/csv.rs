@@ -1,0 +1,283 @@
+//! The CSV reader of every command (trajectories, pressure sequences, bench tests) and the
+//! quoting of the CSV they write.
+//!
+//! The format is plain CSV with a header row naming the columns; units are in the names
+//! (`x_m`, `payload_kg`, `p1_kpa`). Lines whose first non-blank character is `#` are comments
+//! and blank lines are skipped, anywhere. Fields are trimmed; a field may be quoted
+//! (`"a, b"`, `""` for a quote) but not span lines. Every row has as many fields as the
+//! header. Anything else is an error naming the file and the line
+//! (`trajectory.csv:7: y_m: "abc" is not a number`).
+//!
+//! Hand-parsed rather than with the `csv` crate: the format is this small, and the errors
+//! can say exactly which line and column is wrong.
+
+use std::path::Path;
+
+use crate::error::{Error, ErrorKind, Result};
+
+/// A parsed CSV file: header and rows, with their line numbers.
+#[derive(Clone, Debug)]
+pub struct Table {
+    /// Where the text came from (a path as given), for messages.
+    pub label: String,
+    /// 1-based line of the header.
+    pub header_line: usize,
+    /// Column names, trimmed.
+    pub columns: Vec<String>,
+    /// Data rows.
+    pub rows: Vec<Row>,
+}
+
+/// One data row.
+#[derive(Clone, Debug)]
+pub struct Row {
+    /// 1-based line in the file.
+    pub line: usize,
+    /// Fields, trimmed, as many as the header has columns.
+    pub fields: Vec<String>,
+}
+
+/// The header a trajectory or pressure file starts with, for the message of a file without.
+const TRAJECTORY_HEADER: &str = "x_m,y_m";
+
+fn skip_blanks(chars: &mut std::iter::Peekable<std::str::Chars<'_>>) {
+    while chars.peek().is_some_and(|c| *c == ' ' || *c == '\t') {
+        chars.next();
+    }
+}
+
+/// Splits one line into trimmed fields; quotes group commas.
+fn split_fields(line: &str) -> std::result::Result<Vec<String>, &'static str> {
+    let mut fields = Vec::new();
+    let mut chars = line.chars().peekable();
+    loop {
+        skip_blanks(&mut chars);
+        let mut field = String::new();
+        if chars.peek() == Some(&'"') {
+            chars.next();
+            loop {
+                match chars.next() {
+                    Some('"') if chars.peek() == Some(&'"') => {
+                        chars.next();
+                        field.push('"');
+                    }
+                    Some('"') => break,
+                    Some(c) => field.push(c),
+                    None => return Err("a quoted field is not closed on its line"),
+                }
+            }
+            skip_blanks(&mut chars);
+            match chars.next() {
+                None => {
+                    fields.push(field);
+                    return Ok(fields);
+                }
+                Some(',') => fields.push(field),
+                Some(_) => return Err("text after a closing quote"),
+            }
+        } else {
+            loop {
+                match chars.next() {
+                    None => {
+                        fields.push(field.trim().to_string());
+                        return Ok(fields);
+                    }
+                    Some(',') => break,
+                    Some('"') => return Err("a quote inside an unquoted field"),
+                    Some(c) => field.push(c),
+                }
+            }
+            fields.push(field.trim().to_string());
+        }
+    }
+}
+
+/// Checks a header line: every column named, none twice.
+fn check_header(fields: &[String], label: &str, line: usize) -> Result<()> {
+    for (k, name) in fields.iter().enumerate() {
+        if name.is_empty() {
+            return Err(Error::invalid(format!(
+                "{label}:{line}: header column {} has no name",
+                k + 1
+            )));
+        }
+        if fields[..k].contains(name) {
+            return Err(Error::invalid(format!(
+                "{label}:{line}: header: column {name:?} appears twice"
+            )));
+        }
+    }
+    Ok(())
+}
+
+impl Table {
+    /// Parses CSV text; `label` names it in messages.
+    pub fn parse(text: &str, label: &str) -> Result<Self> {
+        Table::parse_expecting(text, label, TRAJECTORY_HEADER)
+    }
+
+    /// Parses CSV text whose header should look like `example` (named in the message of a
+    /// file without a header).
+    pub fn parse_expecting(text: &str, label: &str, example: &str) -> Result<Self> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let mut header: Option<(usize, Vec<String>)> = None;
+        let mut rows = Vec::new();
+        for (i, raw) in text.lines().enumerate() {
+            let line = i + 1;
+            let trimmed = raw.trim();
+            if trimmed.is_empty() || trimmed.starts_with('#') {
+                continue;
+            }
+            let fields = split_fields(trimmed)
+                .map_err(|e| Error::invalid(format!("{label}:{line}: {e}")))?;
+            match &header {
+                None => {
+                    check_header(&fields, label, line)?;
+                    header = Some((line, fields));
+                }
+                Some((_, columns)) => {
+                    if fields.len() != columns.len() {
+                        return Err(Error::invalid(format!(
+                            "{label}:{line}: {} fields, but the header has {} columns ({})",
+                            fields.len(),
+                            columns.len(),
+                            columns.join(",")
+                        )));
+                    }
+                    rows.push(Row { line, fields });
+                }
+            }
+        }
+        let Some((header_line, columns)) = header else {
+            return Err(Error::invalid(format!(
+                "{label}: no header line (expected column names such as {example})"
+            )));
+        };
+        Ok(Table {
+            label: label.to_string(),
+            header_line,
+            columns,
+            rows,
+        })
+    }
+
+    /// Reads and parses a file; its path as given names it in messages.
+    pub fn read(path: &Path) -> Result<Self> {
+        Table::read_expecting(path, TRAJECTORY_HEADER)
+    }
+
+    /// Reads and parses a file whose header should look like `example`.
+    pub fn read_expecting(path: &Path, example: &str) -> Result<Self> {
+        let label = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::new(ErrorKind::Io, format!("cannot read {label}: {e}")))?;
+        Table::parse_expecting(&text, &label, example)
+    }
+
+    /// Index of a column, if present.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// Index of a column that must be present.
+    pub fn require(&self, name: &str) -> Result<usize> {
+        self.column(name).ok_or_else(|| {
+            Error::invalid(format!(
+                "{}:{}: header: missing column {name:?} (the header has: {})",
+                self.label,
+                self.header_line,
+                self.columns.join(",")
+            ))
+        })
+    }
+
+    /// The number in column `col` of `row`, which must be present and finite.
+    pub fn number(&self, row: &Row, col: usize) -> Result<f64> {
+        self.optional_number(row, col)?.ok_or_else(|| {
+            Error::invalid(format!(
+                "{}:{}: {}: missing value",
+                self.label, row.line, self.columns[col]
+            ))
+        })
+    }
+
+    /// The number in column `col` of `row`: `None` for an empty field, an error when it is
+    /// not a finite number.
+    pub fn optional_number(&self, row: &Row, col: usize) -> Result<Option<f64>> {
+        let text = &row.fields[col];
+        if text.is_empty() {
+            return Ok(None);
+        }
+        let name = &self.columns[col];
+        let why = match text.parse::<f64>() {
+            Ok(v) if v.is_finite() => return Ok(Some(v)),
+            Ok(_) => "is not a finite number",
+            Err(_) => "is not a number",
+        };
+        Err(Error::invalid(format!(
+            "{}:{}: {name}: {text:?} {why}",
+            self.label, row.line
+        )))
+    }
+
+    /// A non-negative payload in column `col` of `row` (`None` for an empty field).
+    pub fn optional_payload(&self, row: &Row, col: Option<usize>) -> Result<Option<f64>> {
+        let Some(c) = col else { return Ok(None) };
+        let payload_kg = self.optional_number(row, c)?;
+        if let Some(m) = payload_kg {
+            if m < 0.0 {
+                return Err(Error::invalid(format!(
+                    "{}:{}: payload_kg: {m} is negative (a mass hangs at the tip)",
+                    self.label, row.line
+                )));
+            }
+        }
+        Ok(payload_kg)
+    }
+}
+
+/// Quotes a CSV field when it holds a comma, a quote or leading/trailing blanks.
+pub fn csv_field(text: &str) -> String {
+    if text.contains([',', '"', '\n']) || text.trim() != text {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_split_and_quote() {
+        assert_eq!(split_fields("a, b ,c").unwrap(), ["a", "b", "c"]);
+        assert_eq!(split_fields("1,,3").unwrap(), ["1", "", "3"]);
+        assert_eq!(
+            split_fields(r#"1, "x, ""y""" ,2"#).unwrap(),
+            ["1", r#"x, "y""#, "2"]
+        );
+        assert!(split_fields(r#"1,"open"#).is_err());
+        assert!(split_fields(r#"1,"a"b"#).is_err());
+        let q = csv_field("unreachable: a, b");
+        assert_eq!(split_fields(&q).unwrap(), ["unreachable: a, b"]);
+    }
+
+    #[test]
+    fn tables_name_the_line_of_an_error() {
+        let e = |text: &str| Table::parse(text, "t.csv").unwrap_err().message;
+        assert!(e("x_m,y_m\n0.1,0.2,0.3\n").contains("t.csv:2: 3 fields"));
+        assert!(e("# nothing\n").contains("no header"));
+        assert!(e("x_m,x_m\n").contains("appears twice"));
+        let t = Table::parse("\u{feff}a,b\n# c\n\n1,\n", "t.csv").unwrap();
+        assert_eq!((t.header_line, t.rows[0].line), (1, 4));
+        assert_eq!(t.optional_number(&t.rows[0], 1).unwrap(), None);
+        assert!(t
+            .number(&t.rows[0], 1)
+            .unwrap_err()
+            .message
+            .contains("t.csv:4: b: missing"));
+        let e = Table::parse_expecting("", "d.csv", "chamber,pressure_kpa").unwrap_err();
+        assert!(e.message.ends_with("such as chamber,pressure_kpa)"), "{e}");
+    }
+}

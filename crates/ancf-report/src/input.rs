@@ -1,0 +1,72 @@
+//! Checks of the inputs every command shares, in the words of the front end that asked.
+//!
+//! A message names the input the user wrote: `--payload-kg` on the command line,
+//! `payload_kg` in Python. Requests carry their front end's [`Names`]; the checks are the
+//! same.
+
+use crate::error::{Error, Result};
+
+/// How a front end names its inputs in messages.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Names {
+    /// Keyword arguments and JSON keys: `payload_kg` (Python).
+    #[default]
+    Keys,
+    /// Command-line flags: `--payload-kg` (the CLI).
+    Flags,
+}
+
+impl Names {
+    /// The name of the input `key` (a key such as `payload_kg`).
+    pub fn of(self, key: &str) -> String {
+        match self {
+            Names::Keys => key.to_string(),
+            Names::Flags => format!("--{}", key.replace('_', "-")),
+        }
+    }
+}
+
+/// Refuses a payload that is not a finite, non-negative mass.
+pub fn check_payload(payload_kg: f64, names: Names) -> Result<()> {
+    if payload_kg.is_finite() && payload_kg >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(format!(
+            "{} must be a finite mass, not negative (got {payload_kg})",
+            names.of("payload_kg")
+        )))
+    }
+}
+
+/// Refuses a list input (one value per section) with a NaN or infinite value.
+pub fn check_finite(key: &str, values: &[f64], names: Names) -> Result<()> {
+    match values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        Some((i, v)) => Err(Error::invalid(format!(
+            "{}: section {}: {v} is not a finite number",
+            names.of(key),
+            i + 1
+        ))),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_spelled_as_the_front_end_takes_them() {
+        assert_eq!(Names::Keys.of("payload_kg"), "payload_kg");
+        assert_eq!(Names::Flags.of("base_angle_deg"), "--base-angle-deg");
+        let e = check_payload(-0.1, Names::Flags).unwrap_err();
+        assert_eq!(
+            e.message,
+            "--payload-kg must be a finite mass, not negative (got -0.1)"
+        );
+        let e = check_finite("torques_n_m", &[0.1, f64::INFINITY], Names::Keys).unwrap_err();
+        assert_eq!(
+            e.message,
+            "torques_n_m: section 2: inf is not a finite number"
+        );
+    }
+}

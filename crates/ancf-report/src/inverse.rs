@@ -1,0 +1,186 @@
+//! Inverse statics (Python `Robot.inverse`, `Robot.inverse_all`): signed pressures that put
+//! the tip at a target, cold from the model's atlas or warm from a previous equilibrium.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use ancf_core::{InverseError, Load, Target, MAX_SECTIONS};
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::input::{check_payload, Names};
+use crate::model::{InvSol, Model, Sol};
+
+/// A target for a robot of `sections` sections: a position (2 sections) or a position and
+/// tip angle (3 sections).
+pub fn target_for(
+    sections: usize,
+    x_m: f64,
+    y_m: f64,
+    angle_rad: Option<f64>,
+) -> Result<Target<f64>> {
+    if !(x_m.is_finite() && y_m.is_finite()) {
+        return Err(Error::invalid(format!(
+            "target_m: ({x_m}, {y_m}) is not a finite position"
+        )));
+    }
+    match (sections, angle_rad) {
+        (2, None) => Ok(Target::position(x_m, y_m)),
+        (3, Some(a)) if a.is_finite() => Ok(Target::Pose {
+            x_m,
+            y_m,
+            angle_rad: a,
+        }),
+        (3, Some(a)) => Err(Error::invalid(format!(
+            "target_angle_rad: {a} is not a finite angle"
+        ))),
+        (2, Some(_)) => Err(Error::invalid(
+            "a 2-section robot takes tip positions only (its tip angle follows): leave out the target angle",
+        )),
+        (3, None) => Err(Error::invalid(
+            "a 3-section robot takes a tip position and angle: give the target angle (rad)",
+        )),
+        (s, a) => Err(InverseError::Unsupported {
+            sections: s,
+            target_dims: if a.is_some() { 3 } else { 2 },
+        }
+        .into()),
+    }
+}
+
+/// One inverse problem on a [`Model`] (whose base angle applies).
+#[derive(Clone, Copy, Debug)]
+pub struct InverseRequest<'a> {
+    /// Where the tip should be.
+    pub target: Target<f64>,
+    /// Mass at the tip, kg.
+    pub payload_kg: f64,
+    /// Follow the solution branch from this equilibrium of the same model (`None`: cold,
+    /// from the atlas: the stable, forward-consistent solution with the smallest largest
+    /// pressure relative to the limits).
+    pub start: Option<&'a Sol>,
+    /// How messages name the inputs.
+    pub names: Names,
+}
+
+/// An inverse solution and what produced it.
+#[derive(Clone, Debug)]
+pub struct Inverse {
+    /// The model solved (base angle applied).
+    pub model: Arc<Model>,
+    /// The solution.
+    pub solution: InvSol,
+    /// Payload, kg.
+    pub payload_kg: f64,
+    /// Time of the solve alone (atlas builds excluded).
+    pub solve_time: Duration,
+}
+
+/// An inverse error: the core's message ("unreachable: …" says it all), prefixed with
+/// "inverse solve failed" for solver failures.
+fn inverse_failure(e: InverseError) -> Error {
+    let e = Error::from(e);
+    match e.kind {
+        ErrorKind::NoEquilibrium => e.context("inverse solve failed"),
+        _ => e,
+    }
+}
+
+impl Model {
+    /// Inverse statics: cold (the atlas seeds) or warm (from the request's start).
+    pub fn inverse(self: &Arc<Self>, req: &InverseRequest<'_>) -> Result<Inverse> {
+        check_payload(req.payload_kg, req.names)?;
+        let (result, solve_time) = match req.start {
+            Some(start) => {
+                let load = Load::from_torques(&[0.0; MAX_SECTIONS][..self.sections()])?
+                    .with_payload_kg(req.payload_kg);
+                let t0 = Instant::now();
+                let r = self.solver().inverse_from(start, &req.target, &load);
+                (r, t0.elapsed())
+            }
+            None => {
+                let (atlas, _) = self.atlas(req.payload_kg)?;
+                let t0 = Instant::now();
+                let r = atlas.inverse(self.solver(), &req.target);
+                (r, t0.elapsed())
+            }
+        };
+        Ok(Inverse {
+            model: Arc::clone(self),
+            solution: result.map_err(inverse_failure)?,
+            payload_kg: req.payload_kg,
+            solve_time,
+        })
+    }
+
+    /// Every distinct stable, forward-consistent solution the atlas seeds find, smallest
+    /// largest relative pressure first (the request's start is not used).
+    pub fn inverse_all(self: &Arc<Self>, req: &InverseRequest<'_>) -> Result<Vec<Inverse>> {
+        // The core fills a caller's buffer of solutions, and a solution can only be made by
+        // the solver: the best one (a cold inverse) serves as the buffer's filler.
+        let first = self.inverse(&InverseRequest {
+            start: None,
+            ..*req
+        })?;
+        let (atlas, _) = self.atlas(req.payload_kg)?;
+        let mut out = [first.solution; ancf_core::inverse::SEEDS];
+        let t0 = Instant::now();
+        let found = atlas
+            .inverse_all(self.solver(), &req.target, &mut out)
+            .map_err(inverse_failure)?;
+        let solve_time = t0.elapsed();
+        Ok(out[..found]
+            .iter()
+            .map(|sol| Inverse {
+                model: Arc::clone(self),
+                solution: *sol,
+                payload_kg: req.payload_kg,
+                solve_time,
+            })
+            .collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ancf_core::Robot;
+
+    #[test]
+    fn unreachable_and_bad_targets() {
+        let m = Model::new(Robot::paper()).unwrap();
+        let req = InverseRequest {
+            target: Target::position(0.5, 0.5),
+            payload_kg: 0.0,
+            start: None,
+            names: Names::Keys,
+        };
+        let e = m.inverse(&req).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::Unreachable, "{e}");
+        assert_eq!(
+            target_for(2, 0.1, 0.1, Some(0.0)).unwrap_err().kind,
+            ErrorKind::InvalidInput
+        );
+        assert_eq!(
+            target_for(2, f64::NAN, 0.1, None).unwrap_err().kind,
+            ErrorKind::InvalidInput
+        );
+        assert_eq!(
+            target_for(4, 0.1, 0.1, None).unwrap_err().kind,
+            ErrorKind::InvalidInput
+        );
+    }
+
+    #[test]
+    fn all_solutions_start_with_the_cold_one() {
+        let m = Model::new(Robot::paper()).unwrap();
+        let req = InverseRequest {
+            target: Target::position(0.05, -0.28),
+            payload_kg: 0.03,
+            start: None,
+            names: Names::Keys,
+        };
+        let one = m.inverse(&req).unwrap();
+        let all = m.inverse_all(&req).unwrap();
+        assert_eq!(all[0].solution.pressures_pa(), one.solution.pressures_pa());
+    }
+}

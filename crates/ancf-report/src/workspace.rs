@@ -1,0 +1,349 @@
+//! Monte Carlo workspace analysis over several payloads (`ancf workspace`, Python
+//! `Robot.workspace`; paper §V-A, Fig. 9): the `ancf-workspace` sampling per payload, the
+//! reductions relative to the first, and the report.
+//!
+//! Each sample goes to the caller as it is solved (for a CSV, a progress bar, a plot's point
+//! cloud or a Python array); the caller can stop the run at any sample.
+
+use std::ops::ControlFlow;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use ancf_workspace::{
+    analyse, reduction_pct, AreaOptions, Estimator, MonteCarlo, Sample, Workspace,
+};
+use serde::Serialize;
+
+use crate::error::{Error, ErrorKind, Result};
+use crate::input::{check_payload, Names};
+use crate::model::Model;
+
+/// The estimator of a name: `cells` (the default, [`Estimator::PressureCells`]) or `points`.
+pub fn parse_estimator(name: &str, names: Names) -> Result<Estimator> {
+    match name {
+        "cells" => Ok(Estimator::default()),
+        "points" => Ok(Estimator::Points),
+        other => Err(Error::invalid(format!(
+            "{} must be \"cells\" or \"points\" (got {other:?})",
+            names.of("estimator")
+        ))),
+    }
+}
+
+/// A workspace analysis on a [`Model`] (whose base angle applies).
+#[derive(Clone, Debug)]
+pub struct WorkspaceRequest {
+    /// Payloads, kg; reductions are relative to the first.
+    pub payloads_kg: Vec<f64>,
+    /// Samples per payload, seed, threads, warm starts.
+    pub monte_carlo: MonteCarlo,
+    /// How the samples become an area.
+    pub estimator: Estimator,
+    /// Grid cell, mm; `None` for the estimator's default.
+    pub cell_mm: Option<f64>,
+    /// How messages name the inputs.
+    pub names: Names,
+}
+
+/// What the payloads of one analysis share.
+#[derive(Debug)]
+pub struct WorkspaceInfo {
+    /// The model sampled (base angle applied).
+    pub model: Arc<Model>,
+    /// Sampling used.
+    pub monte_carlo: MonteCarlo,
+    /// The estimator.
+    pub estimator: Estimator,
+    /// Grid cell, m.
+    pub cell_m: f64,
+}
+
+impl WorkspaceInfo {
+    /// The estimator, its resolution and the sampling, in words: the `estimator` of the
+    /// report.
+    pub fn description(&self) -> String {
+        format!(
+            "{}; {} samples per payload, seed {}, signed pressures uniform over each section's range (both chambers), {} solves",
+            self.estimator.describe(self.cell_m),
+            self.monte_carlo.samples,
+            self.monte_carlo.seed,
+            self.solves()
+        )
+    }
+
+    /// `warm-started` or `cold`.
+    pub fn solves(&self) -> &'static str {
+        if self.monte_carlo.warm_start {
+            "warm-started"
+        } else {
+            "cold"
+        }
+    }
+}
+
+/// The workspace of one payload.
+#[derive(Clone, Debug)]
+pub struct PayloadWorkspace {
+    /// The library's result.
+    pub workspace: Workspace,
+    /// Reduction of the area relative to the first payload, % (0 for it).
+    pub reduction_pct: f64,
+    /// Wall time of this payload's sampling.
+    pub time: Duration,
+}
+
+impl PayloadWorkspace {
+    /// The payload's entry in the report (`WorkspaceResult.to_dict()`).
+    pub fn report(&self) -> PayloadReport {
+        let w = &self.workspace;
+        PayloadReport {
+            payload_kg: w.payload_kg,
+            area_m2: w.area.area_m2,
+            reduction_pct: self.reduction_pct,
+            samples: w.stats.samples,
+            failed: w.stats.failed,
+            boundary_m: w.area.boundary_m.clone(),
+        }
+    }
+}
+
+/// A workspace analysis: one result per payload, in request order.
+#[derive(Clone, Debug)]
+pub struct WorkspaceOut {
+    /// What the payloads share.
+    pub info: Arc<WorkspaceInfo>,
+    /// Per payload.
+    pub results: Vec<PayloadWorkspace>,
+    /// Wall time of the whole analysis.
+    pub time: Duration,
+}
+
+impl WorkspaceOut {
+    /// Worker threads used (of the last payload; the numbers do not depend on it).
+    pub fn threads(&self) -> usize {
+        self.results.last().map_or(1, |r| r.workspace.stats.threads)
+    }
+
+    /// The report: the JSON object of `ancf workspace --json`.
+    pub fn report(&self) -> WorkspaceReport {
+        WorkspaceReport {
+            results: self.results.iter().map(PayloadWorkspace::report).collect(),
+            estimator: self.info.description(),
+        }
+    }
+}
+
+/// One payload in the report (its keys are a contract).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PayloadReport {
+    /// kg
+    pub payload_kg: f64,
+    /// m²
+    pub area_m2: f64,
+    /// % relative to the first payload (0 for it).
+    pub reduction_pct: f64,
+    /// Samples solved.
+    pub samples: usize,
+    /// Samples that reached no stable equilibrium.
+    pub failed: usize,
+    /// Boundary polygon, counter-clockwise, m.
+    pub boundary_m: Vec<[f64; 2]>,
+}
+
+/// The report of `ancf workspace --json` (its keys are a contract).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WorkspaceReport {
+    /// One entry per payload.
+    pub results: Vec<PayloadReport>,
+    /// The area estimator and its resolution, in words.
+    pub estimator: String,
+}
+
+/// Refuses an empty or negative payload list, a sample count of zero and a bad cell size;
+/// the cell size, m.
+fn check(model: &Model, req: &WorkspaceRequest) -> Result<f64> {
+    let names = req.names;
+    if req.payloads_kg.is_empty() {
+        return Err(Error::invalid(format!(
+            "{}: give at least one payload",
+            names.of("payload_kg")
+        )));
+    }
+    let many = req.payloads_kg.len() > 1;
+    for (i, &m) in req.payloads_kg.iter().enumerate() {
+        check_payload(m, names).map_err(|e| {
+            if many {
+                e.context(&format!("payload {i}"))
+            } else {
+                e
+            }
+        })?;
+    }
+    let samples = req.monte_carlo.samples;
+    if samples == 0 {
+        return Err(Error::invalid(format!(
+            "{} must be at least 1",
+            names.of("samples")
+        )));
+    }
+    match req.cell_mm {
+        Some(h) if !(h.is_finite() && h > 0.0) => Err(Error::invalid(format!(
+            "{} must be a positive size (got {h})",
+            names.of("cell_mm")
+        ))),
+        Some(h) => Ok(h * 1e-3),
+        None => Ok(req.estimator.default_cell_m(model.robot(), samples)),
+    }
+}
+
+impl Model {
+    /// Samples the workspace for each payload, in order. Each sample goes to
+    /// `on_sample(payload index, sample)`; `Break` ends the analysis with an
+    /// [`ErrorKind::Interrupted`] error.
+    pub fn workspace(
+        self: &Arc<Self>,
+        req: &WorkspaceRequest,
+        on_sample: &mut dyn FnMut(usize, &Sample) -> ControlFlow<()>,
+    ) -> Result<WorkspaceOut> {
+        let cell_m = check(self, req)?;
+        let mc = req.monte_carlo;
+        let area = AreaOptions {
+            estimator: req.estimator,
+            cell_m: Some(cell_m),
+        };
+        let start = Instant::now();
+        let mut results: Vec<PayloadWorkspace> = Vec::with_capacity(req.payloads_kg.len());
+        for (k, &payload) in req.payloads_kg.iter().enumerate() {
+            let t0 = Instant::now();
+            let mut seen = 0usize;
+            let mut stopped = false;
+            let w = analyse(self.robot(), payload, &mc, &area, |sample| {
+                seen += 1;
+                let flow = on_sample(k, sample);
+                stopped |= flow.is_break();
+                flow
+            })?;
+            if stopped {
+                return Err(Error::new(
+                    ErrorKind::Interrupted,
+                    format!(
+                        "workspace sampling interrupted after {seen} of {} samples",
+                        mc.samples
+                    ),
+                ));
+            }
+            let reduction = match results.first() {
+                None => 0.0,
+                Some(r) => reduction_pct(r.workspace.area.area_m2, w.area.area_m2),
+            };
+            results.push(PayloadWorkspace {
+                workspace: w,
+                reduction_pct: reduction,
+                time: t0.elapsed(),
+            });
+        }
+        Ok(WorkspaceOut {
+            info: Arc::new(WorkspaceInfo {
+                model: Arc::clone(self),
+                monte_carlo: mc,
+                estimator: req.estimator,
+                cell_m,
+            }),
+            results,
+            time: start.elapsed(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ancf_core::Robot;
+
+    fn small_request(payloads_kg: Vec<f64>) -> WorkspaceRequest {
+        WorkspaceRequest {
+            payloads_kg,
+            monte_carlo: MonteCarlo {
+                samples: 300,
+                ..MonteCarlo::default()
+            },
+            estimator: Estimator::default(),
+            cell_mm: None,
+            names: Names::Keys,
+        }
+    }
+
+    #[test]
+    fn the_workspace_is_the_librarys_with_reductions() {
+        let m = Model::new(Robot::paper()).unwrap();
+        let req = small_request(vec![0.0, 0.03]);
+        let mut counted = [0usize; 2];
+        let out = m
+            .workspace(&req, &mut |k, _| {
+                counted[k] += 1;
+                ControlFlow::Continue(())
+            })
+            .unwrap();
+        assert_eq!(counted, [300, 300]);
+        let (a, b) = (&out.results[0], &out.results[1]);
+        assert_eq!(a.reduction_pct, 0.0);
+        assert_eq!(
+            b.reduction_pct,
+            reduction_pct(a.workspace.area.area_m2, b.workspace.area.area_m2)
+        );
+        let area = AreaOptions {
+            estimator: Estimator::default(),
+            cell_m: Some(out.info.cell_m),
+        };
+        let lib = analyse(m.robot(), 0.03, &req.monte_carlo, &area, |_| {
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        assert_eq!(lib.area, b.workspace.area);
+        let r = out.report();
+        assert_eq!(r.results[1].samples, 300);
+        assert!(r.estimator.ends_with("300 samples per payload, seed 1, signed pressures uniform over each section's range (both chambers), cold solves"));
+    }
+
+    #[test]
+    fn workspace_errors_and_interrupts() {
+        let m = Model::new(Robot::paper()).unwrap();
+        let run = |req: WorkspaceRequest| {
+            m.workspace(&req, &mut |_, _| ControlFlow::Continue(()))
+                .unwrap_err()
+        };
+        assert_eq!(run(small_request(vec![])).kind, ErrorKind::InvalidInput);
+        let e = run(small_request(vec![0.0, -1.0]));
+        assert!(e.message.starts_with("payload 1: payload_kg"), "{e}");
+        let mut req = small_request(vec![0.0]);
+        req.monte_carlo.samples = 0;
+        assert!(run(req).message.contains("samples must be at least 1"));
+        let mut req = small_request(vec![0.0]);
+        req.cell_mm = Some(-1.0);
+        req.names = Names::Flags;
+        assert!(run(req)
+            .message
+            .contains("--cell-mm must be a positive size"));
+        let mut req = small_request(vec![0.0]);
+        req.cell_mm = Some(1e-6);
+        assert!(run(req).message.contains("cell size"));
+        assert_eq!(
+            parse_estimator("points", Names::Keys).unwrap(),
+            Estimator::Points
+        );
+        assert!(parse_estimator("grid", Names::Keys).is_err());
+        let mut seen = 0;
+        let e = m
+            .workspace(&small_request(vec![0.0]), &mut |_, _| {
+                seen += 1;
+                if seen == 10 {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            })
+            .unwrap_err();
+        assert_eq!(e.kind, ErrorKind::Interrupted);
+        assert!(e.message.contains("after 10 of 300"), "{e}");
+    }
+}
