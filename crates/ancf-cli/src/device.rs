@@ -32,9 +32,11 @@ use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
-use crate::replay::{pressure_rows, PressureRow};
-use crate::track::{emit, load_robot};
-use crate::trajectory_file::Table;
+use ancf_report::csv::Table;
+use ancf_report::replay::{pressure_rows, PressureRow};
+use ancf_report::robot::load_robot;
+
+use crate::common::emit;
 
 /// How to reach the board (shared by `send` and `device`).
 #[derive(clap::Args, Debug, Clone)]
@@ -206,8 +208,11 @@ struct RobotLimits {
 
 impl RobotLimits {
     fn load(link: &LinkArgs) -> Result<Self> {
-        let (robot, label) = load_robot(link.robot.as_deref())?;
-        Ok(RobotLimits { robot, label })
+        let loaded = load_robot(link.robot.as_deref())?;
+        Ok(RobotLimits {
+            robot: loaded.robot,
+            label: loaded.label,
+        })
     }
 
     fn limits_pa(&self) -> Vec<f64> {

@@ -1,11 +1,14 @@
 //! The library behind the `ancf` command line tool.
 //!
-//! The binary (`src/main.rs`) only parses arguments and dispatches; the commands live here
-//! so that they can be tested directly and reused by later commands (track, workspace) and
-//! front ends (Python): [`robot_file`] reads and writes robot files, [`forward`] solves one
-//! forward problem and reports it, [`plot`] draws a backbone as SVG.
+//! The binary (`src/main.rs`) only parses arguments and dispatches. The commands' requests,
+//! runs and JSON reports are the `ancf-report` crate, shared with the Python module; each
+//! module here adds a command's flags, text output, plots and files:
+//! [`forward`], [`track`], [`replay`], [`workspace`], [`identify`], and [`device`] (`send`,
+//! `device`: the pressure rig). [`common`] holds what they share (the robot options, output
+//! written as it is computed), [`plot`] the SVG drawings.
 #![warn(missing_docs)]
 
+pub mod common;
 pub mod device;
 pub mod forward;
 pub mod identify;
@@ -14,7 +17,6 @@ pub mod replay;
 /// Robot files (the `ancf-robot-file` crate, shared with the Python module).
 pub use ancf_robot_file as robot_file;
 pub mod track;
-pub mod trajectory_file;
 pub mod workspace;
 
 /// Collapses an error chain printed with `{:#}` to one line (for `error: …` on stderr).

@@ -6,8 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-use ancf_cli::trajectory_file::Table;
 use ancf_core::{Robot, Solver, DEFAULT_NODE_CAPACITY};
+use ancf_report::csv::Table;
 
 mod common;
 use common::{ancf, scratch, stderr, stdout, write_scratch};

@@ -3,14 +3,21 @@
 //! tip path the model predicts for the computed pressures. Same style as the backbone plot:
 //! equal axes in metres, supersampled, a legend in the emptiest corner.
 
+use std::sync::Arc;
+
+use ancf_report::replay::{replay, PressureRow, ReplayRequest};
+use ancf_report::{Model, Names, PointStatus};
 use anyhow::{anyhow, Result};
 use nalgebra::Vector4;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
+use plotters::coord::Shift;
+
 use super::{
-    display_size, draw_err, draw_metre_axes, font, ipx, px, sample_backbone, Bounds, GREY, S,
-    SECTION_COLOURS, TIP_COLOUR,
+    base_plate, display_size, draw_err, draw_legend, draw_metre_axes, draw_offset, draw_plate,
+    draw_unloaded, font, ipx, line_entry, px, sample_backbone, Bounds, Chart, S, SECTION_COLOURS,
+    TIP_COLOUR,
 };
 
 const TARGET_COLOUR: RGBColor = RGBColor(40, 40, 40);
@@ -177,35 +184,291 @@ fn runs(points: &[Option<(f64, f64)>]) -> Vec<Vec<(f64, f64)>> {
     out
 }
 
+/// What the panels draw, m: the shapes sampled, the predicted path in runs, and the base.
+struct Scene {
+    shapes: Vec<Vec<Vec<(f64, f64)>>>,
+    predicted: Vec<Vec<(f64, f64)>>,
+    /// Targets and predicted tips: what the close-up frames.
+    path_points: Vec<(f64, f64)>,
+    plate: [(f64, f64); 2],
+    unloaded: [(f64, f64); 2],
+    first: (f64, f64),
+}
+
+impl Scene {
+    fn new(plot: &TrajectoryPlot<'_>) -> Self {
+        let robot = plot.robot;
+        let length = robot.length_m();
+        let base = robot.base();
+        let (sa, ca) = base.angle_rad.sin_cos();
+        let first = (base.offset_m * ca, base.offset_m * sa);
+        let predicted = runs(plot.predicted);
+        let path_points = plot
+            .targets
+            .iter()
+            .copied()
+            .chain(predicted.iter().flatten().copied())
+            .collect();
+        Scene {
+            shapes: plot
+                .shapes
+                .iter()
+                .map(|nodes| sample_backbone(robot, nodes))
+                .collect(),
+            predicted,
+            path_points,
+            plate: base_plate(robot),
+            unloaded: [first, (first.0 + ca * length, first.1 + sa * length)],
+            first,
+        }
+    }
+
+    /// The bounds of a panel of `pw × ph` pixels: the paths padded (close-up), or
+    /// everything.
+    fn bounds(&self, robot: &ancf_core::Robot<f64>, close_up: bool, pw: f64, ph: f64) -> Bounds {
+        if close_up {
+            let zoom = Bounds::of(self.path_points.iter().copied());
+            let extent = (zoom.x1 - zoom.x0).max(zoom.y1 - zoom.y0).max(0.002);
+            zoom.equal_aspect(0.12 * extent, pw, ph)
+        } else {
+            let mut all: Vec<(f64, f64)> =
+                self.shapes.iter().flatten().flatten().copied().collect();
+            all.extend(self.plate);
+            all.extend(self.unloaded);
+            all.extend(self.path_points.iter().copied());
+            all.push((0.0, 0.0));
+            Bounds::of(all).equal_aspect(0.06 * robot.length_m(), pw, ph)
+        }
+    }
+}
+
+/// The labels of a panel's legend, in the order they are drawn.
+fn legend_labels(plot: &TrajectoryPlot<'_>, close_up: bool, shapes: usize) -> Vec<String> {
+    if close_up {
+        let mut l = vec![
+            "targets".to_string(),
+            PREDICTED_LABEL.to_string(),
+            "start".to_string(),
+        ];
+        if !plot.branch_jumps.is_empty() {
+            l.push("branch jump".into());
+        }
+        if !plot.unreachable.is_empty() {
+            l.push("unreachable".into());
+        }
+        l
+    } else {
+        let mut l = vec!["unloaded (straight)".to_string(), "base plate".to_string()];
+        l.extend((1..=plot.robot.sections().len()).map(|i| section_label(i, shapes)));
+        l
+    }
+}
+
+/// Backbone shapes, one colour per section (clipped to the close-up); numbered at the tip.
+fn draw_shapes<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    scene: &Scene,
+    r: &Bounds,
+    close_up: bool,
+    drawn: &mut Vec<(f64, f64)>,
+) -> Result<()> {
+    let count = scene.shapes.len();
+    for (k, shape) in scene.shapes.iter().enumerate() {
+        for (i, pts) in shape.iter().enumerate() {
+            let colour = SECTION_COLOURS[i % SECTION_COLOURS.len()];
+            let pieces = if close_up {
+                clip(pts, r)
+            } else {
+                vec![pts.clone()]
+            };
+            for piece in pieces {
+                drawn.extend(piece.iter().copied());
+                let series = chart
+                    .draw_series(LineSeries::new(piece, colour.mix(0.7).stroke_width(px(2))))
+                    .map_err(draw_err)?;
+                if k == 0 && !close_up {
+                    series
+                        .label(section_label(i + 1, count))
+                        .legend(line_entry(colour, 2));
+                }
+            }
+        }
+        if let Some(&tip) = shape.last().and_then(|s| s.last()) {
+            chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at(tip)
+                        + Circle::new((0, 0), px(3), BLACK.filled())
+                        + Text::new(format!("{}", k + 1), (ipx(5), ipx(3)), font(13)),
+                ))
+                .map_err(draw_err)?;
+        }
+    }
+    Ok(())
+}
+
+/// The targets (their path and points) and the predicted tip path.
+fn draw_paths<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    plot: &TrajectoryPlot<'_>,
+    scene: &Scene,
+    close_up: bool,
+) -> Result<()> {
+    chart
+        .draw_series(std::iter::once(DashedPathElement::new(
+            plot.targets.to_vec(),
+            ipx(4),
+            ipx(3),
+            TARGET_COLOUR.stroke_width(px(1)),
+        )))
+        .map_err(draw_err)?;
+    let anno = chart
+        .draw_series(plot.targets.iter().map(|&t| {
+            EmptyElement::at(t)
+                + Circle::new(
+                    (0, 0),
+                    px(if close_up { 4 } else { 2 }),
+                    TARGET_COLOUR.stroke_width(px(1)),
+                )
+        }))
+        .map_err(draw_err)?;
+    if close_up {
+        anno.label("targets").legend(|(x, y)| {
+            EmptyElement::at((x + ipx(10), y))
+                + Circle::new((0, 0), px(4), TARGET_COLOUR.stroke_width(px(1)))
+        });
+    }
+    for (j, run) in scene.predicted.iter().enumerate() {
+        let series = chart
+            .draw_series(LineSeries::new(
+                run.iter().copied(),
+                TIP_COLOUR.stroke_width(px(2)),
+            ))
+            .map_err(draw_err)?;
+        if j == 0 && close_up {
+            series
+                .label(PREDICTED_LABEL)
+                .legend(line_entry(TIP_COLOUR, 2));
+        }
+        if close_up {
+            chart
+                .draw_series(
+                    run.iter()
+                        .map(|&p| Circle::new(p, px(2), TIP_COLOUR.filled())),
+                )
+                .map_err(draw_err)?;
+        }
+    }
+    Ok(())
+}
+
+/// The start, the branch jumps and the unreachable targets.
+fn draw_markers<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    plot: &TrajectoryPlot<'_>,
+    close_up: bool,
+) -> Result<()> {
+    let anno = chart
+        .draw_series(std::iter::once(
+            EmptyElement::at(plot.targets[0])
+                + Circle::new((0, 0), px(6), START_COLOUR.stroke_width(px(2))),
+        ))
+        .map_err(draw_err)?;
+    if close_up {
+        anno.label("start").legend(|(x, y)| {
+            EmptyElement::at((x + ipx(10), y))
+                + Circle::new((0, 0), px(5), START_COLOUR.stroke_width(px(2)))
+        });
+        chart
+            .draw_series(std::iter::once(
+                EmptyElement::at(plot.targets[0])
+                    + Text::new("start", (ipx(8), -ipx(18)), font(13)),
+            ))
+            .map_err(draw_err)?;
+    }
+    if !plot.branch_jumps.is_empty() {
+        let anno =
+            chart
+                .draw_series(plot.branch_jumps.iter().map(|&p| {
+                    EmptyElement::at(p) + Circle::new((0, 0), px(6), JUMP_COLOUR.filled())
+                }))
+                .map_err(draw_err)?;
+        if close_up {
+            anno.label("branch jump").legend(|(x, y)| {
+                EmptyElement::at((x + ipx(10), y))
+                    + Circle::new((0, 0), px(5), JUMP_COLOUR.filled())
+            });
+        }
+    }
+    if !plot.unreachable.is_empty() {
+        let cross = |(x, y): (i32, i32)| {
+            let d = ipx(5);
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(-d, -d), (d, d)], BLACK.stroke_width(px(2)))
+                + PathElement::new(vec![(-d, d), (d, -d)], BLACK.stroke_width(px(2)))
+        };
+        let anno = chart
+            .draw_series(plot.unreachable.iter().map(|&(x, y)| {
+                let d = ipx(5);
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(-d, -d), (d, d)], BLACK.stroke_width(px(2)))
+                    + PathElement::new(vec![(-d, d), (d, -d)], BLACK.stroke_width(px(2)))
+            }))
+            .map_err(draw_err)?;
+        if close_up {
+            anno.label("unreachable")
+                .legend(move |(x, y)| cross((x + ipx(10), y)));
+        }
+    }
+    Ok(())
+}
+
+/// One panel: the whole robot with the shapes (left), or the close-up of the paths.
+fn draw_panel(
+    panel: &DrawingArea<SVGBackend<'_>, Shift>,
+    plot: &TrajectoryPlot<'_>,
+    scene: &Scene,
+    close_up: bool,
+) -> Result<()> {
+    let margin = px(14);
+    let (x_labels, y_labels) = (px(50), px(70));
+    let (aw, ah) = panel.dim_in_pixel();
+    let pw = aw.saturating_sub(2 * margin + y_labels).max(10) as f64;
+    let ph = ah.saturating_sub(2 * margin + x_labels).max(10) as f64;
+    let r = scene.bounds(plot.robot, close_up, pw, ph);
+    let caption = if close_up {
+        "close-up: targets and predicted tip path"
+    } else {
+        "robot and backbone shapes along the trajectory"
+    };
+    let mut chart = ChartBuilder::on(panel)
+        .margin(margin)
+        .caption(caption, font(15))
+        .x_label_area_size(x_labels)
+        .y_label_area_size(y_labels)
+        .build_cartesian_2d(r.x0..r.x1, r.y0..r.y1)
+        .map_err(draw_err)?;
+    draw_metre_axes(&mut chart, &r)?;
+    let mut drawn: Vec<(f64, f64)> = scene.path_points.clone();
+    let labels = legend_labels(plot, close_up, scene.shapes.len());
+    if !close_up {
+        draw_unloaded(&mut chart, scene.unloaded)?;
+        draw_plate(&mut chart, scene.plate)?;
+        draw_offset(&mut chart, plot.robot, scene.first)?;
+        drawn.extend(scene.plate);
+        drawn.extend(scene.unloaded);
+    }
+    draw_shapes(&mut chart, scene, &r, close_up, &mut drawn)?;
+    draw_paths(&mut chart, plot, scene, close_up)?;
+    draw_markers(&mut chart, plot, close_up)?;
+    draw_legend(&mut chart, legend_spot(&drawn, &r, pw, &labels), 10, 13)
+}
+
 /// Renders the drawing as an SVG document.
 pub fn trajectory_svg(plot: &TrajectoryPlot<'_>) -> Result<String> {
-    let robot = plot.robot;
-    let length = robot.length_m();
     if plot.targets.is_empty() {
         return Err(anyhow!("nothing to plot: no targets"));
     }
-    let base = robot.base();
-    let (sa, ca) = base.angle_rad.sin_cos();
-    let first = (base.offset_m * ca, base.offset_m * sa);
-    let plate_half = 0.09 * length;
-    let plate = [
-        (-sa * plate_half, ca * plate_half),
-        (sa * plate_half, -ca * plate_half),
-    ];
-    let unloaded = [first, (first.0 + ca * length, first.1 + sa * length)];
-    let shapes: Vec<Vec<Vec<(f64, f64)>>> = plot
-        .shapes
-        .iter()
-        .map(|nodes| sample_backbone(robot, nodes))
-        .collect();
-    let predicted = runs(plot.predicted);
-    let path_points: Vec<(f64, f64)> = plot
-        .targets
-        .iter()
-        .copied()
-        .chain(predicted.iter().flatten().copied())
-        .collect();
-
+    let scene = Scene::new(plot);
     let (width, height) = (1400u32, 760u32);
     let mut svg = String::new();
     {
@@ -213,251 +476,100 @@ pub fn trajectory_svg(plot: &TrajectoryPlot<'_>) -> Result<String> {
         root.fill(&WHITE).map_err(draw_err)?;
         let area = root.titled(plot.title, font(18)).map_err(draw_err)?;
         let (left, right) = area.split_horizontally(px(560));
-        let margin = px(14);
-        let (x_labels, y_labels) = (px(50), px(70));
-        let line_entry = |colour: RGBColor, w: u32| {
-            move |(x, y): (i32, i32)| {
-                PathElement::new(vec![(x, y), (x + ipx(20), y)], colour.stroke_width(px(w)))
-            }
-        };
-
-        // The close-up's region: the paths, padded.
-        let zoom_data = Bounds::of(path_points.iter().copied());
-        let extent = (zoom_data.x1 - zoom_data.x0)
-            .max(zoom_data.y1 - zoom_data.y0)
-            .max(0.002);
-
-        for (panel, close_up) in [(&left, false), (&right, true)] {
-            let (aw, ah) = panel.dim_in_pixel();
-            let pw = aw.saturating_sub(2 * margin + y_labels).max(10) as f64;
-            let ph = ah.saturating_sub(2 * margin + x_labels).max(10) as f64;
-            let r = if close_up {
-                zoom_data.equal_aspect(0.12 * extent, pw, ph)
-            } else {
-                let mut all: Vec<(f64, f64)> = shapes.iter().flatten().flatten().copied().collect();
-                all.extend(plate);
-                all.extend(unloaded);
-                all.extend(path_points.iter().copied());
-                all.push((0.0, 0.0));
-                Bounds::of(all).equal_aspect(0.06 * length, pw, ph)
-            };
-            let mut chart = ChartBuilder::on(panel)
-                .margin(margin)
-                .caption(
-                    if close_up {
-                        "close-up: targets and predicted tip path"
-                    } else {
-                        "robot and backbone shapes along the trajectory"
-                    },
-                    font(15),
-                )
-                .x_label_area_size(x_labels)
-                .y_label_area_size(y_labels)
-                .build_cartesian_2d(r.x0..r.x1, r.y0..r.y1)
-                .map_err(draw_err)?;
-            draw_metre_axes(&mut chart, &r)?;
-            let mut drawn: Vec<(f64, f64)> = path_points.clone();
-            let labels: Vec<String> = if close_up {
-                let mut l = vec![
-                    "targets".to_string(),
-                    PREDICTED_LABEL.to_string(),
-                    "start".to_string(),
-                ];
-                if !plot.branch_jumps.is_empty() {
-                    l.push("branch jump".into());
-                }
-                if !plot.unreachable.is_empty() {
-                    l.push("unreachable".into());
-                }
-                l
-            } else {
-                let mut l = vec!["unloaded (straight)".to_string(), "base plate".to_string()];
-                l.extend((1..=robot.sections().len()).map(|i| section_label(i, shapes.len())));
-                l
-            };
-
-            if !close_up {
-                chart
-                    .draw_series(std::iter::once(DashedPathElement::new(
-                        unloaded,
-                        ipx(6),
-                        ipx(4),
-                        GREY.stroke_width(px(1)),
-                    )))
-                    .map_err(draw_err)?
-                    .label("unloaded (straight)")
-                    .legend(line_entry(GREY, 1));
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        plate.to_vec(),
-                        BLACK.stroke_width(px(5)),
-                    )))
-                    .map_err(draw_err)?
-                    .label("base plate")
-                    .legend(line_entry(BLACK, 5));
-                if base.offset_m > 0.0 {
-                    chart
-                        .draw_series(std::iter::once(PathElement::new(
-                            vec![(0.0, 0.0), first],
-                            BLACK.mix(0.6).stroke_width(px(6)),
-                        )))
-                        .map_err(draw_err)?;
-                }
-                drawn.extend(plate);
-                drawn.extend(unloaded);
-            }
-
-            // Backbone shapes, one colour per section; numbered at the tip.
-            for (k, shape) in shapes.iter().enumerate() {
-                for (i, pts) in shape.iter().enumerate() {
-                    let colour = SECTION_COLOURS[i % SECTION_COLOURS.len()];
-                    let pieces = if close_up {
-                        clip(pts, &r)
-                    } else {
-                        vec![pts.clone()]
-                    };
-                    for piece in pieces {
-                        drawn.extend(piece.iter().copied());
-                        let series = chart
-                            .draw_series(LineSeries::new(
-                                piece,
-                                colour.mix(0.7).stroke_width(px(2)),
-                            ))
-                            .map_err(draw_err)?;
-                        if k == 0 && !close_up {
-                            series
-                                .label(section_label(i + 1, shapes.len()))
-                                .legend(line_entry(colour, 2));
-                        }
-                    }
-                }
-                if let Some(&tip) = shape.last().and_then(|s| s.last()) {
-                    chart
-                        .draw_series(std::iter::once(
-                            EmptyElement::at(tip)
-                                + Circle::new((0, 0), px(3), BLACK.filled())
-                                + Text::new(format!("{}", k + 1), (ipx(5), ipx(3)), font(13)),
-                        ))
-                        .map_err(draw_err)?;
-                }
-            }
-
-            // Targets: the path and its points.
-            chart
-                .draw_series(std::iter::once(DashedPathElement::new(
-                    plot.targets.to_vec(),
-                    ipx(4),
-                    ipx(3),
-                    TARGET_COLOUR.stroke_width(px(1)),
-                )))
-                .map_err(draw_err)?;
-            let anno = chart
-                .draw_series(plot.targets.iter().map(|&t| {
-                    EmptyElement::at(t)
-                        + Circle::new(
-                            (0, 0),
-                            px(if close_up { 4 } else { 2 }),
-                            TARGET_COLOUR.stroke_width(px(1)),
-                        )
-                }))
-                .map_err(draw_err)?;
-            if close_up {
-                anno.label("targets").legend(|(x, y)| {
-                    EmptyElement::at((x + ipx(10), y))
-                        + Circle::new((0, 0), px(4), TARGET_COLOUR.stroke_width(px(1)))
-                });
-            }
-
-            // The predicted tip path.
-            for (j, run) in predicted.iter().enumerate() {
-                let series = chart
-                    .draw_series(LineSeries::new(
-                        run.iter().copied(),
-                        TIP_COLOUR.stroke_width(px(2)),
-                    ))
-                    .map_err(draw_err)?;
-                if j == 0 && close_up {
-                    series
-                        .label(PREDICTED_LABEL)
-                        .legend(line_entry(TIP_COLOUR, 2));
-                }
-                if close_up {
-                    chart
-                        .draw_series(
-                            run.iter()
-                                .map(|&p| Circle::new(p, px(2), TIP_COLOUR.filled())),
-                        )
-                        .map_err(draw_err)?;
-                }
-            }
-
-            // The start, branch jumps and unreachable targets.
-            let anno = chart
-                .draw_series(std::iter::once(
-                    EmptyElement::at(plot.targets[0])
-                        + Circle::new((0, 0), px(6), START_COLOUR.stroke_width(px(2))),
-                ))
-                .map_err(draw_err)?;
-            if close_up {
-                anno.label("start").legend(|(x, y)| {
-                    EmptyElement::at((x + ipx(10), y))
-                        + Circle::new((0, 0), px(5), START_COLOUR.stroke_width(px(2)))
-                });
-                chart
-                    .draw_series(std::iter::once(
-                        EmptyElement::at(plot.targets[0])
-                            + Text::new("start", (ipx(8), -ipx(18)), font(13)),
-                    ))
-                    .map_err(draw_err)?;
-            }
-            if !plot.branch_jumps.is_empty() {
-                let anno = chart
-                    .draw_series(plot.branch_jumps.iter().map(|&p| {
-                        EmptyElement::at(p) + Circle::new((0, 0), px(6), JUMP_COLOUR.filled())
-                    }))
-                    .map_err(draw_err)?;
-                if close_up {
-                    anno.label("branch jump").legend(|(x, y)| {
-                        EmptyElement::at((x + ipx(10), y))
-                            + Circle::new((0, 0), px(5), JUMP_COLOUR.filled())
-                    });
-                }
-            }
-            if !plot.unreachable.is_empty() {
-                let cross = |(x, y): (i32, i32)| {
-                    let d = ipx(5);
-                    EmptyElement::at((x, y))
-                        + PathElement::new(vec![(-d, -d), (d, d)], BLACK.stroke_width(px(2)))
-                        + PathElement::new(vec![(-d, d), (d, -d)], BLACK.stroke_width(px(2)))
-                };
-                let anno = chart
-                    .draw_series(plot.unreachable.iter().map(|&(x, y)| {
-                        let d = ipx(5);
-                        EmptyElement::at((x, y))
-                            + PathElement::new(vec![(-d, -d), (d, d)], BLACK.stroke_width(px(2)))
-                            + PathElement::new(vec![(-d, d), (d, -d)], BLACK.stroke_width(px(2)))
-                    }))
-                    .map_err(draw_err)?;
-                if close_up {
-                    anno.label("unreachable")
-                        .legend(move |(x, y)| cross((x + ipx(10), y)));
-                }
-            }
-
-            chart
-                .configure_series_labels()
-                .position(legend_spot(&drawn, &r, pw, &labels))
-                .margin(px(10))
-                .legend_area_size(px(30))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(200, 200, 200).stroke_width(px(1)))
-                .label_font(font(13))
-                .draw()
-                .map_err(draw_err)?;
-        }
+        draw_panel(&left, plot, &scene, false)?;
+        draw_panel(&right, plot, &scene, true)?;
         root.present().map_err(draw_err)?;
     }
     Ok(display_size(svg, width, height))
+}
+
+/// What `ancf track --svg` keeps of a trajectory as it is tracked: the 2-D points it draws
+/// and each row's pressures, which are replayed at the end for the predicted tip path and
+/// the backbone shapes (not a solution per point).
+#[derive(Debug, Default)]
+pub struct Sketch {
+    targets: Vec<(f64, f64)>,
+    unreachable: Vec<(f64, f64)>,
+    branch_jumps: Vec<(f64, f64)>,
+    rows: Vec<PressureRow>,
+}
+
+impl Sketch {
+    /// One more point: its target, what happened, and the pressures it gives the robot.
+    pub fn add(&mut self, x_m: f64, y_m: f64, status: &PointStatus, row: PressureRow) {
+        self.targets.push((x_m, y_m));
+        match status {
+            PointStatus::Unreachable(_) => self.unreachable.push((x_m, y_m)),
+            PointStatus::BranchJump(_) => self.branch_jumps.push((x_m, y_m)),
+            _ => {}
+        }
+        self.rows.push(row);
+    }
+
+    /// The drawing: targets, the model-predicted tip path (a replay of the pressures,
+    /// warm-started along the sequence, as the robot would move) and `shapes` backbone
+    /// shapes evenly spaced over the solved rows of that replay.
+    pub fn svg(
+        self,
+        model: &Arc<Model>,
+        label: &str,
+        payload_kg: f64,
+        shapes: usize,
+        title: &str,
+    ) -> Result<String> {
+        let req = ReplayRequest {
+            model: Arc::clone(model),
+            robot_label: String::new(),
+            label: label.to_string(),
+            rows: self.rows,
+            payload_kg,
+            names: Names::Flags,
+        };
+        let mut predicted = Vec::with_capacity(req.rows.len());
+        replay::<anyhow::Error>(&req, |r| {
+            predicted.push(r.solution.map(|s| (s.tip().x_m, s.tip().y_m)));
+            Ok(())
+        })?;
+        // Shapes at evenly spaced solved rows; a second replay (the same numbers) keeps
+        // only their nodes.
+        let solved = predicted.iter().flatten().count();
+        let mut picked: Vec<usize> = Vec::new();
+        if solved > 0 && shapes > 0 {
+            let k = shapes.min(solved);
+            for j in 0..k {
+                let i = if k == 1 {
+                    0
+                } else {
+                    j * (solved - 1) / (k - 1)
+                };
+                if !picked.contains(&i) {
+                    picked.push(i);
+                }
+            }
+        }
+        let mut shape_nodes = Vec::with_capacity(picked.len());
+        if !picked.is_empty() {
+            let mut i = 0;
+            replay::<anyhow::Error>(&req, |r| {
+                if let Some(s) = &r.solution {
+                    if picked.contains(&i) {
+                        shape_nodes.push(s.config.nodes().to_vec());
+                    }
+                    i += 1;
+                }
+                Ok(())
+            })?;
+        }
+        trajectory_svg(&TrajectoryPlot {
+            robot: model.robot(),
+            targets: &self.targets,
+            predicted: &predicted,
+            unreachable: &self.unreachable,
+            branch_jumps: &self.branch_jumps,
+            shapes: &shape_nodes,
+            title,
+        })
+    }
 }
 
 #[cfg(test)]

@@ -1,0 +1,237 @@
+//! What the commands share: the robot options, output that is written as it is computed,
+//! and number formatting for the text reports.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use ancf_report::robot::{load_robot, robot_with_base, LoadedRobot};
+use ancf_report::{Model, Names};
+use anyhow::{Context, Result};
+
+/// The robot of a command: `--robot FILE` (or the built-in one) and `--base-angle-deg`.
+///
+/// Flattened into each command after its `--payload-kg`, where the help lists the base
+/// angle; `--robot` is listed first (display order 0, the commands start theirs at 1).
+#[derive(clap::Args, Debug, Clone)]
+pub struct RobotArgs {
+    /// Robot file (TOML); the built-in robot of the paper if left out.
+    #[arg(long, value_name = "FILE", display_order = 0)]
+    pub robot: Option<PathBuf>,
+    /// Base angle, degrees counter-clockwise from +x (replaces the robot's; -90 hangs down).
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    pub base_angle_deg: Option<f64>,
+}
+
+impl RobotArgs {
+    /// The robot file, or the built-in robot, with its label.
+    pub fn load(&self) -> Result<LoadedRobot> {
+        Ok(load_robot(self.robot.as_deref())?)
+    }
+
+    /// The model of `robot` with `--base-angle-deg` applied.
+    pub fn model(&self, robot: &LoadedRobot) -> Result<Arc<Model>> {
+        let robot = robot_with_base(&robot.robot, self.base_angle_deg, Names::Flags)?;
+        Ok(Model::new(robot)?)
+    }
+}
+
+/// Writes to stdout without panicking on a closed pipe.
+pub fn emit(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .context("cannot write to standard output")
+}
+
+/// Writes a whole file, naming it in the error.
+pub fn write_file(path: &Path, what: &str, text: &str) -> Result<()> {
+    std::fs::write(path, text).with_context(|| format!("cannot write {what}{}", path.display()))
+}
+
+/// Where a report is written as it is computed: standard output, or a file. Nothing is
+/// written, and no file created, before the first row: a run refused before it leaves no
+/// partial output behind.
+pub struct Sink {
+    target: Target,
+    out: Option<BufWriter<Box<dyn Write>>>,
+    head: String,
+}
+
+enum Target {
+    Stdout,
+    File(PathBuf),
+}
+
+impl Sink {
+    /// Standard output.
+    pub fn stdout() -> Self {
+        Sink {
+            target: Target::Stdout,
+            out: None,
+            head: String::new(),
+        }
+    }
+
+    /// A file.
+    pub fn file(path: &Path) -> Self {
+        Sink {
+            target: Target::File(path.to_path_buf()),
+            out: None,
+            head: String::new(),
+        }
+    }
+
+    /// `path` if given, else standard output.
+    pub fn file_or_stdout(path: Option<&Path>) -> Self {
+        path.map_or_else(Sink::stdout, Sink::file)
+    }
+
+    /// The same sink, writing `head` (a CSV header) before its first row.
+    #[must_use]
+    pub fn with_head(mut self, head: String) -> Self {
+        self.head = head;
+        self
+    }
+
+    fn error(&self) -> String {
+        match &self.target {
+            Target::Stdout => "cannot write to standard output".into(),
+            Target::File(p) => format!("cannot write {}", p.display()),
+        }
+    }
+
+    /// The writer, opened (and the head written) on first use.
+    fn out(&mut self) -> Result<&mut BufWriter<Box<dyn Write>>> {
+        if self.out.is_none() {
+            let w: Box<dyn Write> = match &self.target {
+                Target::Stdout => Box::new(std::io::stdout()),
+                Target::File(p) => Box::new(File::create(p).with_context(|| self.error())?),
+            };
+            let mut w = BufWriter::new(w);
+            w.write_all(self.head.as_bytes())
+                .with_context(|| self.error())?;
+            self.out = Some(w);
+        }
+        let error = self.error();
+        self.out.as_mut().context(error)
+    }
+
+    /// Appends `text`.
+    pub fn write(&mut self, text: &str) -> Result<()> {
+        let error = self.error();
+        self.out()?.write_all(text.as_bytes()).context(error)
+    }
+
+    /// Writes out what is buffered (the head alone if there were no rows).
+    pub fn finish(mut self) -> Result<()> {
+        let error = self.error();
+        self.out()?.flush().context(error)
+    }
+}
+
+/// A JSON object `{"<rows>":[row,row,…],"summary":{…}}` written row by row: byte for byte
+/// what serialising the whole object at once gives.
+pub struct JsonRows {
+    sink: Sink,
+    rows: usize,
+}
+
+impl JsonRows {
+    /// The object with its list of rows under `key` (written with the first row).
+    pub fn start(sink: Sink, key: &str) -> Result<Self> {
+        let head = format!("{{{}:[", serde_json::to_string(key)?);
+        Ok(JsonRows {
+            sink: sink.with_head(head),
+            rows: 0,
+        })
+    }
+
+    /// Appends a row.
+    pub fn row(&mut self, row: &impl serde::Serialize) -> Result<()> {
+        let text = serde_json::to_string(row)?;
+        if self.rows > 0 {
+            self.sink.write(",")?;
+        }
+        self.rows += 1;
+        self.sink.write(&text)
+    }
+
+    /// Ends the list, writes the summary and a newline.
+    pub fn finish(mut self, summary: &impl serde::Serialize) -> Result<()> {
+        let text = serde_json::to_string(summary)?;
+        self.sink.write(&format!("],\"summary\":{text}}}\n"))?;
+        self.sink.finish()
+    }
+}
+
+/// One JSON object and a newline.
+pub fn json_line(value: &impl serde::Serialize) -> Result<String> {
+    let mut text = serde_json::to_string(value)?;
+    text.push('\n');
+    Ok(text)
+}
+
+/// Values joined with ", " at a fixed number of decimals.
+pub fn join(values: &[f64], decimals: usize) -> String {
+    values
+        .iter()
+        .map(|v| format!("{v:.decimals$}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A number with at most `decimals` decimals, trailing zeros removed (`0.03`, `-90`; never
+/// `-0`).
+pub fn trim(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trim_formats() {
+        assert_eq!(trim(-90.0, 1), "-90");
+        assert_eq!(trim(0.03, 3), "0.03");
+        assert_eq!(trim(-0.0, 3), "0");
+        assert_eq!(trim(12.5, 3), "12.5");
+        assert_eq!(trim(30.0, 0), "30");
+    }
+
+    #[test]
+    fn streamed_json_is_the_whole_objects() {
+        #[derive(serde::Serialize)]
+        struct Whole {
+            points: Vec<[u8; 2]>,
+            summary: [u8; 1],
+        }
+        let dir = std::env::temp_dir().join(format!("ancf-json-rows-{}", std::process::id()));
+        for points in [vec![], vec![[1, 2]], vec![[1, 2], [3, 4]]] {
+            let mut j = JsonRows::start(Sink::file(&dir), "points").unwrap();
+            for p in &points {
+                j.row(p).unwrap();
+            }
+            j.finish(&[9u8]).unwrap();
+            let whole = json_line(&Whole {
+                points,
+                summary: [9],
+            })
+            .unwrap();
+            assert_eq!(std::fs::read_to_string(&dir).unwrap(), whole);
+        }
+        let _ = std::fs::remove_file(&dir);
+    }
+}
