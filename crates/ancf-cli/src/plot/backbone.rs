@@ -7,8 +7,8 @@ use nalgebra::Vector4;
 use plotters::prelude::*;
 
 use super::{
-    base_plate, display_size, draw_err, draw_legend, draw_metre_axes, draw_offset, draw_plate,
-    draw_unloaded, font, ipx, line_entry, px, sample_backbone, Bounds, Chart, S, SECTION_COLOURS,
+    base_plate, display_size, draw_err, draw_legend, draw_offset, draw_plate, draw_unloaded, font,
+    ipx, line_entry, metre_chart, px, sample_backbone, Bounds, Chart, S, SECTION_COLOURS,
     TIP_COLOUR,
 };
 use crate::common::trim;
@@ -244,13 +244,7 @@ pub fn backbone_svg(plot: &BackbonePlot<'_>) -> Result<String> {
         let pw = aw.saturating_sub(2 * margin + y_labels).max(10) as f64;
         let ph = ah.saturating_sub(2 * margin + x_labels).max(10) as f64;
         let r = l.data.equal_aspect(0.08 * length, pw, ph);
-        let mut chart = ChartBuilder::on(&area)
-            .margin(margin)
-            .x_label_area_size(x_labels)
-            .y_label_area_size(y_labels)
-            .build_cartesian_2d(r.x0..r.x1, r.y0..r.y1)
-            .map_err(draw_err)?;
-        draw_metre_axes(&mut chart, &r)?;
+        let mut chart = metre_chart(&area, margin, None, &r)?;
         draw_unloaded(&mut chart, l.unloaded)?;
         draw_base(&mut chart, plot.robot, &l)?;
         draw_backbone(&mut chart, plot, &l)?;

@@ -11,6 +11,7 @@ use ancf_core::Robot;
 use anyhow::{anyhow, Result};
 use nalgebra::Vector4;
 use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
@@ -137,6 +138,28 @@ pub(crate) fn display_size(svg: String, width: u32, height: u32) -> String {
     } else {
         svg
     }
+}
+
+/// A chart on `area` showing `r` (equal scales), with the labels of [`draw_metre_axes`]:
+/// the frame of every plot.
+pub(crate) fn metre_chart<'a, 'b>(
+    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    margin: u32,
+    caption: Option<&str>,
+    r: &Bounds,
+) -> Result<Chart<'a, 'b>> {
+    let mut builder = ChartBuilder::on(area);
+    builder.margin(margin);
+    if let Some(c) = caption {
+        builder.caption(c, font(15));
+    }
+    let mut chart = builder
+        .x_label_area_size(px(50))
+        .y_label_area_size(px(70))
+        .build_cartesian_2d(r.x0..r.x1, r.y0..r.y1)
+        .map_err(draw_err)?;
+    draw_metre_axes(&mut chart, r)?;
+    Ok(chart)
 }
 
 /// The axes and grid of every plot: x and y in metres, tick labels with enough decimals to

@@ -15,8 +15,8 @@ use plotters::prelude::*;
 use plotters::coord::Shift;
 
 use super::{
-    base_plate, display_size, draw_err, draw_legend, draw_metre_axes, draw_offset, draw_plate,
-    draw_unloaded, font, ipx, line_entry, px, sample_backbone, Bounds, Chart, S, SECTION_COLOURS,
+    base_plate, display_size, draw_err, draw_legend, draw_offset, draw_plate, draw_unloaded, font,
+    ipx, line_entry, metre_chart, px, sample_backbone, Bounds, Chart, S, SECTION_COLOURS,
     TIP_COLOUR,
 };
 
@@ -440,14 +440,7 @@ fn draw_panel(
     } else {
         "robot and backbone shapes along the trajectory"
     };
-    let mut chart = ChartBuilder::on(panel)
-        .margin(margin)
-        .caption(caption, font(15))
-        .x_label_area_size(x_labels)
-        .y_label_area_size(y_labels)
-        .build_cartesian_2d(r.x0..r.x1, r.y0..r.y1)
-        .map_err(draw_err)?;
-    draw_metre_axes(&mut chart, &r)?;
+    let mut chart = metre_chart(panel, margin, Some(caption), &r)?;
     let mut drawn: Vec<(f64, f64)> = scene.path_points.clone();
     let labels = legend_labels(plot, close_up, scene.shapes.len());
     if !close_up {

@@ -9,7 +9,7 @@ use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::{display_size, draw_err, draw_metre_axes, font, px, sample_backbone, Bounds, Chart, S};
+use super::{display_size, draw_err, font, metre_chart, px, sample_backbone, Bounds, Chart, S};
 use crate::common::trim;
 
 /// At most this many sample points per payload are drawn (every k-th reached sample):
@@ -181,13 +181,7 @@ pub fn workspace_svg(out: &WorkspaceOut, points: &[Vec<[f64; 2]>]) -> Result<Str
         let r = Bounds::of(all.iter().copied()).equal_aspect(0.08 * length, pw, ph);
         let (plot_area, legend_area) =
             area.split_vertically(ah.saturating_sub(legend_rows * legend_h + margin));
-        let mut chart = ChartBuilder::on(&plot_area)
-            .margin(margin)
-            .x_label_area_size(x_labels)
-            .y_label_area_size(y_labels)
-            .build_cartesian_2d(r.x0..r.x1, r.y0..r.y1)
-            .map_err(draw_err)?;
-        draw_metre_axes(&mut chart, &r)?;
+        let mut chart = metre_chart(&plot_area, margin, None, &r)?;
         draw_layers(&mut chart, &layers)?;
         // The base plate at the origin, across the base direction.
         let (sa, ca) = robot.base().angle_rad.sin_cos();

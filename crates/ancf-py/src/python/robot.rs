@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 
-use ancf_report::forward::ForwardRequest;
+use ancf_report::forward::{Forward, ForwardRequest};
 use ancf_report::inverse::{target_for, InverseRequest};
 use ancf_report::robot::robot_from_value;
 use ancf_report::track::{Payloads, TrackBatch};
@@ -22,6 +22,14 @@ use super::{
     actuation, array, floats, number_or_floats, opt_floats, points, py_err, to_py, to_value,
     value_err, PayloadArg,
 };
+
+/// The arguments of a forward solve: pressures, torques, payload, base angle.
+type ForwardArgs<'a, 'py> = (
+    Option<&'a Bound<'py, PyAny>>,
+    Option<&'a Bound<'py, PyAny>>,
+    f64,
+    Option<f64>,
+);
 
 /// A planar multi-section pneumatic soft continuum robot, validated, with its solver.
 ///
@@ -40,6 +48,26 @@ impl PyRobot {
         Ok(PyRobot {
             model: Model::new(robot).map_err(py_err)?,
         })
+    }
+
+    /// The forward solve of `forward` and `actuation_jacobian` (pressures, torques, payload,
+    /// base angle), with the GIL released.
+    fn solve_forward(
+        &self,
+        py: Python<'_>,
+        (pressures_kpa, torques_n_m, payload_kg, base_angle_deg): ForwardArgs<'_, '_>,
+        start: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<Forward> {
+        let p = opt_floats(pressures_kpa, "pressures_kpa")?;
+        let m = opt_floats(torques_n_m, "torques_n_m")?;
+        let model = self.model_for(base_angle_deg)?;
+        let req = ForwardRequest {
+            actuation: actuation(&p, &m, model.sections())?,
+            payload_kg,
+            start: start_solution(&start, &model)?,
+            names: Names::Keys,
+        };
+        py.detach(|| model.forward(&req)).map_err(py_err)
     }
 
     fn model_for(&self, base_angle_deg: Option<f64>) -> PyResult<Arc<Model>> {
@@ -164,18 +192,8 @@ impl PyRobot {
         base_angle_deg: Option<f64>,
         start: Option<Bound<'_, PyAny>>,
     ) -> PyResult<PyForwardResult> {
-        let p = opt_floats(pressures_kpa, "pressures_kpa")?;
-        let m = opt_floats(torques_n_m, "torques_n_m")?;
-        let model = self.model_for(base_angle_deg)?;
-        let start = start_solution(&start, &model)?;
-        let req = ForwardRequest {
-            actuation: actuation(&p, &m, model.sections())?,
-            payload_kg,
-            start,
-            names: Names::Keys,
-        };
-        let out = py.detach(|| model.forward(&req)).map_err(py_err)?;
-        Ok(PyForwardResult::new(out))
+        let args = (pressures_kpa, torques_n_m, payload_kg, base_angle_deg);
+        Ok(PyForwardResult::new(self.solve_forward(py, args, start)?))
     }
 
     /// Inverse statics: signed pressures (kPa) and torques that put the tip at `target_m`
@@ -281,20 +299,10 @@ impl PyRobot {
         payload_kg: f64,
         base_angle_deg: Option<f64>,
     ) -> PyResult<PyJacobian> {
-        let p = opt_floats(pressures_kpa, "pressures_kpa")?;
-        let m = opt_floats(torques_n_m, "torques_n_m")?;
-        let model = self.model_for(base_angle_deg)?;
-        let req = ForwardRequest {
-            actuation: actuation(&p, &m, model.sections())?,
-            payload_kg,
-            start: None,
-            names: Names::Keys,
-        };
+        let args = (pressures_kpa, torques_n_m, payload_kg, base_angle_deg);
+        let f = self.solve_forward(py, args, None)?;
         let out = py
-            .detach(|| {
-                let f = model.forward(&req)?;
-                model.actuation_jacobian(&f.solution)
-            })
+            .detach(|| f.model.actuation_jacobian(&f.solution))
             .map_err(py_err)?;
         Ok(PyJacobian::new(out))
     }

@@ -59,62 +59,55 @@ fn columns(t: &Table, wanted: &[&str]) -> Result<Vec<usize>> {
         .collect()
 }
 
-/// The numbers of `row` in the columns `cols` (named `wanted`). Not-a-number is refused
-/// here; NaN and infinities go on to the fit, which names the test.
-fn numbers(t: &Table, row: &Row, cols: &[usize], wanted: &[&str]) -> Result<Vec<f64>> {
-    wanted
+/// The tests of a table: `make` of the numbers in the columns `wanted` of each row. Not a
+/// number is refused here; NaN and infinities go on to the fit, which names the test.
+fn read<T, const K: usize>(
+    t: &Table,
+    wanted: [&str; K],
+    make: impl Fn(&Row, [f64; K]) -> Result<T>,
+) -> Result<(Vec<T>, TestSource)> {
+    let cols = columns(t, &wanted)?;
+    let tests = t
+        .rows
         .iter()
-        .zip(cols)
-        .map(|(w, &k)| {
-            let field = &row.fields[k];
-            field.parse::<f64>().map_err(|_| {
-                Error::invalid(format!(
-                    "{}:{}: {w} = {field:?} is not a number",
-                    t.label, row.line
-                ))
-            })
+        .map(|row| {
+            let mut v = [0.0; K];
+            for ((x, w), &k) in v.iter_mut().zip(wanted).zip(&cols) {
+                let field = &row.fields[k];
+                *x = field.parse::<f64>().map_err(|_| {
+                    Error::invalid(format!(
+                        "{}:{}: {w} = {field:?} is not a number",
+                        t.label, row.line
+                    ))
+                })?;
+            }
+            make(row, v)
         })
-        .collect()
-}
-
-fn source(t: &Table) -> TestSource {
-    TestSource {
+        .collect::<Result<_>>()?;
+    let source = TestSource {
         label: t.label.clone(),
         lines: t.rows.iter().map(|r| r.line).collect(),
-    }
+    };
+    Ok((tests, source))
 }
 
 /// Loading tests: columns `tip_mass_kg,deflection_m`.
 pub fn read_loading_tests(t: &Table) -> Result<(Vec<LoadingTest>, TestSource)> {
-    let wanted = ["tip_mass_kg", "deflection_m"];
-    let cols = columns(t, &wanted)?;
-    let tests = t
-        .rows
-        .iter()
-        .map(|row| {
-            let v = numbers(t, row, &cols, &wanted)?;
-            Ok(LoadingTest {
-                tip_mass_kg: v[0],
-                deflection_m: v[1],
-            })
+    read(t, ["tip_mass_kg", "deflection_m"], |_, [m, y]| {
+        Ok(LoadingTest {
+            tip_mass_kg: m,
+            deflection_m: y,
         })
-        .collect::<Result<_>>()?;
-    Ok((tests, source(t)))
+    })
 }
 
 /// Bending tests: columns `chamber,pressure_kpa,angle_deg`.
 pub fn read_bending_tests(t: &Table) -> Result<(Vec<BendingTest>, TestSource)> {
-    let wanted = ["chamber", "pressure_kpa", "angle_deg"];
-    let cols = columns(t, &wanted)?;
-    let tests = t
-        .rows
-        .iter()
-        .map(|row| {
-            let v = numbers(t, row, &cols, &wanted)?;
-            bending_test(&format!("{}:{}", t.label, row.line), v[0], v[1], v[2])
-        })
-        .collect::<Result<_>>()?;
-    Ok((tests, source(t)))
+    read(
+        t,
+        ["chamber", "pressure_kpa", "angle_deg"],
+        |row, [c, p, a]| bending_test(&format!("{}:{}", t.label, row.line), c, p, a),
+    )
 }
 
 #[cfg(test)]
