@@ -28,13 +28,12 @@ use ancf_hw::serial::SerialTransport;
 use ancf_hw::sim::{FaultPlan, LineFaults, SimClock, SimLink, SimOptions};
 use ancf_hw::transport::Transport;
 use ancf_hw::{Pressures, Status};
-use anyhow::{anyhow, bail, Context, Result};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde::Serialize;
-
 use ancf_report::csv::Table;
 use ancf_report::replay::{pressure_rows, PressureRow};
 use ancf_report::robot::load_robot;
+use anyhow::{anyhow, bail, Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
 
 use crate::common::emit;
 
@@ -349,10 +348,10 @@ fn plan_rows(
         .collect();
     if !not_ok.is_empty() && !skip_not_ok {
         let first = not_ok[0];
-        let why = match (&first.status, &first.pressures_kpa) {
-            (Some(s), _) => format!("status {s:?}"),
-            (None, None) => "no pressures".to_string(),
-            (None, Some(_)) => unreachable!("a row with pressures and no status is ok"),
+        // Not ok: a status other than `ok`, or (without a status column) no pressures.
+        let why = match &first.status {
+            Some(s) => format!("status {s:?}"),
+            None => "no pressures".to_string(),
         };
         bail!(
             "{label}: {} of {} rows are not ok (first: line {}, {why}); refusing to stream it \
