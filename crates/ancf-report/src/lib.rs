@@ -62,3 +62,8 @@ pub use input::Names;
 pub use model::Model;
 pub use status::PointStatus;
 pub use tracker::Tracker;
+
+/// A duration in µs, as the reports give times.
+pub fn micros(d: std::time::Duration) -> f64 {
+    d.as_secs_f64() * 1e6
+}

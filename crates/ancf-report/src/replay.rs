@@ -21,9 +21,9 @@ use serde::Serialize;
 use crate::csv::Table;
 use crate::error::{Error, Result};
 use crate::input::{check_payload, Names};
+use crate::micros;
 use crate::model::{Model, Sol};
 use crate::status::PointStatus;
-use crate::track::micros;
 
 /// One row of a pressure sequence.
 #[derive(Clone, Debug, PartialEq)]

@@ -28,15 +28,11 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::input::{check_payload, Names};
 use crate::inverse::target_for;
+use crate::micros;
 use crate::model::Model;
 use crate::status::{reason, PointStatus};
 use crate::tracker::{TrackStep, Tracker};
 use crate::trajectory::Trajectory;
-
-/// A duration in µs, as the reports give times.
-pub fn micros(d: Duration) -> f64 {
-    d.as_secs_f64() * 1e6
-}
 
 /// A trajectory file to track.
 #[derive(Clone, Debug)]

@@ -161,6 +161,28 @@ fn opt_floats(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<Vec
     }
 }
 
+/// A number (one value) or a 1-D sequence of numbers: the values, and whether it was one
+/// number.
+fn number_or_floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, bool)> {
+    let scalar = obj.cast::<PyFloat>().is_ok()
+        || obj.cast::<PyInt>().is_ok()
+        || obj
+            .getattr("ndim")
+            .ok()
+            .and_then(|n| n.extract::<usize>().ok())
+            == Some(0);
+    if scalar {
+        let v = obj.extract::<f64>().map_err(|e| {
+            value_err(format!(
+                "{name} must be a number or a 1-D sequence of numbers: {}",
+                e.value(obj.py())
+            ))
+        })?;
+        return Ok((vec![v], true));
+    }
+    Ok((floats(obj, name)?, false))
+}
+
 // ---------------------------------------------------------------------------------------
 // Arrays and values out
 
@@ -305,31 +327,6 @@ fn from_value<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py
             d.into_any()
         }
     })
-}
-
-// ---------------------------------------------------------------------------------------
-// Numbers or sequences
-
-/// A number (one value) or a 1-D sequence of numbers: the values, and whether it was one
-/// number.
-fn number_or_floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<f64>, bool)> {
-    let scalar = obj.cast::<PyFloat>().is_ok()
-        || obj.cast::<PyInt>().is_ok()
-        || obj
-            .getattr("ndim")
-            .ok()
-            .and_then(|n| n.extract::<usize>().ok())
-            == Some(0);
-    if scalar {
-        let v = obj.extract::<f64>().map_err(|e| {
-            value_err(format!(
-                "{name} must be a number or a 1-D sequence of numbers: {}",
-                e.value(obj.py())
-            ))
-        })?;
-        return Ok((vec![v], true));
-    }
-    Ok((floats(obj, name)?, false))
 }
 
 /// `import ancf`: the native part (`ancf._ancf`); `ancf/__init__.py` re-exports it.

@@ -10,17 +10,16 @@ use pyo3::prelude::*;
 use ancf_report::forward::{Forward, ForwardRequest};
 use ancf_report::inverse::{target_for, InverseRequest};
 use ancf_report::robot::robot_from_value;
-use ancf_report::track::{Payloads, TrackBatch};
 use ancf_report::workspace::{parse_estimator, WorkspaceRequest};
 use ancf_report::{Model, Names, Tracker};
 use ancf_robot_file::{self as robot_file, RobotFile};
 
 use super::results::{start_solution, PyForwardResult, PyInverseResult, PyJacobian};
-use super::track::{PyTrackResult, PyTracker};
+use super::track::{PyTrackResult, PyTracker, TrackArgs};
 use super::workspace::sample_workspace;
 use super::{
-    actuation, array, floats, number_or_floats, opt_floats, points, py_err, to_py, to_value,
-    value_err, PayloadArg,
+    actuation, array, floats, number_or_floats, opt_floats, py_err, to_py, to_value, value_err,
+    PayloadArg,
 };
 
 /// The arguments of a forward solve: pressures, torques, payload, base angle.
@@ -442,36 +441,4 @@ fn one_target(
         )));
     }
     target_for(model.robot().sections().len(), t[0], t[1], target_angle_rad).map_err(py_err)
-}
-
-/// The arguments of a batch, copied out of Python before the GIL is released.
-pub(super) struct TrackArgs {
-    targets: Vec<[f64; 2]>,
-    angles: Option<Vec<f64>>,
-    payload: PayloadArg,
-}
-
-impl TrackArgs {
-    pub(super) fn new(
-        targets_m: &Bound<'_, PyAny>,
-        payload: PayloadArg,
-        target_angles_rad: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
-        Ok(TrackArgs {
-            targets: points(targets_m, "targets_m")?,
-            angles: opt_floats(target_angles_rad, "target_angles_rad")?,
-            payload,
-        })
-    }
-
-    pub(super) fn batch(&self) -> TrackBatch<'_> {
-        TrackBatch {
-            targets_m: &self.targets,
-            target_angles_rad: self.angles.as_deref(),
-            payloads: match &self.payload {
-                PayloadArg::All(p) => Payloads::All(*p),
-                PayloadArg::PerPoint(v) => Payloads::PerPoint(v),
-            },
-        }
-    }
 }

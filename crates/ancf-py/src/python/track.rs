@@ -11,12 +11,44 @@ use pyo3::types::PyDict;
 
 use ancf_report::inverse::Inverse;
 use ancf_report::model::InvSol;
-use ancf_report::track::{TrackBatchOut, TrackRow, TrackTally};
+use ancf_report::track::{Payloads, TrackBatch, TrackBatchOut, TrackRow, TrackTally};
 use ancf_report::{Model, PointStatus, Tracker};
 
 use super::results::PyInverseResult;
-use super::robot::{PyRobot, TrackArgs};
-use super::{array, cached, py_err, PayloadArg};
+use super::robot::PyRobot;
+use super::{array, cached, opt_floats, points, py_err, PayloadArg};
+
+/// The arguments of a batch, copied out of Python before the GIL is released.
+pub(super) struct TrackArgs {
+    targets: Vec<[f64; 2]>,
+    angles: Option<Vec<f64>>,
+    payload: PayloadArg,
+}
+
+impl TrackArgs {
+    pub(super) fn new(
+        targets_m: &Bound<'_, PyAny>,
+        payload: PayloadArg,
+        target_angles_rad: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        Ok(TrackArgs {
+            targets: points(targets_m, "targets_m")?,
+            angles: opt_floats(target_angles_rad, "target_angles_rad")?,
+            payload,
+        })
+    }
+
+    pub(super) fn batch(&self) -> TrackBatch<'_> {
+        TrackBatch {
+            targets_m: &self.targets,
+            target_angles_rad: self.angles.as_deref(),
+            payloads: match &self.payload {
+                PayloadArg::All(p) => Payloads::All(*p),
+                PayloadArg::PerPoint(v) => Payloads::PerPoint(v),
+            },
+        }
+    }
+}
 
 /// A tracked trajectory: per-point pressures, torques, tips and status, as arrays.
 #[pyclass(name = "TrackResult", module = "ancf", frozen)]
@@ -228,11 +260,15 @@ impl PyTrackResult {
     }
 
     fn __repr__(&self) -> String {
-        let ok = self.column(|r| r.step.status == PointStatus::Ok);
+        let ok = self
+            .out
+            .rows
+            .iter()
+            .filter(|r| r.step.status == PointStatus::Ok)
+            .count();
         format!(
-            "<ancf.TrackResult: {} points, {} ok, {:.3} ms>",
+            "<ancf.TrackResult: {} points, {ok} ok, {:.3} ms>",
             self.len(),
-            ok.iter().filter(|ok| **ok).count(),
             self.out.time.as_secs_f64() * 1e3
         )
     }
