@@ -35,7 +35,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
-use crate::common::emit;
+use crate::common::{emit, json_line};
 
 /// How to reach the board (shared by `send` and `device`).
 #[derive(clap::Args, Debug, Clone)]
@@ -403,64 +403,9 @@ pub fn run_send(args: SendArgs) -> Result<()> {
         });
     }
     let period = Duration::from_secs_f64(1.0 / args.rate_hz);
-    let bar = if std::io::stderr().is_terminal() {
-        let bar =
-            ProgressBar::with_draw_target(Some(planned.len() as u64), ProgressDrawTarget::stderr());
-        if let Ok(style) =
-            ProgressStyle::with_template("send [{bar:40}] {pos}/{len} rows, {per_sec}, eta {eta}")
-        {
-            bar.set_style(style.progress_chars("=> "));
-        }
-        Some(bar)
-    } else {
-        None
-    };
+    let bar = progress(planned.len());
     let t0 = client.now();
-    let mut late = 0;
-    let mut sent = 0;
-    let mut failure: Option<String> = None;
-    for (k, row) in planned.iter().enumerate() {
-        let due = t0 + period.mul_f64(k as f64);
-        match client.wait_until(due, &interrupted) {
-            Ok(true) => {}
-            Ok(false) => {
-                failure = Some(format!(
-                    "interrupted after {sent} of {} rows",
-                    planned.len()
-                ));
-                break;
-            }
-            Err(e) => {
-                failure = Some(format!("{}: before line {}: {e}", table.label, row.line));
-                break;
-            }
-        }
-        if client.now() > due + period {
-            late += 1;
-        }
-        if let Err(e) = client.set_pressures_hpa(row.pressures) {
-            failure = Some(format!("{}:{}: {e}", table.label, row.line));
-            break;
-        }
-        sent += 1;
-        if let Some(b) = &bar {
-            b.inc(1);
-        }
-    }
-    if failure.is_none() {
-        // The last row gets its period too.
-        let end = t0 + period.mul_f64(planned.len() as f64);
-        match client.wait_until(end, &interrupted) {
-            Ok(true) => {}
-            Ok(false) => {
-                failure = Some(format!(
-                    "interrupted after {sent} of {} rows",
-                    planned.len()
-                ))
-            }
-            Err(e) => failure = Some(format!("{}: holding the last row: {e}", table.label)),
-        }
-    }
+    let (sent, late, failure) = stream(&mut client, &planned, (t0, period), &table.label, &bar);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -491,12 +436,74 @@ pub fn run_send(args: SendArgs) -> Result<()> {
         vented: true,
     };
     if args.json {
-        let mut t = serde_json::to_string(&report)?;
-        t.push('\n');
-        emit(&t)
+        emit(&json_line(&report)?)
     } else {
         emit(&send_text(&report))
     }
+}
+
+/// A progress bar of `rows` rows on stderr when it is a terminal.
+fn progress(rows: usize) -> Option<ProgressBar> {
+    std::io::stderr().is_terminal().then(|| {
+        let bar = ProgressBar::with_draw_target(Some(rows as u64), ProgressDrawTarget::stderr());
+        if let Ok(style) =
+            ProgressStyle::with_template("send [{bar:40}] {pos}/{len} rows, {per_sec}, eta {eta}")
+        {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        bar
+    })
+}
+
+/// Sends the rows at their times (row `k` at `t0 + k × period`, the last held for its period
+/// too): rows sent, rows late, and why it stopped early, if it did.
+fn stream(
+    client: &mut Client<Box<dyn Transport>>,
+    planned: &[Planned],
+    (t0, period): (Duration, Duration),
+    label: &str,
+    bar: &Option<ProgressBar>,
+) -> (usize, usize, Option<String>) {
+    let mut late = 0;
+    let mut sent = 0;
+    let interrupted_after =
+        |sent: usize| format!("interrupted after {sent} of {} rows", planned.len());
+    let mut failure: Option<String> = None;
+    for (k, row) in planned.iter().enumerate() {
+        let due = t0 + period.mul_f64(k as f64);
+        match client.wait_until(due, &interrupted) {
+            Ok(true) => {}
+            Ok(false) => {
+                failure = Some(interrupted_after(sent));
+                break;
+            }
+            Err(e) => {
+                failure = Some(format!("{label}: before line {}: {e}", row.line));
+                break;
+            }
+        }
+        if client.now() > due + period {
+            late += 1;
+        }
+        if let Err(e) = client.set_pressures_hpa(row.pressures) {
+            failure = Some(format!("{label}:{}: {e}", row.line));
+            break;
+        }
+        sent += 1;
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    }
+    if failure.is_none() {
+        // The last row gets its period too.
+        let end = t0 + period.mul_f64(planned.len() as f64);
+        match client.wait_until(end, &interrupted) {
+            Ok(true) => {}
+            Ok(false) => failure = Some(interrupted_after(sent)),
+            Err(e) => failure = Some(format!("{label}: holding the last row: {e}")),
+        }
+    }
+    (sent, late, failure)
 }
 
 fn send_text(r: &SendReport) -> String {
