@@ -210,16 +210,6 @@ pub fn run(args: TrackArgs) -> Result<()> {
         Ok(())
     })?;
     let summary = &done.summary;
-    if let (Some(path), Some(sketch)) = (&args.svg, sketch) {
-        let svg = sketch.svg(
-            &req.model,
-            &label,
-            summary.payload_kg,
-            SVG_SHAPES,
-            &svg_title(summary),
-        )?;
-        write_file(path, "SVG file ", &svg)?;
-    }
     if let Some(c) = csv {
         c.finish()?;
     }
@@ -230,20 +220,31 @@ pub fn run(args: TrackArgs) -> Result<()> {
     } else {
         eprint!("{}", to_text(summary));
     }
+    // Last: a plot that cannot be written leaves the reports whole.
+    if let (Some(path), Some(sketch)) = (&args.svg, sketch) {
+        let svg = sketch.svg(
+            &req.model,
+            &label,
+            summary.payload_kg,
+            SVG_SHAPES,
+            &svg_title(summary),
+        )?;
+        write_file(path, "SVG file ", &svg)?;
+    }
     match done.failure(args.allow_unreachable, args.allow_branch_jumps) {
         Some(why) => bail!("{why}"),
         None => Ok(()),
     }
 }
 
-/// The row as the robot would be driven: its pressures (none where unreachable), for the
-/// replay that predicts the tip path of the SVG.
+/// The row as the robot would be driven: its pressures (none where unreachable) and
+/// payload, for the replay that predicts the tip path of the SVG.
 fn pressure_row(row: &TrackRow) -> PressureRow {
     PressureRow {
         line: row.line,
         pressures_kpa: row.step.pressures_kpa(),
         payload_kg: Some(row.payload_kg),
-        target_m: Some([row.x_m, row.y_m]),
-        status: Some(row.step.status.label()),
+        target_m: None,
+        status: None,
     }
 }
