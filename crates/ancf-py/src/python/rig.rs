@@ -27,7 +27,8 @@ use ancf_hw::serial::SerialTransport;
 use ancf_hw::sim::{FaultPlan, SimClock, SimLink, SimOptions};
 use ancf_hw::transport::Transport;
 
-use crate::python::{AncfError, PyRobot};
+use super::robot::PyRobot;
+use super::AncfError;
 use crate::robot_file;
 
 create_exception!(
