@@ -4,7 +4,6 @@
 //! viewer, so no font crate is compiled in (plotters' built-in "naive" font only estimates
 //! label sizes for the layout). The axes have the same scale, so curvature looks as it is.
 
-use ancf_core::element::position;
 use ancf_core::Robot;
 use anyhow::{anyhow, Result};
 use nalgebra::Vector4;
@@ -49,7 +48,6 @@ pub fn sample_backbone(robot: &Robot<f64>, nodes: &[Vector4<f64>]) -> Vec<Vec<(f
     let mut out = Vec::with_capacity(robot.sections().len());
     let mut k = 0;
     for s in robot.sections() {
-        let l = s.element_length_m();
         let mut pts = Vec::with_capacity(s.elements * SAMPLES_PER_ELEMENT + 1);
         for _ in 0..s.elements {
             let (Some(qa), Some(qb)) = (nodes.get(k), nodes.get(k + 1)) else {
@@ -57,7 +55,7 @@ pub fn sample_backbone(robot: &Robot<f64>, nodes: &[Vector4<f64>]) -> Vec<Vec<(f
             };
             let first = if pts.is_empty() { 0 } else { 1 };
             for j in first..=SAMPLES_PER_ELEMENT {
-                let p = position(l, qa, qb, j as f64 / SAMPLES_PER_ELEMENT as f64);
+                let p = s.backbone_point_m(qa, qb, j as f64 / SAMPLES_PER_ELEMENT as f64);
                 pts.push((p.x, p.y));
             }
             k += 1;

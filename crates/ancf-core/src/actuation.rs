@@ -4,76 +4,12 @@
 //! section is `+P` when chamber 1 (coefficient `S_1 > 0`) is fed and `−P` when chamber 2
 //! (`S_2 < 0`) is, so the torque is `M = S_1 P̄` for `P̄ ≥ 0` and `M = −S_2 P̄` for `P̄ < 0`.
 
-use core::fmt;
-
 use nalgebra::RealField;
 
+use crate::error::ActuationError;
 use crate::load::Load;
 use crate::robot::{Robot, Section, MAX_SECTIONS};
 use crate::scalar::c;
-
-/// Why a pressure or torque cannot be applied.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[non_exhaustive]
-pub enum ActuationError {
-    /// A different number of values than the robot has sections.
-    WrongCount {
-        /// Values given.
-        given: usize,
-        /// Sections of the robot.
-        sections: usize,
-    },
-    /// A value is NaN or infinite.
-    NotFinite {
-        /// Zero-based section index.
-        section: usize,
-    },
-    /// The pressure exceeds the section's limit (never clipped silently).
-    AboveLimit {
-        /// Zero-based section index.
-        section: usize,
-        /// The pressure asked for, Pa (signed).
-        pressure_pa: f64,
-        /// The section's limit, Pa.
-        limit_pa: f64,
-    },
-    /// The torque's sign needs a chamber the section does not have.
-    NoChamber {
-        /// Zero-based section index.
-        section: usize,
-    },
-}
-
-impl fmt::Display for ActuationError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ActuationError::WrongCount { given, sections } => {
-                write!(f, "{given} pressures given for a robot with {sections} sections")
-            }
-            ActuationError::NotFinite { section } => {
-                write!(f, "section {}: the pressure is not a finite number", section + 1)
-            }
-            ActuationError::AboveLimit {
-                section,
-                pressure_pa,
-                limit_pa,
-            } => write!(
-                f,
-                "section {}: |{:.1} kPa| exceeds the section's limit of {:.1} kPa",
-                section + 1,
-                pressure_pa / 1e3,
-                limit_pa / 1e3
-            ),
-            ActuationError::NoChamber { section } => write!(
-                f,
-                "section {}: that bending direction needs a second chamber, which the section lacks",
-                section + 1
-            ),
-        }
-    }
-}
-
-impl core::error::Error for ActuationError {}
 
 fn f64_of<T: RealField + Copy>(v: T) -> f64 {
     nalgebra::try_convert(v).unwrap_or(f64::NAN)

@@ -11,7 +11,9 @@
 //! (a constant matrix), gravity linear, and the axial term quartic: 5-point Gauss quadrature
 //! integrates `ε²` (degree 8 in ξ) exactly.
 
-use nalgebra::{RealField, SMatrix, SVector, Vector2, Vector4};
+#[cfg(feature = "kernels")]
+use nalgebra::SVector;
+use nalgebra::{RealField, SMatrix, Vector2, Vector4};
 
 use crate::scalar::c;
 
@@ -61,6 +63,8 @@ pub struct ElementTables<T> {
     pairs: [[T; 10]; 5],
     /// Gravity energy gradient on the `y` coordinate of each shape index.
     gravity: [T; 4],
+    /// Reference length, m (only [`ElementTables::length_m`] reads it).
+    #[cfg(feature = "kernels")]
     length: T,
 }
 
@@ -105,6 +109,7 @@ impl<T: RealField + Copy> ElementTables<T> {
             axial_weight,
             pairs,
             gravity,
+            #[cfg(feature = "kernels")]
             length: l,
         }
     }
@@ -129,6 +134,7 @@ impl<T: RealField + Copy> ElementTables<T> {
     }
 
     /// Reference length of the element, m.
+    #[cfg(feature = "kernels")]
     pub fn length_m(&self) -> T {
         self.length
     }
@@ -256,11 +262,13 @@ impl<T: RealField + Copy> ElementTables<T> {
 
     /// The element gradient as one 8-vector (for tests and tools; the solver uses
     /// [`ElementTables::accumulate_elastic`]).
+    #[cfg(feature = "kernels")]
     pub fn gradient(&self, qa: &Vector4<T>, qb: &Vector4<T>, gravity_scale: T) -> SVector<T, 8> {
         self.gradient_hessian(qa, qb, gravity_scale).0
     }
 
     /// The element gradient and Hessian as an 8-vector and a symmetric 8×8 matrix.
+    #[cfg(feature = "kernels")]
     pub fn gradient_hessian(
         &self,
         qa: &Vector4<T>,

@@ -63,9 +63,10 @@ use core::fmt;
 
 use nalgebra::ComplexField;
 
+use crate::error::SolveError;
 use crate::load::Load;
 use crate::robot::{Base, Robot, Section, MAX_CHAMBERS};
-use crate::solver::{SolveError, Solver};
+use crate::solver::Solver;
 
 // Float functions through nalgebra's `libm` backend: `core` has no `ln`/`exp`/`sqrt`, and
 // whether std's inherent ones are visible depends on the other crates of the build.

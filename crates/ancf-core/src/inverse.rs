@@ -25,22 +25,22 @@
 //! *forward-consistent*: commanding its pressures from rest (a cold forward solve) gives the
 //! same shape, so feedforward works.
 
-use core::fmt;
-
 use nalgebra::{Matrix3, RealField, Vector3, Vector4};
 
 use crate::config::Config;
+use crate::error::{ActuationError, InverseError, SolveError};
 use crate::load::Load;
 use crate::robot::MAX_SECTIONS;
 use crate::scalar::c;
 use crate::solver::{
-    Fail, LoadState, PathEnd, PathStep, Progress, Solution, SolveError, Solver, Tip, Work,
+    Fail, LoadState, NewtonStep, PathEnd, PathStep, Solution, Solver, Tip, Update, Work,
 };
 
 /// Most sections the inverse handles (3: position + angle).
 const MAX_INVERSE_SECTIONS: usize = 3;
-/// Seeds tried for a single target.
-pub const SEEDS: usize = 8;
+/// Atlas entries tried as seeds for a single target ([`Solver::inverse`]): the size of a
+/// buffer that holds every solution [`Solver::inverse_all`] can find.
+pub const INVERSE_SEEDS: usize = 8;
 
 /// What the tip should reach.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,86 +89,6 @@ impl<T: RealField + Copy> Target<T> {
 
     fn is_finite(&self) -> bool {
         self.values().iter().all(|v| v.is_finite())
-    }
-}
-
-/// Why an inverse solve failed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[non_exhaustive]
-pub enum InverseError {
-    /// The target does not match the robot: 2 sections take a position, 3 a position and
-    /// an angle; nothing else is square.
-    Unsupported {
-        /// Sections of the robot.
-        sections: usize,
-        /// Target components given (2 or 3).
-        target_dims: usize,
-    },
-    /// A target coordinate is NaN or infinite.
-    InvalidTarget,
-    /// The load (payload, start) was refused.
-    Solve(SolveError),
-    /// Along the path from the start, the branch folds before the target (the target is
-    /// beyond what this branch reaches; continuing would mean jumping to another branch).
-    Fold {
-        /// Fraction of the way from the start's tip to the target that was reached.
-        target_fraction: f64,
-    },
-    /// A solution exists but needs a pressure above a section's limit.
-    Unreachable {
-        /// Zero-based section index.
-        section: usize,
-        /// The signed pressure it needs, Pa.
-        pressure_pa: f64,
-        /// The section's limit, Pa.
-        limit_pa: f64,
-    },
-    /// No seed led to a stable, forward-consistent solution: the target is outside the
-    /// reachable set (for this payload and base angle).
-    NoSolution,
-}
-
-impl fmt::Display for InverseError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            InverseError::Unsupported {
-                sections,
-                target_dims,
-            } => write!(
-                f,
-                "a {target_dims}-component target on a {sections}-section robot is not a square problem: use a position for 2 sections, a position and angle for 3"
-            ),
-            InverseError::InvalidTarget => write!(f, "the target is not finite"),
-            InverseError::Solve(e) => write!(f, "{e}"),
-            InverseError::Fold { target_fraction } => write!(
-                f,
-                "the solution branch ends {:.1} % of the way to the target (the map from pressures to tip folds there)",
-                target_fraction * 100.0
-            ),
-            InverseError::Unreachable {
-                section,
-                pressure_pa,
-                limit_pa,
-            } => write!(
-                f,
-                "unreachable: section {} would need {:.1} kPa, beyond its {:.1} kPa limit",
-                section + 1,
-                pressure_pa / 1e3,
-                limit_pa / 1e3
-            ),
-            InverseError::NoSolution => write!(
-                f,
-                "unreachable: no stable equilibrium puts the tip there with this payload and base angle"
-            ),
-        }
-    }
-}
-
-impl core::error::Error for InverseError {}
-
-impl From<SolveError> for InverseError {
-    fn from(e: SolveError) -> Self {
-        InverseError::Solve(e)
     }
 }
 
@@ -367,11 +287,58 @@ struct Bordered<T, const N: usize> {
     schur: Matrix3<T>,
 }
 
+/// The inverse Newton system at a fixed target and loads: equilibrium and "tip = target",
+/// the section torques being unknowns too. Its steps solve the bordered system and update
+/// `torques` themselves; the configuration update goes back to the loop.
+struct TipOnTarget<'a, T, const N: usize> {
+    torques: &'a mut [T; MAX_SECTIONS],
+    /// The loads besides the torques.
+    base: &'a LoadState<T>,
+    target: Vector3<T>,
+    dims: usize,
+    /// Scale of the torque updates in the convergence test, N·m.
+    torque_scale: T,
+    /// The configuration update of the last step.
+    dq: [Vector4<T>; N],
+}
+
+impl<T: RealField + Copy, const N: usize> NewtonStep<T, N> for TipOnTarget<'_, T, N> {
+    fn step<'a>(
+        &'a mut self,
+        solver: &Solver<T, N>,
+        q: &Config<T, N>,
+        w: &'a mut Work<T, N>,
+    ) -> Result<Update<'a, T>, Fail> {
+        let m = solver.node_count() - 1;
+        solver.assemble(q, &self.base.with_torques(*self.torques), w);
+        let b = solver.bordered(q, w, self.dims).ok_or(Fail::Singular)?;
+        let g = solver.tip_values(q, self.target[2]) - self.target;
+        let r = w.residual_mut();
+        for r in r.iter_mut().take(m) {
+            *r = -*r;
+        }
+        self.dq = *r;
+        let dm = solver
+            .bordered_solve(q, w, &b, &mut self.dq, -g, self.dims)
+            .ok_or(Fail::Singular)?;
+        let mut norm = solver.step_norm(&self.dq[..m]);
+        for i in 0..self.dims {
+            self.torques[i] += dm[i];
+            norm = norm.max(dm[i].abs() / self.torque_scale);
+        }
+        Ok(Update {
+            dq: &self.dq[..m],
+            scale: T::one(),
+            norm,
+        })
+    }
+}
+
 impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     /// `C v`: the target rows applied to a vector over the free nodes.
     fn target_rows(&self, q: &Config<T, N>, v: &[Vector4<T>], dims: usize) -> Vector3<T> {
-        let j = self.nodes - 2;
-        let t = q.q[self.nodes - 1];
+        let j = self.node_count() - 2;
+        let t = q.q[self.node_count() - 1];
         let r2 = t[2] * t[2] + t[3] * t[3];
         let angle = if dims == 3 {
             (t[2] * v[j][3] - t[3] * v[j][2]) / r2
@@ -396,8 +363,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         w: &mut Work<T, N>,
         dims: usize,
     ) -> Option<Bordered<T, N>> {
-        let m = self.nodes - 1;
-        if !w.k.factor_into(&mut w.f) {
+        let m = self.node_count() - 1;
+        if !w.factor() {
             return None;
         }
         let mut b = Bordered {
@@ -405,14 +372,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             schur: Matrix3::identity(),
         };
         for i in 0..dims {
-            let mut unit = LoadState {
-                torques: [T::zero(); MAX_SECTIONS],
-                force: nalgebra::Vector2::zeros(),
-                gravity: T::zero(),
-            };
-            unit.torques[i] = T::one();
-            self.load_gradient(q, &unit, 1, &mut b.x[i], None);
-            w.f.solve_in_place(&mut b.x[i][..m]);
+            self.load_gradient(q, &LoadState::unit_torque(i), 1, &mut b.x[i], None);
+            w.solve(&mut b.x[i][..m]);
             let col = self.target_rows(q, &b.x[i], dims);
             for r in 0..dims {
                 b.schur[(r, i)] = col[r];
@@ -432,8 +393,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         rg: Vector3<T>,
         dims: usize,
     ) -> Option<Vector3<T>> {
-        let m = self.nodes - 1;
-        w.f.solve_in_place(&mut rr[..m]);
+        let m = self.node_count() - 1;
+        w.solve(&mut rr[..m]);
         let cy = self.target_rows(q, rr, dims);
         let mut rhs = cy - rg;
         if dims == 2 {
@@ -480,49 +441,19 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         tol: T,
         anchor: Option<(&Config<T, N>, T)>,
     ) -> Result<bool, Fail> {
-        let m = self.nodes - 1;
-        let torque_scale = self.torque_scale();
-        let mut progress = Progress::new(tol);
-        w.factored = false;
-        for _ in 0..self
+        let mut system = TipOnTarget {
+            torques,
+            base,
+            target,
+            dims,
+            torque_scale: self.torque_scale(),
+            dq: [Vector4::zeros(); N],
+        };
+        let max_iter = self
             .options
             .corrector_iterations
-            .max(self.options.max_iterations)
-        {
-            if *total >= self.options.max_total_iterations {
-                return Err(Fail::NotConverged);
-            }
-            *total += 1;
-            let mut st = *base;
-            st.torques = *torques;
-            self.assemble(q, &st, w);
-            let b = self.bordered(q, w, dims).ok_or(Fail::Singular)?;
-            let g = self.tip_values(q, target[2]) - target;
-            for r in w.r.iter_mut().take(m) {
-                *r = -*r;
-            }
-            let mut rr = w.r;
-            let dm = self
-                .bordered_solve(q, w, &b, &mut rr, -g, dims)
-                .ok_or(Fail::Singular)?;
-            let mut step = self.step_norm(&rr[..m]);
-            for i in 0..dims {
-                torques[i] += dm[i];
-                step = step.max(dm[i].abs() / torque_scale);
-            }
-            *q = self.rotate(q, &rr[..m], T::one());
-            if !step.is_finite() {
-                return Err(Fail::Diverged);
-            }
-            if progress.converged(step) {
-                w.factored = true;
-                return Ok(w.f.is_positive_definite());
-            }
-            if self.wandered(q, anchor) {
-                return Err(Fail::Wandered);
-            }
-        }
-        Err(Fail::NotConverged)
+            .max(self.options.max_iterations);
+        self.newton(&mut system, q, w, total, max_iter, tol, anchor)
     }
 
     /// Torque scale for convergence tests: the stiffest section's `EI / L`, N·m.
@@ -546,10 +477,10 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         load: &Load<T>,
     ) -> Result<InverseSolution<T, N>, InverseError> {
         let s = self.check_inverse(target)?;
-        if start.config.len != self.nodes {
+        if start.config.len != self.node_count() {
             return Err(SolveError::StartMismatch {
                 given: start.config.len,
-                nodes: self.nodes,
+                nodes: self.node_count(),
             }
             .into());
         }
@@ -557,7 +488,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         load.validate(s)?;
         let dims = target.dims();
         let opts = self.options;
-        let m = self.nodes - 1;
+        let m = self.node_count() - 1;
         let mut q = start.config;
         let mut torques = [T::zero(); MAX_SECTIONS];
         torques[..s].copy_from_slice(start.load.torques_n_m());
@@ -589,8 +520,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             }
             // Predictor: d(q, M)/dλ from the bordered tangent with the load change on the
             // equilibrium rows and the target change on the target rows.
-            let mut st = from_load.lerp(&to_load, lambda);
-            st.torques = torques;
+            let st = from_load.lerp(&to_load, lambda).with_torques(torques);
             total += 1;
             self.assemble(&q, &st, &mut w);
             let b = self
@@ -616,8 +546,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             let tol = PathStep::tolerance(target_l, &opts);
             let goal = t0 + dt * target_l;
             let before = total;
-            let mut base = from_load.lerp(&to_load, target_l);
-            base.torques = [T::zero(); MAX_SECTIONS];
+            let base = from_load
+                .lerp(&to_load, target_l)
+                .with_torques([T::zero(); MAX_SECTIONS]);
             let accepted = match self.inverse_newton(
                 &mut trial,
                 &mut trial_m,
@@ -657,7 +588,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             let m = sol.load.torques_n_m()[i];
             p[i] = match sec.signed_pressure_from_torque_pa(i, m) {
                 Ok(p) => p,
-                Err(crate::ActuationError::AboveLimit {
+                Err(ActuationError::AboveLimit {
                     section,
                     pressure_pa,
                     limit_pa,
@@ -677,7 +608,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         })
     }
 
-    /// All distinct stable, forward-consistent solutions found from the [`SEEDS`] atlas
+    /// All distinct stable, forward-consistent solutions found from the [`INVERSE_SEEDS`] atlas
     /// entries nearest `target`, written into `out` (smallest largest relative pressure
     /// first); returns how many. Solutions beyond a pressure limit are left out; if every
     /// solution found was, the error says by how much.
@@ -688,14 +619,14 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         out: &mut [InverseSolution<T, N>],
     ) -> Result<usize, InverseError> {
         let s = self.check_inverse(target)?;
-        let mut seeds = [0usize; SEEDS];
-        let k = atlas.nearest(target, self.length, &mut seeds);
+        let mut seeds = [0usize; INVERSE_SEEDS];
+        let k = atlas.nearest(target, self.length_m(), &mut seeds);
         let mut found = 0;
         let mut over_limit: Option<InverseError> = None;
         // Agreement tolerances: far below any physical effect in f64, and above the
         // rounding floor of f32 (whose solves differ by micrometres).
         let rel = (self.options.tolerance * c(5.0)).max(c(1e-7));
-        let tol_pos = self.length * rel;
+        let tol_pos = self.length_m() * rel;
         let tol_torque = self.torque_scale() * rel * c(10.0);
         for &i in &seeds[..k] {
             let e = &atlas.entries()[i];
@@ -765,7 +696,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         atlas: &Atlas<T, A>,
         target: &Target<T>,
     ) -> Result<InverseSolution<T, N>, InverseError> {
-        let mut out: [InverseSolution<T, N>; SEEDS] = core::array::from_fn(|_| self.placeholder());
+        let mut out: [InverseSolution<T, N>; INVERSE_SEEDS] =
+            core::array::from_fn(|_| self.placeholder());
         // `inverse_all` errs rather than return no solution, so out[0] is a real one.
         self.inverse_all(atlas, target, &mut out)?;
         Ok(out[0])
@@ -792,12 +724,12 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         &self,
         sol: &Solution<T, N>,
     ) -> Result<ActuationJacobian<T, N>, SolveError> {
-        let m = self.nodes - 1;
+        let m = self.node_count() - 1;
         let s = self.robot().sections().len();
         let mut w = self.work();
         let st = self.state(&sol.load);
         self.assemble(&sol.config, &st, &mut w);
-        if !w.k.factor_into(&mut w.f) {
+        if !w.factor() {
             return Err(SolveError::Singular);
         }
         let mut jac = ActuationJacobian {
@@ -807,15 +739,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             free_nodes: m,
         };
         for i in 0..s {
-            let mut unit = LoadState {
-                torques: [T::zero(); MAX_SECTIONS],
-                force: nalgebra::Vector2::zeros(),
-                gravity: T::zero(),
-            };
-            unit.torques[i] = T::one();
             let col = &mut jac.columns[i];
-            self.load_gradient(&sol.config, &unit, 1, col, None);
-            w.f.solve_in_place(&mut col[..m]);
+            self.load_gradient(&sol.config, &LoadState::unit_torque(i), 1, col, None);
+            w.solve(&mut col[..m]);
             for v in col.iter_mut().take(m) {
                 *v = -*v;
             }

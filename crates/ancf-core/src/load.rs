@@ -2,8 +2,8 @@
 
 use nalgebra::{RealField, Vector2};
 
+use crate::error::SolveError;
 use crate::robot::MAX_SECTIONS;
-use crate::solver::SolveError;
 
 /// Section torques and tip loads for one solve.
 ///

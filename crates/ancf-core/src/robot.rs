@@ -1,8 +1,9 @@
 //! The robot description: sections, base and gravity, validated on construction.
 
-use core::fmt;
-use nalgebra::RealField;
+use nalgebra::{RealField, Vector2, Vector4};
 
+use crate::element;
+use crate::error::RobotError;
 use crate::scalar::c;
 
 /// Most sections a [`Robot`] can have (fixed so that the description needs no heap).
@@ -106,6 +107,14 @@ impl<T: RealField + Copy> Section<T> {
     /// Element length `l = L / E`, m.
     pub fn element_length_m(&self) -> T {
         self.length_m / c(self.elements as f64)
+    }
+
+    /// The point of the backbone at `xi` ∈ [0, 1] along one of this section's elements, from
+    /// its nodes `a` and `b` (`[x, y, x', y']`, as in [`crate::Config::nodes`]), m: the
+    /// element's cubic, which is the model's shape between nodes (for drawing the curve
+    /// rather than a polyline through the nodes).
+    pub fn backbone_point_m(&self, a: &Vector4<T>, b: &Vector4<T>, xi: T) -> Vector2<T> {
+        element::position(self.element_length_m(), a, b, xi)
     }
 
     /// The axial rigidity used by the solver: the given one, or the default rule.
@@ -348,53 +357,3 @@ impl<T: RealField + Copy> Robot<T> {
 fn positive<T: RealField + Copy>(v: T) -> bool {
     v.is_finite() && v > T::zero()
 }
-
-/// Why a robot description was refused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum RobotError {
-    /// No section was given.
-    NoSections,
-    /// More sections than [`MAX_SECTIONS`].
-    TooManySections {
-        /// Sections given.
-        count: usize,
-        /// Sections supported.
-        max: usize,
-    },
-    /// A field has a value the model cannot use.
-    Invalid {
-        /// Zero-based section index, or `None` for a robot-wide field.
-        section: Option<usize>,
-        /// The field, named as in the robot file.
-        field: &'static str,
-        /// What is wrong with it.
-        reason: &'static str,
-    },
-}
-
-impl fmt::Display for RobotError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            RobotError::NoSections => write!(f, "the robot has no section"),
-            RobotError::TooManySections { count, max } => {
-                write!(
-                    f,
-                    "the robot has {count} sections; at most {max} are supported"
-                )
-            }
-            RobotError::Invalid {
-                section: Some(i),
-                field,
-                reason,
-            } => write!(f, "section {}: {field} {reason}", i + 1),
-            RobotError::Invalid {
-                section: None,
-                field,
-                reason,
-            } => write!(f, "{field} {reason}"),
-        }
-    }
-}
-
-impl core::error::Error for RobotError {}

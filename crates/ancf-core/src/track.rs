@@ -6,7 +6,8 @@
 
 use nalgebra::RealField;
 
-use crate::inverse::{Atlas, InverseError, InverseSolution, Target};
+use crate::error::InverseError;
+use crate::inverse::{Atlas, InverseSolution, Target};
 use crate::load::Load;
 use crate::robot::MAX_SECTIONS;
 use crate::solver::Solver;

@@ -55,6 +55,7 @@ impl<T: RealField + Copy, const N: usize> BlockTridiag<T, N> {
     }
 
     /// `y = K x` over the blocks in use.
+    #[cfg(feature = "kernels")]
     pub fn mul_vec(&self, x: &[Vector4<T>], y: &mut [Vector4<T>]) {
         for j in 0..self.len {
             let mut v = self.diag[j] * x[j];

@@ -586,7 +586,7 @@ impl Model {
         // the solver: the best one (a cold inverse) serves as the buffer's filler.
         let first = self.inverse(target, payload_kg, None)?;
         let atlas = self.atlas(payload_kg)?;
-        let mut out = [first.solution; ancf_core::inverse::SEEDS];
+        let mut out = [first.solution; ancf_core::INVERSE_SEEDS];
         let t0 = Instant::now();
         let found = match &*atlas {
             AnyAtlas::Two(a) => self.solver.inverse_all(a, target, &mut out),

@@ -4,13 +4,16 @@
 //!
 //! Run with `cargo test --release --test derivatives`.
 
+mod common;
+
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use ancf_core::element::{ElementParams, ElementTables};
 use ancf_core::tridiag::BlockTridiag;
 use ancf_core::{Base, Config, Load, Robot, Section, Solver, DEFAULT_EA_FACTOR};
-use ancf_suite::Rng;
 use nalgebra::{DMatrix, SMatrix, SVector, Vector4};
+
+use common::Rng;
 
 /// Relative step of the central differences (of the coordinate's natural scale).
 const FD_STEP: f64 = 1e-6;

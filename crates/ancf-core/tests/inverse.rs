@@ -3,8 +3,11 @@
 //! the target; the actuation Jacobian against finite differences of the forward solve; the
 //! three-section pose target; and the errors for what cannot be solved.
 
+mod common;
+
 use ancf_core::{Atlas, InverseError, Load, Robot, Section, Solver, Target};
-use ancf_suite::Rng;
+
+use common::Rng;
 
 type S = Solver<f64, 17>;
 

@@ -3,14 +3,17 @@
 //!
 //! Run with `cargo test --release --test errors`.
 
+mod common;
+
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use ancf_core::{
     ActuationError, Base, Config, Load, Robot, RobotError, Section, SolveError, Solver,
     MAX_SECTIONS,
 };
-use ancf_suite::Rng;
 use nalgebra::Vector4;
+
+use common::Rng;
 
 /// A value that breaks things: random bits (often huge, tiny, NaN) or a special one.
 fn weird(rng: &mut Rng) -> f64 {

@@ -3,9 +3,12 @@
 //!
 //! Run with `cargo test --release --test tridiag`.
 
+mod common;
+
 use ancf_core::tridiag::{BlockTridiag, Factor};
-use ancf_suite::Rng;
 use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
+
+use common::Rng;
 
 fn matrix(rng: &mut Rng) -> Matrix4<f64> {
     Matrix4::from_fn(|_, _| rng.sym())

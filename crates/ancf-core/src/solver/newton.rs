@@ -1,0 +1,248 @@
+//! The Newton machinery both solvers share: one Newton loop ([`Solver::newton`]) over a
+//! [`NewtonStep`] (the forward solver's equilibrium, the inverse solver's bordered system),
+//! its convergence test, and the update applied as a rotation so that iterates stay nearly
+//! inextensible (see the module docs of the solver).
+
+use nalgebra::{RealField, Vector2, Vector4};
+
+use crate::config::Config;
+use crate::scalar::c;
+
+use super::system::{LoadState, Solver, Work};
+
+/// `(sin φ, cos φ − 1, sin φ − φ)`, by series for the small angles of late Newton steps
+/// (cheaper than `sin_cos`, and free of cancellation).
+#[inline]
+fn rotation_terms<T: RealField + Copy>(phi: T) -> (T, T, T) {
+    if phi.abs() < c(0.05) {
+        let p2 = phi * phi;
+        let cm1 = -p2 * (c::<T>(0.5) - p2 * (c::<T>(1.0 / 24.0) - p2 * c::<T>(1.0 / 720.0)));
+        let smx = -phi
+            * p2
+            * (c::<T>(1.0 / 6.0) - p2 * (c::<T>(1.0 / 120.0) - p2 * c::<T>(1.0 / 5040.0)));
+        (phi + smx, cm1, smx)
+    } else {
+        let (sn, cs) = phi.sin_cos();
+        (sn, cs - T::one(), sn - phi)
+    }
+}
+
+/// The convergence test of the Newton loops: the scaled update falls below `tol`, or, past
+/// `sqrt(tol)`, stops shrinking fourfold (rounding noise has been reached).
+struct Progress<T> {
+    tol: T,
+    near: T,
+    previous: T,
+}
+
+impl<T: RealField + Copy> Progress<T> {
+    fn new(tol: T) -> Self {
+        Progress {
+            tol,
+            near: tol.sqrt(),
+            previous: T::max_value().unwrap_or(T::one() / tol),
+        }
+    }
+
+    /// Records an update's size; `true` when that update converged the iteration.
+    fn converged(&mut self, step: T) -> bool {
+        let done = step <= self.tol || (step <= self.near && step * c(4.0) > self.previous);
+        self.previous = step;
+        done
+    }
+}
+
+/// Why a Newton iteration stopped without converging.
+pub(crate) enum Fail {
+    /// The matrix of a step could not be factored.
+    Singular,
+    /// An update was not finite.
+    Diverged,
+    /// The iteration budget ran out.
+    NotConverged,
+    /// A corrector left the neighbourhood of its prediction.
+    Wandered,
+}
+
+/// One Newton update: `q ← rotate(q, dq, scale)`.
+pub(crate) struct Update<'a, T> {
+    /// The configuration update over the free nodes.
+    pub(crate) dq: &'a [Vector4<T>],
+    /// The factor it is applied with.
+    pub(crate) scale: T,
+    /// Its size for the convergence test: the scaled infinity norm of `dq` and of any
+    /// further unknowns the system updated itself.
+    pub(crate) norm: T,
+}
+
+/// The linear system of one Newton iteration: [`Solver::newton`] runs the loop, the system
+/// assembles and solves each step. The forward solver's is the tangent ([`Equilibrium`]);
+/// the inverse solver's borders it with the torque columns and target rows, the torques being
+/// unknowns it updates itself.
+pub(crate) trait NewtonStep<T, const N: usize> {
+    /// Assembles and solves the step at `q`, leaving the tangent's factorisation in `w` (the
+    /// loop tests it for stability and reuses it for a predictor).
+    fn step<'a>(
+        &'a mut self,
+        solver: &Solver<T, N>,
+        q: &Config<T, N>,
+        w: &'a mut Work<T, N>,
+    ) -> Result<Update<'a, T>, Fail>;
+}
+
+/// Equilibrium at a fixed load: `K Δq = R`, applied as `q − Δq`.
+pub(super) struct Equilibrium<'a, T> {
+    /// The load.
+    pub(super) load: &'a LoadState<T>,
+}
+
+impl<T: RealField + Copy, const N: usize> NewtonStep<T, N> for Equilibrium<'_, T> {
+    fn step<'a>(
+        &'a mut self,
+        solver: &Solver<T, N>,
+        q: &Config<T, N>,
+        w: &'a mut Work<T, N>,
+    ) -> Result<Update<'a, T>, Fail> {
+        let m = solver.nodes - 1;
+        solver.assemble(q, self.load, w);
+        if !w.k.factor_into(&mut w.f) {
+            return Err(Fail::Singular);
+        }
+        w.f.solve_in_place(&mut w.r[..m]);
+        let norm = solver.step_norm(&w.r[..m]);
+        Ok(Update {
+            dq: &w.r[..m],
+            scale: -T::one(),
+            norm,
+        })
+    }
+}
+
+impl<T: RealField + Copy, const N: usize> Solver<T, N> {
+    /// Newton iterations of `system` from `q`: at most `max_iter` (and the solve's budget of
+    /// `total`), until the update falls below `tol`; with an `anchor` (a prediction and a
+    /// bound), stops as soon as the iterate travels further than that from it. `Ok(stable)`
+    /// on convergence.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn newton<S: NewtonStep<T, N>>(
+        &self,
+        system: &mut S,
+        q: &mut Config<T, N>,
+        w: &mut Work<T, N>,
+        total: &mut usize,
+        max_iter: usize,
+        tol: T,
+        anchor: Option<(&Config<T, N>, T)>,
+    ) -> Result<bool, Fail> {
+        let mut progress = Progress::new(tol);
+        w.factored = false;
+        for _ in 0..max_iter {
+            if *total >= self.options.max_total_iterations {
+                return Err(Fail::NotConverged);
+            }
+            *total += 1;
+            let update = system.step(self, q, w)?;
+            let step = update.norm;
+            *q = self.rotate(q, update.dq, update.scale);
+            if !step.is_finite() {
+                return Err(Fail::Diverged);
+            }
+            if progress.converged(step) {
+                w.factored = true;
+                return Ok(w.f.is_positive_definite());
+            }
+            if self.wandered(q, anchor) {
+                return Err(Fail::Wandered);
+            }
+        }
+        Err(Fail::NotConverged)
+    }
+
+    /// Whether a corrector has left the prediction's neighbourhood (`anchor`, bound): it is
+    /// heading for another branch (or nowhere), so stop now rather than after max_iter.
+    fn wandered(&self, q: &Config<T, N>, anchor: Option<(&Config<T, N>, T)>) -> bool {
+        match anchor {
+            Some((a, bound)) => self.travel(q, a) > bound,
+            None => false,
+        }
+    }
+
+    /// Scaled infinity norm of an update: positions over the robot length, gradients as
+    /// they are.
+    pub(crate) fn step_norm(&self, dq: &[Vector4<T>]) -> T {
+        let inv_len = T::one() / self.length;
+        let mut norm = T::zero();
+        for d in dq.iter() {
+            norm = norm
+                .max(d[0].abs() * inv_len)
+                .max(d[1].abs() * inv_len)
+                .max(d[2].abs())
+                .max(d[3].abs());
+        }
+        if norm.is_finite() {
+            norm
+        } else {
+            T::max_value().unwrap_or(norm)
+        }
+    }
+
+    /// The predictor's configuration: `q + s·dq` to first order, with the rotations it
+    /// implies carried out exactly instead of linearly. A plain linear step stretches the rod
+    /// at second order in the rotation (`|r'|` grows like `1 + φ²/2`), and the large `EA`
+    /// then sends Newton wandering; rotating node gradients and element chords keeps the
+    /// prediction nearly inextensible.
+    pub(crate) fn rotate(&self, q: &Config<T, N>, dq: &[Vector4<T>], s: T) -> Config<T, N> {
+        let mut out = *q;
+        let mut prev_rot = T::zero();
+        let mut carried = Vector2::zeros();
+        for k in 1..self.nodes {
+            let v = q.q[k];
+            let d = dq[k - 1] * s;
+            let (xp, yp) = (v[2], v[3]);
+            let r2 = xp * xp + yp * yp;
+            // Rotation and relative stretch of the node gradient, to first order.
+            let rot = (xp * d[3] - yp * d[2]) / r2;
+            let stretch = T::one() + (xp * d[2] + yp * d[3]) / r2;
+            let (sr, cr1, _) = rotation_terms(rot);
+            let cr = T::one() + cr1;
+            let g = Vector2::new(cr * xp - sr * yp, sr * xp + cr * yp) * stretch;
+            // The element chord turns by the mean of its end rotations; add the part of that
+            // rotation beyond its linearisation.
+            let phi = (prev_rot + rot) * c(0.5);
+            let chord = Vector2::new(v[0] - q.q[k - 1][0], v[1] - q.q[k - 1][1]);
+            let (_, cp1, spx) = rotation_terms(phi);
+            let perp = Vector2::new(-chord.y, chord.x);
+            carried += chord * cp1 + perp * spx;
+            out.q[k] = Vector4::new(v[0] + d[0] + carried.x, v[1] + d[1] + carried.y, g.x, g.y);
+            prev_rot = rot;
+        }
+        out
+    }
+
+    /// Largest node rotation rate `|dθ/dλ|` of a tangent, rad per unit load step.
+    pub(crate) fn rotation_rate(&self, q: &Config<T, N>, dq: &[Vector4<T>]) -> T {
+        let mut rate = T::zero();
+        for k in 1..self.nodes {
+            let v = q.q[k];
+            let d = dq[k - 1];
+            let r2 = v[2] * v[2] + v[3] * v[3];
+            rate = rate.max(((v[2] * d[3] - v[3] * d[2]) / r2).abs());
+        }
+        rate
+    }
+
+    /// Scaled infinity norm of `a − b` over the free nodes, like [`Solver::step_norm`].
+    pub(super) fn travel(&self, a: &Config<T, N>, b: &Config<T, N>) -> T {
+        let inv_len = T::one() / self.length;
+        let mut norm = T::zero();
+        for k in 1..self.nodes {
+            let d = a.q[k] - b.q[k];
+            norm = norm
+                .max(d[0].abs() * inv_len)
+                .max(d[1].abs() * inv_len)
+                .max(d[2].abs())
+                .max(d[3].abs());
+        }
+        norm
+    }
+}
