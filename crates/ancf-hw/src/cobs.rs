@@ -24,6 +24,18 @@ pub enum CobsError {
     Truncated,
 }
 
+impl core::fmt::Display for CobsError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            CobsError::BufferTooSmall => "the COBS output buffer is too small",
+            CobsError::ZeroInFrame => "a 0x00 byte inside a COBS frame",
+            CobsError::Truncated => "a COBS code byte points past the end of the frame",
+        })
+    }
+}
+
+impl core::error::Error for CobsError {}
+
 /// Most bytes that encoding `n` bytes can produce (without the delimiter).
 pub const fn max_encoded_len(n: usize) -> usize {
     n + n / 254 + 1

@@ -53,6 +53,15 @@ impl core::fmt::Display for FrameError {
     }
 }
 
+impl core::error::Error for FrameError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        match self {
+            FrameError::Cobs(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
 /// One checksum-verified frame: its kind, sequence number and payload.
 #[derive(Clone, Copy, PartialEq, Eq)]
 pub struct Frame {

@@ -32,6 +32,7 @@
 //! assert_eq!(handle.target_hpa(0), 0);
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
+#![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod cobs;

@@ -70,6 +70,8 @@ impl core::fmt::Display for MessageError {
     }
 }
 
+impl core::error::Error for MessageError {}
+
 /// One signed pressure per section, hPa (+ chamber 1, − chamber 2), in a fixed array.
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Pressures {
@@ -224,6 +226,15 @@ impl ErrorCode {
         }
     }
 }
+
+/// The description and the number, e.g. "bad payload length (code 3)".
+impl core::fmt::Display for ErrorCode {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{} (code {})", self.describe(), self.0)
+    }
+}
+
+impl core::error::Error for ErrorCode {}
 
 /// A request from the host.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -7,11 +7,14 @@
 //! of the wire (bit flips, replaced, lost, inserted and duplicated bytes, truncation):
 //! whatever frames the receiver reports must be the original one, intact, or none.
 
+use std::error::Error;
+
+use ancf_hw::cobs::{self, CobsError};
 use ancf_hw::crc::crc32;
-use ancf_hw::frame::{self, Frame, FrameDecoder, MAX_PAYLOAD};
+use ancf_hw::frame::{self, Frame, FrameDecoder, FrameError, MAX_PAYLOAD};
 use ancf_hw::message::{
-    DeviceInfo, ErrorCode, Faults, Phase, Pressures, Reply, Request, SectionStatus, Status,
-    MAX_SECTIONS,
+    DeviceInfo, ErrorCode, Faults, MessageError, Phase, Pressures, Reply, Request, SectionStatus,
+    Status, MAX_SECTIONS,
 };
 use proptest::prelude::*;
 
@@ -438,4 +441,44 @@ fn strict_lengths() {
     assert!(Reply::decode(0x84, &p[..n]).is_err());
     p[0] = 2; // armed must be 0 or 1
     assert!(Reply::decode(0x84, &p[..n]).is_err());
+}
+
+#[test]
+fn codec_errors_are_errors_with_messages() {
+    // Each no_std error is a core::error::Error with a one-line message; a frame's COBS
+    // error is its source.
+    let cobs_errors = [
+        CobsError::BufferTooSmall,
+        CobsError::ZeroInFrame,
+        CobsError::Truncated,
+    ];
+    for e in cobs_errors {
+        let framed = FrameError::Cobs(e);
+        let source = framed.source().expect("a COBS error is the source");
+        assert_eq!(source.to_string(), e.to_string());
+        assert!(!e.to_string().is_empty() && !e.to_string().contains('\n'));
+    }
+    assert_eq!(
+        cobs::decode(&[0x03, 0x11], &mut [0u8; 4])
+            .unwrap_err()
+            .to_string(),
+        "a COBS code byte points past the end of the frame"
+    );
+    assert!(FrameError::Crc.source().is_none());
+    let errors: [&dyn Error; 4] = [
+        &FrameError::TooLong,
+        &MessageError::UnknownKind(0x42),
+        &ErrorCode::BAD_LENGTH,
+        &ErrorCode(9),
+    ];
+    let messages: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
+    assert_eq!(
+        messages,
+        [
+            "frame too long",
+            "unknown message kind 0x42",
+            "bad payload length (code 3)",
+            "unknown error code (code 9)"
+        ]
+    );
 }
