@@ -92,6 +92,7 @@ fn ticks() -> u64 {
 /// Exactly `2 n` instructions (`subs`, `bne`), to calibrate ticks against instructions.
 #[inline(never)]
 fn calibration_loop(n: u32) {
+    // SAFETY: a register-only countdown loop; it touches no memory and no other register.
     unsafe {
         core::arch::asm!(
             "2:",
@@ -152,7 +153,7 @@ struct Checks {
 }
 
 impl Checks {
-    fn check(&mut self, ok: bool, what: fmt::Arguments) {
+    fn check(&mut self, ok: bool, what: fmt::Arguments<'_>) {
         if let Some(issue) = self.known_issue {
             if ok {
                 self.passed += 1;
@@ -206,6 +207,8 @@ fn main() -> ! {
     // The FPU: present (MVFR0 single-precision field = 2) and enabled by cortex-m-rt's reset
     // handler (CPACR CP10/CP11 full access). Without it the first VFP instruction would fault.
     let cpacr = cp.SCB.cpacr.read();
+    // SAFETY: MVFR0 is a read-only, word-aligned register of the System Control Space, present
+    // on every Cortex-M4F; reading it has no side effect.
     let mvfr0 = unsafe { core::ptr::read_volatile(0xE000_EF40 as *const u32) };
     checks.check(
         (cpacr >> 20) & 0xF == 0xF && (mvfr0 >> 4) & 0xF == 2,
@@ -503,10 +506,13 @@ fn report_inverse(
 #[inline(never)]
 fn repaint_stack() {
     let sp: usize;
+    // SAFETY: copies the stack pointer into a register; no memory is touched.
     unsafe { core::arch::asm!("mov {}, sp", out(reg) sp, options(nomem, nostack)) };
     let mut p = cortex_m_rt::heap_start() as usize;
     // Only below this function's frame (nothing there is live: no call happens until done).
     while p + 4 <= sp - 16 {
+        // SAFETY: a word-aligned address inside the stack region and below every live frame
+        // (see above), so no value that anything reads is overwritten.
         unsafe { core::ptr::write_volatile(p as *mut u32, cortex_m_rt::STACK_PAINT_VALUE) };
         p += 4;
     }
@@ -519,6 +525,7 @@ fn stack_depth_here() -> usize {
         static _stack_start: u32;
     }
     let sp: usize;
+    // SAFETY: copies the stack pointer into a register; no memory is touched.
     unsafe { core::arch::asm!("mov {}, sp", out(reg) sp, options(nomem, nostack)) };
     core::ptr::addr_of!(_stack_start) as usize - sp
 }
@@ -571,9 +578,13 @@ fn stack_high_water_bytes() -> usize {
     }
     let top = core::ptr::addr_of!(_stack_start) as usize;
     let mut p = cortex_m_rt::heap_start() as usize; // = _stack_end, the bottom of the stack
-    while p < top
-        && unsafe { core::ptr::read_volatile(p as *const u32) } == cortex_m_rt::STACK_PAINT_VALUE
-    {
+    while p < top {
+        // SAFETY: a word-aligned read inside the stack region [_stack_end, _stack_start),
+        // RAM that the program owns.
+        let word = unsafe { core::ptr::read_volatile(p as *const u32) };
+        if word != cortex_m_rt::STACK_PAINT_VALUE {
+            break;
+        }
         p += 4;
     }
     top - p
