@@ -24,17 +24,17 @@
 //!
 //! A warm solve follows the straight load path from a previous solution's load to the new one,
 //! so a sequence of small load changes stays on one branch.
-
 //!
 //! # Layout
 //!
 //! - this file: the public API ([`Solver`]'s constructor and solves, [`Solution`], [`Tip`],
 //!   [`SolverOptions`]);
+//! - `path`: the continuation along a load path, its step-size control and the snap-through
+//!   descent;
+//! - `newton`: the one Newton loop both solvers run, and the rotated update;
 //! - `system`: the solver's state, the loads along a path, and the assembly of the residual
 //!   and the tangent;
-//! - `newton`: the one Newton loop both solvers run, and the rotated update;
-//! - `path`: the continuation along a load path, its step-size control and the snap-through
-//!   descent.
+//! - `options`: the tuning.
 //!
 //! Each file uses only the ones listed after it.
 
@@ -57,11 +57,14 @@ mod system;
 pub use options::SolverOptions;
 pub use system::Solver;
 
-// The internal interface the inverse solver (crate::inverse) builds on: the loads in the
-// assembly's form, the scratch of an iteration, the Newton loop with its step trait, and the
-// step-size control of a path. The methods of `Solver` it uses are marked `pub(crate)`:
-// `state`, `work`, `assemble`, `load_gradient`, `step_norm`, `rotate`, `rotation_rate`,
-// `length_m`, `newton` and `finish`.
+// The internal interface the inverse solver (crate::inverse) builds on, and nothing more:
+// - `LoadState` (loads in the assembly's form: `unit_torque`, `with_torques`, `lerp`,
+//   `minus_state`) and `Work` (scratch of an iteration: `factor`, `solve`, `residual_mut`);
+// - the Newton loop `Solver::newton` over a `NewtonStep` returning an `Update` or a `Fail`;
+// - the step-size control `PathStep` of a path, and `PathEnd`;
+// - the `Solver` methods `state`, `work`, `assemble`, `load_gradient`, `step_norm`,
+//   `rotate`, `rotation_rate`, `length_m` and `finish`.
+// Everything else in solver/ is private to it.
 pub(crate) use newton::{Fail, NewtonStep, Update};
 pub(crate) use path::{PathEnd, PathStep};
 pub(crate) use system::{LoadState, Work};

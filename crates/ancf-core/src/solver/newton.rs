@@ -27,7 +27,7 @@ fn rotation_terms<T: RealField + Copy>(phi: T) -> (T, T, T) {
     }
 }
 
-/// The convergence test of the Newton loops: the scaled update falls below `tol`, or, past
+/// The convergence test of the Newton loop: the scaled update falls below `tol`, or, past
 /// `sqrt(tol)`, stops shrinking fourfold (rounding noise has been reached).
 struct Progress<T> {
     tol: T,

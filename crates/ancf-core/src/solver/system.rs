@@ -33,6 +33,7 @@ pub struct Solver<T, const N: usize> {
     pub(super) tables: [ElementTables<T>; N],
     /// First and last node of each section.
     pub(super) section_nodes: [(usize, usize); MAX_SECTIONS],
+    /// Nodes of the backbone (`1 + Σ elements`), the base node included.
     pub(super) nodes: usize,
     /// The base node `[x, y, x', y']`, held fixed.
     pub(super) base: Vector4<T>,
