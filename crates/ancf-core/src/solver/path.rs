@@ -71,7 +71,7 @@ impl<T: RealField + Copy> PathStep<T> {
     }
 
     /// Goes on from `lambda` (past a snap) with a small step.
-    pub(super) fn resume(&mut self, lambda: T) {
+    fn resume(&mut self, lambda: T) {
         self.lambda = lambda;
         self.h = c(1.0 / 16.0);
     }
