@@ -32,9 +32,7 @@ use crate::error::{ActuationError, InverseError, SolveError};
 use crate::load::Load;
 use crate::robot::MAX_SECTIONS;
 use crate::scalar::c;
-use crate::solver::{
-    Fail, LoadState, NewtonStep, PathEnd, PathStep, Solution, Solver, Tip, Update, Work,
-};
+use crate::solver::{Fail, LoadState, NewtonStep, PathEnd, PathStep, Solution, Solver, Tip, Work};
 
 /// Most sections the inverse handles (3: position + angle).
 const MAX_INVERSE_SECTIONS: usize = 3;
@@ -288,9 +286,8 @@ struct Bordered<T, const N: usize> {
 }
 
 /// The inverse Newton system at a fixed target and loads: equilibrium and "tip = target",
-/// the section torques being unknowns too. Its steps solve the bordered system and update
-/// `torques` themselves; the configuration update goes back to the loop.
-struct TipOnTarget<'a, T, const N: usize> {
+/// the section torques being unknowns too, updated by each step with the configuration.
+struct TipOnTarget<'a, T> {
     torques: &'a mut [T; MAX_SECTIONS],
     /// The loads besides the torques.
     base: &'a LoadState<T>,
@@ -298,17 +295,15 @@ struct TipOnTarget<'a, T, const N: usize> {
     dims: usize,
     /// Scale of the torque updates in the convergence test, N·m.
     torque_scale: T,
-    /// The configuration update of the last step.
-    dq: [Vector4<T>; N],
 }
 
-impl<T: RealField + Copy, const N: usize> NewtonStep<T, N> for TipOnTarget<'_, T, N> {
-    fn step<'a>(
-        &'a mut self,
+impl<T: RealField + Copy, const N: usize> NewtonStep<T, N> for TipOnTarget<'_, T> {
+    fn step(
+        &mut self,
         solver: &Solver<T, N>,
-        q: &Config<T, N>,
-        w: &'a mut Work<T, N>,
-    ) -> Result<Update<'a, T>, Fail> {
+        q: &mut Config<T, N>,
+        w: &mut Work<T, N>,
+    ) -> Result<T, Fail> {
         let m = solver.node_count() - 1;
         solver.assemble(q, &self.base.with_torques(*self.torques), w);
         let b = solver.bordered(q, w, self.dims).ok_or(Fail::Singular)?;
@@ -317,20 +312,17 @@ impl<T: RealField + Copy, const N: usize> NewtonStep<T, N> for TipOnTarget<'_, T
         for r in r.iter_mut().take(m) {
             *r = -*r;
         }
-        self.dq = *r;
+        let mut rr = *r;
         let dm = solver
-            .bordered_solve(q, w, &b, &mut self.dq, -g, self.dims)
+            .bordered_solve(q, w, &b, &mut rr, -g, self.dims)
             .ok_or(Fail::Singular)?;
-        let mut norm = solver.step_norm(&self.dq[..m]);
+        let mut step = solver.step_norm(&rr[..m]);
         for i in 0..self.dims {
             self.torques[i] += dm[i];
-            norm = norm.max(dm[i].abs() / self.torque_scale);
+            step = step.max(dm[i].abs() / self.torque_scale);
         }
-        Ok(Update {
-            dq: &self.dq[..m],
-            scale: T::one(),
-            norm,
-        })
+        *q = solver.rotate(q, &rr[..m], T::one());
+        Ok(step)
     }
 }
 
@@ -447,7 +439,6 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             target,
             dims,
             torque_scale: self.torque_scale(),
-            dq: [Vector4::zeros(); N],
         };
         let max_iter = self
             .options

@@ -60,12 +60,12 @@ pub use system::Solver;
 // The internal interface the inverse solver (crate::inverse) builds on, and nothing more:
 // - `LoadState` (loads in the assembly's form: `unit_torque`, `with_torques`, `lerp`,
 //   `minus_state`) and `Work` (scratch of an iteration: `factor`, `solve`, `residual_mut`);
-// - the Newton loop `Solver::newton` over a `NewtonStep` returning an `Update` or a `Fail`;
+// - the Newton loop `Solver::newton` over a `NewtonStep`, and its `Fail`;
 // - the step-size control `PathStep` of a path, and `PathEnd`;
 // - the `Solver` methods `state`, `work`, `assemble`, `load_gradient`, `step_norm`,
 //   `rotate`, `rotation_rate`, `length_m` and `finish`.
 // Everything else in solver/ is private to it.
-pub(crate) use newton::{Fail, NewtonStep, Update};
+pub(crate) use newton::{Fail, NewtonStep};
 pub(crate) use path::{PathEnd, PathStep};
 pub(crate) use system::{LoadState, Work};
 

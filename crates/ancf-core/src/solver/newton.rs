@@ -64,57 +64,45 @@ pub(crate) enum Fail {
     Wandered,
 }
 
-/// One Newton update: `q ← rotate(q, dq, scale)`.
-pub(crate) struct Update<'a, T> {
-    /// The configuration update over the free nodes.
-    pub(crate) dq: &'a [Vector4<T>],
-    /// The factor it is applied with.
-    pub(crate) scale: T,
-    /// Its size for the convergence test: the scaled infinity norm of `dq` and of any
-    /// further unknowns the system updated itself.
-    pub(crate) norm: T,
-}
-
 /// The linear system of one Newton iteration: [`Solver::newton`] runs the loop, the system
-/// assembles and solves each step. The forward solver's is the tangent ([`Equilibrium`]);
-/// the inverse solver's borders it with the torque columns and target rows, the torques being
-/// unknowns it updates itself.
+/// assembles, solves and applies each step. The forward solver's is the tangent
+/// ([`Equilibrium`]); the inverse solver's borders it with the torque columns and target rows,
+/// the torques being unknowns it updates too.
 pub(crate) trait NewtonStep<T, const N: usize> {
-    /// Assembles and solves the step at `q`, leaving the tangent's factorisation in `w` (the
-    /// loop tests it for stability and reuses it for a predictor).
-    fn step<'a>(
-        &'a mut self,
+    /// Assembles and solves the step at `q` and applies it to `q` with [`Solver::rotate`];
+    /// returns its size for the convergence test (the scaled infinity norm of the update,
+    /// [`Solver::step_norm`], and of any further unknowns). Leaves the tangent's factorisation
+    /// in `w`: the loop tests it for stability, a predictor reuses it.
+    fn step(
+        &mut self,
         solver: &Solver<T, N>,
-        q: &Config<T, N>,
-        w: &'a mut Work<T, N>,
-    ) -> Result<Update<'a, T>, Fail>;
+        q: &mut Config<T, N>,
+        w: &mut Work<T, N>,
+    ) -> Result<T, Fail>;
 }
 
-/// Equilibrium at a fixed load: `K Δq = R`, applied as `q − Δq`.
+/// Equilibrium at a fixed load: `K Δq = R`, applied as `q − Δq` (rotated).
 pub(super) struct Equilibrium<'a, T> {
     /// The load.
     pub(super) load: &'a LoadState<T>,
 }
 
 impl<T: RealField + Copy, const N: usize> NewtonStep<T, N> for Equilibrium<'_, T> {
-    fn step<'a>(
-        &'a mut self,
+    fn step(
+        &mut self,
         solver: &Solver<T, N>,
-        q: &Config<T, N>,
-        w: &'a mut Work<T, N>,
-    ) -> Result<Update<'a, T>, Fail> {
+        q: &mut Config<T, N>,
+        w: &mut Work<T, N>,
+    ) -> Result<T, Fail> {
         let m = solver.nodes - 1;
         solver.assemble(q, self.load, w);
         if !w.k.factor_into(&mut w.f) {
             return Err(Fail::Singular);
         }
         w.f.solve_in_place(&mut w.r[..m]);
-        let norm = solver.step_norm(&w.r[..m]);
-        Ok(Update {
-            dq: &w.r[..m],
-            scale: -T::one(),
-            norm,
-        })
+        let step = solver.step_norm(&w.r[..m]);
+        *q = solver.rotate(q, &w.r[..m], -T::one());
+        Ok(step)
     }
 }
 
@@ -141,9 +129,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 return Err(Fail::NotConverged);
             }
             *total += 1;
-            let update = system.step(self, q, w)?;
-            let step = update.norm;
-            *q = self.rotate(q, update.dq, update.scale);
+            let step = system.step(self, q, w)?;
             if !step.is_finite() {
                 return Err(Fail::Diverged);
             }
