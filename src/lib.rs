@@ -10,7 +10,9 @@ pub mod json;
 pub mod kirchhoff;
 pub mod study;
 
-/// xorshift64: the tests' tiny deterministic generator (no crate needed for it).
+/// xorshift64: the reference tests' tiny deterministic generator (the core's own tests carry
+/// the same one in `crates/ancf-core/tests/common`, since a published crate cannot reach this
+/// one).
 #[derive(Clone, Debug)]
 pub struct Rng(u64);
 

@@ -1,14 +1,15 @@
 //! The robot description: sections, base and gravity, validated on construction.
 
-use core::fmt;
-use nalgebra::RealField;
+use nalgebra::{RealField, Vector2, Vector4};
 
+use crate::element;
+use crate::error::RobotError;
 use crate::scalar::c;
 
 /// Most sections a [`Robot`] can have (fixed so that the description needs no heap).
 pub const MAX_SECTIONS: usize = 8;
 /// Most chambers per section. The signed-pressure model (one regulator per section, a relay
-/// choosing the chamber; DESIGN.md §1.3) knows one chamber that bends counter-clockwise
+/// choosing the chamber; [signed pressures](crate::model#signed-pressures)) knows one chamber that bends counter-clockwise
 /// (coefficient > 0) and optionally one that bends clockwise (coefficient < 0).
 pub const MAX_CHAMBERS: usize = 2;
 
@@ -106,6 +107,14 @@ impl<T: RealField + Copy> Section<T> {
     /// Element length `l = L / E`, m.
     pub fn element_length_m(&self) -> T {
         self.length_m / c(self.elements as f64)
+    }
+
+    /// The point of the backbone at `xi` ∈ [0, 1] along one of this section's elements, from
+    /// its nodes `a` and `b` (`[x, y, x', y']`, as in [`crate::Config::nodes`]), m: the
+    /// element's cubic, which is the model's shape between nodes (for drawing the curve
+    /// rather than a polyline through the nodes).
+    pub fn backbone_point_m(&self, a: &Vector4<T>, b: &Vector4<T>, xi: T) -> Vector2<T> {
+        element::position(self.element_length_m(), a, b, xi)
     }
 
     /// The axial rigidity used by the solver: the given one, or the default rule.
@@ -253,7 +262,7 @@ impl<T: RealField + Copy> Robot<T> {
         })
     }
 
-    /// The robot of the paper (DESIGN.md §1.5): two sections of 0.1528 m flexible length,
+    /// The robot of the paper ([the paper robot](crate::model#the-paper-robot)): two sections of 0.1528 m flexible length,
     /// 4 elements each (as the paper), hanging down, 200 kPa limit.
     ///
     /// The paper gives no linear density. We take **0.5 kg/m for both sections**:
@@ -348,53 +357,3 @@ impl<T: RealField + Copy> Robot<T> {
 fn positive<T: RealField + Copy>(v: T) -> bool {
     v.is_finite() && v > T::zero()
 }
-
-/// Why a robot description was refused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[non_exhaustive]
-pub enum RobotError {
-    /// No section was given.
-    NoSections,
-    /// More sections than [`MAX_SECTIONS`].
-    TooManySections {
-        /// Sections given.
-        count: usize,
-        /// Sections supported.
-        max: usize,
-    },
-    /// A field has a value the model cannot use.
-    Invalid {
-        /// Zero-based section index, or `None` for a robot-wide field.
-        section: Option<usize>,
-        /// The field, named as in the robot file.
-        field: &'static str,
-        /// What is wrong with it.
-        reason: &'static str,
-    },
-}
-
-impl fmt::Display for RobotError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            RobotError::NoSections => write!(f, "the robot has no section"),
-            RobotError::TooManySections { count, max } => {
-                write!(
-                    f,
-                    "the robot has {count} sections; at most {max} are supported"
-                )
-            }
-            RobotError::Invalid {
-                section: Some(i),
-                field,
-                reason,
-            } => write!(f, "section {}: {field} {reason}", i + 1),
-            RobotError::Invalid {
-                section: None,
-                field,
-                reason,
-            } => write!(f, "{field} {reason}"),
-        }
-    }
-}
-
-impl core::error::Error for RobotError {}

@@ -69,43 +69,25 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
-// The kinds of the core's errors, by variant: the one place that knows them (to be replaced
-// by the core's own `kind()` when it has one).
-
-/// Input errors of the solver (capacity, load, start) are [`ErrorKind::InvalidInput`]; the
-/// rest are solver outcomes, [`ErrorKind::NoEquilibrium`].
-pub fn solve_error_kind(e: &SolveError) -> ErrorKind {
-    match e {
-        SolveError::TooManyNodes { .. }
-        | SolveError::WrongTorqueCount { .. }
-        | SolveError::InvalidLoad { .. }
-        | SolveError::StartMismatch { .. } => ErrorKind::InvalidInput,
-        _ => ErrorKind::NoEquilibrium,
-    }
-}
-
-/// Bad targets are [`ErrorKind::InvalidInput`]; folds, pressure limits and "no solution" are
-/// [`ErrorKind::Unreachable`]; solver failures keep their [`solve_error_kind`].
-pub fn inverse_error_kind(e: &InverseError) -> ErrorKind {
-    match e {
-        InverseError::Unsupported { .. } | InverseError::InvalidTarget => ErrorKind::InvalidInput,
-        InverseError::Solve(s) => solve_error_kind(s),
-        InverseError::Fold { .. } | InverseError::Unreachable { .. } | InverseError::NoSolution => {
-            ErrorKind::Unreachable
-        }
+/// The report's kind of a core error kind (the core classifies its own errors by variant).
+pub fn core_kind(kind: ancf_core::ErrorKind) -> ErrorKind {
+    match kind {
+        ancf_core::ErrorKind::InvalidInput => ErrorKind::InvalidInput,
+        ancf_core::ErrorKind::Unreachable => ErrorKind::Unreachable,
+        // NoEquilibrium, and any kind a later core adds: a solver outcome.
         _ => ErrorKind::NoEquilibrium,
     }
 }
 
 impl From<SolveError> for Error {
     fn from(e: SolveError) -> Self {
-        Error::new(solve_error_kind(&e), e.to_string())
+        Error::new(core_kind(e.kind()), e.to_string())
     }
 }
 
 impl From<InverseError> for Error {
     fn from(e: InverseError) -> Self {
-        Error::new(inverse_error_kind(&e), e.to_string())
+        Error::new(core_kind(e.kind()), e.to_string())
     }
 }
 
@@ -145,7 +127,7 @@ impl From<WorkspaceError> for Error {
 impl From<IdentifyError> for Error {
     fn from(e: IdentifyError) -> Self {
         let kind = match e {
-            IdentifyError::Solve { error, .. } => solve_error_kind(&error),
+            IdentifyError::Solve { error, .. } => core_kind(error.kind()),
             _ => ErrorKind::InvalidInput,
         };
         Error::new(kind, e.to_string())
@@ -159,14 +141,15 @@ mod tests {
     #[test]
     fn kinds_follow_the_variants() {
         assert_eq!(
-            inverse_error_kind(&InverseError::Solve(SolveError::Singular)),
+            Error::from(InverseError::Solve(SolveError::Singular)).kind,
             ErrorKind::NoEquilibrium
         );
         assert_eq!(
-            inverse_error_kind(&InverseError::Solve(SolveError::TooManyNodes {
+            Error::from(InverseError::Solve(SolveError::TooManyNodes {
                 nodes: 81,
                 capacity: 65
-            })),
+            }))
+            .kind,
             ErrorKind::InvalidInput
         );
         assert_eq!(
@@ -174,10 +157,11 @@ mod tests {
             ErrorKind::Unreachable
         );
         assert_eq!(
-            solve_error_kind(&SolveError::NotConverged {
+            Error::from(SolveError::NotConverged {
                 iterations: 1,
                 residual: 1.0
-            }),
+            })
+            .kind,
             ErrorKind::NoEquilibrium
         );
         let e = Error::invalid("bad").context("point 3");

@@ -122,7 +122,7 @@ impl Model {
             ..*req
         })?;
         let (atlas, _) = self.atlas(req.payload_kg)?;
-        let mut out = [first.solution; ancf_core::inverse::SEEDS];
+        let mut out = [first.solution; ancf_core::INVERSE_SEEDS];
         let t0 = Instant::now();
         let found = atlas
             .inverse_all(self.solver(), &req.target, &mut out)

@@ -1,5 +1,5 @@
 //! Feedforward pressures along a trajectory of tip targets (`ancf track`, Python
-//! `Robot.track` and `Tracker.track`; paper §V-B–D, DESIGN.md §1.4).
+//! `Robot.track` and `Tracker.track`; paper §V-B–D; the model page of ancf-core, `docs/model.md`, section *Trajectories*).
 //!
 //! **Which solution, point by point.** The pressure-to-tip map folds, so a target usually has
 //! two solutions; a trajectory must stay on one of them or the robot jumps. So:

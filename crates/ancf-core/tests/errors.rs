@@ -3,14 +3,17 @@
 //!
 //! Run with `cargo test --release --test errors`.
 
+mod common;
+
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use ancf_core::{
     ActuationError, Base, Config, Load, Robot, RobotError, Section, SolveError, Solver,
     MAX_SECTIONS,
 };
-use ancf_suite::Rng;
 use nalgebra::Vector4;
+
+use common::Rng;
 
 /// A value that breaks things: random bits (often huge, tiny, NaN) or a special one.
 fn weird(rng: &mut Rng) -> f64 {
@@ -434,7 +437,7 @@ fn pressures_out_of_range() {
     ));
 }
 
-/// `M = S₁ P̄` for `P̄ ≥ 0` and `M = −S₂ P̄` for `P̄ < 0` (DESIGN.md §1.3), and the inverse.
+/// `M = S₁ P̄` for `P̄ ≥ 0` and `M = −S₂ P̄` for `P̄ < 0` (model page, *Signed pressures*), and the inverse.
 #[test]
 fn torque_pressure_round_trip() {
     let robot = Robot::<f64>::paper();

@@ -118,7 +118,7 @@ fn other_base_angles_converge_to_stable_equilibria() {
 #[test]
 fn pointing_up_buckles_under_its_own_weight_plus_payload() {
     // Pointing up with no torque the straight robot is an equilibrium, but with 60 g it is
-    // past the buckling load (self-weight alone is close to it, DESIGN.md §1.5): the solver
+    // past the buckling load (self-weight alone is close to it, model page, *Self-weight buckling*): the solver
     // must report the snap and land on a stable, bent equilibrium, not on the straight one.
     let robot = Robot::<f64>::paper()
         .with_base_angle_rad(90f64.to_radians())

@@ -83,7 +83,7 @@ fn several_tests_recover_ei_by_least_squares() {
     assert!(se < 1e-8 * ei, "{fit:?}");
 }
 
-/// The paper's tests (DESIGN.md §1.5): section 2 under 50 g gives about its EI with the
+/// The paper's tests (model page, *The paper robot*): section 2 under 50 g gives about its EI with the
 /// built-in 0.5 kg/m; section 1 under 30 g does not (its density would have to be 1.26 kg/m).
 #[test]
 fn paper_tests_with_the_built_in_density() {
@@ -456,7 +456,7 @@ fn bad_bending_data_is_refused_clearly() {
         "{e}"
     );
     assert!(one_line(&e).contains("radians"), "{e}");
-    // Chamber 1 bending clockwise contradicts DESIGN.md §1.3.
+    // Chamber 1 bending clockwise contradicts the signed-pressure convention (model page, *Signed pressures*).
     let flipped: Vec<BendingTest> = good
         .iter()
         .map(|t| BendingTest {

@@ -4,13 +4,16 @@
 //!
 //! Run with `cargo test --release --test derivatives`.
 
+mod common;
+
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use ancf_core::element::{ElementParams, ElementTables};
 use ancf_core::tridiag::BlockTridiag;
 use ancf_core::{Base, Config, Load, Robot, Section, Solver, DEFAULT_EA_FACTOR};
-use ancf_suite::Rng;
 use nalgebra::{DMatrix, SMatrix, SVector, Vector4};
+
+use common::Rng;
 
 /// Relative step of the central differences (of the coordinate's natural scale).
 const FD_STEP: f64 = 1e-6;
@@ -447,7 +450,7 @@ fn sums(q: &Config<f64, N>, g: &[Vector4<f64>], nodes: std::ops::Range<usize>) -
 }
 
 /// The right-hand sides, from the robot and the load alone (Simpson's rule is exact for the
-/// cubic Hermite x(ξ), evaluated here from the shape functions of DESIGN.md §1.1).
+/// cubic Hermite x(ξ), evaluated here from the shape functions of the model page, *Node coordinates and shape functions*).
 fn expected(robot: &Robot<f64>, q: &Config<f64, N>, load: &Load<f64>) -> Balance {
     let g = robot.gravity_m_s2();
     let f = (load.tip_force_n.x, load.tip_force_n.y - load.payload_kg * g);
