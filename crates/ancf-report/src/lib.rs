@@ -16,6 +16,7 @@
 //! | workspace | [`workspace::WorkspaceRequest`] | [`Model::workspace`] (samples streamed) | [`workspace::WorkspaceReport`] |
 //! | identify flexural | [`identify::FlexuralRequest`] | [`identify::identify_flexural`] | [`identify::FlexuralReport`] |
 //! | identify chambers | [`identify::ChambersRequest`] | [`identify::identify_chambers`] | [`identify::ChambersReport`] |
+//! | follow | [`follow::FollowRequest`] | [`follow::follow`] (rows streamed; [`feedback::Controller`], [`twin::Twin`]) | [`follow::FollowRow`] per row, [`follow::FollowSummary`] |
 //!
 //! Commands over many points hand each row to a callback as it is computed and keep only
 //! their totals, so a front end writes output as it goes and memory stays constant in the
@@ -43,6 +44,8 @@
 
 pub mod csv;
 pub mod error;
+pub mod feedback;
+pub mod follow;
 pub mod forward;
 pub mod identify;
 pub mod input;
@@ -52,9 +55,11 @@ pub mod model;
 pub mod replay;
 pub mod robot;
 pub mod status;
+pub mod target_stream;
 pub mod track;
 pub mod tracker;
 pub mod trajectory;
+pub mod twin;
 pub mod workspace;
 
 pub use error::{Error, ErrorKind, Result};

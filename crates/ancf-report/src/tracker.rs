@@ -84,6 +84,12 @@ impl Tracker {
         self.continuity.reset();
     }
 
+    /// Makes `solution` the previous point: the next one continues from it (live control:
+    /// the arm is where the last command put it).
+    pub fn continue_from(&mut self, solution: InvSol) {
+        self.continuity.continue_from(solution);
+    }
+
     /// The solution of the previous point, if it was reached.
     pub fn previous(&self) -> Option<&InvSol> {
         self.continuity.previous()
