@@ -139,7 +139,7 @@ pub enum DeviceAction {
 }
 
 /// Ctrl-C or SIGTERM was received (set by the handler installed by [`install_interrupt`]).
-fn interrupted() -> bool {
+pub fn interrupted() -> bool {
     interrupt_flag().load(Ordering::Relaxed)
 }
 

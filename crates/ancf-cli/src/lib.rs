@@ -10,6 +10,7 @@
 
 pub mod common;
 pub mod device;
+pub mod follow;
 pub mod forward;
 pub mod identify;
 pub mod plot;

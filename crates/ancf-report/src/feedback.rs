@@ -161,7 +161,9 @@ impl Controller {
     /// holds the last command. The step's solution is the one commanded.
     pub fn target(&mut self, target: &Target<f64>, payload_kg: f64) -> TrackStep {
         let before = self.tracker.previous().copied();
-        let mut step = self.tracker.step(&shifted(target, self.offset_m), payload_kg);
+        let mut step = self
+            .tracker
+            .step(&shifted(target, self.offset_m), payload_kg);
         if step.solution.is_none() && self.offset_m != [0.0; 2] {
             // Anti-windup: the offset asks too much here; the feedforward alone may not.
             if let Some(p) = before {

@@ -204,7 +204,11 @@ impl Serialize for FollowRow {
         m.serialize_entry("x_m", &self.target.x_m)?;
         m.serialize_entry("y_m", &self.target.y_m)?;
         if let (Some(deg), Some(a)) = (l.angle_deg, self.target.angle_rad) {
-            let (k, v) = if deg { ("angle_deg", a.to_degrees()) } else { ("angle_rad", a) };
+            let (k, v) = if deg {
+                ("angle_deg", a.to_degrees())
+            } else {
+                ("angle_rad", a)
+            };
             m.serialize_entry(k, &v)?;
         }
         m.serialize_entry("payload_kg", &self.payload_kg)?;
@@ -327,7 +331,7 @@ impl Run<'_> {
         index: usize,
         t: Duration,
         dt_s: f64,
-        external: &mut dyn FnMut() -> Option<Measurement>,
+        external: &mut dyn FnMut() -> Result<Option<Measurement>>,
     ) -> Result<()> {
         self.board.wait_until(t)?;
         let s = self.sections();
@@ -340,7 +344,7 @@ impl Run<'_> {
             }
         }
         if self.req.feedback == FeedbackSource::External {
-            while let Some(m) = external() {
+            while let Some(m) = external()? {
                 self.measured = Some(m.tip_m);
                 if m.index == index {
                     self.controller.measured(m.tip_m)?;
@@ -355,26 +359,33 @@ impl Run<'_> {
 /// The input's tip-angle column, for the layout.
 fn angle_layout(reader: &TargetReader, t: &StreamTarget) -> Option<bool> {
     t.angle_rad?;
-    Some(reader.angle_in_degrees().unwrap_or(reader.is_json() != Some(true)))
+    Some(
+        reader
+            .angle_in_degrees()
+            .unwrap_or(reader.is_json() != Some(true)),
+    )
 }
 
 /// Runs `ancf follow` (module docs): reads lines from `next_line` until it returns `None`
 /// (end of input), sends through `board`, lets `twin` (if any) follow the board's
-/// setpoints, takes external measurements from `external`, and hands each row to `on_row`.
+/// setpoints, takes external measurements from `external` (`None`: none waiting), and hands
+/// each row to `on_row`.
 /// Any error stops the run; the caller vents (it owns the board).
 pub fn follow(
     req: &FollowRequest,
     board: &mut dyn Board,
     twin: Option<&mut Twin>,
     next_line: &mut dyn FnMut() -> Result<Option<String>>,
-    external: &mut dyn FnMut() -> Option<Measurement>,
+    external: &mut dyn FnMut() -> Result<Option<Measurement>>,
     on_row: &mut dyn FnMut(&FollowRow) -> Result<()>,
 ) -> Result<FollowSummary> {
     check_payload(req.payload_kg, req.names)?;
     let s = req.model.sections();
     if let Some(r) = req.rate_hz {
         if !(r.is_finite() && r > 0.0) {
-            return Err(Error::invalid(format!("--rate-hz {r}: give a positive rate")));
+            return Err(Error::invalid(format!(
+                "--rate-hz {r}: give a positive rate"
+            )));
         }
     }
     if !(req.tick_hz.is_finite() && req.tick_hz > 0.0) {

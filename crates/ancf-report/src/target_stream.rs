@@ -146,7 +146,9 @@ impl TargetReader {
                     _ => None,
                 };
                 let angle_rad = match c.angle {
-                    Some((i, true)) => Some(number(label, line, "angle_deg", fields[i])?.to_radians()),
+                    Some((i, true)) => {
+                        Some(number(label, line, "angle_deg", fields[i])?.to_radians())
+                    }
                     Some((i, false)) => Some(number(label, line, "angle_rad", fields[i])?),
                     None => None,
                 };
@@ -174,7 +176,11 @@ impl TargetReader {
             (Some(d), None) => Some(d.to_radians()),
             (None, r) => r,
         };
-        for (name, v) in [("x_m", Some(t.x_m)), ("y_m", Some(t.y_m)), ("angle_rad", angle_rad)] {
+        for (name, v) in [
+            ("x_m", Some(t.x_m)),
+            ("y_m", Some(t.y_m)),
+            ("angle_rad", angle_rad),
+        ] {
             if v.is_some_and(|v| !v.is_finite()) {
                 return Err(Error::invalid(format!(
                     "{label}:{line}: {name} is not a finite number"
@@ -202,11 +208,9 @@ fn header(label: &str, line: usize, text: &str) -> Result<Columns> {
         })
     };
     let angle = match (find("angle_deg"), find("angle_rad")) {
-        (Some(_), Some(_)) => {
-            return Err(Error::invalid(format!(
-                "{label}:{line}: header: give the tip angle once, as angle_deg or angle_rad, not both"
-            )))
-        }
+        (Some(_), Some(_)) => return Err(Error::invalid(format!(
+            "{label}:{line}: header: give the tip angle once, as angle_deg or angle_rad, not both"
+        ))),
         (Some(i), None) => Some((i, true)),
         (None, Some(i)) => Some((i, false)),
         (None, None) => None,
@@ -259,9 +263,16 @@ pub fn parse_measurement(raw: &str, label: &str, line: usize) -> Result<Option<M
             )));
         }
         let index = f[0].parse().map_err(|_| {
-            Error::invalid(format!("{label}:{line}: index: {:?} is not a target index", f[0]))
+            Error::invalid(format!(
+                "{label}:{line}: index: {:?} is not a target index",
+                f[0]
+            ))
         })?;
-        (index, number(label, line, "x_m", f[1])?, number(label, line, "y_m", f[2])?)
+        (
+            index,
+            number(label, line, "x_m", f[1])?,
+            number(label, line, "y_m", f[2])?,
+        )
     };
     if !(x.is_finite() && y.is_finite()) {
         return Err(Error::invalid(format!(
@@ -288,11 +299,17 @@ mod tests {
         let t = r.line("-0.27,0.08,0.03").unwrap().unwrap();
         assert_eq!(t.payload_kg, Some(0.03));
         let e = |r: &mut TargetReader, s: &str| r.line(s).unwrap_err().message;
-        assert_eq!(e(&mut r, "-0.27,abc,0"), r#"-:5: x_m: "abc" is not a number"#);
+        assert_eq!(
+            e(&mut r, "-0.27,abc,0"),
+            r#"-:5: x_m: "abc" is not a number"#
+        );
         assert!(e(&mut r, "1,2").contains("-:6: 2 fields"));
         assert!(e(&mut r, "1,2,-1").contains("payload_kg"));
         let mut j = TargetReader::new("in");
-        let t = j.line(r#"{"x_m":0.08,"y_m":-0.27,"angle_deg":90}"#).unwrap().unwrap();
+        let t = j
+            .line(r#"{"x_m":0.08,"y_m":-0.27,"angle_deg":90}"#)
+            .unwrap()
+            .unwrap();
         assert_eq!(t.angle_rad, Some(90f64.to_radians()));
         assert_eq!(j.is_json(), Some(true));
         assert!(e(&mut j, r#"{"x_m":0.08}"#).contains("in:2: missing field `y_m`"));
@@ -312,7 +329,10 @@ mod tests {
             })
         );
         assert_eq!(
-            m(r#"{"index":2,"x_m":0.1,"y_m":-0.2}"#).unwrap().unwrap().index,
+            m(r#"{"index":2,"x_m":0.1,"y_m":-0.2}"#)
+                .unwrap()
+                .unwrap()
+                .index,
             2
         );
         assert!(m("-1,0,0").is_err());

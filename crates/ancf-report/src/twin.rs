@@ -120,9 +120,11 @@ impl Twin {
         for (p, u) in self.pressures_kpa[..s].iter_mut().zip(setpoint_kpa) {
             *p = u + (*p - u) * keep;
         }
-        let mut req =
-            ForwardRequest::new(Actuation::PressuresKpa(&self.pressures_kpa[..s]), Names::Flags)
-                .with_payload_kg(self.opts.payload_kg);
+        let mut req = ForwardRequest::new(
+            Actuation::PressuresKpa(&self.pressures_kpa[..s]),
+            Names::Flags,
+        )
+        .with_payload_kg(self.opts.payload_kg);
         req.start = Some(&self.solution);
         let warm = self.model.forward(&req);
         let solved = match warm {

@@ -32,12 +32,12 @@ fn request(model: Arc<Model>, feedback: FeedbackSource) -> FollowRequest {
     }
 }
 
-fn run(
-    req: &FollowRequest,
-    text: &str,
-    twin: Option<&mut Twin>,
-) -> (Vec<FollowRow>, MemoryBoard) {
-    let mut lines = text.lines().map(str::to_string).collect::<Vec<_>>().into_iter();
+fn run(req: &FollowRequest, text: &str, twin: Option<&mut Twin>) -> (Vec<FollowRow>, MemoryBoard) {
+    let mut lines = text
+        .lines()
+        .map(str::to_string)
+        .collect::<Vec<_>>()
+        .into_iter();
     let mut board = MemoryBoard::default();
     let mut rows = Vec::new();
     follow(
@@ -45,7 +45,7 @@ fn run(
         &mut board,
         twin,
         &mut || Ok(lines.next()),
-        &mut || None,
+        &mut || Ok(None),
         &mut |r| {
             rows.push(r.clone());
             Ok(())
@@ -80,7 +80,10 @@ fn follow_gives_tracks_pressures_bit_for_bit() {
                 ..request(model.clone(), FeedbackSource::Off)
             };
             let (rows, board) = run(&req, &text, None);
-            let got: Vec<Vec<f64>> = rows.iter().map(|r| r.pressures_kpa.clone().unwrap()).collect();
+            let got: Vec<Vec<f64>> = rows
+                .iter()
+                .map(|r| r.pressures_kpa.clone().unwrap())
+                .collect();
             assert_eq!(got, expect, "{name} at {payload} kg");
             // And what went on the wire is the same, once per target.
             assert_eq!(board.sent, expect, "{name} at {payload} kg");
@@ -111,7 +114,10 @@ fn last_lap(rows: &[FollowRow], lap: usize) -> (f64, f64) {
             (t[0] - r.target.x_m).hypot(t[1] - r.target.y_m) * 1e3
         })
         .collect();
-    (e.iter().sum::<f64>() / e.len() as f64, e.iter().cloned().fold(0.0, f64::max))
+    (
+        e.iter().sum::<f64>() / e.len() as f64,
+        e.iter().cloned().fold(0.0, f64::max),
+    )
 }
 
 fn twin_run(feedback: bool, noise_mm: f64, tau_s: f64) -> (f64, f64) {
@@ -127,11 +133,17 @@ fn twin_run(feedback: bool, noise_mm: f64, tau_s: f64) -> (f64, f64) {
         },
     )
     .unwrap();
-    let fb = if feedback { FeedbackSource::Twin } else { FeedbackSource::Off };
+    let fb = if feedback {
+        FeedbackSource::Twin
+    } else {
+        FeedbackSource::Off
+    };
     let text = circle_laps(3);
     let (rows, _) = run(&request(model, fb), &text, Some(&mut twin));
     assert_eq!(rows.len(), 114);
-    assert!(rows.iter().all(|r| r.measured_m.is_some() && r.status_label() == "ok"));
+    assert!(rows
+        .iter()
+        .all(|r| r.measured_m.is_some() && r.status_label() == "ok"));
     last_lap(&rows, 38)
 }
 
