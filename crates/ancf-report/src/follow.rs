@@ -299,9 +299,10 @@ impl Run<'_> {
         let mut next = self.wire;
         for i in 0..s {
             let d = cmd[i] - self.wire[i];
+            // Within a step's reach the wire takes the command exactly (bit for bit).
             next[i] = match self.req.max_kpa_per_s {
-                Some(r) => self.wire[i] + d.clamp(-r * dt_s, r * dt_s),
-                None => cmd[i],
+                Some(r) if d.abs() > r * dt_s => self.wire[i] + r * dt_s * d.signum(),
+                _ => cmd[i],
             };
         }
         if !force && next[..s] == self.wire[..s] {

@@ -208,9 +208,11 @@ fn header(label: &str, line: usize, text: &str) -> Result<Columns> {
         })
     };
     let angle = match (find("angle_deg"), find("angle_rad")) {
-        (Some(_), Some(_)) => return Err(Error::invalid(format!(
+        (Some(_), Some(_)) => {
+            return Err(Error::invalid(format!(
             "{label}:{line}: header: give the tip angle once, as angle_deg or angle_rad, not both"
-        ))),
+        )))
+        }
         (Some(i), None) => Some((i, true)),
         (None, Some(i)) => Some((i, false)),
         (None, None) => None,

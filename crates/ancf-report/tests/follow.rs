@@ -169,3 +169,127 @@ fn feedback_on_the_twin_meets_half_a_millimetre() {
         }
     }
 }
+
+#[test]
+fn the_ramp_limits_every_step_on_the_wire() {
+    // A far first target from the vented arm, then a jump across the workspace.
+    let model = Model::new(ancf_core::Robot::paper()).unwrap();
+    let req = FollowRequest {
+        max_kpa_per_s: Some(150.0),
+        rate_hz: Some(1.0),
+        tick_hz: 50.0,
+        ..request(model, FeedbackSource::Off)
+    };
+    // The jump takes more than a period: the ramp goes on into the next one.
+    let text = "x_m,y_m\n0.08,-0.27\n-0.08,-0.27\n-0.08,-0.27\n";
+    let (rows, board) = run(&req, text, None);
+    let mut last = vec![0.0, 0.0];
+    for p in &board.sent {
+        for (a, b) in p.iter().zip(&last) {
+            // 150 kPa/s at 50 ticks/s: 3 kPa a tick.
+            assert!((a - b).abs() <= 3.0 + 1e-9, "{p:?} after {last:?}");
+        }
+        last = p.clone();
+    }
+    assert!(board.sent.len() > 50, "{}", board.sent.len());
+    // The wire reached the first command within its second.
+    let p0 = rows[0].pressures_kpa.clone().unwrap();
+    assert!(board.sent.iter().any(|p| *p == p0), "{p0:?}");
+    assert_eq!(
+        board.sent.last().unwrap(),
+        rows[2].pressures_kpa.as_ref().unwrap()
+    );
+}
+
+#[test]
+fn external_measurements_correct_their_own_target_only() {
+    assert!(external_run(0) < 0.5e-3);
+    // Measurements labelled with another target are shown but do not correct.
+    assert!(external_run(1000) > 5e-3);
+}
+
+/// Mean error of the measured tip over the second of two laps, with the "mocap" labelling
+/// its measurements `shift` targets off.
+fn external_run(shift: usize) -> f64 {
+    // The "mocap" is a twin read through the external path; measurements of another index
+    // are shown but do not correct.
+    let model = Model::new(ancf_core::Robot::paper()).unwrap();
+    let real = load_robot(Some(&root().join("examples/robots/paper-softer.toml"))).unwrap();
+    let mut mocap = Twin::new(Model::new(real.robot).unwrap(), TwinOptions::default()).unwrap();
+    let req = FollowRequest {
+        rate_hz: Some(10.0),
+        ..request(model, FeedbackSource::External)
+    };
+    let text = circle_laps(2);
+    let mut lines = text
+        .lines()
+        .map(str::to_string)
+        .collect::<Vec<_>>()
+        .into_iter();
+    let mut board = MemoryBoard::default();
+    let mut rows: Vec<FollowRow> = Vec::new();
+    let index = std::cell::Cell::new(0usize);
+    let sent = std::cell::RefCell::new(vec![0.0; 2]);
+    let mut recording = RecordingBoard {
+        inner: &mut board,
+        last: &sent,
+    };
+    let mut external = || {
+        mocap.advance(0.01, &sent.borrow()).unwrap();
+        Ok(Some(ancf_report::target_stream::Measurement {
+            index: index.get() + shift,
+            tip_m: mocap.true_tip_m(),
+        }))
+    };
+    let mut once = true;
+    let mut external = move || {
+        // One measurement per tick.
+        once = !once;
+        if once {
+            Ok(None)
+        } else {
+            external()
+        }
+    };
+    follow(
+        &req,
+        &mut recording,
+        None,
+        &mut || Ok(lines.next()),
+        &mut external,
+        &mut |r| {
+            index.set(r.index + 1);
+            rows.push(r.clone());
+            Ok(())
+        },
+    )
+    .unwrap();
+    let e: Vec<f64> = rows[38..]
+        .iter()
+        .map(|r| {
+            let m = r.measured_m.unwrap();
+            (m[0] - r.target.x_m).hypot(m[1] - r.target.y_m)
+        })
+        .collect();
+    e.iter().sum::<f64>() / e.len() as f64
+}
+
+/// Passes sends on and keeps the last one for the external "mocap".
+struct RecordingBoard<'a> {
+    inner: &'a mut MemoryBoard,
+    last: &'a std::cell::RefCell<Vec<f64>>,
+}
+
+impl ancf_report::follow::Board for RecordingBoard<'_> {
+    fn send(&mut self, kpa: &[f64], accepted: &mut [f64]) -> ancf_report::Result<()> {
+        self.inner.send(kpa, accepted)?;
+        *self.last.borrow_mut() = accepted.to_vec();
+        Ok(())
+    }
+    fn wait_until(&mut self, t: std::time::Duration) -> ancf_report::Result<()> {
+        self.inner.wait_until(t)
+    }
+    fn now(&self) -> std::time::Duration {
+        self.inner.now()
+    }
+}
