@@ -194,7 +194,7 @@ fn the_ramp_limits_every_step_on_the_wire() {
     assert!(board.sent.len() > 50, "{}", board.sent.len());
     // The wire reached the first command within its second.
     let p0 = rows[0].pressures_kpa.clone().unwrap();
-    assert!(board.sent.iter().any(|p| *p == p0), "{p0:?}");
+    assert!(board.sent.contains(&p0), "{p0:?}");
     assert_eq!(
         board.sent.last().unwrap(),
         rows[2].pressures_kpa.as_ref().unwrap()
