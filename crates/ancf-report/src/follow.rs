@@ -16,8 +16,9 @@
 //! Time is the [`Board`]'s: a real rig waits on the wall clock, the twin's loop runs in
 //! virtual time (each target lasts exactly `1/rate`, and nothing waits).
 //!
-//! The latency of a target is `solve_us` (parse to pressures: the solve and the ramp) and
-//! `send_us` (the write and the board's acknowledgement).
+//! The latency of a target is `solve_us` (from the line's arrival in the loop to its
+//! pressures: parse and solve) and `send_us` (the ramp step, the client's framing, the write
+//! and the board's acknowledgement).
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -108,7 +109,7 @@ pub struct FollowRow {
     pub torques_n_m: Option<Vec<f64>>,
     /// Newton iterations of the target's solve.
     pub iterations: Option<usize>,
-    /// Parse to pressures, µs (solve and ramp; atlas builds excluded).
+    /// Line in to pressures, µs (parse and solve; atlas builds excluded).
     pub solve_us: f64,
     /// The first write of the target's pressures and its acknowledgement, µs.
     pub send_us: f64,
@@ -355,6 +356,34 @@ impl Run<'_> {
         self.ramp_and_send(dt_s, false)?;
         Ok(())
     }
+
+    /// The rest of a target's period (or, without one, until the ramp is done), in ticks.
+    fn hold(
+        &mut self,
+        index: usize,
+        t_period: Duration,
+        period: Option<f64>,
+        external: &mut dyn FnMut() -> Result<Option<Measurement>>,
+    ) -> Result<()> {
+        match period {
+            Some(p) => {
+                let n = ticks(p, self.req.tick_hz);
+                for k in 1..=n {
+                    let t = t_period + Duration::from_secs_f64(p * k as f64 / n as f64);
+                    self.tick(index, t, p / n as f64, external)?;
+                }
+            }
+            None => {
+                let mut k = 0u32;
+                while !self.ramp_done() {
+                    k += 1;
+                    let t = t_period + Duration::from_secs_f64(k as f64 / RAMP_TICK_HZ);
+                    self.tick(index, t, 1.0 / RAMP_TICK_HZ, external)?;
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The input's tip-angle column, for the layout.
@@ -367,19 +396,8 @@ fn angle_layout(reader: &TargetReader, t: &StreamTarget) -> Option<bool> {
     )
 }
 
-/// Runs `ancf follow` (module docs): reads lines from `next_line` until it returns `None`
-/// (end of input), sends through `board`, lets `twin` (if any) follow the board's
-/// setpoints, takes external measurements from `external` (`None`: none waiting), and hands
-/// each row to `on_row`.
-/// Any error stops the run; the caller vents (it owns the board).
-pub fn follow(
-    req: &FollowRequest,
-    board: &mut dyn Board,
-    twin: Option<&mut Twin>,
-    next_line: &mut dyn FnMut() -> Result<Option<String>>,
-    external: &mut dyn FnMut() -> Result<Option<Measurement>>,
-    on_row: &mut dyn FnMut(&FollowRow) -> Result<()>,
-) -> Result<FollowSummary> {
+/// Refuses a request (or twin) that cannot run, before anything is sent.
+fn check_request(req: &FollowRequest, twin: Option<&Twin>) -> Result<()> {
     check_payload(req.payload_kg, req.names)?;
     let s = req.model.sections();
     if let Some(r) = req.rate_hz {
@@ -402,7 +420,7 @@ pub fn follow(
             )));
         }
     }
-    if let Some(t) = twin.as_ref() {
+    if let Some(t) = twin {
         if t.sections() != s {
             return Err(Error::invalid(format!(
                 "--twin: the twin has {} sections, the robot {s}",
@@ -418,6 +436,24 @@ pub fn follow(
             "--feedback from a file needs --rate-hz (the loop corrects while each target lasts)",
         ));
     }
+    Ok(())
+}
+
+/// Runs `ancf follow` (module docs): reads lines from `next_line` until it returns `None`
+/// (end of input), sends through `board`, lets `twin` (if any) follow the board's
+/// setpoints, takes external measurements from `external` (`None`: none waiting), and hands
+/// each row to `on_row`.
+/// Any error stops the run; the caller vents (it owns the board).
+pub fn follow(
+    req: &FollowRequest,
+    board: &mut dyn Board,
+    twin: Option<&mut Twin>,
+    next_line: &mut dyn FnMut() -> Result<Option<String>>,
+    external: &mut dyn FnMut() -> Result<Option<Measurement>>,
+    on_row: &mut dyn FnMut(&FollowRow) -> Result<()>,
+) -> Result<FollowSummary> {
+    check_request(req, twin.as_deref())?;
+    let s = req.model.sections();
     let gain = (req.feedback != FeedbackSource::Off).then_some(req.gain);
     let period = match (req.rate_hz, twin.is_some()) {
         (Some(r), _) => Some(1.0 / r),
@@ -456,23 +492,7 @@ pub fn follow(
         let sent = run.ramp_and_send(first_dt, true)?;
         solve_us.push(micros(solved));
         send_us.push(micros(sent));
-        match period {
-            Some(p) => {
-                let n = ticks(p, req.tick_hz);
-                for k in 1..=n {
-                    let t = t_period + Duration::from_secs_f64(p * k as f64 / n as f64);
-                    run.tick(index, t, p / n as f64, external)?;
-                }
-            }
-            None => {
-                let mut k = 0u32;
-                while !run.ramp_done() {
-                    k += 1;
-                    let t = t_period + Duration::from_secs_f64(k as f64 / RAMP_TICK_HZ);
-                    run.tick(index, t, 1.0 / RAMP_TICK_HZ, external)?;
-                }
-            }
-        }
+        run.hold(index, t_period, period, external)?;
         tally(&mut run.summary, &step.status);
         let true_tip = run.twin.as_ref().map(|t| t.true_tip_m());
         if let (Some(tip), Some(_)) = (true_tip, step.solution.as_ref()) {

@@ -15,7 +15,8 @@ ConvergenceError and UnreachableError for solver outcomes, with the Rust message
 The rig: Rig.open(port) / Rig.mock() drive the regulator board live (set_pressures, vent,
 status -> RigStatus, close; a with block vents), its watchdog fed by a Rust heartbeat
 thread; a board that stops answering raises RigError (an AncfError) within
-rig.detection_bound_s.
+rig.detection_bound_s. Controller(robot, gain) follows live targets (target) and corrects
+them from measured tips (measured): the feedback of `ancf follow`.
 Units are in the names: m, kg, N·m, kPa, degrees (base angle), rad (tip angles).
 """
 
@@ -25,6 +26,7 @@ from ancf._ancf import (
     AncfError,
     ChambersResult,
     ConvergenceError,
+    Controller,
     FlexuralResult,
     ForwardResult,
     InverseResult,
@@ -48,6 +50,7 @@ __all__ = [
     "AncfError",
     "ChambersResult",
     "ConvergenceError",
+    "Controller",
     "FlexuralResult",
     "ForwardResult",
     "InverseResult",

@@ -26,6 +26,7 @@ __all__ = [
     "AncfError",
     "ChambersResult",
     "ConvergenceError",
+    "Controller",
     "FlexuralResult",
     "ForwardResult",
     "InverseResult",
@@ -690,3 +691,48 @@ class Rig:
         """Vents, stops the heartbeat, ends the session; RigError if the rig had failed."""
     def __enter__(self) -> Rig: ...
     def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> bool: ...
+
+@final
+class Controller:
+    """Live targets with model-based feedback (the controller of ``ancf follow``).
+
+    ``target(xy)`` solves a new target warm from the last (the tracker of ``Robot.track``:
+    without feedback the pressures are its own) and returns the pressures to command, kPa.
+    ``measured(tip_m)`` takes a measured tip, m, steps an integral target offset by
+    ``gain`` × the error and solves again from the current equilibrium (a damped step
+    through the actuation Jacobian); a correction that would pass a pressure limit is held
+    (anti-windup). Stable while gain × (real/model responsiveness) < 2 with fresh
+    measurements, < 1 with one measurement interval of latency; ``gain=None`` is
+    feedforward only."""
+
+    def __init__(self, robot: Optional[Robot] = None, gain: Optional[float] = 0.5) -> None: ...
+    def target(
+        self,
+        target_m: _ArrayLike,
+        payload_kg: float = 0.0,
+        *,
+        target_angle_rad: Optional[float] = None,
+    ) -> _F64:
+        """Pressures for a new target, kPa (S,); an unreachable target holds the last ones
+        (``status`` says so), or raises UnreachableError with none to hold."""
+    def measured(self, tip_m: _ArrayLike) -> Optional[_F64]:
+        """One feedback step from a measured tip, m; the pressures to command now, kPa."""
+    @property
+    def pressures_kpa(self) -> Optional[_F64]:
+        """The pressures to command now, kPa (S,), or None before a reachable target."""
+    @property
+    def offset_m(self) -> _F64:
+        """The integral offset added to the targets, m (2,)."""
+    @property
+    def status(self) -> str:
+        """The last target's status: ok, branch-jump or unreachable: …"""
+    @property
+    def last_correction(self) -> Literal["applied", "held", "idle"]: ...
+    @property
+    def corrections(self) -> int: ...
+    @property
+    def corrections_held(self) -> int: ...
+    @property
+    def gain(self) -> Optional[float]: ...
+    @property
+    def robot(self) -> Robot: ...

@@ -18,6 +18,7 @@ use ancf_report::forward::Actuation;
 use ancf_report::model::{Sol, N};
 use ancf_report::{Error, ErrorKind};
 
+mod controller;
 mod identify;
 mod results;
 mod rig;
@@ -351,5 +352,6 @@ fn _ancf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(identify::identify_flexural, m)?)?;
     m.add_function(wrap_pyfunction!(identify::identify_chambers, m)?)?;
     rig::register(m)?;
+    m.add_class::<controller::PyController>()?;
     Ok(())
 }
