@@ -401,3 +401,31 @@ fn on_a_port_heartbeats_keep_it_armed_and_sigterm_vents() {
         "vented by the command, not by the watchdog"
     );
 }
+
+#[test]
+fn a_board_that_stops_answering_ends_the_run() {
+    // The mock board hangs at its 6th write (the handshake is the first): the run stops
+    // with one error line within the retry bound, and the board's own watchdog is the
+    // last resort (the vent cannot be acknowledged by a hung board).
+    let t0 = Instant::now();
+    let o = ancf(&[
+        "follow",
+        "--mock",
+        "--mock-faults",
+        "hang-at=6",
+        "--reply-timeout-ms",
+        "50",
+        &trajectory("S"),
+    ]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert_eq!(
+        err.lines().filter(|l| l.starts_with("error:")).count(),
+        1,
+        "{err}"
+    );
+    assert!(err.contains("rig:") && err.contains("vent"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
+    assert!(stdout(&o).lines().count() < 8, "stopped at the failure");
+}
