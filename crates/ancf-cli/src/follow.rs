@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 
 use ancf_hw::client::ClientConfig;
 use ancf_hw::device::DeviceConfig;
-use ancf_hw::rig::Rig;
+use ancf_hw::rig::{Rig, RigError};
 use ancf_hw::serial::SerialTransport;
 use ancf_hw::sim::{FaultPlan, SimHandle, SimOptions};
 use ancf_hw::transport::Transport;
@@ -401,9 +401,16 @@ fn drive<T: Transport + Send + 'static>(
     };
     let outcome = follow(req, &mut board, twin, &mut next, &mut external, &mut on_row);
     let closed = board.rig.close();
+    let watchdog = board.rig.info().watchdog_ms;
     let vent = match &closed {
         Ok(()) => "the rig was vented".to_string(),
-        Err(e) => format!("the vent was not acknowledged ({e}); the board vents by itself after its watchdog time"),
+        // The failure is the run's error already: do not say it twice.
+        Err(RigError::Failed(_)) => format!(
+            "the rig tried to vent; the board vents by itself {watchdog} ms after its last valid frame"
+        ),
+        Err(e) => format!(
+            "the vent was not acknowledged ({e}); the board vents by itself {watchdog} ms after its last valid frame"
+        ),
     };
     let board_note = mock.map(|h| {
         let rec = h.recorder();

@@ -7,9 +7,7 @@
 use std::process::ExitCode;
 
 use ancf_cli::common::emit;
-use ancf_cli::{
-    device, follow, forward, identify, one_line_error, replay, robot_file, track, workspace,
-};
+use ancf_cli::{device, forward, identify, one_line_error, replay, robot_file, track, workspace};
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 
@@ -43,7 +41,7 @@ enum Command {
     /// The regulator board: status, vent, or set and hold pressures.
     Device(device::DeviceArgs),
     /// Live control: targets as they arrive (stdin or a FIFO), solved and sent at once, one line out each.
-    Follow(follow::FollowArgs),
+    Follow(ancf_cli::follow::FollowArgs),
 }
 
 #[derive(Args, Debug)]
@@ -74,7 +72,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Identify(args) => identify::run(args),
         Command::Send(args) => device::run_send(args),
         Command::Device(args) => device::run_device(args),
-        Command::Follow(args) => follow::run(args),
+        Command::Follow(args) => ancf_cli::follow::run(args),
         Command::Robot(args) => {
             if args.print_default {
                 emit(&robot_file::default_robot_toml())?;
