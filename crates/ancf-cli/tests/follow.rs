@@ -429,3 +429,72 @@ fn a_board_that_stops_answering_ends_the_run() {
     assert!(t0.elapsed() < Duration::from_secs(5), "{:?}", t0.elapsed());
     assert!(stdout(&o).lines().count() < 8, "stopped at the failure");
 }
+
+#[test]
+fn measurements_from_a_file_correct_and_show() {
+    // A "mocap" file: the measurements of target 0 say the tip is 2 mm right of it, so the
+    // feedback moves the command; rows carry the last measurement.
+    let mut fb = String::from("index,x_m,y_m\n");
+    for _ in 0..5 {
+        fb.push_str("0,0.082,-0.27\n");
+    }
+    fb.push_str(r#"{"index":1,"x_m":0.0801,"y_m":-0.2699}"#);
+    fb.push('\n');
+    let fb = write_scratch("mocap.csv", &fb);
+    let t = write_scratch("two.csv", "x_m,y_m\n0.08,-0.27\n0.08,-0.27\n");
+    let args = [
+        "--mock",
+        "--rate-hz",
+        "20",
+        "--feedback",
+        fb.to_str().unwrap(),
+    ];
+    let mut a = vec!["follow"];
+    a.extend(args);
+    a.push(t.to_str().unwrap());
+    let o = ancf(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let rows: Vec<Vec<&str>> = out
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0][11], "0.0801", "the last measurement shown: {out}");
+    // Read at once, the backlog is one correction, not five.
+    assert!(
+        stderr(&o).contains("feedback   1 corrections"),
+        "{}",
+        stderr(&o)
+    );
+    // The corrected command differs from the feedforward one.
+    let ff = ancf(&["follow", "--mock", t.to_str().unwrap()]);
+    let ff_p1 = stdout(&ff)
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .nth(3)
+        .unwrap()
+        .to_string();
+    assert_ne!(rows[0][3], ff_p1);
+    // A malformed measurement is an error naming its line, and the rig is vented.
+    let bad = write_scratch("mocap-bad.csv", "0,0.08\n");
+    let o = ancf(&[
+        "follow",
+        "--mock",
+        "--rate-hz",
+        "20",
+        "--feedback",
+        bad.to_str().unwrap(),
+        t.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("mocap-bad.csv:1: 2 fields"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stderr(&o).contains("the rig was vented"), "{}", stderr(&o));
+}

@@ -56,7 +56,8 @@ pub enum FeedbackSource {
     Off,
     /// The twin's measurements.
     Twin,
-    /// An external source (a file or FIFO), polled at every tick.
+    /// An external source (a file or FIFO), polled at every tick; the newest measurement
+    /// of the current target corrects once per tick.
     External,
 }
 
@@ -346,11 +347,16 @@ impl Run<'_> {
             }
         }
         if self.req.feedback == FeedbackSource::External {
+            // A backlog is not several corrections: only the newest of this target counts.
+            let mut newest = None;
             while let Some(m) = external()? {
                 self.measured = Some(m.tip_m);
                 if m.index == index {
-                    self.controller.measured(m.tip_m)?;
+                    newest = Some(m.tip_m);
                 }
+            }
+            if let Some(tip) = newest {
+                self.controller.measured(tip)?;
             }
         }
         self.ramp_and_send(dt_s, false)?;
