@@ -498,3 +498,29 @@ fn measurements_from_a_file_correct_and_show() {
     );
     assert!(stderr(&o).contains("the rig was vented"), "{}", stderr(&o));
 }
+
+#[test]
+fn targets_from_a_fifo_one_at_a_time() {
+    let fifo = common::scratch("targets.fifo");
+    let _ = std::fs::remove_file(&fifo);
+    let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
+    assert!(made.success());
+    let mut live = spawn(&["--mock", "--json", fifo.to_str().unwrap()]);
+    // Opening for writing blocks until follow opens it for reading.
+    let mut w = std::fs::OpenOptions::new().write(true).open(&fifo).unwrap();
+    for (i, x) in [0.08, 0.081, 0.082].iter().enumerate() {
+        writeln!(w, r#"{{"x_m":{x},"y_m":-0.27}}"#).unwrap();
+        w.flush().unwrap();
+        let v: serde_json::Value = serde_json::from_str(&live.answer()).unwrap();
+        assert_eq!(v["x_m"].as_f64(), Some(*x), "answer {i}");
+        assert_eq!(v["status"], "ok");
+    }
+    drop(w); // end of input
+    let (ok, err) = live.finish();
+    assert!(ok, "{err}");
+    assert!(
+        err.contains("3 targets") && err.contains("every setpoint 0"),
+        "{err}"
+    );
+    let _ = std::fs::remove_file(&fifo);
+}
