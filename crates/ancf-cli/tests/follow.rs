@@ -505,7 +505,7 @@ fn targets_from_a_fifo_one_at_a_time() {
     let _ = std::fs::remove_file(&fifo);
     let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
     assert!(made.success());
-    let mut live = spawn(&["--mock", "--json", fifo.to_str().unwrap()]);
+    let live = spawn(&["--mock", "--json", fifo.to_str().unwrap()]);
     // Opening for writing blocks until follow opens it for reading.
     let mut w = std::fs::OpenOptions::new().write(true).open(&fifo).unwrap();
     for (i, x) in [0.08, 0.081, 0.082].iter().enumerate() {
