@@ -121,6 +121,10 @@ fn last_lap(rows: &[FollowRow], lap: usize) -> (f64, f64) {
 }
 
 fn twin_run(feedback: bool, noise_mm: f64, tau_s: f64) -> (f64, f64) {
+    twin_run_with_gain(feedback, noise_mm, tau_s, 0.5)
+}
+
+fn twin_run_with_gain(feedback: bool, noise_mm: f64, tau_s: f64, gain: f64) -> (f64, f64) {
     let model = Model::new(ancf_core::Robot::paper()).unwrap();
     let real = load_robot(Some(&root().join("examples/robots/paper-softer.toml"))).unwrap();
     let mut twin = Twin::new(
@@ -139,7 +143,11 @@ fn twin_run(feedback: bool, noise_mm: f64, tau_s: f64) -> (f64, f64) {
         FeedbackSource::Off
     };
     let text = circle_laps(3);
-    let (rows, _) = run(&request(model, fb), &text, Some(&mut twin));
+    let req = FollowRequest {
+        gain,
+        ..request(model, fb)
+    };
+    let (rows, _) = run(&req, &text, Some(&mut twin));
     assert_eq!(rows.len(), 114);
     assert!(rows
         .iter()
@@ -292,4 +300,13 @@ impl ancf_report::follow::Board for RecordingBoard<'_> {
     fn now(&self) -> std::time::Duration {
         self.inner.now()
     }
+}
+
+#[test]
+fn the_stability_bound_is_real() {
+    // On this twin the largest responsiveness ratio m is between 1.33 and 2: g = 1 (g·m < 2)
+    // converges, g = 1.5 (g·m > 2) does not, as the feedback module's docs predict.
+    assert!(twin_run_with_gain(true, 0.0, 0.0, 1.0).0 < 0.5);
+    let unstable = twin_run_with_gain(true, 0.0, 0.0, 1.5);
+    assert!(unstable.0 > 5.0, "{unstable:?}");
 }
