@@ -371,13 +371,24 @@ fn is_number(s: &str) -> bool {
 /// Masks timing: in JSON the value of every key ending in `_s`, `_us` or `_ms`; in text
 /// every number followed by the unit ` s`, ` ms` or ` µs`.
 fn mask_timing(text: &str) -> String {
-    let masked_json = mask_json_timing(text);
+    let masked_json = mask_json_timing(&drop_late_rows(text));
     let mut out = String::with_capacity(masked_json.len());
     for (i, line) in masked_json.split('\n').enumerate() {
         if i > 0 {
             out.push('\n');
         }
         out.push_str(&mask_text_timing(line));
+    }
+    out
+}
+
+/// Removes `send`'s "; N rows late (…)" clause, which depends on the machine's load.
+fn drop_late_rows(text: &str) -> String {
+    const CLAUSE: &str = " rows late (the link is slower than --rate-hz)";
+    let mut out = text.to_string();
+    while let Some(end) = out.find(CLAUSE) {
+        let start = out[..end].rfind("; ").unwrap_or(end);
+        out.replace_range(start..end + CLAUSE.len(), "");
     }
     out
 }
@@ -392,7 +403,10 @@ fn mask_json_timing(text: &str) -> String {
         out.push_str(head);
         out.push_str("\":");
         let tail = &tail[2..];
-        let timing = key.ends_with("_s") || key.ends_with("_us") || key.ends_with("_ms");
+        // `late` counts the rows `send` could not stream on time: it depends on the load of
+        // the machine, not on the code.
+        let timing =
+            key.ends_with("_s") || key.ends_with("_us") || key.ends_with("_ms") || key == "late";
         if timing {
             let end = tail
                 .find(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c)))
