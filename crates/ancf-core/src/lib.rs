@@ -21,6 +21,7 @@ mod inverse;
 mod load;
 mod robot;
 mod scalar;
+mod sensitivity;
 mod solver;
 mod track;
 #[cfg(feature = "kernels")]
@@ -43,6 +44,7 @@ pub use load::Load;
 pub use robot::{
     Base, Robot, Section, DEFAULT_EA_FACTOR, MAX_CHAMBERS, MAX_ELEMENTS, MAX_SECTIONS,
 };
+pub use sensitivity::EquilibriumTangent;
 pub use solver::{Solution, Solver, SolverOptions, Tip};
 pub use track::{Continuity, PointStatus, TrackPoint, Tracker};
 

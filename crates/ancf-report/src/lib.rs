@@ -16,6 +16,7 @@
 //! | workspace | [`workspace::WorkspaceRequest`] | [`Model::workspace`] (samples streamed) | [`workspace::WorkspaceReport`] |
 //! | identify flexural | [`identify::FlexuralRequest`] | [`identify::identify_flexural`] | [`identify::FlexuralReport`] |
 //! | identify chambers | [`identify::ChambersRequest`] | [`identify::identify_chambers`] | [`identify::ChambersReport`] |
+//! | calibrate | [`calibrate::CalibrateRequest`] | [`calibrate::calibrate`] | [`calibrate::report::CalibrationReport`] |
 //!
 //! Commands over many points hand each row to a callback as it is computed and keep only
 //! their totals, so a front end writes output as it goes and memory stays constant in the
@@ -41,6 +42,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod calibrate;
 pub mod csv;
 pub mod error;
 pub mod forward;
