@@ -45,8 +45,10 @@ pub fn t975(dof: usize) -> f64 {
         + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * n * n * n)
 }
 
-/// Correlation above which two parameters are called indistinguishable.
-pub const CORRELATION_WARNING: f64 = 0.99;
+/// Correlation above which two parameters are called indistinguishable: the variance
+/// inflation `1/(1 − r²)` passes 100 (their standard errors are ten times what they would be
+/// if the data told them apart).
+pub const CORRELATION_WARNING: f64 = 0.995;
 
 /// The statistics of the normal matrix `a` (in the unknowns `u`) with `dtheta[i] = dθ_i/du_i`,
 /// cost `ssr` (Σ w e², m²) over `rows` residual rows.
@@ -111,7 +113,14 @@ pub fn stats(a: &DMatrix<f64>, dtheta: &[f64], ssr: f64, rows: usize, params: &[
                 .collect()
         })
         .collect();
-    let warnings = warnings(params, &correlation, &undetermined, condition_number);
+    let null_directions: Vec<Vec<f64>> = eig
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .filter(|(_, &l)| singular(l))
+        .map(|(k, _)| eig.eigenvectors.column(k).iter().copied().collect())
+        .collect();
+    let warnings = warnings(params, &correlation, &null_directions, condition_number);
     Stats {
         std_error,
         t95: t975(dof),
@@ -149,16 +158,31 @@ fn separating_poses(a: Target, b: Target) -> &'static str {
     }
 }
 
-fn warnings(params: &[Param], corr: &[Vec<f64>], undetermined: &[bool], cond: f64) -> Vec<String> {
+fn warnings(
+    params: &[Param],
+    corr: &[Vec<f64>],
+    null_directions: &[Vec<f64>],
+    cond: f64,
+) -> Vec<String> {
     let mut out = Vec::new();
-    for (i, p) in params.iter().enumerate() {
-        if undetermined[i]
-            && !(0..params.len()).any(|j| j != i && corr[i][j].abs() >= CORRELATION_WARNING)
-        {
-            out.push(format!(
-                "{} is not determined by these data (no pose, or no combination of poses, moves the markers through it alone)",
-                p.name
-            ));
+    // Directions the data do not see at all: the parameters that move along one.
+    for v in null_directions {
+        let mut idx: Vec<usize> = (0..params.len()).filter(|&i| v[i].abs() > 0.1).collect();
+        idx.sort_by(|&a, &b| v[b].abs().total_cmp(&v[a].abs()));
+        match idx.as_slice() {
+            [] => {}
+            [i] => out.push(format!(
+                "{} is not determined by these data (no pose moves the markers through it)",
+                params[*i].name
+            )),
+            [i, j, ..] => {
+                let names: Vec<&str> = idx.iter().map(|&k| params[k].name.as_str()).collect();
+                out.push(format!(
+                    "{} cannot be told apart by these data (changed together they leave every marker in place): {}",
+                    names.join(", "),
+                    separating_poses(params[*i].target, params[*j].target)
+                ));
+            }
         }
     }
     let mut pair_warned = false;
@@ -176,7 +200,7 @@ fn warnings(params: &[Param], corr: &[Vec<f64>], undetermined: &[bool], cond: f6
             }
         }
     }
-    if !pair_warned && cond > 1e8 && !undetermined.iter().any(|u| *u) {
+    if !pair_warned && null_directions.is_empty() && cond > 1e8 {
         out.push(format!(
             "the parameters are nearly dependent on these data (condition number {cond:.2e}): their intervals are wide; poses that vary pressures, payload and base angle more widely would separate them"
         ));
