@@ -8,6 +8,7 @@
 //! written as it is computed), [`plot`] the SVG drawings.
 #![warn(missing_docs)]
 
+pub mod calibrate;
 pub mod common;
 pub mod device;
 pub mod forward;

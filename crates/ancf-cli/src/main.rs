@@ -7,7 +7,9 @@
 use std::process::ExitCode;
 
 use ancf_cli::common::emit;
-use ancf_cli::{device, forward, identify, one_line_error, replay, robot_file, track, workspace};
+use ancf_cli::{
+    calibrate, device, forward, identify, one_line_error, replay, robot_file, track, workspace,
+};
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 
@@ -40,6 +42,8 @@ enum Command {
     Send(device::SendArgs),
     /// The regulator board: status, vent, or set and hold pressures.
     Device(device::DeviceArgs),
+    /// Fit the model's parameters to measured static poses (motion capture), with uncertainty.
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 #[derive(Args, Debug)]
@@ -70,6 +74,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Identify(args) => identify::run(args),
         Command::Send(args) => device::run_send(args),
         Command::Device(args) => device::run_device(args),
+        Command::Calibrate(args) => calibrate::run(args),
         Command::Robot(args) => {
             if args.print_default {
                 emit(&robot_file::default_robot_toml())?;

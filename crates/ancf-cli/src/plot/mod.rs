@@ -15,6 +15,7 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 pub mod backbone;
+pub mod calibration;
 pub mod trajectory;
 pub mod workspace;
 

@@ -1,0 +1,228 @@
+//! `ancf calibrate`: fit the model to measured static poses (motion capture).
+//!
+//! The fit, its statistics and the JSON report are `ancf_report::calibrate`; this module adds
+//! the flags, the text report, the fitted robot file (`--robot-out`, through the robot-file
+//! writer, keys at their defaults left out) and the SVG of measured vs predicted markers.
+
+use std::fmt::Write as _;
+use std::num::NonZeroUsize;
+use std::path::PathBuf;
+
+use ancf_report::calibrate::data::read_marker_offsets;
+use ancf_report::calibrate::report::{CalibrationReport, Residuals};
+use ancf_report::calibrate::{calibrate, CalibrateRequest, Calibration, Loss};
+use ancf_report::csv::Table;
+use ancf_robot_file::RobotFile;
+use anyhow::Result;
+use clap::Args;
+
+use crate::common::{emit, json_line, trim, write_file, RobotArgs};
+use crate::plot::calibration::calibration_svg;
+
+/// The header a poses file should start with, for the message of a file without.
+const POSES_HEADER: &str = "p1_kpa,p2_kpa,payload_kg,tip_x_m,tip_y_m";
+
+/// `ancf calibrate`.
+#[derive(Args, Debug)]
+#[command(next_display_order = 1)]
+pub struct CalibrateArgs {
+    /// Measured poses (CSV): p1_kpa..pS_kpa, optional payload_kg and base_angle_deg, marker
+    /// pairs tip_x_m,tip_y_m and s1_x_m,s1_y_m.. (an empty cell is a lost marker), optional
+    /// tip_angle_deg.
+    #[arg(long, value_name = "POSES.csv")]
+    data: PathBuf,
+    #[command(flatten)]
+    robot: RobotArgs,
+    /// Parameters to fit, comma separated: ei, chambers, density, base-angle, frame (the
+    /// others stay at the start robot's values).
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        num_args = 1,
+        required = true
+    )]
+    fit: Vec<String>,
+    /// Marker offsets (TOML, one table per marker: tangent_m, normal_m in the local frame of
+    /// its attachment point); default zero.
+    #[arg(long, value_name = "MARKERS.toml")]
+    markers: Option<PathBuf>,
+    /// Fraction of the rows held out of the fit, chosen by --seed; their prediction error is
+    /// reported separately.
+    #[arg(long, value_name = "F")]
+    holdout: Option<f64>,
+    /// Seed of the held-out choice.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    seed: u64,
+    /// Loss: l2 (least squares) or huber (down-weights outliers such as a swapped marker).
+    #[arg(long, value_name = "LOSS", default_value = "l2", value_parser = ["l2", "huber"])]
+    loss: String,
+    /// The units are as the column names say: turns off the millimetres-in-metres guard.
+    #[arg(long)]
+    units_checked: bool,
+    /// Worker threads (default: all cores; the result does not depend on it).
+    #[arg(long, value_name = "T")]
+    threads: Option<NonZeroUsize>,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write the fitted robot as a robot file (the frame is not part of it).
+    #[arg(long, value_name = "OUT.toml")]
+    robot_out: Option<PathBuf>,
+    /// Draw measured vs predicted marker positions, the worst residuals marked.
+    #[arg(long, value_name = "OUT.svg")]
+    svg: Option<PathBuf>,
+}
+
+/// Runs `ancf calibrate`.
+pub fn run(args: CalibrateArgs) -> Result<()> {
+    let loaded = args.robot.load()?;
+    let model = args.robot.model(&loaded)?;
+    let table = Table::read_expecting(&args.data, POSES_HEADER)?;
+    let markers = match &args.markers {
+        Some(p) => read_marker_offsets(p)?,
+        None => Default::default(),
+    };
+    let mut request = CalibrateRequest::new(*model.robot(), &loaded.label, &table, &[]);
+    request.fit = args.fit.clone();
+    request.markers = markers;
+    request.holdout = args.holdout;
+    request.seed = args.seed;
+    request.loss = if args.loss == "huber" {
+        Loss::Huber
+    } else {
+        Loss::L2
+    };
+    request.units_checked = args.units_checked;
+    request.threads = args.threads.map(NonZeroUsize::get);
+    let c = calibrate(&request)?;
+    for w in &c.report.warnings {
+        eprintln!("warning: {w}");
+    }
+    if let Some(path) = &args.robot_out {
+        write_file(path, "robot file ", &robot_file_text(&c))?;
+    }
+    if args.json {
+        emit(&json_line(&c.report)?)?;
+    } else {
+        emit(&text(&c.report))?;
+    }
+    if let Some(path) = &args.svg {
+        write_file(path, "SVG file ", &calibration_svg(&c)?)?;
+    }
+    Ok(())
+}
+
+/// The fitted robot as a robot file, with a header saying where it came from.
+pub fn robot_file_text(c: &Calibration) -> String {
+    let r = &c.report;
+    let mut out = format!(
+        "# Calibrated by `ancf calibrate` from {} ({} poses fitted; fit {}),\n# starting from {}.\n",
+        r.data,
+        r.fitted_poses,
+        r.fit.join(","),
+        r.robot
+    );
+    if r.fit.iter().any(|f| f == "frame") {
+        let f = &r.frame;
+        let _ = writeln!(
+            out,
+            "# The mocap frame (not part of the robot): x {} m, y {} m, rotation {} deg.",
+            f.x_m, f.y_m, f.angle_deg
+        );
+    }
+    out.push('\n');
+    out.push_str(&RobotFile::from_robot(&c.robot).to_toml_string());
+    out
+}
+
+fn mm(v: f64) -> String {
+    trim(v * 1e3, 3)
+}
+
+fn residual_lines(o: &mut String, head: &str, r: &Residuals, start: Option<&Residuals>) {
+    let _ = write!(o, "{head:<11}{} poses: RMS {} mm", r.poses, mm(r.rms_m));
+    if let Some(s) = start {
+        let _ = write!(o, " (start {} mm)", mm(s.rms_m));
+    }
+    let _ = writeln!(o, ", max {} mm", mm(r.max_m));
+    for m in &r.markers {
+        let worst: Vec<String> = m
+            .worst
+            .iter()
+            .take(3)
+            .map(|w| format!("line {}: {}", w.line, mm(w.residual_m)))
+            .collect();
+        let _ = writeln!(
+            o,
+            "  {:<9}{} seen: RMS {} mm, max {} mm (worst {})",
+            m.marker,
+            m.count,
+            mm(m.rms_m),
+            mm(m.max_m),
+            worst.join(", ")
+        );
+    }
+}
+
+/// The text report.
+pub fn text(r: &CalibrationReport) -> String {
+    let mut o = String::new();
+    let held = r.holdout.as_ref().map_or(0, |h| h.lines.len());
+    let _ = writeln!(
+        o,
+        "calibrate  {}: {} rows, {} fitted, {} held out, {} left out; robot {}",
+        r.data,
+        r.rows,
+        r.fitted_poses,
+        held,
+        r.left_out.len(),
+        r.robot
+    );
+    let s = &r.solver;
+    let _ = writeln!(
+        o,
+        "solver     fit {} ({} parameters), loss {}: {} LM steps ({} kept, {} rejected for a failing pose), {}; {} ms on {} thread(s)",
+        r.fit.join(","),
+        r.parameters.len(),
+        if matches!(r.loss, Loss::Huber) { "huber" } else { "l2" },
+        s.iterations,
+        s.accepted,
+        s.failed_steps,
+        if s.converged { "converged" } else { "NOT converged (iteration cap)" },
+        trim(s.time_ms, 1),
+        s.threads
+    );
+    let _ = writeln!(
+        o,
+        "{:<40} {:>13} {:>13} {:>11}  95 % interval",
+        "parameter", "start", "value", "std error"
+    );
+    for p in &r.parameters {
+        let name = format!("{} [{}]", p.name, p.unit);
+        let (se, ci) = match (p.std_error, p.ci95) {
+            (Some(se), Some([lo, hi])) => (format!("{se:.4e}"), format!("[{lo:.6e}, {hi:.6e}]")),
+            _ => ("—".into(), "not determined".into()),
+        };
+        let _ = writeln!(
+            o,
+            "{name:<40} {:>13.6e} {:>13.6e} {se:>11}  {ci}",
+            p.start, p.value
+        );
+    }
+    residual_lines(&mut o, "residuals", &r.residuals, Some(&r.start_residuals));
+    let _ = writeln!(
+        o,
+        "           σ = {} mm per coordinate ({} degrees of freedom); correlation condition number {:.3e}",
+        mm(r.residual_std_m),
+        r.dof,
+        r.condition_number
+    );
+    if let Some(h) = &r.holdout {
+        residual_lines(&mut o, "held out", &h.fitted, Some(&h.start));
+    }
+    for l in &r.left_out {
+        let _ = writeln!(o, "left out   line {}: {}", l.line, l.reason);
+    }
+    o
+}
