@@ -10,6 +10,7 @@ Classes: Robot (forward, inverse, inverse_all, track, tracker, actuation_jacobia
 workspace), ForwardResult, InverseResult, TrackResult, Tracker, ActuationJacobian,
 WorkspaceResult. Identification from bench tests: identify_flexural (EI, N·m²) and
 identify_chambers (chamber coefficients, m³), returning FlexuralResult and ChambersResult.
+Calibration from measured poses (motion capture): calibrate -> CalibrationResult.
 Errors: ValueError for bad input; AncfError (a RuntimeError) and its subclasses
 ConvergenceError and UnreachableError for solver outcomes, with the Rust message.
 The rig: Rig.open(port) / Rig.mock() drive the regulator board live (set_pressures, vent,
@@ -23,6 +24,7 @@ from ancf._ancf import (
     NODE_CAPACITY,
     ActuationJacobian,
     AncfError,
+    CalibrationResult,
     ChambersResult,
     ConvergenceError,
     FlexuralResult,
@@ -38,6 +40,7 @@ from ancf._ancf import (
     UnreachableError,
     WorkspaceResult,
     __version__,
+    calibrate,
     identify_chambers,
     identify_flexural,
 )
@@ -46,6 +49,7 @@ __all__ = [
     "NODE_CAPACITY",
     "ActuationJacobian",
     "AncfError",
+    "CalibrationResult",
     "ChambersResult",
     "ConvergenceError",
     "FlexuralResult",
@@ -61,6 +65,7 @@ __all__ = [
     "UnreachableError",
     "WorkspaceResult",
     "__version__",
+    "calibrate",
     "identify_chambers",
     "identify_flexural",
 ]

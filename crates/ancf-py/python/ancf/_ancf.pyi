@@ -24,6 +24,7 @@ __all__ = [
     "NODE_CAPACITY",
     "ActuationJacobian",
     "AncfError",
+    "CalibrationResult",
     "ChambersResult",
     "ConvergenceError",
     "FlexuralResult",
@@ -39,6 +40,7 @@ __all__ = [
     "UnreachableError",
     "WorkspaceResult",
     "__version__",
+    "calibrate",
     "identify_chambers",
     "identify_flexural",
 ]
@@ -602,6 +604,84 @@ def identify_chambers(
     (N·m²) and length (m): per test the chamber (1 or 2), gauge pressure (kPa) and total
     bending angle (degrees, counter-clockwise positive); M = EI θ / L fitted as S_j P
     through the origin (as ``ancf identify chambers``). ValueError for bad data."""
+
+@final
+class CalibrationResult:
+    """The result of ``calibrate``: the fields of ``ancf calibrate --json`` as attributes,
+    and the fitted robot as ``robot`` (the start robot's description is ``robot_label``)."""
+    @property
+    def robot(self) -> Robot:
+        """The fitted robot (the mocap frame is not part of it)."""
+    @property
+    def robot_label(self) -> str: ...
+    @property
+    def data(self) -> str: ...
+    @property
+    def fit(self) -> list[str]: ...
+    @property
+    def loss(self) -> str:
+        """"l2" or "huber"."""
+    @property
+    def rows(self) -> int: ...
+    @property
+    def fitted_poses(self) -> int: ...
+    @property
+    def parameters(self) -> list[dict[str, Any]]:
+        """Per parameter: name (e.g. "section1.ei_n_m2", "frame.x_m"), unit, start, value,
+        std_error, ci95 ([low, high]; None where the data do not determine it)."""
+    @property
+    def frame(self) -> dict[str, float]:
+        """{"x_m", "y_m", "angle_deg"} of the mocap frame (zero unless fitted)."""
+    @property
+    def correlation(self) -> _F64:
+        """Correlation matrix of the parameters, (p, p); NaN where undetermined."""
+    @property
+    def condition_number(self) -> float: ...
+    @property
+    def residual_std_m(self) -> float:
+        """Residual standard deviation per coordinate, m."""
+    @property
+    def dof(self) -> int: ...
+    @property
+    def warnings(self) -> list[str]: ...
+    @property
+    def start_residuals(self) -> dict[str, Any]: ...
+    @property
+    def residuals(self) -> dict[str, Any]:
+        """{"poses", "rms_m", "max_m", "markers": [{"marker", "count", "rms_m", "max_m",
+        "worst": [{"line", "residual_m"}]}]}."""
+    @property
+    def holdout(self) -> Optional[dict[str, Any]]:
+        """{"lines", "fitted", "start"} of the held-out poses, or None."""
+    @property
+    def left_out(self) -> list[dict[str, Any]]:
+        """[{"line", "reason"}] of the poses left out."""
+    @property
+    def unused_columns(self) -> list[str]: ...
+    @property
+    def solver(self) -> dict[str, Any]: ...
+    def robot_toml(self) -> str:
+        """The fitted robot as a robot file (keys at their defaults left out)."""
+    def to_dict(self) -> dict[str, Any]:
+        """The keys and values of ``ancf calibrate --json``."""
+
+def calibrate(
+    robot: Robot,
+    data: Union[str, os.PathLike[str], Mapping[str, _ArrayLike]],
+    fit: Union[str, Sequence[str]],
+    *,
+    markers: Union[None, str, os.PathLike[str], Mapping[str, Mapping[str, float]]] = None,
+    holdout: Optional[float] = None,
+    seed: int = 1,
+    loss: Literal["l2", "huber"] = "l2",
+    units_checked: bool = False,
+    threads: Optional[int] = None,
+) -> CalibrationResult:
+    """Fits the model's parameters ("ei", "chambers", "density", "base-angle", "frame") to
+    measured static poses, as ``ancf calibrate``: ``data`` a poses CSV path or a dict of
+    equal-length columns with the CSV's names (p1_kpa.., payload_kg, base_angle_deg,
+    tip_x_m, tip_y_m, s1_x_m, ...; NaN/None a lost marker); marker offsets in m; ``holdout``
+    a fraction of rows kept out of the fit. ValueError for bad data (naming the line)."""
 
 @final
 class RigInfo:

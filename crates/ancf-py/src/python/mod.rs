@@ -18,6 +18,7 @@ use ancf_report::forward::Actuation;
 use ancf_report::model::{Sol, N};
 use ancf_report::{Error, ErrorKind};
 
+mod calibrate;
 mod identify;
 mod results;
 mod rig;
@@ -350,6 +351,8 @@ fn _ancf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<identify::PyChambersResult>()?;
     m.add_function(wrap_pyfunction!(identify::identify_flexural, m)?)?;
     m.add_function(wrap_pyfunction!(identify::identify_chambers, m)?)?;
+    m.add_class::<calibrate::PyCalibrationResult>()?;
+    m.add_function(wrap_pyfunction!(calibrate::calibrate, m)?)?;
     rig::register(m)?;
     Ok(())
 }

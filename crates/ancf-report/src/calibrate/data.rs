@@ -301,7 +301,7 @@ mod tests {
     #[test]
     fn wrong_files_are_one_line_errors_naming_the_line() {
         let mm =
-            data("p1_kpa,p2_kpa,tip_x_m,tip_y_m\n0,0,0.0,-0.3\n0,0,12.0,-290.0\n").unwrap_err();
+            data("p1_kpa,p2_kpa,tip_x_m,tip_y_m\n0,0,0.0,-0.3\n0,0,0.05,-290.0\n").unwrap_err();
         assert!(mm.message.starts_with("poses.csv:3: tip_y_m"), "{mm}");
         assert!(mm.message.contains("millimetres"));
         let nan = data("p1_kpa,p2_kpa,tip_x_m,tip_y_m\n0,0,NaN,-0.3\n").unwrap_err();

@@ -25,24 +25,14 @@ pub struct Stats {
     pub warnings: Vec<String>,
 }
 
-/// The 0.975 quantile of Student's t with `dof` degrees of freedom (Cornish–Fisher
-/// expansion about the normal quantile: within 1e-3 from 3 degrees of freedom on).
+/// The 0.975 quantile of Student's t with `dof` degrees of freedom (the core's, as the
+/// bench-test identification uses).
 pub fn t975(dof: usize) -> f64 {
-    let z: f64 = 1.959963984540054;
     if dof == 0 {
-        return f64::INFINITY;
+        f64::INFINITY
+    } else {
+        ancf_core::identify::student_t_975(dof)
     }
-    if dof == 1 {
-        return 12.706204736174705;
-    }
-    if dof == 2 {
-        return 4.302652729749464;
-    }
-    let n = dof as f64;
-    let (z3, z5, z7) = (z.powi(3), z.powi(5), z.powi(7));
-    z + (z3 + z) / (4.0 * n)
-        + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * n * n)
-        + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * n * n * n)
 }
 
 /// Correlation above which two parameters are called indistinguishable: the variance
