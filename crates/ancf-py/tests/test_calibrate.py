@@ -26,6 +26,7 @@ def test_calibrate_equals_cli_json(robot, cli, repo):
     got = r.to_dict()
     got["data"] = expected["data"]
     got["robot"] = expected["robot"]
+    got["warnings"] = [w.replace(str(repo / POSES), POSES) for w in got["warnings"]]
     assert _strip_time(got) == _strip_time(expected)
     assert [p["name"] for p in r.parameters][:3] == [
         "section1.ei_n_m2",
@@ -38,8 +39,10 @@ def test_calibrate_equals_cli_json(robot, cli, repo):
 
 
 def test_dict_data_equals_the_file_and_lost_markers_are_skipped(robot, repo):
-    a = np.genfromtxt(repo / POSES, delimiter=",", names=True, comments="#")
-    data = {name: a[name] for name in a.dtype.names if name != "frame"}
+    lines = [l for l in (repo / POSES).read_text().splitlines() if l and not l.startswith("#")]
+    names = lines[0].split(",")
+    rows = np.array([[float(v) for v in l.split(",")] for l in lines[1:]])
+    data = {n: rows[:, k] for k, n in enumerate(names) if n != "frame"}
     from_file = ancf.calibrate(robot, repo / POSES, "ei,chambers", threads=1)
     from_dict = ancf.calibrate(robot, data, ["ei", "chambers"], threads=2)
     assert [p["value"] for p in from_dict.parameters] == [p["value"] for p in from_file.parameters]
