@@ -2,6 +2,9 @@
 //! differ in θ) and `Solver::equilibrium_tangent`, against central differences of whole
 //! forward solves; the torque column against the actuation Jacobian.
 
+// Node-indexed arrays, as the formulas are written.
+#![allow(clippy::needless_range_loop)]
+
 use ancf_core::nalgebra::Vector4;
 use ancf_core::{Load, Robot, Solver};
 

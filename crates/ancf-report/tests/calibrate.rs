@@ -189,8 +189,8 @@ fn sensitivities_match_central_differences_of_whole_solves() {
                 let ang = n[8][3].atan2(n[8][2]) + f[2];
                 rows[side] = [a[0], a[1], b[0], b[1], ang * robot.length_m()];
             }
-            for r in 0..5 {
-                let fd = (rows[0][r] - rows[1][r]) / (2.0 * h);
+            for (r, (up, down)) in rows[0].iter().zip(&rows[1]).enumerate() {
+                let fd = (up - down) / (2.0 * h);
                 let an = e.jacobian[r * np + j];
                 assert!(
                     (fd - an).abs() <= 2e-6 * fd.abs().max(1e-3),

@@ -8,12 +8,52 @@ use plotters::prelude::*;
 use ancf_report::calibrate::Calibration;
 
 use super::{
-    display_size, draw_err, draw_legend, font, line_entry, metre_chart, px, Bounds, GREY, S,
+    display_size, draw_err, draw_legend, font, line_entry, metre_chart, px, Bounds, Chart, GREY, S,
     SECTION_COLOURS, TIP_COLOUR,
 };
 
 /// Worst residuals marked.
 const WORST: usize = 5;
+
+/// Every measured marker (circle), its prediction (cross) and the residual between them.
+fn draw_markers<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>, c: &Calibration) -> Result<()> {
+    let measured = SECTION_COLOURS[0];
+    let radius = px(3) as i32;
+    let mut first = true;
+    for p in &c.poses {
+        for (_, m, pr) in &p.markers {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(m[0], m[1]), (pr[0], pr[1])],
+                    BLACK.stroke_width(px(1)),
+                )))
+                .map_err(draw_err)?;
+            let s = chart
+                .draw_series(std::iter::once(Circle::new(
+                    (m[0], m[1]),
+                    radius,
+                    measured.stroke_width(px(1)),
+                )))
+                .map_err(draw_err)?;
+            if first {
+                s.label("measured marker").legend(line_entry(measured, 3));
+            }
+            let t = chart
+                .draw_series(std::iter::once(Cross::new(
+                    (pr[0], pr[1]),
+                    radius,
+                    TIP_COLOUR.stroke_width(px(1)),
+                )))
+                .map_err(draw_err)?;
+            if first {
+                t.label("predicted marker")
+                    .legend(line_entry(TIP_COLOUR, 3));
+                first = false;
+            }
+        }
+    }
+    Ok(())
+}
 
 /// The SVG of a calibration.
 pub fn calibration_svg(c: &Calibration) -> Result<String> {
@@ -70,41 +110,7 @@ pub fn calibration_svg(c: &Calibration) -> Result<String> {
                 )))
                 .map_err(draw_err)?;
         }
-        let measured = SECTION_COLOURS[0];
-        let radius = px(3) as i32;
-        let mut first = true;
-        for p in &c.poses {
-            for (_, m, pr) in &p.markers {
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![(m[0], m[1]), (pr[0], pr[1])],
-                        BLACK.stroke_width(px(1)),
-                    )))
-                    .map_err(draw_err)?;
-                let s = chart
-                    .draw_series(std::iter::once(Circle::new(
-                        (m[0], m[1]),
-                        radius,
-                        measured.stroke_width(px(1)),
-                    )))
-                    .map_err(draw_err)?;
-                if first {
-                    s.label("measured marker").legend(line_entry(measured, 3));
-                }
-                let t = chart
-                    .draw_series(std::iter::once(Cross::new(
-                        (pr[0], pr[1]),
-                        radius,
-                        TIP_COLOUR.stroke_width(px(1)),
-                    )))
-                    .map_err(draw_err)?;
-                if first {
-                    t.label("predicted marker")
-                        .legend(line_entry(TIP_COLOUR, 3));
-                    first = false;
-                }
-            }
-        }
+        draw_markers(&mut chart, c)?;
         for (k, (d, line, m)) in residuals.iter().take(WORST).enumerate() {
             let s = chart
                 .draw_series(std::iter::once(Circle::new(

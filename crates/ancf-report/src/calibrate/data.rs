@@ -149,48 +149,7 @@ pub fn poses_from_table(
     let payload = take("payload_kg");
     let base = take("base_angle_deg");
     let tip_angle = take("tip_angle_deg");
-    let mut markers = Vec::new();
-    let mut marker_cols = Vec::new();
-    let names = (1..s)
-        .map(|k| (format!("s{k}"), Attachment::SectionEnd(k)))
-        .chain([("tip".to_string(), Attachment::Tip)]);
-    for (name, attachment) in names {
-        let x = take(&format!("{name}_x_m"));
-        let y = take(&format!("{name}_y_m"));
-        match (x, y) {
-            (Some(x), Some(y)) => {
-                let o = offsets.get(&name).copied().unwrap_or_default();
-                markers.push(Marker {
-                    name,
-                    attachment,
-                    tangent_m: o.tangent_m,
-                    normal_m: o.normal_m,
-                });
-                marker_cols.push((x, y));
-            }
-            (None, None) => {}
-            _ => {
-                return Err(Error::invalid(format!(
-                    "{label}:{}: header: marker {name} needs both {name}_x_m and {name}_y_m",
-                    table.header_line
-                )))
-            }
-        }
-    }
-    if let Some(k) = offsets
-        .keys()
-        .find(|k| !markers.iter().any(|m| &m.name == *k))
-    {
-        return Err(Error::invalid(format!(
-            "markers: {k:?} has an offset but no columns {k}_x_m,{k}_y_m in {label}"
-        )));
-    }
-    if markers.is_empty() {
-        return Err(Error::invalid(format!(
-            "{label}:{}: header: no marker columns (expected tip_x_m,tip_y_m and/or s1_x_m,s1_y_m, …)",
-            table.header_line
-        )));
-    }
+    let (markers, marker_cols) = marker_columns(table, s, offsets, &mut take)?;
     for (i, c) in pressure_cols.iter().enumerate() {
         if c.is_none() {
             table.require(&format!("p{}_kpa", i + 1))?;
@@ -261,6 +220,60 @@ pub fn poses_from_table(
         poses,
         unused_columns,
     })
+}
+
+/// The markers with a column pair in the table (`s1..s{S-1}`, then `tip`), with their
+/// offsets, and their x and y columns.
+fn marker_columns(
+    table: &Table,
+    s: usize,
+    offsets: &MarkerOffsets,
+    take: &mut impl FnMut(&str) -> Option<usize>,
+) -> Result<(Vec<Marker>, Vec<(usize, usize)>)> {
+    let label = &table.label;
+    let mut markers = Vec::new();
+    let mut marker_cols = Vec::new();
+    let names = (1..s)
+        .map(|k| (format!("s{k}"), Attachment::SectionEnd(k)))
+        .chain([("tip".to_string(), Attachment::Tip)]);
+    for (name, attachment) in names {
+        let x = take(&format!("{name}_x_m"));
+        let y = take(&format!("{name}_y_m"));
+        match (x, y) {
+            (Some(x), Some(y)) => {
+                let o = offsets.get(&name).copied().unwrap_or_default();
+                markers.push(Marker {
+                    name,
+                    attachment,
+                    tangent_m: o.tangent_m,
+                    normal_m: o.normal_m,
+                });
+                marker_cols.push((x, y));
+            }
+            (None, None) => {}
+            _ => {
+                return Err(Error::invalid(format!(
+                    "{label}:{}: header: marker {name} needs both {name}_x_m and {name}_y_m",
+                    table.header_line
+                )))
+            }
+        }
+    }
+    if let Some(k) = offsets
+        .keys()
+        .find(|k| !markers.iter().any(|m| &m.name == *k))
+    {
+        return Err(Error::invalid(format!(
+            "markers: {k:?} has an offset but no columns {k}_x_m,{k}_y_m in {label}"
+        )));
+    }
+    if markers.is_empty() {
+        return Err(Error::invalid(format!(
+            "{label}:{}: header: no marker columns (expected tip_x_m,tip_y_m and/or s1_x_m,s1_y_m, …)",
+            table.header_line
+        )));
+    }
+    Ok((markers, marker_cols))
 }
 
 /// A marker's position, `None` when lost (both cells empty); one empty cell is an error.

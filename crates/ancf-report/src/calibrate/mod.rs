@@ -143,6 +143,49 @@ fn evaluate_alone(
     }
 }
 
+/// The poses split by the start pass: fitted, held out, left out, with their evaluations
+/// at the start parameters.
+struct Split<'p> {
+    left_out: Vec<LeftOut>,
+    train: Vec<&'p Pose>,
+    test: Vec<&'p Pose>,
+    start_train: Vec<PoseEval>,
+    start_test: Vec<PoseEval>,
+}
+
+/// Every pose once at the start parameters: the ones that fail or snap are left out.
+fn start_pass<'p>(
+    problem: &Problem<'_>,
+    u0: &[f64],
+    poses: &'p [Pose],
+    held: &[bool],
+) -> Split<'p> {
+    let mut s = Split {
+        left_out: Vec::new(),
+        train: Vec::new(),
+        test: Vec::new(),
+        start_train: Vec::new(),
+        start_test: Vec::new(),
+    };
+    for (pose, &h) in poses.iter().zip(held) {
+        match evaluate_alone(problem, u0, pose) {
+            Ok(e) if h => {
+                s.test.push(pose);
+                s.start_test.push(e);
+            }
+            Ok(e) => {
+                s.train.push(pose);
+                s.start_train.push(e);
+            }
+            Err(reason) => s.left_out.push(LeftOut {
+                line: pose.line,
+                reason: format!("with the start parameters: {reason}"),
+            }),
+        }
+    }
+    s
+}
+
 /// Runs a calibration.
 pub fn calibrate(request: &CalibrateRequest<'_>) -> Result<Calibration> {
     let started = Instant::now();
@@ -179,26 +222,14 @@ pub fn calibrate(request: &CalibrateRequest<'_>) -> Result<Calibration> {
         Some(f) => holdout_rows(data.poses.len(), f, request.seed)?,
         None => vec![false; data.poses.len()],
     };
-    // Every pose once at the start parameters: the ones that fail or snap are left out.
-    let mut left_out = Vec::new();
-    let (mut train, mut test) = (Vec::new(), Vec::new());
-    let (mut start_train, mut start_test) = (Vec::new(), Vec::new());
-    for (pose, &h) in data.poses.iter().zip(&held) {
-        match evaluate_alone(&problem, &u0, pose) {
-            Ok(e) if h => {
-                test.push(pose);
-                start_test.push(e);
-            }
-            Ok(e) => {
-                train.push(pose);
-                start_train.push(e);
-            }
-            Err(reason) => left_out.push(LeftOut {
-                line: pose.line,
-                reason: format!("with the start parameters: {reason}"),
-            }),
-        }
-    }
+    let split = start_pass(&problem, &u0, &data.poses, &held);
+    let Split {
+        mut left_out,
+        train,
+        test,
+        start_train,
+        start_test,
+    } = split;
     let rows: usize = start_train.iter().map(|e| e.rows.len()).sum();
     if rows <= params.len() {
         return Err(Error::invalid(format!(
@@ -220,22 +251,7 @@ pub fn calibrate(request: &CalibrateRequest<'_>) -> Result<Calibration> {
         .map(|(p, &u)| p.value(u))
         .collect();
     let (robot_fit, frame_fit) = params::apply(&params, &values, &robot, &Frame::default())?;
-    // Statistics at the fit.
-    let w = lm::weights(&fitted.evals, fitted.huber_delta_m);
-    let (a, _) = lm::normal_equations(&fitted.evals, &w, params.len());
-    let ssr: f64 = 2.0
-        * lm::cost(&fitted.evals, None).min(f64::MAX)
-        * if request.loss == Loss::Huber {
-            weighted_share(&fitted.evals, &w)
-        } else {
-            1.0
-        };
-    let dtheta: Vec<f64> = params
-        .iter()
-        .zip(&fitted.u)
-        .map(|(p, &u)| p.derivative(u))
-        .collect();
-    let st = stats::stats(&a, &dtheta, ssr, rows, &params);
+    let st = fit_stats(&fitted, &params, rows, request.loss);
     let parameters = parameter_reports(&params, &u0, &values, &st);
     let mut warnings = st.warnings.clone();
     if !data.unused_columns.is_empty() {
@@ -299,6 +315,23 @@ pub fn calibrate(request: &CalibrateRequest<'_>) -> Result<Calibration> {
         frame: frame_fit,
         poses,
     })
+}
+
+/// The statistics at the fit: the (Huber-weighted) normal matrix and sum of squares.
+fn fit_stats(fitted: &lm::LmResult, params: &[Param], rows: usize, loss: Loss) -> stats::Stats {
+    let w = lm::weights(&fitted.evals, fitted.huber_delta_m);
+    let (a, _) = lm::normal_equations(&fitted.evals, &w, params.len());
+    let share = match loss {
+        Loss::Huber => weighted_share(&fitted.evals, &w),
+        Loss::L2 => 1.0,
+    };
+    let ssr = 2.0 * lm::cost(&fitted.evals, None) * share;
+    let dtheta: Vec<f64> = params
+        .iter()
+        .zip(&fitted.u)
+        .map(|(p, &u)| p.derivative(u))
+        .collect();
+    stats::stats(&a, &dtheta, ssr, rows, params)
 }
 
 /// `Σ w e² / Σ e²`: turns the plain sum of squares into the weighted one of the Huber fit.

@@ -88,10 +88,13 @@ pub struct Param {
     pub scaling: Scaling,
 }
 
+/// The parameters a group expands to on a robot.
+type Expand = fn(&Robot<f64>) -> Vec<Target>;
+
 /// A group `--fit` names: a name and the parameters it expands to on a robot.
 struct Group {
     name: &'static str,
-    expand: Option<fn(&Robot<f64>) -> Vec<Target>>,
+    expand: Option<Expand>,
 }
 
 /// Every group, in the order parameters are listed. `expand: None` is a parameter of the
