@@ -230,15 +230,7 @@ pub fn calibrate(request: &CalibrateRequest<'_>) -> Result<Calibration> {
         start_train,
         start_test,
     } = split;
-    let rows: usize = start_train.iter().map(|e| e.rows.len()).sum();
-    if rows <= params.len() {
-        return Err(Error::invalid(format!(
-            "{label}: too few rows: {} pose(s) to fit give {rows} residual(s) for {} parameter(s); at least {} are needed",
-            train.len(),
-            params.len(),
-            params.len() + 1
-        )));
-    }
+    let rows = enough_rows(label, &train, &start_train, params.len())?;
     let fitted = lm::fit(&problem, &train, u0.clone(), request.loss).map_err(|(i, reason)| {
         Error::new(
             ErrorKind::NoEquilibrium,
@@ -315,6 +307,19 @@ pub fn calibrate(request: &CalibrateRequest<'_>) -> Result<Calibration> {
         frame: frame_fit,
         poses,
     })
+}
+
+/// The residual rows of the poses to fit, refused when they cannot determine `p` parameters.
+fn enough_rows(label: &str, train: &[&Pose], evals: &[PoseEval], p: usize) -> Result<usize> {
+    let rows: usize = evals.iter().map(|e| e.rows.len()).sum();
+    if rows <= p {
+        return Err(Error::invalid(format!(
+            "{label}: too few rows: {} pose(s) to fit give {rows} residual(s) for {p} parameter(s); at least {} are needed",
+            train.len(),
+            p + 1
+        )));
+    }
+    Ok(rows)
 }
 
 /// The statistics at the fit: the (Huber-weighted) normal matrix and sum of squares.
