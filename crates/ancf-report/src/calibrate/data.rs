@@ -222,6 +222,9 @@ pub fn poses_from_table(
     })
 }
 
+/// The markers of a table and the x and y columns of each.
+type MarkerColumns = (Vec<Marker>, Vec<(usize, usize)>);
+
 /// The markers with a column pair in the table (`s1..s{S-1}`, then `tip`), with their
 /// offsets, and their x and y columns.
 fn marker_columns(
@@ -229,7 +232,7 @@ fn marker_columns(
     s: usize,
     offsets: &MarkerOffsets,
     take: &mut impl FnMut(&str) -> Option<usize>,
-) -> Result<(Vec<Marker>, Vec<(usize, usize)>)> {
+) -> Result<MarkerColumns> {
     let label = &table.label;
     let mut markers = Vec::new();
     let mut marker_cols = Vec::new();
