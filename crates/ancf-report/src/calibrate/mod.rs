@@ -22,7 +22,6 @@ use ancf_core::Robot;
 
 use crate::csv::Table;
 use crate::error::{Error, ErrorKind, Result};
-use crate::model::Sol;
 use data::{poses_from_table, MarkerOffsets, Pose, PoseData};
 use evaluate::{PoseEval, Problem};
 pub use lm::Loss;
@@ -447,7 +446,3 @@ fn predictions(
         })
         .collect()
 }
-
-/// The fitted poses' solutions are not kept in the report; this names the type for users
-/// who evaluate poses themselves.
-pub type PoseSolution = Sol;
