@@ -7,7 +7,9 @@
 use std::process::ExitCode;
 
 use ancf_cli::common::emit;
-use ancf_cli::{device, forward, identify, one_line_error, replay, robot_file, track, workspace};
+use ancf_cli::{
+    calibrate, device, forward, identify, one_line_error, replay, robot_file, track, workspace,
+};
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 
@@ -42,6 +44,8 @@ enum Command {
     Device(device::DeviceArgs),
     /// Live control: targets as they arrive (stdin or a FIFO), solved and sent at once, one line out each.
     Follow(ancf_cli::follow::FollowArgs),
+    /// Fit the model's parameters to measured static poses (motion capture), with uncertainty.
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 #[derive(Args, Debug)]
@@ -73,6 +77,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Send(args) => device::run_send(args),
         Command::Device(args) => device::run_device(args),
         Command::Follow(args) => ancf_cli::follow::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
         Command::Robot(args) => {
             if args.print_default {
                 emit(&robot_file::default_robot_toml())?;

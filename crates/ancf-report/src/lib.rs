@@ -17,6 +17,7 @@
 //! | identify flexural | [`identify::FlexuralRequest`] | [`identify::identify_flexural`] | [`identify::FlexuralReport`] |
 //! | identify chambers | [`identify::ChambersRequest`] | [`identify::identify_chambers`] | [`identify::ChambersReport`] |
 //! | follow | [`follow::FollowRequest`] | [`follow::follow`] (rows streamed; [`feedback::Controller`], [`twin::Twin`]) | [`follow::FollowRow`] per row, [`follow::FollowSummary`] |
+//! | calibrate | [`calibrate::CalibrateRequest`] | [`calibrate::calibrate`] | [`calibrate::report::CalibrationReport`] |
 //!
 //! Commands over many points hand each row to a callback as it is computed and keep only
 //! their totals, so a front end writes output as it goes and memory stays constant in the
@@ -42,6 +43,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod calibrate;
 pub mod csv;
 pub mod error;
 pub mod feedback;
