@@ -308,6 +308,15 @@ pub fn paper_formulation(robot: &Robot<f64>, load: &Load<f64>) -> Outcome {
     }
 }
 
+/// The accurate formulation ([`ancf_core::Formulation::Accurate`]): a cold solve along the
+/// load path, as [`paper_formulation`].
+pub fn accurate_formulation(robot: &Robot<f64>, load: &Load<f64>) -> Outcome {
+    paper_formulation(
+        &robot.with_formulation(ancf_core::Formulation::Accurate),
+        load,
+    )
+}
+
 /// One case kept in the study, with its exact tip.
 #[derive(Clone, Debug)]
 pub struct Kept {

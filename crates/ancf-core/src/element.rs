@@ -15,6 +15,8 @@
 use nalgebra::SVector;
 use nalgebra::{RealField, SMatrix, Vector2, Vector4};
 
+use crate::element_accurate::AccurateTables;
+use crate::formulation::Formulation;
 use crate::scalar::c;
 
 /// Gauss–Legendre abscissae on `[0, 1]` (5 points).
@@ -66,10 +68,22 @@ pub struct ElementTables<T> {
     /// Reference length, m (only [`ElementTables::length_m`] reads it).
     #[cfg(feature = "kernels")]
     length: T,
+    /// The accurate formulation's elastic energy, which then replaces the paper's.
+    accurate: Option<AccurateTables<T>>,
 }
 
 impl<T: RealField + Copy> ElementTables<T> {
-    /// Builds the tables for an element.
+    /// Builds the tables for an element of `formulation` (`ea_n` as given: the default rule
+    /// is the caller's, [`crate::Section::ea_for_n`]).
+    pub fn new_for(p: &ElementParams<T>, formulation: Formulation) -> Self {
+        let mut t = Self::new(p);
+        if formulation == Formulation::Accurate {
+            t.accurate = Some(AccurateTables::new(p.length_m, p.ei_n_m2, p.ea_n));
+        }
+        t
+    }
+
+    /// Builds the tables for an element of the paper formulation.
     pub fn new(p: &ElementParams<T>) -> Self {
         let l = p.length_m;
         let k = p.ei_n_m2 / (l * l * l);
@@ -111,6 +125,7 @@ impl<T: RealField + Copy> ElementTables<T> {
             gravity,
             #[cfg(feature = "kernels")]
             length: l,
+            accurate: None,
         }
     }
 
@@ -119,6 +134,12 @@ impl<T: RealField + Copy> ElementTables<T> {
         let d = split(qa, qb);
         let half: T = c(0.5);
         let mut e = T::zero();
+        if let Some(a) = &self.accurate {
+            for i in 0..4 {
+                e += gravity_scale * self.gravity[i] * d[i].y;
+            }
+            return e + a.energy(qa, qb);
+        }
         for i in 0..4 {
             for j in 0..4 {
                 e += half * self.bend[i][j] * d[i].dot(&d[j]);
@@ -159,6 +180,9 @@ impl<T: RealField + Copy> ElementTables<T> {
         hab: &mut SMatrix<T, 4, 4>,
         hbb: &mut SMatrix<T, 4, 4>,
     ) {
+        if let Some(a) = &self.accurate {
+            return a.accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb);
+        }
         let e = [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]];
         let half: T = c(0.5);
         // Since u_g = n_g ⊗ r'_g, the Hessian is
@@ -231,6 +255,9 @@ impl<T: RealField + Copy> ElementTables<T> {
         ga: &mut Vector4<T>,
         gb: &mut Vector4<T>,
     ) {
+        if let Some(a) = &self.accurate {
+            return a.accumulate_gradient(qa, qb, ga, gb);
+        }
         let e = [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]];
         let half: T = c(0.5);
         let mut gx = [T::zero(); 4];

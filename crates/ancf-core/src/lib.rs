@@ -15,7 +15,9 @@ mod config;
 pub mod element;
 #[cfg(not(feature = "kernels"))]
 mod element;
+mod element_accurate;
 mod error;
+mod formulation;
 pub mod identify;
 mod inverse;
 mod load;
@@ -39,6 +41,7 @@ pub use nalgebra;
 pub use config::Config;
 pub use error::{ActuationError, ErrorKind, InverseError, RobotError, SolveError};
 pub use inverse::{ActuationJacobian, Atlas, AtlasEntry, InverseSolution, Target, INVERSE_SEEDS};
+pub use formulation::{Formulation, ACCURATE_EA_FACTOR};
 pub use load::Load;
 pub use robot::{
     Base, Robot, Section, DEFAULT_EA_FACTOR, MAX_CHAMBERS, MAX_ELEMENTS, MAX_SECTIONS,

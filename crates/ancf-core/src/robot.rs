@@ -4,6 +4,7 @@ use nalgebra::{RealField, Vector2, Vector4};
 
 use crate::element;
 use crate::error::RobotError;
+use crate::formulation::Formulation;
 use crate::scalar::c;
 
 /// Most sections a [`Robot`] can have (fixed so that the description needs no heap).
@@ -128,6 +129,18 @@ impl<T: RealField + Copy> Section<T> {
         }
     }
 
+    /// The axial rigidity the solver uses with `formulation`: the given one, or that
+    /// formulation's default rule ([`Formulation::ea_factor`]).
+    pub fn ea_for_n(&self, formulation: Formulation) -> T {
+        match (self.ea_n, formulation) {
+            (None, Formulation::Accurate) => {
+                let l = self.element_length_m();
+                c::<T>(formulation.ea_factor()) * self.ei_n_m2 / (l * l)
+            }
+            _ => self.ea_resolved_n(),
+        }
+    }
+
     /// The chamber coefficients in use, m³.
     pub fn chamber_coefficients(&self) -> &[T] {
         &self.chamber_coefficients_m3[..self.chambers.min(MAX_CHAMBERS)]
@@ -205,6 +218,7 @@ pub struct Robot<T> {
     count: usize,
     base: Base<T>,
     gravity_m_s2: T,
+    formulation: Formulation,
 }
 
 impl<T: RealField + Copy> Robot<T> {
@@ -259,6 +273,7 @@ impl<T: RealField + Copy> Robot<T> {
             count: sections.len(),
             base,
             gravity_m_s2,
+            formulation: Formulation::Paper,
         })
     }
 
@@ -342,6 +357,17 @@ impl<T: RealField + Copy> Robot<T> {
         }
         self.base.angle_rad = angle_rad;
         Ok(self)
+    }
+
+    /// The element energy it is solved with ([`Formulation::Paper`] unless set).
+    pub fn formulation(&self) -> Formulation {
+        self.formulation
+    }
+
+    /// The same robot solved with another element energy.
+    pub fn with_formulation(mut self, formulation: Formulation) -> Self {
+        self.formulation = formulation;
+        self
     }
 
     /// The same robot with every section cut into `elements` elements.

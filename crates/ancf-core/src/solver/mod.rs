@@ -138,12 +138,16 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let mut section_nodes = [(0, 0); MAX_SECTIONS];
         let mut e = 0;
         for (i, s) in robot.sections().iter().enumerate() {
-            let t = ElementTables::new(&ElementParams {
-                length_m: s.element_length_m(),
-                ei_n_m2: s.ei_n_m2,
-                ea_n: s.ea_resolved_n(),
-                weight_n_m: s.linear_density_kg_m * g,
-            });
+            let f = robot.formulation();
+            let t = ElementTables::new_for(
+                &ElementParams {
+                    length_m: s.element_length_m(),
+                    ei_n_m2: s.ei_n_m2,
+                    ea_n: s.ea_for_n(f),
+                    weight_n_m: s.linear_density_kg_m * g,
+                },
+                f,
+            );
             section_nodes[i] = (e, e + s.elements);
             for _ in 0..s.elements {
                 tables[e] = t;

@@ -1,0 +1,357 @@
+//! The accurate element energy ([model page](crate::model#the-accurate-formulation)): exact
+//! curvature and a reduced-integration axial strain, with analytic gradient and Hessian.
+//!
+//! Same cubic Hermite element as [`crate::element`] (coordinates `e = [r_a, r'_a, r_b, r'_b]`);
+//! its elastic energy is
+//!
+//! `Π_e = ½ EI Σ_g w_g l κ(ξ_g)² + ½ EA Σ_k v_k l (|r'(ξ_k)| − 1)²`,
+//!
+//! `κ = (r' × r'') / |r'|²` (which is exactly `dθ/dX`, so the section torque pairs
+//! `M (θ_end − θ_start)` of the load are `M ∫κ dX`: the actuation acts as a reference
+//! curvature `M / EI`), `g` over 5 Gauss points and `k` over the 3 Lobatto points
+//! `ξ = 0, ½, 1` (weights 1/6, 4/6, 1/6). Two axial constraints per element (the end points are
+//! shared) leave the cubic free to bend inextensibly, so a stiff `EA` does not lock.
+//!
+//! Per quadrature point the energy depends on `(u, v) = (r', r'')` only, through a local
+//! gradient and 4×4 Hessian; the shape-function derivatives `r' = Σ n_i d_i`,
+//! `r'' = Σ m_i d_i` map them to the element's 8 coordinates.
+
+use nalgebra::{Matrix2, RealField, SMatrix, Vector2, Vector4};
+
+use crate::scalar::c;
+
+/// Gauss points of the bending energy (3 gives 1.5 times the arc error at 4 elements).
+const NB: usize = 5;
+/// Gauss–Legendre abscissae on `[0, 1]`.
+const GAUSS_X: [f64; NB] = [
+    0.046_910_077_030_668,
+    0.230_765_344_947_158_5,
+    0.5,
+    0.769_234_655_052_841_5,
+    0.953_089_922_969_332,
+];
+/// Gauss–Legendre weights on `[0, 1]`.
+const GAUSS_W: [f64; NB] = [
+    0.118_463_442_528_094_5,
+    0.239_314_335_249_683_2,
+    0.284_444_444_444_444_4,
+    0.239_314_335_249_683_2,
+    0.118_463_442_528_094_5,
+];
+/// Lobatto abscissae on `[0, 1]` (3 points).
+const LOBATTO3_X: [f64; 3] = [0.0, 0.5, 1.0];
+/// Lobatto weights on `[0, 1]` (3 points).
+const LOBATTO3_W: [f64; 3] = [1.0 / 6.0, 4.0 / 6.0, 1.0 / 6.0];
+
+/// Configuration-independent data of an accurate element.
+#[derive(Clone, Copy, Debug)]
+pub struct AccurateTables<T> {
+    /// `∂r'/∂d_i` at the Gauss points.
+    bend_n: [[T; 4]; NB],
+    /// `∂r''/∂d_i` at the Gauss points.
+    bend_m: [[T; 4]; NB],
+    /// `EI · w_g · l` per Gauss point.
+    bend_w: [T; NB],
+    /// `∂r'/∂d_i` at the Lobatto points.
+    axial_n: [[T; 4]; 3],
+    /// `EA · v_k · l` per Lobatto point.
+    axial_w: [T; 3],
+}
+
+/// A local gradient `(∂W/∂u, ∂W/∂v)` and Hessian `[[H_uu, H_uv], [H_vu, H_vv]]`.
+struct Local<T> {
+    gu: Vector2<T>,
+    gv: Vector2<T>,
+    huu: Matrix2<T>,
+    huv: Matrix2<T>,
+    hvv: Matrix2<T>,
+}
+
+/// `r' ` shape derivatives at `x` (times `d_i`), element length `l`.
+fn n_at<T: RealField + Copy>(x: T, l: T) -> [T; 4] {
+    let six: T = c(6.0);
+    [
+        six * (x * x - x) / l,
+        T::one() - c::<T>(4.0) * x + c::<T>(3.0) * x * x,
+        six * (x - x * x) / l,
+        c::<T>(3.0) * x * x - c::<T>(2.0) * x,
+    ]
+}
+
+/// `r''` shape derivatives at `x`.
+fn m_at<T: RealField + Copy>(x: T, l: T) -> [T; 4] {
+    let six: T = c(6.0);
+    let two: T = c(2.0);
+    [
+        six * (two * x - T::one()) / (l * l),
+        (six * x - c::<T>(4.0)) / l,
+        six * (T::one() - two * x) / (l * l),
+        (six * x - two) / l,
+    ]
+}
+
+#[inline(always)]
+fn combine<T: RealField + Copy>(s: &[T; 4], e: &[T; 8]) -> Vector2<T> {
+    Vector2::new(
+        s[0] * e[0] + s[1] * e[2] + s[2] * e[4] + s[3] * e[6],
+        s[0] * e[1] + s[1] * e[3] + s[2] * e[5] + s[3] * e[7],
+    )
+}
+
+/// `a × b` (the z component).
+#[inline(always)]
+fn cross<T: RealField + Copy>(a: &Vector2<T>, b: &Vector2<T>) -> T {
+    a.x * b.y - a.y * b.x
+}
+
+impl<T: RealField + Copy> AccurateTables<T> {
+    /// Tables of an element of length `l`, flexural rigidity `ei` and axial rigidity `ea`.
+    pub fn new(l: T, ei: T, ea: T) -> Self {
+        let mut t = AccurateTables {
+            bend_n: [[T::zero(); 4]; NB],
+            bend_m: [[T::zero(); 4]; NB],
+            bend_w: [T::zero(); NB],
+            axial_n: [[T::zero(); 4]; 3],
+            axial_w: [T::zero(); 3],
+        };
+        for g in 0..NB {
+            let x: T = c(GAUSS_X[g]);
+            t.bend_n[g] = n_at(x, l);
+            t.bend_m[g] = m_at(x, l);
+            t.bend_w[g] = ei * c::<T>(GAUSS_W[g]) * l;
+        }
+        for g in 0..3 {
+            t.axial_n[g] = n_at(c(LOBATTO3_X[g]), l);
+            t.axial_w[g] = ea * c::<T>(LOBATTO3_W[g]) * l;
+        }
+        t
+    }
+
+    /// Elastic energy, J.
+    pub fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>) -> T {
+        let e = coords(qa, qb);
+        let half: T = c(0.5);
+        let mut out = T::zero();
+        for g in 0..NB {
+            let u = combine(&self.bend_n[g], &e);
+            let v = combine(&self.bend_m[g], &e);
+            let k = cross(&u, &v) / u.norm_squared();
+            out += half * self.bend_w[g] * k * k;
+        }
+        for g in 0..3 {
+            let eps = combine(&self.axial_n[g], &e).norm() - T::one();
+            out += half * self.axial_w[g] * eps * eps;
+        }
+        out
+    }
+
+    /// Local gradient and Hessian of `½ w κ²` at `(u, v)`.
+    #[inline(always)]
+    fn bending(w: T, u: &Vector2<T>, v: &Vector2<T>) -> Local<T> {
+        let k = Curvature::at(u, v);
+        Local {
+            gu: k.ku * (w * k.k),
+            gv: k.kv * (w * k.k),
+            huu: (k.ku * k.ku.transpose() + k.kuu * k.k) * w,
+            huv: (k.ku * k.kv.transpose() + k.kuv * k.k) * w,
+            hvv: k.kv * k.kv.transpose() * w,
+        }
+    }
+
+    /// Local gradient and Hessian (in `u`) of `½ w (|u| − 1)²`.
+    #[inline(always)]
+    fn axial(w: T, u: &Vector2<T>) -> (Vector2<T>, Matrix2<T>) {
+        let len = u.norm();
+        let t = u / len;
+        let eps = len - T::one();
+        let tt = t * t.transpose();
+        (
+            t * (w * eps),
+            (tt + (Matrix2::identity() - tt) * (eps / len)) * w,
+        )
+    }
+
+    /// Gradient and Hessian of the elastic energy, added into `ga`, `gb` and the node blocks
+    /// `haa`, `hab`, `hbb` (as [`crate::element::ElementTables::accumulate_elastic`]).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn accumulate_elastic(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+        haa: &mut SMatrix<T, 4, 4>,
+        hab: &mut SMatrix<T, 4, 4>,
+        hbb: &mut SMatrix<T, 4, 4>,
+    ) {
+        let e = coords(qa, qb);
+        let mut g = [Vector2::zeros(); 4];
+        // Blocks (i, j) of shape indices, i ≤ j.
+        let mut h = [[Matrix2::zeros(); 4]; 4];
+        for gp in 0..NB {
+            let (n, m) = (&self.bend_n[gp], &self.bend_m[gp]);
+            let u = combine(n, &e);
+            let v = combine(m, &e);
+            add_local(&Self::bending(self.bend_w[gp], &u, &v), n, m, &mut g, &mut h);
+        }
+        for gp in 0..3 {
+            let na = &self.axial_n[gp];
+            let (ag, ah) = Self::axial(self.axial_w[gp], &combine(na, &e));
+            for j in 0..4 {
+                if na[j] == T::zero() {
+                    continue;
+                }
+                g[j] += ag * na[j];
+                let cj = ah * na[j];
+                for i in 0..=j {
+                    h[i][j] += cj * na[i];
+                }
+            }
+        }
+        scatter(&g, &h, ga, gb, haa, hab, hbb);
+    }
+
+    /// Gradient of the elastic energy alone, added into `ga`, `gb`.
+    #[inline]
+    pub fn accumulate_gradient(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+    ) {
+        let e = coords(qa, qb);
+        let two: T = c(2.0);
+        let mut g = [Vector2::zeros(); 4];
+        for gp in 0..NB {
+            let (n, m) = (&self.bend_n[gp], &self.bend_m[gp]);
+            let u = combine(n, &e);
+            let v = combine(m, &e);
+            let s = u.norm_squared();
+            let cr = cross(&u, &v);
+            let wk = self.bend_w[gp] * cr / s;
+            let gu = (Vector2::new(v.y, -v.x) / s - u * (two * cr / (s * s))) * wk;
+            let gv = Vector2::new(-u.y, u.x) * (wk / s);
+            for j in 0..4 {
+                g[j] += gu * n[j] + gv * m[j];
+            }
+        }
+        for gp in 0..3 {
+            let na = &self.axial_n[gp];
+            let ua = combine(na, &e);
+            let len = ua.norm();
+            let ag = ua * (self.axial_w[gp] * (len - T::one()) / len);
+            for j in 0..4 {
+                g[j] += ag * na[j];
+            }
+        }
+        for a in 0..2 {
+            ga[2 * a] += g[a].x;
+            ga[2 * a + 1] += g[a].y;
+            gb[2 * a] += g[a + 2].x;
+            gb[2 * a + 1] += g[a + 2].y;
+        }
+    }
+}
+
+/// Curvature `κ = (u × v) / |u|²` and its derivatives in `(u, v)` (`κ_vv = 0`).
+struct Curvature<T> {
+    k: T,
+    ku: Vector2<T>,
+    kv: Vector2<T>,
+    kuu: Matrix2<T>,
+    kuv: Matrix2<T>,
+}
+
+impl<T: RealField + Copy> Curvature<T> {
+    #[inline(always)]
+    fn at(u: &Vector2<T>, v: &Vector2<T>) -> Self {
+        let two: T = c(2.0);
+        let s = u.norm_squared();
+        let cr = cross(u, v);
+        // ∂c/∂u = (v_y, −v_x), ∂c/∂v = (−u_y, u_x); c is bilinear, ∂²c/∂u∂v = A.
+        let cu = Vector2::new(v.y, -v.x);
+        let cv = Vector2::new(-u.y, u.x);
+        let a = Matrix2::new(T::zero(), T::one(), -T::one(), T::zero());
+        let s2 = s * s;
+        Curvature {
+            k: cr / s,
+            ku: cu / s - u * (two * cr / s2),
+            kv: cv / s,
+            kuu: -(cu * u.transpose() + u * cu.transpose()) * (two / s2)
+                + Matrix2::identity() * (-two * cr / s2)
+                + u * u.transpose() * (c::<T>(8.0) * cr / (s2 * s)),
+            kuv: a / s - u * cv.transpose() * (two / s2),
+        }
+    }
+}
+
+/// Maps a local gradient and Hessian in `(r', r'')` to the element's shape blocks:
+/// block `(i, j)` is `n_i (n_j H_uu + m_j H_uv) + m_i (n_j H_vu + m_j H_vv)` (upper triangle).
+#[inline(always)]
+fn add_local<T: RealField + Copy>(
+    l: &Local<T>,
+    n: &[T; 4],
+    m: &[T; 4],
+    g: &mut [Vector2<T>; 4],
+    h: &mut [[Matrix2<T>; 4]; 4],
+) {
+    let hvu = l.huv.transpose();
+    for j in 0..4 {
+        g[j] += l.gu * n[j] + l.gv * m[j];
+        let cu = l.huu * n[j] + l.huv * m[j];
+        let cv = hvu * n[j] + l.hvv * m[j];
+        for i in 0..=j {
+            h[i][j] += cu * n[i] + cv * m[i];
+        }
+    }
+}
+
+#[inline(always)]
+fn coords<T: RealField + Copy>(qa: &Vector4<T>, qb: &Vector4<T>) -> [T; 8] {
+    [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]]
+}
+
+/// Adds the per-shape gradient and the upper block triangle into the node blocks.
+#[inline(always)]
+fn scatter<T: RealField + Copy>(
+    g: &[Vector2<T>; 4],
+    h: &[[Matrix2<T>; 4]; 4],
+    ga: &mut Vector4<T>,
+    gb: &mut Vector4<T>,
+    haa: &mut SMatrix<T, 4, 4>,
+    hab: &mut SMatrix<T, 4, 4>,
+    hbb: &mut SMatrix<T, 4, 4>,
+) {
+    for a in 0..2 {
+        ga[2 * a] += g[a].x;
+        ga[2 * a + 1] += g[a].y;
+        gb[2 * a] += g[a + 2].x;
+        gb[2 * a + 1] += g[a + 2].y;
+    }
+    // Full 8×8 entry (2i + p, 2j + q) of shape blocks i, j.
+    let entry = |i: usize, j: usize, p: usize, q: usize| {
+        if i <= j {
+            h[i][j][(p, q)]
+        } else {
+            h[j][i][(q, p)]
+        }
+    };
+    for i in 0..4 {
+        for j in 0..4 {
+            for p in 0..2 {
+                for q in 0..2 {
+                    let v = entry(i, j, p, q);
+                    let (r, s) = (2 * (i % 2) + p, 2 * (j % 2) + q);
+                    match (i < 2, j < 2) {
+                        (true, true) => haa[(r, s)] += v,
+                        (true, false) => hab[(r, s)] += v,
+                        (false, false) => hbb[(r, s)] += v,
+                        (false, true) => {}
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,51 @@
+//! Which element energy a robot is solved with ([the model page](crate::model#the-accurate-formulation)).
+
+/// The axial stiffness of the accurate formulation, unless a section gives `ea_n`:
+/// `EA = ACCURATE_EA_FACTOR · EI / l²`, `l` the element length.
+///
+/// Why so much larger than [`crate::DEFAULT_EA_FACTOR`]: the accurate element integrates the
+/// axial strain at the three Lobatto points only, which leaves a cubic element free to bend
+/// inextensibly, so a stiff penalty no longer locks; what is left of the axial term is the
+/// shortening `ε ≈ tension / EA`. Measured on the study of issue 11
+/// (`examples/formulations.rs`): 1e3 leaves the elastica at 1.6e-4 L with 8 elements (the
+/// shortening), 3e3 halves that, and from 1e4 the solver's load path fails on a few robot
+/// cases (the axial valley gets too narrow for its continuation): 3000 is the robust choice.
+pub const ACCURATE_EA_FACTOR: f64 = 3000.0;
+
+/// The element energy of a robot.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Formulation {
+    /// The paper's energy (the default): `½∫EA ε² + EI |r''|²` with Green strain `ε`, exact
+    /// (5-point Gauss) integration, `EA = DEFAULT_EA_FACTOR · EI / l²`.
+    #[default]
+    Paper,
+    /// Exact curvature `κ = (r' × r'') / |r'|²` (5-point Gauss) and the axial strain
+    /// `|r'| − 1` at the 3 Lobatto points, `EA = ACCURATE_EA_FACTOR · EI / l²`.
+    Accurate,
+}
+
+impl Formulation {
+    /// Every formulation, the default first.
+    pub const ALL: [Formulation; 2] = [Formulation::Paper, Formulation::Accurate];
+
+    /// The name a robot file uses (`formulation = "…"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Formulation::Paper => "paper",
+            Formulation::Accurate => "accurate",
+        }
+    }
+
+    /// The formulation of a name, exactly as [`Formulation::name`] writes it.
+    pub fn from_name(name: &str) -> Option<Formulation> {
+        Formulation::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    /// The factor of the default axial stiffness `EA = factor · EI / l²`.
+    pub fn ea_factor(self) -> f64 {
+        match self {
+            Formulation::Paper => crate::robot::DEFAULT_EA_FACTOR,
+            Formulation::Accurate => ACCURATE_EA_FACTOR,
+        }
+    }
+}
