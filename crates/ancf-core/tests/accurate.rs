@@ -5,8 +5,10 @@
 
 mod common;
 
+use std::f64::consts::FRAC_PI_2;
+
 use ancf_core::element::{ElementParams, ElementTables};
-use ancf_core::{Formulation, ACCURATE_EA_FACTOR};
+use ancf_core::{Atlas, Formulation, Load, Robot, Solver, Target, ACCURATE_EA_FACTOR};
 use nalgebra::{SMatrix, SVector, Vector4};
 
 use common::Rng;
@@ -97,4 +99,111 @@ fn accurate_element_gradient_and_hessian_match_finite_differences() {
         }
     }
     assert_eq!(cases, 120);
+}
+
+type S = Solver<f64, 17>;
+
+/// A weightless accurate robot under section torques is a chain of circular arcs (closed
+/// form): its tip must be within the formulation's discretisation error of the exact one,
+/// and that error falls by at least 2^3.5 from 4 to 8 elements.
+#[test]
+fn accurate_weightless_robot_is_a_chain_of_arcs() {
+    let torques = [0.02, -0.015];
+    let mut errors = Vec::new();
+    for n in [4, 8] {
+        let robot = Robot::<f64>::paper()
+            .with_elements_per_section(n)
+            .unwrap()
+            .with_formulation(Formulation::Accurate);
+        let robot = Robot::new(robot.sections(), robot.base(), 0.0)
+            .unwrap()
+            .with_formulation(Formulation::Accurate);
+        let solver = S::new(&robot).unwrap();
+        let sol = solver.solve(&Load::from_torques(&torques).unwrap()).unwrap();
+        // Exact: integrate the arcs.
+        let (mut theta, mut x, mut y) = (-FRAC_PI_2, 0.0f64, 0.0f64);
+        for (s, m) in robot.sections().iter().zip(torques) {
+            let k = m / s.ei_n_m2;
+            let t1 = theta + k * s.length_m;
+            x += (t1.sin() - theta.sin()) / k;
+            y -= (t1.cos() - theta.cos()) / k;
+            theta = t1;
+        }
+        let tip = sol.tip();
+        let e = (tip.x_m - x).hypot(tip.y_m - y);
+        assert!(sol.stable && e < 2e-5, "{n} el: tip error {e:e} m");
+        errors.push(e);
+    }
+    assert!(errors[0] / errors[1] > 2f64.powf(3.5), "{errors:?}");
+}
+
+/// Forward then inverse with the accurate formulation: the pressures found, commanded from
+/// rest, reach the forward tip.
+#[test]
+fn accurate_forward_inverse_round_trip() {
+    let mut rng = Rng::from_state(0xacc);
+    for angle in [-90.0f64, 0.0] {
+        let robot = Robot::<f64>::paper()
+            .with_base_angle_rad(angle.to_radians())
+            .unwrap()
+            .with_formulation(Formulation::Accurate);
+        let solver = S::new(&robot).unwrap();
+        let payload = 0.03;
+        let load0 = Load::from_torques(&[0.0, 0.0])
+            .unwrap()
+            .with_payload_kg(payload);
+        let atlas = Atlas::<f64, 81>::build(&solver, &load0, 9).unwrap();
+        let mut drawn = 0;
+        while drawn < 10 {
+            let p = [
+                (rng.unit() * 2.0 - 1.0) * 180e3,
+                (rng.unit() * 2.0 - 1.0) * 180e3,
+            ];
+            let load = robot
+                .load_from_pressures_pa(&p)
+                .unwrap()
+                .with_payload_kg(payload);
+            let fwd = solver.solve(&load).unwrap();
+            if fwd.snap_throughs > 0 {
+                continue;
+            }
+            drawn += 1;
+            let tip = fwd.tip();
+            let inv = solver
+                .inverse(&atlas, &Target::position(tip.x_m, tip.y_m))
+                .unwrap_or_else(|e| panic!("{angle}°, {p:?} Pa: {e}"));
+            let back = robot
+                .load_from_pressures_pa(inv.pressures_pa())
+                .unwrap()
+                .with_payload_kg(payload);
+            let hit = solver.solve(&back).unwrap().tip();
+            let err = (hit.x_m - tip.x_m).hypot(hit.y_m - tip.y_m);
+            assert!(err < 1e-6, "{angle}°, {p:?} Pa: round trip misses by {err:e} m");
+        }
+    }
+}
+
+/// The default formulation is the paper's, and choosing it explicitly changes nothing, bit
+/// for bit; the accurate one gives another (nearby) answer.
+#[test]
+fn paper_is_the_default_and_unchanged() {
+    let robot = Robot::<f64>::paper();
+    assert_eq!(robot.formulation(), Formulation::Paper);
+    let explicit = robot.with_formulation(Formulation::Paper);
+    assert_eq!(explicit, robot);
+    let load = robot
+        .load_from_pressures_pa(&[120e3, -80e3])
+        .unwrap()
+        .with_payload_kg(0.03);
+    let a = S::new(&robot).unwrap().solve(&load).unwrap();
+    let b = S::new(&explicit).unwrap().solve(&load).unwrap();
+    assert_eq!(a, b);
+    let acc = S::new(&robot.with_formulation(Formulation::Accurate))
+        .unwrap()
+        .solve(&load)
+        .unwrap();
+    let d = (acc.tip().x_m - a.tip().x_m).hypot(acc.tip().y_m - a.tip().y_m);
+    assert!(d > 1e-6 && d < 2e-3, "formulations differ by {d:e} m");
+    assert_eq!(Formulation::from_name("accurate"), Some(Formulation::Accurate));
+    assert_eq!(Formulation::from_name("Accurate"), None);
 }

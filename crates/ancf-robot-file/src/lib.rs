@@ -2,6 +2,7 @@
 //!
 //! ```toml
 //! gravity_m_s2 = 9.81          # optional, default 9.81
+//! # formulation = "accurate"   # optional, default "paper" (the element energy)
 //!
 //! [base]                       # optional table
 //! angle_deg = -90.0            # optional, default -90 (hanging down)
@@ -27,7 +28,10 @@ use std::f64::consts::PI;
 use std::fmt::{self, Write as _};
 use std::path::{Path, PathBuf};
 
-use ancf_core::{Base, Robot, RobotError, Section, DEFAULT_EA_FACTOR, MAX_CHAMBERS};
+use ancf_core::{
+    Base, Formulation, Robot, RobotError, Section, ACCURATE_EA_FACTOR, DEFAULT_EA_FACTOR,
+    MAX_CHAMBERS,
+};
 use serde::{Deserialize, Serialize};
 
 /// Gravity when the file does not give `gravity_m_s2`, m/s².
@@ -42,6 +46,9 @@ pub struct RobotFile {
     /// Gravity along −y, m/s².
     #[serde(default = "default_gravity")]
     pub gravity_m_s2: f64,
+    /// The element energy, `"paper"` (the default, left out when written) or `"accurate"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formulation: Option<String>,
     /// The base clamp.
     #[serde(default)]
     pub base: BaseFile,
@@ -189,6 +196,10 @@ impl RobotFile {
         let b = robot.base();
         RobotFile {
             gravity_m_s2: robot.gravity_m_s2(),
+            formulation: match robot.formulation() {
+                Formulation::Paper => None,
+                f => Some(f.name().to_string()),
+            },
             base: BaseFile {
                 angle_deg: rad_to_deg(b.angle_rad),
                 offset_m: b.offset_m,
@@ -235,7 +246,21 @@ impl RobotFile {
             angle_rad: deg_to_rad(self.base.angle_deg),
             offset_m: self.base.offset_m,
         };
+        let formulation = match self.formulation.as_deref() {
+            None => Formulation::Paper,
+            Some(name) => {
+                Formulation::from_name(name).ok_or(RobotFileError::Robot {
+                    path: None,
+                    source: RobotError::Invalid {
+                        section: None,
+                        field: "formulation",
+                        reason: "must be \"paper\" (the default) or \"accurate\"",
+                    },
+                })?
+            }
+        };
         Robot::new(&sections, base, self.gravity_m_s2)
+            .map(|r| r.with_formulation(formulation))
             .map_err(|source| RobotFileError::Robot { path: None, source })
     }
 
@@ -252,6 +277,13 @@ impl RobotFile {
     fn write_toml(&self, o: &mut String) -> fmt::Result {
         writeln!(o, "# Gravity along -y, m/s².")?;
         writeln!(o, "gravity_m_s2 = {}", num(self.gravity_m_s2))?;
+        if let Some(f) = &self.formulation {
+            writeln!(
+                o,
+                "# Element energy: \"paper\" (the default) or \"accurate\" (exact curvature)."
+            )?;
+            writeln!(o, "formulation = {f:?}")?;
+        }
         writeln!(o)?;
         writeln!(o, "[base]")?;
         writeln!(
@@ -279,19 +311,23 @@ impl RobotFile {
                 o,
                 "# Axial rigidity EA, N: a penalty keeping the middle layer inextensible."
             )?;
+            let factor = match self.formulation.as_deref() {
+                Some("accurate") => ACCURATE_EA_FACTOR,
+                _ => DEFAULT_EA_FACTOR,
+            };
             match s.ea_n {
                 Some(ea) => writeln!(o, "ea_n = {}", num(ea))?,
                 None => {
                     writeln!(
                         o,
-                        "# Left out: the default rule EA = {DEFAULT_EA_FACTOR} · EI / l², l = length_m / elements,"
+                        "# Left out: the default rule EA = {factor} · EI / l², l = length_m / elements,"
                     )?;
                     let l = s.length_m / s.elements.max(1) as f64;
                     writeln!(
                         o,
                         "# which keeps EA l²/EI (what controls locking) fixed under refinement; here"
                     )?;
-                    writeln!(o, "# ea_n = {:.1}", DEFAULT_EA_FACTOR * s.ei_n_m2 / (l * l))?;
+                    writeln!(o, "# ea_n = {:.1}", factor * s.ei_n_m2 / (l * l))?;
                 }
             }
             writeln!(o, "# Mass per unit flexible length, kg/m.")?;
@@ -452,6 +488,39 @@ mod tests {
         let r = f.to_robot().unwrap();
         assert_eq!(r.sections()[0].chambers, 1);
         assert_eq!(r.sections()[0].max_pressure_pa, 100e3);
+    }
+
+    #[test]
+    fn formulation_round_trips_and_is_left_out_at_its_default() {
+        let text = default_robot_toml();
+        assert!(!text.contains("formulation"), "{text}");
+        let accurate = Robot::<f64>::paper().with_formulation(Formulation::Accurate);
+        let file = RobotFile::from_robot(&accurate);
+        assert_eq!(file.formulation.as_deref(), Some("accurate"));
+        let text = file.to_toml_string();
+        assert!(text.contains("formulation = \"accurate\""), "{text}");
+        assert!(text.contains("EA = 3000"), "{text}");
+        assert_eq!(parse_robot(&text).unwrap(), accurate);
+        let paper = text.replace("\"accurate\"", "\"paper\"");
+        assert_eq!(parse_robot(&paper).unwrap(), Robot::<f64>::paper());
+    }
+
+    #[test]
+    fn unknown_formulation_is_one_line_naming_key_and_file() {
+        let dir = std::env::temp_dir().join(format!("ancf-formulation-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("robot.toml");
+        let text = format!("formulation = \"exact\"\n{}", default_robot_toml());
+        std::fs::write(&path, text).unwrap();
+        let e = load(&path).unwrap_err().to_string();
+        std::fs::remove_dir_all(&dir).ok();
+        assert_eq!(
+            e,
+            format!(
+                "{}: formulation must be \"paper\" (the default) or \"accurate\"",
+                path.display()
+            )
+        );
     }
 
     #[test]
