@@ -1,11 +1,12 @@
 //! Forward statics of the paper robot (4 elements per section, hanging down): a cold solve
 //! from the straight configuration at three pressure pairs, and a warm-started solve after a
 //! 1 kPa step. Targets on a 2-core machine: ≤ 50 µs cold, ≤ 10 µs warm (the paper's MATLAB:
-//! 994 µs). `cargo bench --bench forward`.
+//! 994 µs). The same with the accurate formulation (`forward/accurate, …`), which should cost
+//! at most 1.5 times the paper's. `cargo bench --bench forward`.
 
 use std::hint::black_box;
 
-use ancf_core::{Robot, Solver, DEFAULT_NODE_CAPACITY};
+use ancf_core::{Formulation, Robot, Solver, DEFAULT_NODE_CAPACITY};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 const PAIRS_KPA: [(f64, f64, f64); 3] = [
@@ -15,7 +16,10 @@ const PAIRS_KPA: [(f64, f64, f64); 3] = [
 ];
 
 fn bench_capacity<const N: usize>(c: &mut Criterion, label: &str) {
-    let robot = Robot::<f64>::paper();
+    bench_robot::<N>(c, label, Robot::<f64>::paper());
+}
+
+fn bench_robot<const N: usize>(c: &mut Criterion, label: &str, robot: Robot<f64>) {
     let solver = Solver::<f64, N>::new(&robot).expect("paper robot fits");
     let mut group = c.benchmark_group(format!("forward/{label}"));
     for (p1, p2, m) in PAIRS_KPA {
@@ -46,6 +50,8 @@ fn bench_capacity<const N: usize>(c: &mut Criterion, label: &str) {
 fn forward(c: &mut Criterion) {
     bench_capacity::<DEFAULT_NODE_CAPACITY>(c, "capacity 65");
     bench_capacity::<9>(c, "capacity 9");
+    let accurate = Robot::<f64>::paper().with_formulation(Formulation::Accurate);
+    bench_robot::<DEFAULT_NODE_CAPACITY>(c, "accurate, capacity 65", accurate);
 }
 
 criterion_group!(benches, forward);

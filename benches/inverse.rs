@@ -1,15 +1,21 @@
 //! Inverse statics of the paper robot (4 elements per section, hanging down, 30 g): one
 //! warm-started trajectory point (the previous point 1 mm away; target ≤ 20 µs, the paper's
 //! MATLAB: 912 µs), and a cold single target through the atlas seeds (8 nearest of 9 × 9,
-//! each continued to the target and checked by a forward solve). `cargo bench --bench inverse`.
+//! each continued to the target and checked by a forward solve). The same with the accurate
+//! formulation (`inverse/accurate`). `cargo bench --bench inverse`.
 
 use std::hint::black_box;
 
-use ancf_core::{Atlas, Load, Robot, Solver, Target, DEFAULT_NODE_CAPACITY};
+use ancf_core::{Atlas, Formulation, Load, Robot, Solver, Target, DEFAULT_NODE_CAPACITY};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn inverse(c: &mut Criterion) {
-    let robot = Robot::<f64>::paper();
+    bench_robot(c, "inverse", Robot::<f64>::paper());
+    let accurate = Robot::<f64>::paper().with_formulation(Formulation::Accurate);
+    bench_robot(c, "inverse/accurate", accurate);
+}
+
+fn bench_robot(c: &mut Criterion, name: &str, robot: Robot<f64>) {
     let solver = Solver::<f64, DEFAULT_NODE_CAPACITY>::new(&robot).expect("fits");
     let load = Load::from_torques(&[0.0, 0.0])
         .expect("two sections")
@@ -18,7 +24,7 @@ fn inverse(c: &mut Criterion) {
     let a = Target::position(0.08, -0.27);
     let b = Target::position(0.081, -0.27);
     let start = solver.inverse(&atlas, &a).expect("reachable");
-    let mut group = c.benchmark_group("inverse");
+    let mut group = c.benchmark_group(name);
     group.bench_function("warm trajectory point (1 mm step)", |bench| {
         bench.iter(|| {
             solver

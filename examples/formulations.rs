@@ -1,5 +1,6 @@
 //! The formulation study of issue 11: worst tip errors per case group against the exact
-//! Kirchhoff rod at 2, 4, 8, 16 elements per section, with the observed orders, and beside
+//! Kirchhoff rod at 2, 4, 8, 16 elements per section, with the observed orders, for the paper
+//! and the accurate formulation, and beside
 //! them the peer, Exudyn 1.13.6's `ANCFCable2D` (see `ancf_suite::study`).
 //!
 //! ```text
@@ -20,7 +21,8 @@ use std::time::Instant;
 use ancf_core::Solver;
 use ancf_suite::json::Json;
 use ancf_suite::study::{
-    order, paper_formulation, Group, GroupErrors, Outcome, Study, ELEMENT_COUNTS, NODES,
+    accurate_formulation, order, paper_formulation, Group, GroupErrors, Outcome, Study,
+    ELEMENT_COUNTS, NODES,
 };
 use ancf_suite::Point;
 
@@ -77,9 +79,12 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 /// Median over the group's cases of the median time of `repeats` solves, s.
-fn our_time_s(study: &Study, group: Group, elements: usize, repeats: usize) -> f64 {
+fn our_time_s(study: &Study, group: Group, elements: usize, repeats: usize, accurate: bool) -> f64 {
     let per_case = study.group(group).map(|k| {
-        let robot = k.case.robot(elements);
+        let mut robot = k.case.robot(elements);
+        if accurate {
+            robot = robot.with_formulation(ancf_core::Formulation::Accurate);
+        }
         let load = k.case.load();
         let solver = Solver::<f64, NODES>::new(&robot).expect("fits");
         let times = (0..repeats)
@@ -126,38 +131,54 @@ fn print_group(study: &Study, g: Group, peer: Option<&(String, Peer)>, repeats: 
         .iter()
         .map(|&n| study.group_errors(g, n, |_, r, l| paper_formulation(r, l)))
         .collect();
+    let accurate: Vec<GroupErrors> = ELEMENT_COUNTS
+        .iter()
+        .map(|&n| study.group_errors(g, n, |_, r, l| accurate_formulation(r, l)))
+        .collect();
     match peer {
         None => {
-            println!("| el/section | ours (paper) | / L | order | ours, time/solve |");
-            println!("|---|---|---|---|---|");
+            println!(
+                "| el/section | ours (paper) | / L | order | ours (accurate) | / L | order \
+                 | ours, time/solve | accurate, time/solve |"
+            );
+            println!("|---|---|---|---|---|---|---|---|---|");
         }
         Some((name, _)) => {
             println!(
-                "| el/section | ours (paper) | / L | order | {name} best | / L | order | best / ours \
-                 | {name} default | order | ours, time/solve | best, time/solve |"
+                "| el/section | ours (paper) | / L | order | ours (accurate) | / L | order \
+                 | {name} best | / L | order | best / ours | best / accurate \
+                 | {name} default | order | ours, time/solve | accurate, time/solve \
+                 | best, time/solve |"
             );
-            println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+            println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         }
     }
     let mut prev: [Option<GroupErrors>; 3] = [None, None, None];
+    let mut prev_accurate: Option<GroupErrors> = None;
     for (i, &n) in ELEMENT_COUNTS.iter().enumerate() {
         let e = &ours[i];
-        let t = our_time_s(study, g, n, repeats);
+        let a = &accurate[i];
+        let t = our_time_s(study, g, n, repeats, false);
+        let ta = our_time_s(study, g, n, repeats, true);
         let mut row = format!(
-            "| {n} | {:.2e} m | {:.2e} | {} |",
+            "| {n} | {:.2e} m | {:.2e} | {} | {:.2e} m | {:.2e} | {} |",
             e.worst_m,
             e.worst_per_length,
-            fmt_order(prev[0].as_ref(), e)
+            fmt_order(prev[0].as_ref(), e),
+            a.worst_m,
+            a.worst_per_length,
+            fmt_order(prev_accurate.as_ref(), a),
         );
         if let Some((_, p)) = peer {
             let best = peer_errors(study, p, "best", g, n);
             let default = peer_errors(study, p, "default", g, n);
             row += &format!(
-                " {:.2e} m | {:.2e} | {} | {:.2} | {:.2e} m | {} |",
+                " {:.2e} m | {:.2e} | {} | {:.2} | {:.2} | {:.2e} m | {} |",
                 best.worst_m,
                 best.worst_per_length,
                 fmt_order(prev[1].as_ref(), &best),
                 best.worst_m / e.worst_m,
+                best.worst_m / a.worst_m,
                 default.worst_m,
                 fmt_order(prev[2].as_ref(), &default),
             );
@@ -171,17 +192,26 @@ fn print_group(study: &Study, g: Group, peer: Option<&(String, Peer)>, repeats: 
                 }
             }
             let tb = peer_time_s(study, p, "best", g, n);
-            row += &format!(" {:.3} ms | {:.3} ms |", t * 1e3, tb * 1e3);
+            row += &format!(
+                " {:.3} ms | {:.3} ms | {:.3} ms |",
+                t * 1e3,
+                ta * 1e3,
+                tb * 1e3
+            );
             prev[1] = Some(best);
             prev[2] = Some(default);
         } else {
-            row += &format!(" {:.3} ms |", t * 1e3);
+            row += &format!(" {:.3} ms | {:.3} ms |", t * 1e3, ta * 1e3);
         }
         if !e.failed.is_empty() {
             eprintln!("({}) {n} el, ours: failed {:?}", g.letter(), e.failed);
         }
+        if !a.failed.is_empty() {
+            eprintln!("({}) {n} el, accurate: failed {:?}", g.letter(), a.failed);
+        }
         println!("{row}");
         prev[0] = Some(e.clone());
+        prev_accurate = Some(a.clone());
     }
     let worst: Vec<&str> = ours.iter().map(|e| e.worst_case.as_str()).collect();
     println!(
@@ -208,7 +238,8 @@ fn main() {
     let peer = arg(&args, "--peer").map(|p| read_peer(&p));
     println!(
         "Worst |tip − exact| per group (exact: `ancf_suite::kirchhoff`, ~1e-13 m); ours is the \
-         paper formulation with the default EA = 700 EI/l²; order = log₂(e_n / e_2n).\n"
+         paper formulation with the default EA = 700 EI/l² and the accurate one (exact curvature, \
+         Lobatto axial strain, EA = 3000 EI/l²); order = log₂(e_n / e_2n).\n"
     );
     for g in Group::ALL {
         print_group(&study, g, peer.as_ref(), repeats);

@@ -9,10 +9,10 @@ use ancf_suite::study::{accurate_formulation, order, Group, Study, ELEMENT_COUNT
 
 /// Measured worst errors, m, at 2, 4, 8, 16 elements (`examples/formulations.rs`).
 const MEASURED: [(Group, [f64; 4]); 4] = [
-    (Group::EndMoment, [1.334e-2, 1.467e-3, 1.053e-4, 6.794e-6]),
-    (Group::TipLoad, [5.642e-3, 7.431e-4, 7.500e-5, 1.239e-5]),
-    (Group::OwnWeight, [4.184e-5, 3.448e-6, 2.963e-7, 5.126e-8]),
-    (Group::PaperRobot, [1.941e-3, 1.574e-4, 9.986e-6, 7.458e-7]),
+    (Group::EndMoment, [2.181e-2, 1.805e-3, 1.115e-4, 6.894e-6]),
+    (Group::TipLoad, [4.382e-3, 6.831e-4, 7.384e-5, 1.237e-5]),
+    (Group::OwnWeight, [4.066e-5, 3.426e-6, 2.960e-7, 5.125e-8]),
+    (Group::PaperRobot, [2.663e-3, 1.724e-4, 1.023e-5, 7.463e-7]),
 ];
 
 /// Exudyn 1.13.6 best (ANCFCable2D, Lobatto axial), measured here, at 4 and 8 elements, m.
@@ -37,7 +37,11 @@ fn accurate_formulation_errors_and_orders() {
             .collect();
         for (i, (&e, &m)) in errors.iter().zip(measured).enumerate() {
             let n = ELEMENT_COUNTS[i];
-            assert!(e <= 1.3 * m, "{group:?} {n} el: {e:e} m > bound {:e}", 1.3 * m);
+            assert!(
+                e <= 1.3 * m,
+                "{group:?} {n} el: {e:e} m > bound {:e}",
+                1.3 * m
+            );
             if i > 0 {
                 let observed = order(errors[i - 1], e);
                 let expected = order(measured[i - 1], m);

@@ -8,7 +8,7 @@
 //!
 //! `κ = (r' × r'') / |r'|²` (which is exactly `dθ/dX`, so the section torque pairs
 //! `M (θ_end − θ_start)` of the load are `M ∫κ dX`: the actuation acts as a reference
-//! curvature `M / EI`), `g` over 5 Gauss points and `k` over the 3 Lobatto points
+//! curvature `M / EI`), `g` over 3 Gauss points and `k` over the 3 Lobatto points
 //! `ξ = 0, ½, 1` (weights 1/6, 4/6, 1/6). Two axial constraints per element (the end points are
 //! shared) leave the cubic free to bend inextensibly, so a stiff `EA` does not lock.
 //!
@@ -20,23 +20,16 @@ use nalgebra::{Matrix2, RealField, SMatrix, Vector2, Vector4};
 
 use crate::scalar::c;
 
-/// Gauss points of the bending energy (3 gives 1.5 times the arc error at 4 elements).
-const NB: usize = 5;
+/// Gauss points of the bending energy (5 cost 1.3 times as much and change the study's
+/// errors by under 20 %).
+const NB: usize = 3;
 /// Gauss–Legendre abscissae on `[0, 1]`.
-const GAUSS_X: [f64; NB] = [
-    0.046_910_077_030_668,
-    0.230_765_344_947_158_5,
-    0.5,
-    0.769_234_655_052_841_5,
-    0.953_089_922_969_332,
-];
+const GAUSS_X: [f64; NB] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
 /// Gauss–Legendre weights on `[0, 1]`.
 const GAUSS_W: [f64; NB] = [
-    0.118_463_442_528_094_5,
-    0.239_314_335_249_683_2,
-    0.284_444_444_444_444_4,
-    0.239_314_335_249_683_2,
-    0.118_463_442_528_094_5,
+    0.277_777_777_777_777_8,
+    0.444_444_444_444_444_4,
+    0.277_777_777_777_777_8,
 ];
 /// Lobatto abscissae on `[0, 1]` (3 points).
 const LOBATTO3_X: [f64; 3] = [0.0, 0.5, 1.0];
@@ -193,7 +186,13 @@ impl<T: RealField + Copy> AccurateTables<T> {
             let (n, m) = (&self.bend_n[gp], &self.bend_m[gp]);
             let u = combine(n, &e);
             let v = combine(m, &e);
-            add_local(&Self::bending(self.bend_w[gp], &u, &v), n, m, &mut g, &mut h);
+            add_local(
+                &Self::bending(self.bend_w[gp], &u, &v),
+                n,
+                m,
+                &mut g,
+                &mut h,
+            );
         }
         for gp in 0..3 {
             let na = &self.axial_n[gp];

@@ -19,7 +19,7 @@ pub enum Formulation {
     /// (5-point Gauss) integration, `EA = DEFAULT_EA_FACTOR · EI / l²`.
     #[default]
     Paper,
-    /// Exact curvature `κ = (r' × r'') / |r'|²` (5-point Gauss) and the axial strain
+    /// Exact curvature `κ = (r' × r'') / |r'|²` (3-point Gauss) and the axial strain
     /// `|r'| − 1` at the 3 Lobatto points, `EA = ACCURATE_EA_FACTOR · EI / l²`.
     Accurate,
 }

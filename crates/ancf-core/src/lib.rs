@@ -40,8 +40,8 @@ pub use nalgebra;
 
 pub use config::Config;
 pub use error::{ActuationError, ErrorKind, InverseError, RobotError, SolveError};
-pub use inverse::{ActuationJacobian, Atlas, AtlasEntry, InverseSolution, Target, INVERSE_SEEDS};
 pub use formulation::{Formulation, ACCURATE_EA_FACTOR};
+pub use inverse::{ActuationJacobian, Atlas, AtlasEntry, InverseSolution, Target, INVERSE_SEEDS};
 pub use load::Load;
 pub use robot::{
     Base, Robot, Section, DEFAULT_EA_FACTOR, MAX_CHAMBERS, MAX_ELEMENTS, MAX_SECTIONS,

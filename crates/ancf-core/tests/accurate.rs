@@ -51,7 +51,11 @@ fn states(l: f64, rng: &mut Rng) -> Vec<SVector<f64, 8>> {
 fn accurate_element_gradient_and_hessian_match_finite_differences() {
     let mut rng = Rng::new(11);
     let mut cases = 0;
-    for &(l, ei, ea) in &[(0.0382, 0.0231, None), (0.2, 0.0184, Some(50.0)), (1.0, 1.0, None)] {
+    for &(l, ei, ea) in &[
+        (0.0382, 0.0231, None),
+        (0.2, 0.0184, Some(50.0)),
+        (1.0, 1.0, None),
+    ] {
         let ea = ea.unwrap_or(ACCURATE_EA_FACTOR * ei / (l * l));
         let p = ElementParams {
             length_m: l,
@@ -85,7 +89,10 @@ fn accurate_element_gradient_and_hessian_match_finite_differences() {
             let gerr = amax((g - g_fd).iter());
             let herr = amax((h - h_fd).iter());
             assert!(gerr <= 1e-6 * gs, "gradient: {gerr:e} of {gs:e}");
-            assert!(herr <= 1e-6 * hs, "Hessian: {herr:e} of {hs:e}\n{h}\n{h_fd}");
+            assert!(
+                herr <= 1e-6 * hs,
+                "Hessian: {herr:e} of {hs:e}\n{h}\n{h_fd}"
+            );
             assert!(amax((h - h.transpose()).iter()) <= 1e-12 * hs);
             // The gradient-only path is the same gradient.
             let (mut ga, mut gb) = (Vector4::<f64>::zeros(), Vector4::zeros());
@@ -94,7 +101,10 @@ fn accurate_element_gradient_and_hessian_match_finite_differences() {
             let (mut h1, mut h2, mut h3) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
             t.accumulate_elastic(&qa, &qb, &mut ea_, &mut eb_, &mut h1, &mut h2, &mut h3);
             let d = amax((ga - ea_).iter()).max(amax((gb - eb_).iter()));
-            assert!(d <= 1e-12 * gs.max(amax(ea_.iter())), "gradient paths differ by {d:e}");
+            assert!(
+                d <= 1e-12 * gs.max(amax(ea_.iter())),
+                "gradient paths differ by {d:e}"
+            );
             cases += 1;
         }
     }
@@ -119,7 +129,9 @@ fn accurate_weightless_robot_is_a_chain_of_arcs() {
             .unwrap()
             .with_formulation(Formulation::Accurate);
         let solver = S::new(&robot).unwrap();
-        let sol = solver.solve(&Load::from_torques(&torques).unwrap()).unwrap();
+        let sol = solver
+            .solve(&Load::from_torques(&torques).unwrap())
+            .unwrap();
         // Exact: integrate the arcs.
         let (mut theta, mut x, mut y) = (-FRAC_PI_2, 0.0f64, 0.0f64);
         for (s, m) in robot.sections().iter().zip(torques) {
@@ -178,7 +190,10 @@ fn accurate_forward_inverse_round_trip() {
                 .with_payload_kg(payload);
             let hit = solver.solve(&back).unwrap().tip();
             let err = (hit.x_m - tip.x_m).hypot(hit.y_m - tip.y_m);
-            assert!(err < 1e-6, "{angle}°, {p:?} Pa: round trip misses by {err:e} m");
+            assert!(
+                err < 1e-6,
+                "{angle}°, {p:?} Pa: round trip misses by {err:e} m"
+            );
         }
     }
 }
@@ -204,6 +219,9 @@ fn paper_is_the_default_and_unchanged() {
         .unwrap();
     let d = (acc.tip().x_m - a.tip().x_m).hypot(acc.tip().y_m - a.tip().y_m);
     assert!(d > 1e-6 && d < 2e-3, "formulations differ by {d:e} m");
-    assert_eq!(Formulation::from_name("accurate"), Some(Formulation::Accurate));
+    assert_eq!(
+        Formulation::from_name("accurate"),
+        Some(Formulation::Accurate)
+    );
     assert_eq!(Formulation::from_name("Accurate"), None);
 }

@@ -248,16 +248,14 @@ impl RobotFile {
         };
         let formulation = match self.formulation.as_deref() {
             None => Formulation::Paper,
-            Some(name) => {
-                Formulation::from_name(name).ok_or(RobotFileError::Robot {
-                    path: None,
-                    source: RobotError::Invalid {
-                        section: None,
-                        field: "formulation",
-                        reason: "must be \"paper\" (the default) or \"accurate\"",
-                    },
-                })?
-            }
+            Some(name) => Formulation::from_name(name).ok_or(RobotFileError::Robot {
+                path: None,
+                source: RobotError::Invalid {
+                    section: None,
+                    field: "formulation",
+                    reason: "must be \"paper\" (the default) or \"accurate\"",
+                },
+            })?,
         };
         Robot::new(&sections, base, self.gravity_m_s2)
             .map(|r| r.with_formulation(formulation))
