@@ -150,7 +150,7 @@ fn print_group(study: &Study, g: Group, peer: Option<&(String, Peer)>, repeats: 
                  | {name} default | order | ours, time/solve | accurate, time/solve \
                  | best, time/solve |"
             );
-            println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+            println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         }
     }
     let mut prev: [Option<GroupErrors>; 3] = [None, None, None];

@@ -20,8 +20,8 @@ use nalgebra::{Matrix2, RealField, SMatrix, Vector2, Vector4};
 
 use crate::scalar::c;
 
-/// Gauss points of the bending energy (5 cost 1.3 times as much and change the study's
-/// errors by under 20 %).
+/// Gauss points of the bending energy (5 lower the worst arc error at 4 elements by 19 %
+/// and the other groups' by less, at two thirds more bending work).
 const NB: usize = 3;
 /// Gauss–Legendre abscissae on `[0, 1]`.
 const GAUSS_X: [f64; NB] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
@@ -51,16 +51,7 @@ pub struct AccurateTables<T> {
     axial_w: [T; 3],
 }
 
-/// A local gradient `(∂W/∂u, ∂W/∂v)` and Hessian `[[H_uu, H_uv], [H_vu, H_vv]]`.
-struct Local<T> {
-    gu: Vector2<T>,
-    gv: Vector2<T>,
-    huu: Matrix2<T>,
-    huv: Matrix2<T>,
-    hvv: Matrix2<T>,
-}
-
-/// `r' ` shape derivatives at `x` (times `d_i`), element length `l`.
+/// `r'` shape derivatives at `x` (times `d_i`), element length `l`.
 fn n_at<T: RealField + Copy>(x: T, l: T) -> [T; 4] {
     let six: T = c(6.0);
     [
@@ -138,19 +129,6 @@ impl<T: RealField + Copy> AccurateTables<T> {
         out
     }
 
-    /// Local gradient and Hessian of `½ w κ²` at `(u, v)`.
-    #[inline(always)]
-    fn bending(w: T, u: &Vector2<T>, v: &Vector2<T>) -> Local<T> {
-        let k = Curvature::at(u, v);
-        Local {
-            gu: k.ku * (w * k.k),
-            gv: k.kv * (w * k.k),
-            huu: (k.ku * k.ku.transpose() + k.kuu * k.k) * w,
-            huv: (k.ku * k.kv.transpose() + k.kuv * k.k) * w,
-            hvv: k.kv * k.kv.transpose() * w,
-        }
-    }
-
     /// Local gradient and Hessian (in `u`) of `½ w (|u| − 1)²`.
     #[inline(always)]
     fn axial(w: T, u: &Vector2<T>) -> (Vector2<T>, Matrix2<T>) {
@@ -179,20 +157,14 @@ impl<T: RealField + Copy> AccurateTables<T> {
         hbb: &mut SMatrix<T, 4, 4>,
     ) {
         let e = coords(qa, qb);
-        let mut g = [Vector2::zeros(); 4];
-        // Blocks (i, j) of shape indices, i ≤ j.
-        let mut h = [[Matrix2::zeros(); 4]; 4];
+        let mut g = [T::zero(); 8];
+        // Upper triangle (row ≤ column) of the element Hessian.
+        let mut h = [[T::zero(); 8]; 8];
         for gp in 0..NB {
             let (n, m) = (&self.bend_n[gp], &self.bend_m[gp]);
             let u = combine(n, &e);
             let v = combine(m, &e);
-            add_local(
-                &Self::bending(self.bend_w[gp], &u, &v),
-                n,
-                m,
-                &mut g,
-                &mut h,
-            );
+            bend_point(self.bend_w[gp], &u, &v, n, m, &mut g, &mut h);
         }
         for gp in 0..3 {
             let na = &self.axial_n[gp];
@@ -201,10 +173,16 @@ impl<T: RealField + Copy> AccurateTables<T> {
                 if na[j] == T::zero() {
                     continue;
                 }
-                g[j] += ag * na[j];
-                let cj = ah * na[j];
-                for i in 0..=j {
-                    h[i][j] += cj * na[i];
+                for b in 0..2 {
+                    let col = 2 * j + b;
+                    g[col] += ag[b] * na[j];
+                    let (c0, c1) = (ah[(0, b)] * na[j], ah[(1, b)] * na[j]);
+                    for i in 0..=j {
+                        h[2 * i][col] += c0 * na[i];
+                        if 2 * i + 1 <= col {
+                            h[2 * i + 1][col] += c1 * na[i];
+                        }
+                    }
                 }
             }
         }
@@ -254,55 +232,105 @@ impl<T: RealField + Copy> AccurateTables<T> {
     }
 }
 
-/// Curvature `κ = (u × v) / |u|²` and its derivatives in `(u, v)` (`κ_vv = 0`).
-struct Curvature<T> {
-    k: T,
-    ku: Vector2<T>,
-    kv: Vector2<T>,
-    kuu: Matrix2<T>,
-    kuv: Matrix2<T>,
-}
-
-impl<T: RealField + Copy> Curvature<T> {
-    #[inline(always)]
-    fn at(u: &Vector2<T>, v: &Vector2<T>) -> Self {
-        let two: T = c(2.0);
-        let s = u.norm_squared();
-        let cr = cross(u, v);
-        // ∂c/∂u = (v_y, −v_x), ∂c/∂v = (−u_y, u_x); c is bilinear, ∂²c/∂u∂v = A.
-        let cu = Vector2::new(v.y, -v.x);
-        let cv = Vector2::new(-u.y, u.x);
-        let a = Matrix2::new(T::zero(), T::one(), -T::one(), T::zero());
-        let s2 = s * s;
-        Curvature {
-            k: cr / s,
-            ku: cu / s - u * (two * cr / s2),
-            kv: cv / s,
-            kuu: -(cu * u.transpose() + u * cu.transpose()) * (two / s2)
-                + Matrix2::identity() * (-two * cr / s2)
-                + u * u.transpose() * (c::<T>(8.0) * cr / (s2 * s)),
-            kuv: a / s - u * cv.transpose() * (two / s2),
-        }
-    }
-}
-
-/// Maps a local gradient and Hessian in `(r', r'')` to the element's shape blocks:
-/// block `(i, j)` is `n_i (n_j H_uu + m_j H_uv) + m_i (n_j H_vu + m_j H_vv)` (upper triangle).
-#[inline(always)]
-fn add_local<T: RealField + Copy>(
-    l: &Local<T>,
+/// One bending Gauss point: its local gradient and Hessian mapped into `g`, `h` (kept out of
+/// line: inlining all three into one loop body makes much slower code).
+#[inline(never)]
+fn bend_point<T: RealField + Copy>(
+    w: T,
+    u: &Vector2<T>,
+    v: &Vector2<T>,
     n: &[T; 4],
     m: &[T; 4],
-    g: &mut [Vector2<T>; 4],
-    h: &mut [[Matrix2<T>; 4]; 4],
+    g: &mut [T; 8],
+    h: &mut [[T; 8]; 8],
 ) {
-    let hvu = l.huv.transpose();
+    let (lg, lh) = bending_local(w, u, v);
+    add_local(&lg, &lh, n, m, g, h);
+}
+
+/// Local gradient and Hessian of `½ w κ²` in `(u, v) = (r', r'')` (indices 0–1 `u`, 2–3 `v`),
+/// written out in scalars: `w (∇κ ∇κᵀ + κ ∇²κ)` with `∂²κ/∂v² = 0`.
+#[inline(always)]
+fn bending_local<T: RealField + Copy>(
+    w: T,
+    u: &Vector2<T>,
+    v: &Vector2<T>,
+) -> ([T; 4], [[T; 4]; 4]) {
+    let two: T = c(2.0);
+    let inv = T::one() / u.norm_squared();
+    let k = cross(u, v) * inv;
+    let cu = [v.y, -v.x];
+    let cv = [-u.y, u.x];
+    let uu = [u.x, u.y];
+    // ∇κ = (cu/s − 2κ u/s, cv/s).
+    let grad = [
+        (cu[0] - two * k * uu[0]) * inv,
+        (cu[1] - two * k * uu[1]) * inv,
+        cv[0] * inv,
+        cv[1] * inv,
+    ];
+    let wk = w * k;
+    let lg = [wk * grad[0], wk * grad[1], wk * grad[2], wk * grad[3]];
+    let inv2 = inv * inv;
+    let mut lh = [[T::zero(); 4]; 4];
+    for a in 0..4 {
+        for b in a..4 {
+            lh[a][b] = w * grad[a] * grad[b];
+        }
+    }
+    // κ_uu = −2/s² (cu uᵀ + u cuᵀ) − 2κ/s I + 8κ/s² u uᵀ.
+    for a in 0..2 {
+        for b in a..2 {
+            let mut kuu = -two * inv2 * (cu[a] * uu[b] + uu[a] * cu[b])
+                + c::<T>(8.0) * k * inv2 * uu[a] * uu[b];
+            if a == b {
+                kuu -= two * k * inv;
+            }
+            lh[a][b] += wk * kuu;
+        }
+    }
+    // κ_uv = A/s − 2/s² u cvᵀ, A = [[0, 1], [−1, 0]].
+    let amat = [[T::zero(), T::one()], [-T::one(), T::zero()]];
+    for a in 0..2 {
+        for b in 0..2 {
+            lh[a][2 + b] += wk * (amat[a][b] * inv - two * inv2 * uu[a] * cv[b]);
+        }
+    }
+    for a in 0..4 {
+        for b in 0..a {
+            lh[a][b] = lh[b][a];
+        }
+    }
+    (lg, lh)
+}
+
+/// Maps a local gradient `lg` and Hessian `lh` in `(u, v) = (r', r'')` (indices 0–1 `u`,
+/// 2–3 `v`) to the element's coordinates `2 i + a` (shape `i`, component `a`):
+/// `H[2i+a][2j+b] = n_i n_j L[a][b] + n_i m_j L[a][2+b] + m_i n_j L[2+a][b] + m_i m_j L[2+a][2+b]`,
+/// upper triangle only.
+#[inline(always)]
+fn add_local<T: RealField + Copy>(
+    lg: &[T; 4],
+    lh: &[[T; 4]; 4],
+    n: &[T; 4],
+    m: &[T; 4],
+    g: &mut [T; 8],
+    h: &mut [[T; 8]; 8],
+) {
     for j in 0..4 {
-        g[j] += l.gu * n[j] + l.gv * m[j];
-        let cu = l.huu * n[j] + l.huv * m[j];
-        let cv = hvu * n[j] + l.hvv * m[j];
-        for i in 0..=j {
-            h[i][j] += cu * n[i] + cv * m[i];
+        for b in 0..2 {
+            let col = 2 * j + b;
+            g[col] += n[j] * lg[b] + m[j] * lg[2 + b];
+            let mut cc = [T::zero(); 4];
+            for (al, x) in cc.iter_mut().enumerate() {
+                *x = n[j] * lh[al][b] + m[j] * lh[al][2 + b];
+            }
+            for i in 0..=j {
+                h[2 * i][col] += n[i] * cc[0] + m[i] * cc[2];
+                if 2 * i + 1 <= col {
+                    h[2 * i + 1][col] += n[i] * cc[1] + m[i] * cc[3];
+                }
+            }
         }
     }
 }
@@ -312,45 +340,25 @@ fn coords<T: RealField + Copy>(qa: &Vector4<T>, qb: &Vector4<T>) -> [T; 8] {
     [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]]
 }
 
-/// Adds the per-shape gradient and the upper block triangle into the node blocks.
+/// Adds the element gradient and the upper triangle of its Hessian into the node blocks.
 #[inline(always)]
 fn scatter<T: RealField + Copy>(
-    g: &[Vector2<T>; 4],
-    h: &[[Matrix2<T>; 4]; 4],
+    g: &[T; 8],
+    h: &[[T; 8]; 8],
     ga: &mut Vector4<T>,
     gb: &mut Vector4<T>,
     haa: &mut SMatrix<T, 4, 4>,
     hab: &mut SMatrix<T, 4, 4>,
     hbb: &mut SMatrix<T, 4, 4>,
 ) {
-    for a in 0..2 {
-        ga[2 * a] += g[a].x;
-        ga[2 * a + 1] += g[a].y;
-        gb[2 * a] += g[a + 2].x;
-        gb[2 * a + 1] += g[a + 2].y;
-    }
-    // Full 8×8 entry (2i + p, 2j + q) of shape blocks i, j.
-    let entry = |i: usize, j: usize, p: usize, q: usize| {
-        if i <= j {
-            h[i][j][(p, q)]
-        } else {
-            h[j][i][(q, p)]
-        }
-    };
-    for i in 0..4 {
-        for j in 0..4 {
-            for p in 0..2 {
-                for q in 0..2 {
-                    let v = entry(i, j, p, q);
-                    let (r, s) = (2 * (i % 2) + p, 2 * (j % 2) + q);
-                    match (i < 2, j < 2) {
-                        (true, true) => haa[(r, s)] += v,
-                        (true, false) => hab[(r, s)] += v,
-                        (false, false) => hbb[(r, s)] += v,
-                        (false, true) => {}
-                    }
-                }
-            }
+    for r in 0..4 {
+        ga[r] += g[r];
+        gb[r] += g[r + 4];
+        for c in 0..4 {
+            let (lo, hi) = (r.min(c), r.max(c));
+            haa[(r, c)] += h[lo][hi];
+            hbb[(r, c)] += h[lo + 4][hi + 4];
+            hab[(r, c)] += h[r][c + 4];
         }
     }
 }

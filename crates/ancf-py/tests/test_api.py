@@ -214,3 +214,18 @@ def test_three_sections_take_a_tip_angle():
     assert t.target_angles_rad.tolist() == angles.tolist()
     with pytest.raises(ValueError, match="angle"):
         r.track(pts, 0.01)
+
+
+def test_the_formulation_key_selects_the_element_energy(robot):
+    d = robot.to_dict()
+    assert "formulation" not in d  # the default is left out
+    acc = ancf.Robot.from_dict(dict(d, formulation="accurate"))
+    assert acc != robot and acc.to_dict()["formulation"] == "accurate"
+    assert ancf.Robot.from_dict(acc.to_dict()) == acc
+    assert ancf.Robot.from_toml_str(acc.to_toml()) == acc
+    assert ancf.Robot.from_dict(dict(d, formulation="paper")) == robot
+    a = acc.forward(pressures_kpa=[120, -80], payload_kg=0.03).tip_m
+    p = robot.forward(pressures_kpa=[120, -80], payload_kg=0.03).tip_m
+    assert 1e-6 < np.hypot(a[0] - p[0], a[1] - p[1]) < 2e-3
+    with pytest.raises(ValueError, match="formulation"):
+        ancf.Robot.from_dict(dict(d, formulation="exact"))
