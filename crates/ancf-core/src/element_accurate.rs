@@ -179,7 +179,7 @@ impl<T: RealField + Copy> AccurateTables<T> {
                     let (c0, c1) = (ah[(0, b)] * na[j], ah[(1, b)] * na[j]);
                     for i in 0..=j {
                         h[2 * i][col] += c0 * na[i];
-                        if 2 * i + 1 <= col {
+                        if 2 * i < col {
                             h[2 * i + 1][col] += c1 * na[i];
                         }
                     }
@@ -327,7 +327,7 @@ fn add_local<T: RealField + Copy>(
             }
             for i in 0..=j {
                 h[2 * i][col] += n[i] * cc[0] + m[i] * cc[2];
-                if 2 * i + 1 <= col {
+                if 2 * i < col {
                     h[2 * i + 1][col] += n[i] * cc[1] + m[i] * cc[3];
                 }
             }
