@@ -36,9 +36,69 @@ const LOBATTO3_X: [f64; 3] = [0.0, 0.5, 1.0];
 /// Lobatto weights on `[0, 1]` (3 points).
 const LOBATTO3_W: [f64; 3] = [1.0 / 6.0, 4.0 / 6.0, 1.0 / 6.0];
 
-/// Configuration-independent data of an accurate element.
+/// What an accurate element keeps: its length and rigidities only. The quadrature tables
+/// ([`Expanded`]) are rebuilt on the stack per call (about a tenth of the kernel's work):
+/// stored per element they would grow every solver by 170 B per element, which the f32
+/// Cortex-M4F build's stack budget does not allow.
 #[derive(Clone, Copy, Debug)]
 pub struct AccurateTables<T> {
+    /// Element length `l`, m.
+    length: T,
+    /// Flexural rigidity, N·m².
+    ei: T,
+    /// Axial rigidity, N.
+    ea: T,
+}
+
+impl<T: RealField + Copy> AccurateTables<T> {
+    /// An element of length `l`, flexural rigidity `ei` and axial rigidity `ea`.
+    pub fn new(l: T, ei: T, ea: T) -> Self {
+        AccurateTables { length: l, ei, ea }
+    }
+
+    #[inline(always)]
+    fn expand(&self) -> Expanded<T> {
+        Expanded::new(self.length, self.ei, self.ea)
+    }
+
+    /// Elastic energy, J.
+    pub fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>) -> T {
+        self.expand().energy(qa, qb)
+    }
+
+    /// Gradient and Hessian of the elastic energy, added into `ga`, `gb` and the node blocks
+    /// `haa`, `hab`, `hbb` (as [`crate::element::ElementTables::accumulate_elastic`]).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn accumulate_elastic(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+        haa: &mut SMatrix<T, 4, 4>,
+        hab: &mut SMatrix<T, 4, 4>,
+        hbb: &mut SMatrix<T, 4, 4>,
+    ) {
+        self.expand()
+            .accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb)
+    }
+
+    /// Gradient of the elastic energy alone, added into `ga`, `gb`.
+    #[inline]
+    pub fn accumulate_gradient(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+    ) {
+        self.expand().accumulate_gradient(qa, qb, ga, gb)
+    }
+}
+
+/// The quadrature tables of an accurate element.
+struct Expanded<T> {
     /// `∂r'/∂d_i` at the Gauss points.
     bend_n: [[T; 4]; NB],
     /// `∂r''/∂d_i` at the Gauss points.
@@ -88,10 +148,11 @@ fn cross<T: RealField + Copy>(a: &Vector2<T>, b: &Vector2<T>) -> T {
     a.x * b.y - a.y * b.x
 }
 
-impl<T: RealField + Copy> AccurateTables<T> {
+impl<T: RealField + Copy> Expanded<T> {
     /// Tables of an element of length `l`, flexural rigidity `ei` and axial rigidity `ea`.
-    pub fn new(l: T, ei: T, ea: T) -> Self {
-        let mut t = AccurateTables {
+    #[inline(always)]
+    fn new(l: T, ei: T, ea: T) -> Self {
+        let mut t = Expanded {
             bend_n: [[T::zero(); 4]; NB],
             bend_m: [[T::zero(); 4]; NB],
             bend_w: [T::zero(); NB],
@@ -112,7 +173,7 @@ impl<T: RealField + Copy> AccurateTables<T> {
     }
 
     /// Elastic energy, J.
-    pub fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>) -> T {
+    fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>) -> T {
         let e = coords(qa, qb);
         let half: T = c(0.5);
         let mut out = T::zero();
@@ -146,7 +207,7 @@ impl<T: RealField + Copy> AccurateTables<T> {
     /// `haa`, `hab`, `hbb` (as [`crate::element::ElementTables::accumulate_elastic`]).
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    pub fn accumulate_elastic(
+    fn accumulate_elastic(
         &self,
         qa: &Vector4<T>,
         qb: &Vector4<T>,
@@ -191,7 +252,7 @@ impl<T: RealField + Copy> AccurateTables<T> {
 
     /// Gradient of the elastic energy alone, added into `ga`, `gb`.
     #[inline]
-    pub fn accumulate_gradient(
+    fn accumulate_gradient(
         &self,
         qa: &Vector4<T>,
         qb: &Vector4<T>,
