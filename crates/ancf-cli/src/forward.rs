@@ -124,6 +124,9 @@ pub fn to_text(f: &Forward, robot_label: &str) -> String {
             robot.node_count(),
             robot.length_m()
         )?;
+        if robot.formulation() != ancf_core::Formulation::Paper {
+            writeln!(o, "formulation {}", robot.formulation().name())?;
+        }
         writeln!(
             o,
             "base       angle {}°, offset {} m",

@@ -88,6 +88,19 @@ mod tests {
     }
 
     #[test]
+    fn the_formulation_is_part_of_the_description() {
+        let accurate = Robot::paper().with_formulation(ancf_core::Formulation::Accurate);
+        let v = robot_to_value(&accurate);
+        assert_eq!(v["formulation"], "accurate");
+        assert_eq!(robot_from_value(v.clone()).unwrap(), accurate);
+        assert!(robot_to_value(&Robot::paper()).get("formulation").is_none());
+        let mut bad = v;
+        bad["formulation"] = "exact".into();
+        let e = robot_from_value(bad).unwrap_err();
+        assert!(e.message.contains("formulation"), "{e}");
+    }
+
+    #[test]
     fn files_and_base_angles() {
         let built_in = load_robot(None).unwrap();
         assert_eq!(
