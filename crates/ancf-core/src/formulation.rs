@@ -20,7 +20,8 @@ pub enum Formulation {
     #[default]
     Paper,
     /// Exact curvature `κ = (r' × r'') / |r'|²` (3-point Gauss) and the axial strain
-    /// `|r'| − 1` at the 3 Lobatto points, `EA = ACCURATE_EA_FACTOR · EI / l²`.
+    /// `|r'| − 1` at the 3 Lobatto points, `EA = ACCURATE_EA_FACTOR · EI / l²`. Validated
+    /// in `f64` only (in `f32` the stiff axial term meets the float's rounding).
     Accurate,
 }
 
