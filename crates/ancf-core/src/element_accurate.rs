@@ -1,0 +1,425 @@
+//! The accurate element energy ([model page](crate::model#the-accurate-formulation)): exact
+//! curvature and a reduced-integration axial strain, with analytic gradient and Hessian.
+//!
+//! Same cubic Hermite element as [`crate::element`] (coordinates `e = [r_a, r'_a, r_b, r'_b]`);
+//! its elastic energy is
+//!
+//! `Π_e = ½ EI Σ_g w_g l κ(ξ_g)² + ½ EA Σ_k v_k l (|r'(ξ_k)| − 1)²`,
+//!
+//! `κ = (r' × r'') / |r'|²` (which is exactly `dθ/dX`, so the section torque pairs
+//! `M (θ_end − θ_start)` of the load are `M ∫κ dX`: the actuation acts as a reference
+//! curvature `M / EI`), `g` over 3 Gauss points and `k` over the 3 Lobatto points
+//! `ξ = 0, ½, 1` (weights 1/6, 4/6, 1/6). Two axial constraints per element (the end points are
+//! shared) leave the cubic free to bend inextensibly, so a stiff `EA` does not lock.
+//!
+//! Per quadrature point the energy depends on `(u, v) = (r', r'')` only, through a local
+//! gradient and 4×4 Hessian; the shape-function derivatives `r' = Σ n_i d_i`,
+//! `r'' = Σ m_i d_i` map them to the element's 8 coordinates.
+
+use nalgebra::{Matrix2, RealField, SMatrix, Vector2, Vector4};
+
+use crate::scalar::c;
+
+/// Gauss points of the bending energy (5 lower the worst arc error at 4 elements by 19 %
+/// and the other groups' by less, at two thirds more bending work).
+const NB: usize = 3;
+/// Gauss–Legendre abscissae on `[0, 1]`.
+const GAUSS_X: [f64; NB] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
+/// Gauss–Legendre weights on `[0, 1]`.
+const GAUSS_W: [f64; NB] = [
+    0.277_777_777_777_777_8,
+    0.444_444_444_444_444_4,
+    0.277_777_777_777_777_8,
+];
+/// Lobatto abscissae on `[0, 1]` (3 points).
+const LOBATTO3_X: [f64; 3] = [0.0, 0.5, 1.0];
+/// Lobatto weights on `[0, 1]` (3 points).
+const LOBATTO3_W: [f64; 3] = [1.0 / 6.0, 4.0 / 6.0, 1.0 / 6.0];
+
+/// What an accurate element keeps: its length and rigidities only. The quadrature tables
+/// ([`Expanded`]) are rebuilt on the stack per call (about a tenth of the kernel's work):
+/// stored per element they would grow every solver by 170 B per element, which the f32
+/// Cortex-M4F build's stack budget does not allow.
+#[derive(Clone, Copy, Debug)]
+pub struct AccurateTables<T> {
+    /// Element length `l`, m.
+    length: T,
+    /// Flexural rigidity, N·m².
+    ei: T,
+    /// Axial rigidity, N.
+    ea: T,
+}
+
+impl<T: RealField + Copy> AccurateTables<T> {
+    /// An element of length `l`, flexural rigidity `ei` and axial rigidity `ea`.
+    pub fn new(l: T, ei: T, ea: T) -> Self {
+        AccurateTables { length: l, ei, ea }
+    }
+
+    #[inline(always)]
+    fn expand(&self) -> Expanded<T> {
+        Expanded::new(self.length, self.ei, self.ea)
+    }
+
+    /// Elastic energy, J.
+    pub fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>) -> T {
+        self.expand().energy(qa, qb)
+    }
+
+    /// Gradient and Hessian of the elastic energy, added into `ga`, `gb` and the node blocks
+    /// `haa`, `hab`, `hbb` (as [`crate::element::ElementTables::accumulate_elastic`]).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn accumulate_elastic(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+        haa: &mut SMatrix<T, 4, 4>,
+        hab: &mut SMatrix<T, 4, 4>,
+        hbb: &mut SMatrix<T, 4, 4>,
+    ) {
+        self.expand()
+            .accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb)
+    }
+
+    /// Gradient of the elastic energy alone, added into `ga`, `gb`.
+    #[inline]
+    pub fn accumulate_gradient(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+    ) {
+        self.expand().accumulate_gradient(qa, qb, ga, gb)
+    }
+}
+
+/// The quadrature tables of an accurate element.
+struct Expanded<T> {
+    /// `∂r'/∂d_i` at the Gauss points.
+    bend_n: [[T; 4]; NB],
+    /// `∂r''/∂d_i` at the Gauss points.
+    bend_m: [[T; 4]; NB],
+    /// `EI · w_g · l` per Gauss point.
+    bend_w: [T; NB],
+    /// `∂r'/∂d_i` at the Lobatto points.
+    axial_n: [[T; 4]; 3],
+    /// `EA · v_k · l` per Lobatto point.
+    axial_w: [T; 3],
+}
+
+/// `r'` shape derivatives at `x` (times `d_i`), element length `l`.
+fn n_at<T: RealField + Copy>(x: T, l: T) -> [T; 4] {
+    let six: T = c(6.0);
+    [
+        six * (x * x - x) / l,
+        T::one() - c::<T>(4.0) * x + c::<T>(3.0) * x * x,
+        six * (x - x * x) / l,
+        c::<T>(3.0) * x * x - c::<T>(2.0) * x,
+    ]
+}
+
+/// `r''` shape derivatives at `x`.
+fn m_at<T: RealField + Copy>(x: T, l: T) -> [T; 4] {
+    let six: T = c(6.0);
+    let two: T = c(2.0);
+    [
+        six * (two * x - T::one()) / (l * l),
+        (six * x - c::<T>(4.0)) / l,
+        six * (T::one() - two * x) / (l * l),
+        (six * x - two) / l,
+    ]
+}
+
+#[inline(always)]
+fn combine<T: RealField + Copy>(s: &[T; 4], e: &[T; 8]) -> Vector2<T> {
+    Vector2::new(
+        s[0] * e[0] + s[1] * e[2] + s[2] * e[4] + s[3] * e[6],
+        s[0] * e[1] + s[1] * e[3] + s[2] * e[5] + s[3] * e[7],
+    )
+}
+
+/// `a × b` (the z component).
+#[inline(always)]
+fn cross<T: RealField + Copy>(a: &Vector2<T>, b: &Vector2<T>) -> T {
+    a.x * b.y - a.y * b.x
+}
+
+impl<T: RealField + Copy> Expanded<T> {
+    /// Tables of an element of length `l`, flexural rigidity `ei` and axial rigidity `ea`.
+    #[inline(always)]
+    fn new(l: T, ei: T, ea: T) -> Self {
+        let mut t = Expanded {
+            bend_n: [[T::zero(); 4]; NB],
+            bend_m: [[T::zero(); 4]; NB],
+            bend_w: [T::zero(); NB],
+            axial_n: [[T::zero(); 4]; 3],
+            axial_w: [T::zero(); 3],
+        };
+        for g in 0..NB {
+            let x: T = c(GAUSS_X[g]);
+            t.bend_n[g] = n_at(x, l);
+            t.bend_m[g] = m_at(x, l);
+            t.bend_w[g] = ei * c::<T>(GAUSS_W[g]) * l;
+        }
+        for g in 0..3 {
+            t.axial_n[g] = n_at(c(LOBATTO3_X[g]), l);
+            t.axial_w[g] = ea * c::<T>(LOBATTO3_W[g]) * l;
+        }
+        t
+    }
+
+    /// Elastic energy, J.
+    fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>) -> T {
+        let e = coords(qa, qb);
+        let half: T = c(0.5);
+        let mut out = T::zero();
+        for g in 0..NB {
+            let u = combine(&self.bend_n[g], &e);
+            let v = combine(&self.bend_m[g], &e);
+            let k = cross(&u, &v) / u.norm_squared();
+            out += half * self.bend_w[g] * k * k;
+        }
+        for g in 0..3 {
+            let eps = combine(&self.axial_n[g], &e).norm() - T::one();
+            out += half * self.axial_w[g] * eps * eps;
+        }
+        out
+    }
+
+    /// Local gradient and Hessian (in `u`) of `½ w (|u| − 1)²`.
+    #[inline(always)]
+    fn axial(w: T, u: &Vector2<T>) -> (Vector2<T>, Matrix2<T>) {
+        let len = u.norm();
+        let t = u / len;
+        let eps = len - T::one();
+        let tt = t * t.transpose();
+        (
+            t * (w * eps),
+            (tt + (Matrix2::identity() - tt) * (eps / len)) * w,
+        )
+    }
+
+    /// Gradient and Hessian of the elastic energy, added into `ga`, `gb` and the node blocks
+    /// `haa`, `hab`, `hbb` (as [`crate::element::ElementTables::accumulate_elastic`]).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn accumulate_elastic(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+        haa: &mut SMatrix<T, 4, 4>,
+        hab: &mut SMatrix<T, 4, 4>,
+        hbb: &mut SMatrix<T, 4, 4>,
+    ) {
+        let e = coords(qa, qb);
+        let mut g = [T::zero(); 8];
+        // Upper triangle (row ≤ column) of the element Hessian.
+        let mut h = [[T::zero(); 8]; 8];
+        for gp in 0..NB {
+            let (n, m) = (&self.bend_n[gp], &self.bend_m[gp]);
+            let u = combine(n, &e);
+            let v = combine(m, &e);
+            bend_point(self.bend_w[gp], &u, &v, n, m, &mut g, &mut h);
+        }
+        for gp in 0..3 {
+            let na = &self.axial_n[gp];
+            let (ag, ah) = Self::axial(self.axial_w[gp], &combine(na, &e));
+            for j in 0..4 {
+                if na[j] == T::zero() {
+                    continue;
+                }
+                for b in 0..2 {
+                    let col = 2 * j + b;
+                    g[col] += ag[b] * na[j];
+                    let (c0, c1) = (ah[(0, b)] * na[j], ah[(1, b)] * na[j]);
+                    for i in 0..=j {
+                        h[2 * i][col] += c0 * na[i];
+                        if 2 * i < col {
+                            h[2 * i + 1][col] += c1 * na[i];
+                        }
+                    }
+                }
+            }
+        }
+        scatter(&g, &h, ga, gb, haa, hab, hbb);
+    }
+
+    /// Gradient of the elastic energy alone, added into `ga`, `gb`.
+    #[inline]
+    fn accumulate_gradient(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+    ) {
+        let e = coords(qa, qb);
+        let two: T = c(2.0);
+        let mut g = [Vector2::zeros(); 4];
+        for gp in 0..NB {
+            let (n, m) = (&self.bend_n[gp], &self.bend_m[gp]);
+            let u = combine(n, &e);
+            let v = combine(m, &e);
+            let s = u.norm_squared();
+            let cr = cross(&u, &v);
+            let wk = self.bend_w[gp] * cr / s;
+            let gu = (Vector2::new(v.y, -v.x) / s - u * (two * cr / (s * s))) * wk;
+            let gv = Vector2::new(-u.y, u.x) * (wk / s);
+            for j in 0..4 {
+                g[j] += gu * n[j] + gv * m[j];
+            }
+        }
+        for gp in 0..3 {
+            let na = &self.axial_n[gp];
+            let ua = combine(na, &e);
+            let len = ua.norm();
+            let ag = ua * (self.axial_w[gp] * (len - T::one()) / len);
+            for j in 0..4 {
+                g[j] += ag * na[j];
+            }
+        }
+        for a in 0..2 {
+            ga[2 * a] += g[a].x;
+            ga[2 * a + 1] += g[a].y;
+            gb[2 * a] += g[a + 2].x;
+            gb[2 * a + 1] += g[a + 2].y;
+        }
+    }
+}
+
+/// One bending Gauss point: its local gradient and Hessian mapped into `g`, `h` (kept out of
+/// line: inlining all three into one loop body makes much slower code).
+#[inline(never)]
+fn bend_point<T: RealField + Copy>(
+    w: T,
+    u: &Vector2<T>,
+    v: &Vector2<T>,
+    n: &[T; 4],
+    m: &[T; 4],
+    g: &mut [T; 8],
+    h: &mut [[T; 8]; 8],
+) {
+    let (lg, lh) = bending_local(w, u, v);
+    add_local(&lg, &lh, n, m, g, h);
+}
+
+/// Local gradient and Hessian of `½ w κ²` in `(u, v) = (r', r'')` (indices 0–1 `u`, 2–3 `v`),
+/// written out in scalars: `w (∇κ ∇κᵀ + κ ∇²κ)` with `∂²κ/∂v² = 0`.
+#[inline(always)]
+fn bending_local<T: RealField + Copy>(
+    w: T,
+    u: &Vector2<T>,
+    v: &Vector2<T>,
+) -> ([T; 4], [[T; 4]; 4]) {
+    let two: T = c(2.0);
+    let inv = T::one() / u.norm_squared();
+    let k = cross(u, v) * inv;
+    let cu = [v.y, -v.x];
+    let cv = [-u.y, u.x];
+    let uu = [u.x, u.y];
+    // ∇κ = (cu/s − 2κ u/s, cv/s).
+    let grad = [
+        (cu[0] - two * k * uu[0]) * inv,
+        (cu[1] - two * k * uu[1]) * inv,
+        cv[0] * inv,
+        cv[1] * inv,
+    ];
+    let wk = w * k;
+    let lg = [wk * grad[0], wk * grad[1], wk * grad[2], wk * grad[3]];
+    let inv2 = inv * inv;
+    let mut lh = [[T::zero(); 4]; 4];
+    for a in 0..4 {
+        for b in a..4 {
+            lh[a][b] = w * grad[a] * grad[b];
+        }
+    }
+    // κ_uu = −2/s² (cu uᵀ + u cuᵀ) − 2κ/s I + 8κ/s² u uᵀ.
+    for a in 0..2 {
+        for b in a..2 {
+            let mut kuu = -two * inv2 * (cu[a] * uu[b] + uu[a] * cu[b])
+                + c::<T>(8.0) * k * inv2 * uu[a] * uu[b];
+            if a == b {
+                kuu -= two * k * inv;
+            }
+            lh[a][b] += wk * kuu;
+        }
+    }
+    // κ_uv = A/s − 2/s² u cvᵀ, A = [[0, 1], [−1, 0]].
+    let amat = [[T::zero(), T::one()], [-T::one(), T::zero()]];
+    for a in 0..2 {
+        for b in 0..2 {
+            lh[a][2 + b] += wk * (amat[a][b] * inv - two * inv2 * uu[a] * cv[b]);
+        }
+    }
+    for a in 0..4 {
+        for b in 0..a {
+            lh[a][b] = lh[b][a];
+        }
+    }
+    (lg, lh)
+}
+
+/// Maps a local gradient `lg` and Hessian `lh` in `(u, v) = (r', r'')` (indices 0–1 `u`,
+/// 2–3 `v`) to the element's coordinates `2 i + a` (shape `i`, component `a`):
+/// `H[2i+a][2j+b] = n_i n_j L[a][b] + n_i m_j L[a][2+b] + m_i n_j L[2+a][b] + m_i m_j L[2+a][2+b]`,
+/// upper triangle only.
+#[inline(always)]
+fn add_local<T: RealField + Copy>(
+    lg: &[T; 4],
+    lh: &[[T; 4]; 4],
+    n: &[T; 4],
+    m: &[T; 4],
+    g: &mut [T; 8],
+    h: &mut [[T; 8]; 8],
+) {
+    for j in 0..4 {
+        for b in 0..2 {
+            let col = 2 * j + b;
+            g[col] += n[j] * lg[b] + m[j] * lg[2 + b];
+            let mut cc = [T::zero(); 4];
+            for (al, x) in cc.iter_mut().enumerate() {
+                *x = n[j] * lh[al][b] + m[j] * lh[al][2 + b];
+            }
+            for i in 0..=j {
+                h[2 * i][col] += n[i] * cc[0] + m[i] * cc[2];
+                if 2 * i < col {
+                    h[2 * i + 1][col] += n[i] * cc[1] + m[i] * cc[3];
+                }
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn coords<T: RealField + Copy>(qa: &Vector4<T>, qb: &Vector4<T>) -> [T; 8] {
+    [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]]
+}
+
+/// Adds the element gradient and the upper triangle of its Hessian into the node blocks.
+#[inline(always)]
+fn scatter<T: RealField + Copy>(
+    g: &[T; 8],
+    h: &[[T; 8]; 8],
+    ga: &mut Vector4<T>,
+    gb: &mut Vector4<T>,
+    haa: &mut SMatrix<T, 4, 4>,
+    hab: &mut SMatrix<T, 4, 4>,
+    hbb: &mut SMatrix<T, 4, 4>,
+) {
+    for r in 0..4 {
+        ga[r] += g[r];
+        gb[r] += g[r + 4];
+        for c in 0..4 {
+            let (lo, hi) = (r.min(c), r.max(c));
+            haa[(r, c)] += h[lo][hi];
+            hbb[(r, c)] += h[lo + 4][hi + 4];
+            hab[(r, c)] += h[r][c + 4];
+        }
+    }
+}
