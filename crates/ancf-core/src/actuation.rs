@@ -28,14 +28,86 @@ impl<T: RealField + Copy> Section<T> {
                 limit_pa: f64_of(self.max_pressure_pa),
             });
         }
-        let s = self.chamber_coefficients();
-        if p >= T::zero() {
-            Ok(s[0] * p)
-        } else if s.len() > 1 {
-            Ok(-s[1] * p)
-        } else {
-            Err(ActuationError::NoChamber { section: index })
+        if p < T::zero() && self.chambers < 2 {
+            return Err(ActuationError::NoChamber { section: index });
         }
+        Ok(self.torque_of_signed_pressure(p))
+    }
+
+    /// The chamber fed by a signed pressure (0 for `P̄ ≥ 0`, 1 below) and its `p = |P̄|`.
+    fn chamber_of(&self, p: T) -> (usize, T) {
+        if p >= T::zero() {
+            (0, p)
+        } else {
+            (1, -p)
+        }
+    }
+
+    /// `M(P̄)`, N·m, unchecked: `1000·p·(S + Q·p + C·p²)` with `p` in kPa, i.e.
+    /// `S·P + Q·P²/1000 + C·P³/10⁶` in Pa (exactly `S·P` for a linear chamber).
+    pub(crate) fn torque_of_signed_pressure(&self, p: T) -> T {
+        let (j, pa) = self.chamber_of(p);
+        let s = self.chamber_coefficients_m3[j];
+        let (q, cu) = (
+            self.chamber_quadratic_m3_per_kpa[j],
+            self.chamber_cubic_m3_per_kpa2[j],
+        );
+        if q == T::zero() && cu == T::zero() {
+            return s * pa;
+        }
+        let k = pa / c(1000.0);
+        pa * (s + q * k + cu * k * k)
+    }
+
+    /// `dM/dP̄`, N·m/Pa (for `P̄ = 0` the slope of chamber 1).
+    pub fn torque_slope_n_m_per_pa(&self, p: T) -> T {
+        let (j, pa) = self.chamber_of(p);
+        let k = pa / c(1000.0);
+        let d = self.chamber_coefficients_m3[j]
+            + c::<T>(2.0) * self.chamber_quadratic_m3_per_kpa[j] * k
+            + c::<T>(3.0) * self.chamber_cubic_m3_per_kpa2[j] * k * k;
+        if j == 0 {
+            d
+        } else {
+            -d
+        }
+    }
+
+    /// The pressure `p ∈ [0, hi]`, Pa, at which chamber `j` gives `|M| = target`: a Newton
+    /// iteration kept inside a shrinking bracket (bisection when a step leaves it). The
+    /// curve is monotone in magnitude (checked when the robot is built), so the root is
+    /// unique.
+    fn chamber_pressure_pa(&self, j: usize, target: T, hi: T) -> T {
+        let sign = if j == 0 { T::one() } else { -T::one() };
+        let f = |p: T| sign * self.torque_of_signed_pressure(sign * p) - target;
+        let (mut lo, mut hi) = (T::zero(), hi);
+        let mut p = target / (sign * self.chamber_coefficients_m3[j]);
+        if !(p > lo && p < hi) {
+            p = (lo + hi) * c(0.5);
+        }
+        for _ in 0..200 {
+            let v = f(p);
+            if v == T::zero() {
+                return p;
+            }
+            if v > T::zero() {
+                hi = p;
+            } else {
+                lo = p;
+            }
+            let d = sign * sign * self.torque_slope_n_m_per_pa(sign * p);
+            let newton = p - v / d;
+            let next = if d > T::zero() && newton > lo && newton < hi {
+                newton
+            } else {
+                (lo + hi) * c(0.5)
+            };
+            if (next - p).abs() <= c::<T>(4.0) * T::default_epsilon() * p.abs().max(T::one()) {
+                return next;
+            }
+            p = next;
+        }
+        p
     }
 
     /// Signed pressure `P̄` that produces torque `m`, Pa: chamber 1 for `m ≥ 0`, chamber 2
@@ -45,13 +117,31 @@ impl<T: RealField + Copy> Section<T> {
             return Err(ActuationError::NotFinite { section: index });
         }
         let s = self.chamber_coefficients();
-        let p = if m >= T::zero() {
-            m / s[0]
-        } else if s.len() > 1 {
-            // m < 0 and S_2 < 0: the pressure m / S_2 is positive; its sign flag is −.
-            -(m / s[1])
-        } else {
+        if m < T::zero() && s.len() < 2 {
             return Err(ActuationError::NoChamber { section: index });
+        }
+        let p = if !self.has_chamber_curve() {
+            if m >= T::zero() {
+                m / s[0]
+            } else {
+                // m < 0 and S_2 < 0: the pressure m / S_2 is positive; its sign flag is −.
+                -(m / s[1])
+            }
+        } else {
+            let j = if m >= T::zero() { 0 } else { 1 };
+            let sign = if j == 0 { T::one() } else { -T::one() };
+            let limit = self.max_pressure_pa;
+            let top = sign * self.torque_of_signed_pressure(sign * limit);
+            if m.abs() > top * (T::one() + c(1e-12)) {
+                // Beyond the limit: report the pressure the curve's slope there would need.
+                let extra = (m.abs() - top) / (sign * self.torque_slope_n_m_per_pa(sign * limit));
+                return Err(ActuationError::AboveLimit {
+                    section: index,
+                    pressure_pa: f64_of(sign * (limit + extra)),
+                    limit_pa: f64_of(limit),
+                });
+            }
+            sign * self.chamber_pressure_pa(j, m.abs().min(top), limit)
         };
         // Round-off at exactly the limit must not turn a reachable torque into an error.
         if p.abs() > self.max_pressure_pa * (T::one() + c(1e-12)) {

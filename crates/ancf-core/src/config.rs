@@ -7,6 +7,9 @@ use nalgebra::{RealField, Vector2, Vector4};
 pub struct Config<T, const N: usize> {
     pub(crate) q: [Vector4<T>; N],
     pub(crate) len: usize,
+    /// Length of the tip plate, m: the tip is this far along the last node's unit tangent
+    /// (set by the solver; 0 for a configuration built from nodes alone).
+    pub(crate) tip_plate_m: T,
 }
 
 impl<T: RealField + Copy, const N: usize> Config<T, N> {
@@ -24,6 +27,7 @@ impl<T: RealField + Copy, const N: usize> Config<T, N> {
         Some(Config {
             q,
             len: nodes.len(),
+            tip_plate_m: T::zero(),
         })
     }
 
@@ -32,10 +36,16 @@ impl<T: RealField + Copy, const N: usize> Config<T, N> {
         &self.q[..self.len]
     }
 
-    /// Tip position `(x, y)`, m.
+    /// Tip position `(x, y)`, m: the far end of the tip plate (the last node itself when the
+    /// robot has none).
     pub fn tip_position_m(&self) -> Vector2<T> {
         let t = self.q[self.len - 1];
-        Vector2::new(t[0], t[1])
+        let r = Vector2::new(t[0], t[1]);
+        if self.tip_plate_m == T::zero() {
+            return r;
+        }
+        let u = Vector2::new(t[2], t[3]);
+        r + u * (self.tip_plate_m / u.norm())
     }
 
     /// Tip direction `atan2(y', x')`, rad, in (−π, π].

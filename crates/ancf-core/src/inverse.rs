@@ -337,7 +337,17 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         } else {
             T::zero()
         };
-        Vector3::new(v[j][0], v[j][1], angle)
+        let d = self.tip_plate_m();
+        if d == T::zero() {
+            return Vector3::new(v[j][0], v[j][1], angle);
+        }
+        // The tip is r + d·t: its change adds d·(∂t/∂r')·δr'.
+        let (_, a, _) = crate::solver::tangent_terms(
+            nalgebra::Vector2::new(t[2], t[3]),
+            nalgebra::Vector2::zeros(),
+        );
+        let dp = a * nalgebra::Vector2::new(v[j][2], v[j][3]) * d;
+        Vector3::new(v[j][0] + dp.x, v[j][1] + dp.y, angle)
     }
 
     /// Tip values (x, y, angle continuous with `reference`).

@@ -52,6 +52,17 @@ pub struct Section<T> {
     pub chambers: usize,
     /// Highest pressure any chamber of this section may be given, Pa.
     pub max_pressure_pa: T,
+    /// Quadratic chamber terms `Q_j`, m³/kPa: chamber `j` fed with `p` kPa gives
+    /// `M = 1000·p·(S_j + Q_j·p + C_j·p²)` N·m (0 for the linear chamber).
+    pub chamber_quadratic_m3_per_kpa: [T; MAX_CHAMBERS],
+    /// Cubic chamber terms `C_j`, m³/kPa² (see `chamber_quadratic_m3_per_kpa`).
+    pub chamber_cubic_m3_per_kpa2: [T; MAX_CHAMBERS],
+    /// Length of the rigid plate after the flexible part, m (0: none). It lies along the
+    /// unit tangent of the section's last node; the next section (or the tip) starts at its
+    /// far end.
+    pub plate_length_m: T,
+    /// Mass of that plate, kg, its weight acting at the plate's middle.
+    pub plate_mass_kg: T,
 }
 
 impl<T: RealField + Copy> Section<T> {
@@ -73,7 +84,40 @@ impl<T: RealField + Copy> Section<T> {
             chamber_coefficients_m3,
             chambers: 2,
             max_pressure_pa,
+            chamber_quadratic_m3_per_kpa: [T::zero(); MAX_CHAMBERS],
+            chamber_cubic_m3_per_kpa2: [T::zero(); MAX_CHAMBERS],
+            plate_length_m: T::zero(),
+            plate_mass_kg: T::zero(),
         }
+    }
+
+    /// The same section with a rigid end plate of `length_m` m and `mass_kg` kg.
+    pub fn with_plate(mut self, length_m: T, mass_kg: T) -> Self {
+        self.plate_length_m = length_m;
+        self.plate_mass_kg = mass_kg;
+        self
+    }
+
+    /// The same section with the nonlinear chamber terms `Q_j` (m³/kPa) and `C_j`
+    /// (m³/kPa²), chamber 1 first; missing entries are 0.
+    pub fn with_chamber_curve(mut self, quadratic: &[T], cubic: &[T]) -> Self {
+        self.chamber_quadratic_m3_per_kpa = [T::zero(); MAX_CHAMBERS];
+        self.chamber_cubic_m3_per_kpa2 = [T::zero(); MAX_CHAMBERS];
+        for (d, v) in self.chamber_quadratic_m3_per_kpa.iter_mut().zip(quadratic) {
+            *d = *v;
+        }
+        for (d, v) in self.chamber_cubic_m3_per_kpa2.iter_mut().zip(cubic) {
+            *d = *v;
+        }
+        self
+    }
+
+    /// Whether any chamber has a nonlinear term.
+    pub fn has_chamber_curve(&self) -> bool {
+        (0..MAX_CHAMBERS).any(|j| {
+            self.chamber_quadratic_m3_per_kpa[j] != T::zero()
+                || self.chamber_cubic_m3_per_kpa2[j] != T::zero()
+        })
     }
 
     /// The same section with the chamber coefficients of a list (a robot file's
@@ -182,6 +226,65 @@ impl<T: RealField + Copy> Section<T> {
         }
         if !positive(self.max_pressure_pa) {
             return bad("max_pressure_kpa", "must be positive and finite");
+        }
+        if !(self.plate_length_m.is_finite() && self.plate_length_m >= T::zero()) {
+            return bad("plate_length_m", "must be finite and not negative");
+        }
+        if !(self.plate_mass_kg.is_finite() && self.plate_mass_kg >= T::zero()) {
+            return bad("plate_mass_kg", "must be finite and not negative");
+        }
+        self.validate_chamber_curve()
+            .map_err(|(field, reason)| RobotError::Invalid {
+                section: Some(index),
+                field,
+                reason,
+            })
+    }
+
+    /// Each chamber's torque must grow in magnitude on `[0, max_pressure_kpa]`, so that the
+    /// pressure of a torque is unique (the inverse's root find relies on it).
+    fn validate_chamber_curve(&self) -> Result<(), (&'static str, &'static str)> {
+        let (q, cu) = (
+            &self.chamber_quadratic_m3_per_kpa,
+            &self.chamber_cubic_m3_per_kpa2,
+        );
+        if !q.iter().chain(cu.iter()).all(|v| v.is_finite()) {
+            return Err(("chamber_quadratic_m3_per_kpa", "must be finite"));
+        }
+        let used = self.chambers.min(MAX_CHAMBERS);
+        if q[used..]
+            .iter()
+            .chain(cu[used..].iter())
+            .any(|v| *v != T::zero())
+        {
+            return Err((
+                "chamber_quadratic_m3_per_kpa",
+                "lists more chambers than chamber_coefficients_m3",
+            ));
+        }
+        let pmax = self.max_pressure_pa / c(1000.0);
+        for j in 0..used {
+            let s = self.chamber_coefficients_m3[j];
+            // dM/dp ∝ S + 2Q p + 3C p²: the same sign as S at both ends and at the vertex.
+            let slope = |p: T| (s + c::<T>(2.0) * q[j] * p + c::<T>(3.0) * cu[j] * p * p) * s;
+            let mut ok = slope(pmax) > T::zero();
+            if cu[j] != T::zero() {
+                let v = -q[j] / (c::<T>(3.0) * cu[j]);
+                if v > T::zero() && v < pmax {
+                    ok = ok && slope(v) > T::zero();
+                }
+            }
+            if !ok {
+                let field = if cu[j] != T::zero() {
+                    "chamber_cubic_m3_per_kpa2"
+                } else {
+                    "chamber_quadratic_m3_per_kpa"
+                };
+                return Err((
+                    field,
+                    "makes a chamber torque that does not grow in magnitude on [0, max_pressure_kpa]",
+                ));
+            }
         }
         Ok(())
     }
@@ -324,6 +427,35 @@ impl<T: RealField + Copy> Robot<T> {
         self.sections()
             .iter()
             .fold(T::zero(), |acc, s| acc + s.length_m)
+    }
+
+    /// Section `section`'s end plate as `[start, far end]`, m, on the nodes of a
+    /// configuration (`[x, y, x', y']`, base first, as [`crate::Config::nodes`]): from the
+    /// section's last node along its unit tangent. A zero-length plate is one point; `None`
+    /// when the section or its node is missing.
+    pub fn plate_m(&self, nodes: &[Vector4<T>], section: usize) -> Option<[Vector2<T>; 2]> {
+        let s = self.sections().get(section)?;
+        let last: usize = self.sections()[..=section].iter().map(|s| s.elements).sum();
+        let q = nodes.get(last)?;
+        let end = crate::solver::far_end(q, s.plate_length_m);
+        Some([Vector2::new(q[0], q[1]), Vector2::new(end[0], end[1])])
+    }
+
+    /// The first node of element `element` (counted from the base over all sections) as its
+    /// cubic sees it: node `element` itself, or, for a section's first element after a plate,
+    /// the plate's far end with the same slope. For drawing the backbone with
+    /// [`Section::backbone_point_m`].
+    pub fn element_start_node(&self, nodes: &[Vector4<T>], element: usize) -> Option<Vector4<T>> {
+        let q = nodes.get(element)?;
+        let mut first = 0;
+        for (i, s) in self.sections().iter().enumerate() {
+            if first == element && i > 0 {
+                let d = self.sections()[i - 1].plate_length_m;
+                return Some(crate::solver::far_end(q, d));
+            }
+            first += s.elements;
+        }
+        Some(*q)
     }
 
     /// Number of nodes of the discretised backbone (`1 + Σ elements`).

@@ -52,6 +52,7 @@ use crate::tridiag::BlockTridiag;
 mod newton;
 mod options;
 mod path;
+mod plates;
 mod system;
 
 pub use options::SolverOptions;
@@ -67,6 +68,7 @@ pub use system::Solver;
 // Everything else in solver/ is private to it.
 pub(crate) use newton::{Fail, NewtonStep};
 pub(crate) use path::{PathEnd, PathStep};
+pub(crate) use plates::{far_end, tangent_terms};
 pub(crate) use system::{LoadState, Work};
 
 use newton::Equilibrium;
@@ -136,8 +138,14 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         });
         let mut tables = [dummy; N];
         let mut section_nodes = [(0, 0); MAX_SECTIONS];
+        let mut joint_plate = [T::zero(); N];
+        let mut plates = [(T::zero(), T::zero()); MAX_SECTIONS];
         let mut e = 0;
         for (i, s) in robot.sections().iter().enumerate() {
+            plates[i] = (s.plate_length_m, s.plate_mass_kg * g);
+            if i > 0 {
+                joint_plate[e] = robot.sections()[i - 1].plate_length_m;
+            }
             let t = ElementTables::new(&ElementParams {
                 length_m: s.element_length_m(),
                 ei_n_m2: s.ei_n_m2,
@@ -159,6 +167,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             nodes,
             base: Vector4::new(b.offset_m * ca, b.offset_m * sa, ca, sa),
             length: robot.length_m(),
+            joint_plate,
+            has_plates: plates
+                .iter()
+                .any(|&(d, w)| d != T::zero() || w != T::zero()),
+            plates,
             options: SolverOptions::default(),
         })
     }
@@ -211,8 +224,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 let p = Vector2::new(self.base[0], self.base[1]) + dir * x;
                 q[k] = Vector4::new(p.x, p.y, dir.x, dir.y);
             }
+            x += s.plate_length_m;
         }
-        Config { q, len: self.nodes }
+        self.config(q)
     }
 
     /// The exact weightless shape under section torques: one circular arc per section with
@@ -241,8 +255,25 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 k += 1;
                 q[k] = Vector4::new(p.x, p.y, theta.cos(), theta.sin());
             }
+            if s.plate_length_m != T::zero() {
+                p += Vector2::new(theta.cos(), theta.sin()) * s.plate_length_m;
+            }
         }
-        Config { q, len: self.nodes }
+        self.config(q)
+    }
+
+    /// A configuration of this robot's nodes (with its tip plate).
+    fn config(&self, q: [Vector4<T>; N]) -> Config<T, N> {
+        Config {
+            q,
+            len: self.nodes,
+            tip_plate_m: self.tip_plate_m(),
+        }
+    }
+
+    /// Length of the tip plate (the last section's), m.
+    pub(crate) fn tip_plate_m(&self) -> T {
+        self.plates[self.robot.sections().len() - 1].0
     }
 
     /// Equilibrium under `load`, from the unloaded robot, on the branch continuous with it
@@ -326,6 +357,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let mut work = self.work();
         let mut iterations = 0;
         let mut q = start.config;
+        q.tip_plate_m = self.tip_plate_m();
         let end = self.follow(&mut q, &from, &to, &mut work, &mut iterations, "load step")?;
         Ok(self.finish(q, load, &to, &mut work, iterations, end))
     }
@@ -349,6 +381,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let mut iterations = 0;
         let mut q = *start;
         q.q[0] = self.base;
+        q.tip_plate_m = self.tip_plate_m();
         match self.newton(
             &mut Equilibrium { load: &st },
             &mut q,
@@ -380,7 +413,16 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let st = self.state(load);
         let mut e = T::zero();
         for el in 0..self.nodes - 1 {
-            e += self.tables[el].energy(&q.q[el], &q.q[el + 1], st.gravity);
+            let d = self.plate_before(el);
+            let qa = if d != T::zero() {
+                plates::far_end(&q.q[el], d)
+            } else {
+                q.q[el]
+            };
+            e += self.tables[el].energy(&qa, &q.q[el + 1], st.gravity);
+        }
+        if self.has_plates {
+            e += self.plate_energy(q, &st);
         }
         let tip = q.q[self.nodes - 1];
         e -= st.force.x * tip[0] + st.force.y * tip[1];
@@ -415,6 +457,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         }
         for el in 0..self.nodes - 1 {
             let (lo, hi) = out.split_at_mut(el + 1);
+            if self.plate_before(el) != T::zero() {
+                let hess = Some((&mut haa, &mut hab, &mut hbb));
+                self.mapped_elastic(el, &q.q[el], &q.q[el + 1], &mut lo[el], &mut hi[0], hess);
+                continue;
+            }
             self.tables[el].accumulate_elastic(
                 &q.q[el],
                 &q.q[el + 1],
@@ -448,6 +495,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         iterations: usize,
         end: PathEnd,
     ) -> Solution<T, N> {
+        let mut q = q;
+        q.tip_plate_m = self.tip_plate_m();
         self.assemble_residual(&q, st, work);
         let residual = self.residual_norm(work);
         Solution {

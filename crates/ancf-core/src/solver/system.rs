@@ -39,6 +39,12 @@ pub struct Solver<T, const N: usize> {
     pub(super) base: Vector4<T>,
     /// Total flexible length, m: the scale of position updates.
     pub(super) length: T,
+    /// Per element, the length of the plate before its first node, m (0 for most).
+    pub(super) joint_plate: [T; N],
+    /// Per section, its end plate's length (m) and weight (N).
+    pub(super) plates: [(T, T); MAX_SECTIONS],
+    /// Whether any plate has a length or a mass (else the plate terms are skipped).
+    pub(super) has_plates: bool,
     /// Newton and continuation settings.
     pub options: SolverOptions<T>,
 }
@@ -177,6 +183,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             let (qa, qb) = (&q.q[el], &q.q[el + 1]);
             if el == 0 {
                 self.tables[0].accumulate_gradient(qa, qb, &mut g0, &mut w.r[0]);
+            } else if self.has_plates && self.plate_before(el) != T::zero() {
+                let (rlo, rhi) = w.r.split_at_mut(el);
+                self.mapped_elastic(el, qa, qb, &mut rlo[el - 1], &mut rhi[0], None);
             } else {
                 let (rlo, rhi) = w.r.split_at_mut(el);
                 self.tables[el].accumulate_gradient(qa, qb, &mut rlo[el - 1], &mut rhi[0]);
@@ -232,6 +241,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             out[t][0] -= st.force.x;
             out[t][1] -= st.force.y;
         }
+        if self.has_plates {
+            self.plate_load_gradient(q, st, first, out, hess.as_deref_mut());
+        }
         // Energy Σ_k c_k θ_k with c = +M_i at a section's first node, −M_i at its last.
         for i in 0..self.robot.sections().len() {
             let (a, b) = self.section_nodes[i];
@@ -276,6 +288,17 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     &mut h0a,
                     &mut h0b,
                     &mut w.k.diag[0],
+                );
+            } else if self.has_plates && self.plate_before(el) != T::zero() {
+                let (dlo, dhi) = w.k.diag.split_at_mut(el);
+                let (rlo, rhi) = w.r.split_at_mut(el);
+                self.mapped_elastic(
+                    el,
+                    qa,
+                    qb,
+                    &mut rlo[el - 1],
+                    &mut rhi[0],
+                    Some((&mut dlo[el - 1], &mut w.k.upper[el - 1], &mut dhi[0])),
                 );
             } else {
                 let (dlo, dhi) = w.k.diag.split_at_mut(el);
