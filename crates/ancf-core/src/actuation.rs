@@ -73,6 +73,21 @@ impl<T: RealField + Copy> Section<T> {
         }
     }
 
+    /// `dM/dP̄`, N·m/Pa, at the signed pressure that gives torque `m` (chamber 1 for
+    /// `m ≥ 0`; beyond the limit, the slope at the limit): the factor from a Jacobian per N·m
+    /// to one per Pa.
+    pub fn torque_slope_at_torque_n_m_per_pa(&self, m: T) -> T {
+        if m < T::zero() && self.chambers < 2 {
+            return self.torque_slope_n_m_per_pa(T::zero());
+        }
+        let p = match self.signed_pressure_from_torque_pa(0, m) {
+            Ok(p) => p,
+            Err(_) if m < T::zero() => -self.max_pressure_pa,
+            Err(_) => self.max_pressure_pa,
+        };
+        self.torque_slope_n_m_per_pa(p)
+    }
+
     /// The pressure `p ∈ [0, hi]`, Pa, at which chamber `j` gives `|M| = target`: a Newton
     /// iteration kept inside a shrinking bracket (bisection when a step leaves it). The
     /// curve is monotone in magnitude (checked when the robot is built), so the root is

@@ -36,12 +36,7 @@ impl Model {
         let mut tip_per_kpa = vec![0.0; 3 * s];
         let torques = solution.torques_n_m();
         for i in 0..s {
-            let c = self.robot().sections()[i].chamber_coefficients();
-            let dm_dp_pa = if torques[i] >= 0.0 || c.len() < 2 {
-                c[0]
-            } else {
-                -c[1]
-            };
+            let dm_dp_pa = self.robot().sections()[i].torque_slope_at_torque_n_m_per_pa(torques[i]);
             for r in 0..3 {
                 tip_per_n_m[r * s + i] = jac.tip[r][i];
                 tip_per_kpa[r * s + i] = jac.tip[r][i] * dm_dp_pa * 1e3;

@@ -15,7 +15,14 @@
 //! linear_density_kg_m = 0.5
 //! chamber_coefficients_m3 = [1.23e-6, -1.36e-6]
 //! max_pressure_kpa = 200.0
+//! # chamber_quadratic_m3_per_kpa = [0.0, 0.0]  # optional: M = 1000·p·(S + Q·p + C·p²)
+//! # chamber_cubic_m3_per_kpa2 = [0.0, 0.0]     # optional, default 0
+//! # plate_length_m = 0.0      # optional: rigid end plate after the flexible part
+//! # plate_mass_kg = 0.0       # optional, its weight at the plate's middle
 //! ```
+//!
+//! Keys at their defaults are left out of the files the toolkit writes, so a file without the
+//! optional keys is written back as it was.
 //!
 //! Unknown keys are refused, so that a typo (`lenght_m`) is an error rather than a silently
 //! ignored value. Values are checked by [`ancf_core::Robot::new`], whose errors name the key.
@@ -90,6 +97,27 @@ pub struct SectionFile {
     pub chamber_coefficients_m3: Vec<f64>,
     /// Pressure limit of the section's chambers, kPa.
     pub max_pressure_kpa: f64,
+    /// Quadratic chamber terms `Q_j`, m³/kPa (`M = 1000·p·(S_j + Q_j p + C_j p²)`, `p` in
+    /// kPa); empty or absent means 0.
+    #[serde(default, skip_serializing_if = "all_zero")]
+    pub chamber_quadratic_m3_per_kpa: Vec<f64>,
+    /// Cubic chamber terms `C_j`, m³/kPa²; empty or absent means 0.
+    #[serde(default, skip_serializing_if = "all_zero")]
+    pub chamber_cubic_m3_per_kpa2: Vec<f64>,
+    /// Length of the rigid end plate after the flexible part, m (default 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub plate_length_m: f64,
+    /// Mass of that plate, kg (default 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub plate_mass_kg: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+fn all_zero(v: &[f64]) -> bool {
+    v.iter().all(|x| *x == 0.0)
 }
 
 fn default_gravity() -> f64 {
@@ -204,6 +232,14 @@ impl RobotFile {
                     linear_density_kg_m: s.linear_density_kg_m,
                     chamber_coefficients_m3: s.chamber_coefficients().to_vec(),
                     max_pressure_kpa: s.max_pressure_pa / 1e3,
+                    chamber_quadratic_m3_per_kpa: curve_terms(
+                        &s.chamber_quadratic_m3_per_kpa[..s.chambers],
+                    ),
+                    chamber_cubic_m3_per_kpa2: curve_terms(
+                        &s.chamber_cubic_m3_per_kpa2[..s.chambers],
+                    ),
+                    plate_length_m: s.plate_length_m,
+                    plate_mass_kg: s.plate_mass_kg,
                 })
                 .collect(),
         }
@@ -219,17 +255,35 @@ impl RobotFile {
             }
             let mut coefficients = [0.0; MAX_CHAMBERS];
             coefficients[..given].copy_from_slice(&s.chamber_coefficients_m3);
-            sections.push(Section {
-                length_m: s.length_m,
-                elements: s.elements,
-                ei_n_m2: s.ei_n_m2,
-                ea_n: s.ea_n,
-                linear_density_kg_m: s.linear_density_kg_m,
-                chamber_coefficients_m3: coefficients,
-                // 0 coefficients is refused by the core with a message naming the key.
-                chambers: given,
-                max_pressure_pa: s.max_pressure_kpa * 1e3,
-            });
+            for (field, terms) in [
+                ("chamber_quadratic_m3_per_kpa", &s.chamber_quadratic_m3_per_kpa),
+                ("chamber_cubic_m3_per_kpa2", &s.chamber_cubic_m3_per_kpa2),
+            ] {
+                if terms.len() > given.max(1) {
+                    return Err(RobotFileError::Robot {
+                        path: None,
+                        source: RobotError::Invalid {
+                            section: Some(i),
+                            field,
+                            reason: "lists more entries than chamber_coefficients_m3",
+                        },
+                    });
+                }
+            }
+            let mut section = Section::new(
+                s.length_m,
+                s.elements,
+                s.ei_n_m2,
+                s.linear_density_kg_m,
+                coefficients,
+                s.max_pressure_kpa * 1e3,
+            )
+            .with_plate(s.plate_length_m, s.plate_mass_kg)
+            .with_chamber_curve(&s.chamber_quadratic_m3_per_kpa, &s.chamber_cubic_m3_per_kpa2);
+            section.ea_n = s.ea_n;
+            // 0 coefficients is refused by the core with a message naming the key.
+            section.chambers = given;
+            sections.push(section);
         }
         let base = Base {
             angle_rad: deg_to_rad(self.base.angle_deg),
@@ -309,8 +363,54 @@ impl RobotFile {
             writeln!(o, "chamber_coefficients_m3 = [{}]", coefficients.join(", "))?;
             writeln!(o, "# Highest pressure either chamber may be given, kPa.")?;
             writeln!(o, "max_pressure_kpa = {}", num(s.max_pressure_kpa))?;
+            s.write_optional_toml(o)?;
         }
         Ok(())
+    }
+}
+
+impl SectionFile {
+    /// The optional keys, only those away from their defaults.
+    fn write_optional_toml(&self, o: &mut String) -> fmt::Result {
+        let list = |v: &[f64]| v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ");
+        let (q, c) = (
+            &self.chamber_quadratic_m3_per_kpa,
+            &self.chamber_cubic_m3_per_kpa2,
+        );
+        if !all_zero(q) || !all_zero(c) {
+            writeln!(
+                o,
+                "# Nonlinear chambers: fed with p kPa, chamber j gives M = 1000·p·(S_j + Q_j·p + C_j·p²) N·m."
+            )?;
+        }
+        if !all_zero(q) {
+            writeln!(o, "chamber_quadratic_m3_per_kpa = [{}]", list(q))?;
+        }
+        if !all_zero(c) {
+            writeln!(o, "chamber_cubic_m3_per_kpa2 = [{}]", list(c))?;
+        }
+        if self.plate_length_m != 0.0 || self.plate_mass_kg != 0.0 {
+            writeln!(
+                o,
+                "# Rigid end plate after the flexible part (along its end tangent), m and kg."
+            )?;
+        }
+        if self.plate_length_m != 0.0 {
+            writeln!(o, "plate_length_m = {}", num(self.plate_length_m))?;
+        }
+        if self.plate_mass_kg != 0.0 {
+            writeln!(o, "plate_mass_kg = {}", num(self.plate_mass_kg))?;
+        }
+        Ok(())
+    }
+}
+
+/// Curve terms as a file lists them: none when all are 0.
+fn curve_terms(v: &[f64]) -> Vec<f64> {
+    if all_zero(v) {
+        Vec::new()
+    } else {
+        v.to_vec()
     }
 }
 
@@ -464,5 +564,56 @@ mod tests {
         f.sections[0].chamber_coefficients_m3 = vec![1e-6, -1e-6, 1e-6];
         let e = f.to_robot().unwrap_err().to_string();
         assert!(e.contains("chamber_coefficients_m3"), "{e}");
+    }
+
+    #[test]
+    fn plates_and_chamber_curves_round_trip_and_defaults_are_left_out() {
+        let paper = RobotFile::from_robot(&Robot::paper());
+        assert!(!paper.to_toml_string().contains("plate_"));
+        assert!(!paper.to_toml_string().contains("quadratic"));
+        let mut f = paper.clone();
+        f.sections[0].plate_length_m = 0.011;
+        f.sections[1].plate_mass_kg = 0.01;
+        f.sections[1].chamber_quadratic_m3_per_kpa = vec![-1e-9, 1e-9];
+        f.sections[1].chamber_cubic_m3_per_kpa2 = vec![1e-12, 0.0];
+        let text = f.to_toml_string();
+        let back = RobotFile::parse(&text).unwrap();
+        assert_eq!(back, f);
+        let robot = back.to_robot().unwrap();
+        assert_eq!(robot.sections()[0].plate_length_m, 0.011);
+        assert_eq!(robot.sections()[1].chamber_cubic_m3_per_kpa2, [1e-12, 0.0]);
+        assert_eq!(RobotFile::from_robot(&robot), f);
+    }
+
+    #[test]
+    fn bad_plates_and_curves_name_the_key_and_the_file() {
+        let dir = std::env::temp_dir().join(format!("ancf-robot-file-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let cases: [(&str, fn(&mut SectionFile)); 5] = [
+            ("plate_length_m", |s| s.plate_length_m = -0.01),
+            ("plate_mass_kg", |s| s.plate_mass_kg = -1.0),
+            // 1000·p·(1.23e-6 − 1e-8·p): the slope changes sign at 61.5 kPa.
+            ("chamber_quadratic_m3_per_kpa", |s| {
+                s.chamber_quadratic_m3_per_kpa = vec![-1e-8, 0.0]
+            }),
+            // S + 2Qp + 3Cp² < 0 in the middle of the range, positive at both ends.
+            ("chamber_cubic_m3_per_kpa2", |s| {
+                s.chamber_quadratic_m3_per_kpa = vec![-3e-8, 0.0];
+                s.chamber_cubic_m3_per_kpa2 = vec![1e-10, 0.0];
+            }),
+            ("chamber_cubic_m3_per_kpa2", |s| {
+                s.chamber_cubic_m3_per_kpa2 = vec![0.0, 0.0, 1.0]
+            }),
+        ];
+        for (k, (key, edit)) in cases.iter().enumerate() {
+            let mut f = RobotFile::from_robot(&Robot::paper());
+            edit(&mut f.sections[0]);
+            let path = dir.join(format!("bad{k}.toml"));
+            std::fs::write(&path, f.to_toml_string()).unwrap();
+            let e = load(&path).unwrap_err().to_string();
+            assert!(e.contains(key) && e.contains("section 1"), "{key}: {e}");
+            assert!(e.contains(&format!("bad{k}.toml")) && !e.contains('\n'), "{e}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -203,8 +203,9 @@ fn outcome(
     }
 }
 
-/// `∂tip/∂P̄_i` from the actuation Jacobian: `∂M_i/∂P̄_i` is `S_1` for `P̄_i ≥ 0` (chamber
-/// 1) and `−S_2` below (chamber 2), the slopes of [`ancf_core::Section::torque_from_signed_pressure_pa`].
+/// `∂tip/∂P̄_i` from the actuation Jacobian: `∂M_i/∂P̄_i` is the slope of the chamber curve
+/// ([`ancf_core::Section::torque_slope_n_m_per_pa`]; `S_1` for `P̄_i ≥ 0` and `−S_2` below
+/// when the chambers are linear).
 fn tip_jacobian(
     solver: &CliSolver,
     pressures_pa: &[f64],
@@ -219,12 +220,8 @@ fn tip_jacobian(
         .zip(pressures_pa)
         .enumerate()
     {
-        let c = s.chamber_coefficients();
-        let slope = if *p >= 0.0 || c.len() < 2 {
-            c[0]
-        } else {
-            -c[1]
-        };
+        let p = if s.chambers < 2 { p.max(0.0) } else { *p };
+        let slope = s.torque_slope_n_m_per_pa(p);
         out[i] = [jac.tip[0][i] * slope, jac.tip[1][i] * slope];
     }
     out.iter().flatten().all(|v| v.is_finite()).then_some(out)
