@@ -87,6 +87,21 @@ const CASES: &[Case] = &[
         files: &["three.svg"],
     },
     Case {
+        name: "forward-paper-with-plates",
+        args: &[
+            "forward",
+            "--robot",
+            "examples/robots/paper-with-plates.toml",
+            "--pressures-kpa=100,-60",
+            "--payload-kg",
+            "0.03",
+            "--json",
+            "--svg",
+            "$OUT/plates.svg",
+        ],
+        files: &["plates.svg"],
+    },
+    Case {
         name: "forward-buckled-up",
         args: &[
             "forward",

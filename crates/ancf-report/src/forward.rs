@@ -143,6 +143,16 @@ impl Forward {
         self.solution.config.max_stretch()
     }
 
+    /// Each section's end plate as `[[x_start, y_start], [x_end, y_end]]`, m, base first
+    /// (zero-length plates included: one point at the section's end).
+    pub fn plates_m(&self) -> Vec<[[f64; 2]; 2]> {
+        let nodes = self.solution.config.nodes();
+        (0..self.model.sections())
+            .filter_map(|i| self.model.robot().plate_m(nodes, i))
+            .map(|[a, b]| [[a.x, a.y], [b.x, b.y]])
+            .collect()
+    }
+
     /// The report: the JSON object of `ancf forward --json`.
     pub fn report(&self) -> ForwardReport {
         let s = &self.solution;
@@ -159,6 +169,7 @@ impl Forward {
                 .iter()
                 .map(|q| [q[0], q[1], q[2], q[3]])
                 .collect(),
+            plates_m: self.plates_m(),
             torques_n_m: s.torques_n_m().to_vec(),
             pressures_kpa: self.pressures_kpa().map(<[f64]>::to_vec),
             payload_kg: self.payload_kg,
@@ -190,6 +201,9 @@ pub struct ForwardReport {
     pub tip: TipReport,
     /// `[x, y, x', y']` per node, base first (m, m, 1, 1).
     pub nodes: Vec<[f64; 4]>,
+    /// Each section's end plate `[[x_start, y_start], [x_end, y_end]]`, m, base first (one
+    /// entry per section, zero-length plates included).
+    pub plates_m: Vec<[[f64; 2]; 2]>,
     /// Section torques, N·m.
     pub torques_n_m: Vec<f64>,
     /// Signed pressures, kPa, when given.

@@ -256,7 +256,10 @@ impl RobotFile {
             let mut coefficients = [0.0; MAX_CHAMBERS];
             coefficients[..given].copy_from_slice(&s.chamber_coefficients_m3);
             for (field, terms) in [
-                ("chamber_quadratic_m3_per_kpa", &s.chamber_quadratic_m3_per_kpa),
+                (
+                    "chamber_quadratic_m3_per_kpa",
+                    &s.chamber_quadratic_m3_per_kpa,
+                ),
                 ("chamber_cubic_m3_per_kpa2", &s.chamber_cubic_m3_per_kpa2),
             ] {
                 if terms.len() > given.max(1) {
@@ -279,7 +282,10 @@ impl RobotFile {
                 s.max_pressure_kpa * 1e3,
             )
             .with_plate(s.plate_length_m, s.plate_mass_kg)
-            .with_chamber_curve(&s.chamber_quadratic_m3_per_kpa, &s.chamber_cubic_m3_per_kpa2);
+            .with_chamber_curve(
+                &s.chamber_quadratic_m3_per_kpa,
+                &s.chamber_cubic_m3_per_kpa2,
+            );
             section.ea_n = s.ea_n;
             // 0 coefficients is refused by the core with a message naming the key.
             section.chambers = given;
@@ -612,7 +618,10 @@ mod tests {
             std::fs::write(&path, f.to_toml_string()).unwrap();
             let e = load(&path).unwrap_err().to_string();
             assert!(e.contains(key) && e.contains("section 1"), "{key}: {e}");
-            assert!(e.contains(&format!("bad{k}.toml")) && !e.contains('\n'), "{e}");
+            assert!(
+                e.contains(&format!("bad{k}.toml")) && !e.contains('\n'),
+                "{e}"
+            );
         }
         std::fs::remove_dir_all(&dir).unwrap();
     }

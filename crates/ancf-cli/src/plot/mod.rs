@@ -38,24 +38,38 @@ pub(crate) const SECTION_COLOURS: [RGBColor; 6] = [
 pub(crate) const TIP_COLOUR: RGBColor = RGBColor(214, 39, 40);
 pub(crate) const GREY: RGBColor = RGBColor(150, 150, 150);
 
-/// The backbone sampled along each element's cubic, one polyline per section, m.
+/// The backbone sampled along each element's cubic, one polyline per section, m, each
+/// ending with its section's end plate (when it has one).
 ///
 /// Nodes beyond those the robot has are ignored; missing ones end the curve early.
 pub fn sample_backbone(robot: &Robot<f64>, nodes: &[Vector4<f64>]) -> Vec<Vec<(f64, f64)>> {
     let mut out = Vec::with_capacity(robot.sections().len());
     let mut k = 0;
-    for s in robot.sections() {
-        let mut pts = Vec::with_capacity(s.elements * SAMPLES_PER_ELEMENT + 1);
+    for (i, s) in robot.sections().iter().enumerate() {
+        let mut pts = Vec::with_capacity(s.elements * SAMPLES_PER_ELEMENT + 2);
         for _ in 0..s.elements {
-            let (Some(qa), Some(qb)) = (nodes.get(k), nodes.get(k + 1)) else {
+            // A section after a plate starts at the plate's far end.
+            let (Some(qa), Some(qb)) = (robot.element_start_node(nodes, k), nodes.get(k + 1))
+            else {
                 break;
             };
             let first = if pts.is_empty() { 0 } else { 1 };
             for j in first..=SAMPLES_PER_ELEMENT {
-                let p = s.backbone_point_m(qa, qb, j as f64 / SAMPLES_PER_ELEMENT as f64);
+                let p = s.backbone_point_m(&qa, qb, j as f64 / SAMPLES_PER_ELEMENT as f64);
                 pts.push((p.x, p.y));
             }
             k += 1;
+        }
+        // The section's end plate: the straight last stretch of its polyline.
+        if s.plate_length_m > 0.0
+            && k == robot.sections()[..=i]
+                .iter()
+                .map(|s| s.elements)
+                .sum::<usize>()
+        {
+            if let Some([_, end]) = robot.plate_m(nodes, i) {
+                pts.push((end.x, end.y));
+            }
         }
         out.push(pts);
     }

@@ -229,6 +229,9 @@ class ForwardResult:
     def nodes(self) -> _F64:
         """Node coordinates [x, y, x', y'] (m, m, 1, 1), base first, shape (n, 4)."""
     @property
+    def plates_m(self) -> _F64:
+        """Each section's end plate, m, shape (sections, 2, 2): [[x_start, y_start], [x_end, y_end]] (zero-length plates included)."""
+    @property
     def torques_n_m(self) -> _F64:
         """Section torques, N·m, shape (S,)."""
     @property

@@ -89,6 +89,15 @@ impl PyForwardResult {
         })
     }
 
+    /// Each section's end plate, m: shape (sections, 2, 2), `[[x_start, y_start],
+    /// [x_end, y_end]]` per section (zero-length plates included).
+    #[getter]
+    fn plates_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<f64>> {
+        let plates = self.out.plates_m();
+        let flat: Vec<f64> = plates.iter().flatten().flatten().copied().collect();
+        array(py, [plates.len(), 2, 2], &flat)
+    }
+
     /// Section torques, N·m, shape (S,).
     #[getter]
     fn torques_n_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
