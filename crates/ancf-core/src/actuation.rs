@@ -88,6 +88,43 @@ impl<T: RealField + Copy> Section<T> {
         self.torque_slope_n_m_per_pa(p)
     }
 
+    /// The signed pressure of torque `m`, Pa, unchecked: beyond the limit (torques given
+    /// directly) the curve is continued along its slope at the limit.
+    pub(crate) fn signed_pressure_of_torque(&self, m: T) -> T {
+        let j = if m >= T::zero() || self.chambers < 2 {
+            0
+        } else {
+            1
+        };
+        let sign = if j == 0 { T::one() } else { -T::one() };
+        let s = self.chamber_coefficients_m3[j];
+        if !self.has_chamber_curve() {
+            return sign * (m / s);
+        }
+        let limit = self.max_pressure_pa;
+        let top = sign * self.torque_of_signed_pressure(sign * limit);
+        let a = m.abs();
+        if a > top {
+            let slope = sign * self.torque_slope_n_m_per_pa(sign * limit);
+            return sign * (limit + (a - top) / slope);
+        }
+        sign * self.chamber_pressure_pa(j, a, limit)
+    }
+
+    /// The rigidity added by the pressure of torque `m`, `k·|P|` (N·m², `P` in kPa), and its
+    /// derivative with respect to `m` (N·m; one-sided, the `m ≥ 0` side, at `m = 0`).
+    pub(crate) fn stiffening_of_torque(&self, m: T) -> (T, T) {
+        let k = self.ei_per_kpa_n_m2;
+        if k == T::zero() {
+            return (T::zero(), T::zero());
+        }
+        let p = self.signed_pressure_of_torque(m);
+        let kpa = c::<T>(1000.0);
+        let dp_dm = T::one() / self.torque_slope_n_m_per_pa(p);
+        let sign = if p >= T::zero() { T::one() } else { -T::one() };
+        (k * p.abs() / kpa, k * sign * dp_dm / kpa)
+    }
+
     /// The pressure `p ∈ [0, hi]`, Pa, at which chamber `j` gives `|M| = target`: a Newton
     /// iteration kept inside a shrinking bracket (bisection when a step leaves it). The
     /// curve is monotone in magnitude (checked when the robot is built), so the root is

@@ -305,8 +305,10 @@ impl<T: RealField + Copy, const N: usize> NewtonStep<T, N> for TipOnTarget<'_, T
         w: &mut Work<T, N>,
     ) -> Result<T, Fail> {
         let m = solver.node_count() - 1;
-        solver.assemble(q, &self.base.with_torques(*self.torques), w);
-        let b = solver.bordered(q, w, self.dims).ok_or(Fail::Singular)?;
+        solver.assemble(q, &solver.retorque(self.base, *self.torques), w);
+        let b = solver
+            .bordered(q, w, self.dims, self.torques)
+            .ok_or(Fail::Singular)?;
         let g = solver.tip_values(q, self.target[2]) - self.target;
         let r = w.residual_mut();
         for r in r.iter_mut().take(m) {
@@ -364,6 +366,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         q: &Config<T, N>,
         w: &mut Work<T, N>,
         dims: usize,
+        torques: &[T; MAX_SECTIONS],
     ) -> Option<Bordered<T, N>> {
         let m = self.node_count() - 1;
         if !w.factor() {
@@ -374,7 +377,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             schur: Matrix3::identity(),
         };
         for i in 0..dims {
-            self.load_gradient(q, &LoadState::unit_torque(i), 1, &mut b.x[i], None);
+            self.load_gradient(q, &self.torque_column(i, torques), 1, &mut b.x[i], None);
             w.solve(&mut b.x[i][..m]);
             let col = self.target_rows(q, &b.x[i], dims);
             for r in 0..dims {
@@ -521,11 +524,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             }
             // Predictor: d(q, M)/dλ from the bordered tangent with the load change on the
             // equilibrium rows and the target change on the target rows.
-            let st = from_load.lerp(&to_load, lambda).with_torques(torques);
+            let st = self.retorque(&from_load.lerp(&to_load, lambda), torques);
             total += 1;
             self.assemble(&q, &st, &mut w);
             let b = self
-                .bordered(&q, &mut w, dims)
+                .bordered(&q, &mut w, dims, &torques)
                 .ok_or(SolveError::Singular)?;
             let mut rr = [Vector4::zeros(); N];
             self.load_gradient(&q, &delta_load, 1, &mut rr, None);
@@ -733,6 +736,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         if !w.factor() {
             return Err(SolveError::Singular);
         }
+        let mut torques = [T::zero(); MAX_SECTIONS];
+        torques[..s].copy_from_slice(sol.load.torques_n_m());
         let mut jac = ActuationJacobian {
             columns: [[Vector4::zeros(); N]; MAX_SECTIONS],
             tip: [[T::zero(); MAX_SECTIONS]; 3],
@@ -741,7 +746,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         };
         for i in 0..s {
             let col = &mut jac.columns[i];
-            self.load_gradient(&sol.config, &LoadState::unit_torque(i), 1, col, None);
+            let column = self.torque_column(i, &torques);
+            self.load_gradient(&sol.config, &column, 1, col, None);
             w.solve(&mut col[..m]);
             for v in col.iter_mut().take(m) {
                 *v = -*v;

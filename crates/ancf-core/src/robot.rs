@@ -63,6 +63,10 @@ pub struct Section<T> {
     pub plate_length_m: T,
     /// Mass of that plate, kg, its weight acting at the plate's middle.
     pub plate_mass_kg: T,
+    /// Growth of the flexural rigidity with pressure, N·m²/kPa:
+    /// `EI = ei_n_m2 + ei_per_kpa_n_m2 · |P|`, `P` the section's signed pressure in kPa
+    /// (0: constant EI).
+    pub ei_per_kpa_n_m2: T,
 }
 
 impl<T: RealField + Copy> Section<T> {
@@ -88,7 +92,15 @@ impl<T: RealField + Copy> Section<T> {
             chamber_cubic_m3_per_kpa2: [T::zero(); MAX_CHAMBERS],
             plate_length_m: T::zero(),
             plate_mass_kg: T::zero(),
+            ei_per_kpa_n_m2: T::zero(),
         }
+    }
+
+    /// The same section with a pressure-dependent flexural rigidity,
+    /// `EI = ei_n_m2 + ei_per_kpa_n_m2 · |P|` (N·m²/kPa).
+    pub fn with_ei_per_kpa_n_m2(mut self, ei_per_kpa_n_m2: T) -> Self {
+        self.ei_per_kpa_n_m2 = ei_per_kpa_n_m2;
+        self
     }
 
     /// The same section with a rigid end plate of `length_m` m and `mass_kg` kg.
@@ -232,6 +244,15 @@ impl<T: RealField + Copy> Section<T> {
         }
         if !(self.plate_mass_kg.is_finite() && self.plate_mass_kg >= T::zero()) {
             return bad("plate_mass_kg", "must be finite and not negative");
+        }
+        if !self.ei_per_kpa_n_m2.is_finite() {
+            return bad("ei_per_kpa_n_m2", "must be finite");
+        }
+        if !positive(self.ei_n_m2 + self.ei_per_kpa_n_m2 * self.max_pressure_pa / c(1000.0)) {
+            return bad(
+                "ei_per_kpa_n_m2",
+                "makes EI = ei_n_m2 + ei_per_kpa_n_m2 · |P| non-positive within max_pressure_kpa",
+            );
         }
         self.validate_chamber_curve()
             .map_err(|(field, reason)| RobotError::Invalid {

@@ -19,6 +19,7 @@
 //! # chamber_cubic_m3_per_kpa2 = [0.0, 0.0]     # optional, default 0
 //! # plate_length_m = 0.0      # optional: rigid end plate after the flexible part
 //! # plate_mass_kg = 0.0       # optional, its weight at the plate's middle
+//! # ei_per_kpa_n_m2 = 0.0     # optional: EI = ei_n_m2 + ei_per_kpa_n_m2 · |P|
 //! ```
 //!
 //! Keys at their defaults are left out of the files the toolkit writes, so a file without the
@@ -110,6 +111,10 @@ pub struct SectionFile {
     /// Mass of that plate, kg (default 0).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub plate_mass_kg: f64,
+    /// Growth of EI with pressure, N·m²/kPa: `EI = ei_n_m2 + ei_per_kpa_n_m2 · |P|`
+    /// (default 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ei_per_kpa_n_m2: f64,
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -240,6 +245,7 @@ impl RobotFile {
                     ),
                     plate_length_m: s.plate_length_m,
                     plate_mass_kg: s.plate_mass_kg,
+                    ei_per_kpa_n_m2: s.ei_per_kpa_n_m2,
                 })
                 .collect(),
         }
@@ -285,7 +291,8 @@ impl RobotFile {
             .with_chamber_curve(
                 &s.chamber_quadratic_m3_per_kpa,
                 &s.chamber_cubic_m3_per_kpa2,
-            );
+            )
+            .with_ei_per_kpa_n_m2(s.ei_per_kpa_n_m2);
             section.ea_n = s.ea_n;
             // 0 coefficients is refused by the core with a message naming the key.
             section.chambers = given;
@@ -383,6 +390,13 @@ impl SectionFile {
             &self.chamber_quadratic_m3_per_kpa,
             &self.chamber_cubic_m3_per_kpa2,
         );
+        if self.ei_per_kpa_n_m2 != 0.0 {
+            writeln!(
+                o,
+                "# Growth of EI with pressure, N·m²/kPa: EI = ei_n_m2 + ei_per_kpa_n_m2 · |P|."
+            )?;
+            writeln!(o, "ei_per_kpa_n_m2 = {}", num(self.ei_per_kpa_n_m2))?;
+        }
         if !all_zero(q) || !all_zero(c) {
             writeln!(
                 o,
@@ -582,6 +596,7 @@ mod tests {
         f.sections[1].plate_mass_kg = 0.01;
         f.sections[1].chamber_quadratic_m3_per_kpa = vec![-1e-9, 1e-9];
         f.sections[1].chamber_cubic_m3_per_kpa2 = vec![1e-12, 0.0];
+        f.sections[0].ei_per_kpa_n_m2 = 3e-5;
         let text = f.to_toml_string();
         let back = RobotFile::parse(&text).unwrap();
         assert_eq!(back, f);
@@ -595,7 +610,9 @@ mod tests {
     fn bad_plates_and_curves_name_the_key_and_the_file() {
         let dir = std::env::temp_dir().join(format!("ancf-robot-file-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let cases: [(&str, fn(&mut SectionFile)); 5] = [
+        let cases: [(&str, fn(&mut SectionFile)); 6] = [
+            // EI = 0.0231 − 2e-4 · 200 < 0 at the limit.
+            ("ei_per_kpa_n_m2", |s| s.ei_per_kpa_n_m2 = -2e-4),
             ("plate_length_m", |s| s.plate_length_m = -0.01),
             ("plate_mass_kg", |s| s.plate_mass_kg = -1.0),
             // 1000·p·(1.23e-6 − 1e-8·p): the slope changes sign at 61.5 kPa.

@@ -53,6 +53,7 @@ mod newton;
 mod options;
 mod path;
 mod plates;
+mod stiffening;
 mod system;
 
 pub use options::SolverOptions;
@@ -171,6 +172,10 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             has_plates: plates
                 .iter()
                 .any(|&(d, w)| d != T::zero() || w != T::zero()),
+            has_stiffening: robot
+                .sections()
+                .iter()
+                .any(|s| s.ei_per_kpa_n_m2 != T::zero()),
             plates,
             options: SolverOptions::default(),
         })
@@ -238,7 +243,12 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let mut p = Vector2::new(self.base[0], self.base[1]);
         let mut k = 0;
         for (i, s) in self.robot.sections().iter().enumerate() {
-            let kappa = torques_n_m.get(i).copied().unwrap_or(T::zero()) / s.ei_n_m2;
+            let m = torques_n_m.get(i).copied().unwrap_or(T::zero());
+            let kappa = if self.has_stiffening {
+                m / (s.ei_n_m2 + s.stiffening_of_torque(m).0)
+            } else {
+                m / s.ei_n_m2
+            };
             let l = s.element_length_m();
             let dth = kappa * l;
             for _ in 0..s.elements {
@@ -285,6 +295,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             torques: full.torques,
             force: Vector2::zeros(),
             gravity: T::zero(),
+            stiffening: full.stiffening,
         };
         let mut work = self.work();
         let mut iterations = 0;
@@ -311,6 +322,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     torques: [T::zero(); MAX_SECTIONS],
                     force: Vector2::zeros(),
                     gravity: T::zero(),
+                    stiffening: [T::zero(); MAX_SECTIONS],
                 };
                 snaps = self
                     .follow(
@@ -423,6 +435,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         }
         if self.has_plates {
             e += self.plate_energy(q, &st);
+        }
+        if self.has_stiffening {
+            e += self.stiffening_energy(q, &st);
         }
         let tip = q.q[self.nodes - 1];
         e -= st.force.x * tip[0] + st.force.y * tip[1];

@@ -37,6 +37,24 @@ pub(crate) fn far_end<T: RealField + Copy>(q: &Vector4<T>, d: T) -> Vector4<T> {
     Vector4::new(p.x, p.y, q[2], q[3])
 }
 
+/// An element's gradient `ga` and Hessian blocks `haa`, `hab` on its mapped first node,
+/// pulled back to the node itself: `Jᵀga`, `JᵀhaaJ + d·Σ_k ga_k ∂²t_k/∂u²` (on the slope
+/// block), `Jᵀhab`.
+pub(crate) fn pull_back<T: RealField + Copy>(
+    qa: &Vector4<T>,
+    d: T,
+    ga: &Vector4<T>,
+    haa: &Matrix4<T>,
+    hab: &Matrix4<T>,
+) -> (Vector4<T>, Matrix4<T>, Matrix4<T>) {
+    let (j, h) = map_jacobian(qa, d, Vector2::new(ga[0], ga[1]));
+    let jt = j.transpose();
+    let mut aa = jt * haa * j;
+    let mut s = aa.fixed_view_mut::<2, 2>(2, 2);
+    s += h;
+    (jt * ga, aa, jt * hab)
+}
+
 /// The Jacobian `∂T/∂q = [[I, d·A], [0, I]]` and the Hessian term `d·Σ_k g_k ∂²t_k/∂u²`
 /// of a gradient `g` (on the mapped position) pulled back through the map.
 fn map_jacobian<T: RealField + Copy>(
@@ -73,23 +91,22 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let d = self.joint_plate[el];
         let qm = far_end(qa, d);
         let mut gm = Vector4::zeros();
-        let (mut haa, mut hab) = (Matrix4::zeros(), Matrix4::zeros());
         match hess {
             Some((oaa, oab, obb)) => {
+                let (mut haa, mut hab) = (Matrix4::zeros(), Matrix4::zeros());
                 self.tables[el].accumulate_elastic(&qm, qb, &mut gm, gb, &mut haa, &mut hab, obb);
-                let (j, h) = map_jacobian(qa, d, Vector2::new(gm[0], gm[1]));
-                let jt = j.transpose();
-                let mut aa = jt * haa * j;
-                let mut s = aa.fixed_view_mut::<2, 2>(2, 2);
-                s += h;
+                let (g, aa, ab) = pull_back(qa, d, &gm, &haa, &hab);
+                *ga += g;
                 *oaa += aa;
-                *oab += jt * hab;
+                *oab += ab;
             }
-            None => self.tables[el].accumulate_gradient(&qm, qb, &mut gm, gb),
+            None => {
+                self.tables[el].accumulate_gradient(&qm, qb, &mut gm, gb);
+                let (_, a, _) = tangent_terms(Vector2::new(qa[2], qa[3]), Vector2::zeros());
+                let gs = a * Vector2::new(gm[0], gm[1]) * d;
+                *ga += Vector4::new(gm[0], gm[1], gm[2] + gs.x, gm[3] + gs.y);
+            }
         }
-        let (_, a, _) = tangent_terms(Vector2::new(qa[2], qa[3]), Vector2::zeros());
-        let gs = a * Vector2::new(gm[0], gm[1]) * d;
-        *ga += Vector4::new(gm[0], gm[1], gm[2] + gs.x, gm[3] + gs.y);
     }
 
     /// The plates' part of the load gradient: each plate's weight at its middle, the weight

@@ -45,6 +45,8 @@ pub struct Solver<T, const N: usize> {
     pub(super) plates: [(T, T); MAX_SECTIONS],
     /// Whether any plate has a length or a mass (else the plate terms are skipped).
     pub(super) has_plates: bool,
+    /// Whether any section's EI grows with its pressure.
+    pub(super) has_stiffening: bool,
     /// Newton and continuation settings.
     pub options: SolverOptions<T>,
 }
@@ -58,6 +60,8 @@ pub(crate) struct LoadState<T> {
     pub(super) force: Vector2<T>,
     /// Fraction of the robot's own weight, 0–1.
     pub(super) gravity: T,
+    /// Rise of each section's EI with its pressure, N·m² (0 for constant EI).
+    pub(super) stiffening: [T; MAX_SECTIONS],
 }
 
 impl<T: RealField + Copy> LoadState<T> {
@@ -69,6 +73,7 @@ impl<T: RealField + Copy> LoadState<T> {
             torques,
             force: Vector2::zeros(),
             gravity: T::zero(),
+            stiffening: [T::zero(); MAX_SECTIONS],
         }
     }
 
@@ -87,10 +92,18 @@ impl<T: RealField + Copy> LoadState<T> {
         {
             *t = *a + (*b - *a) * s;
         }
+        let mut stiffening = self.stiffening;
+        for (t, (a, b)) in stiffening
+            .iter_mut()
+            .zip(self.stiffening.iter().zip(to.stiffening.iter()))
+        {
+            *t = *a + (*b - *a) * s;
+        }
         LoadState {
             torques,
             force: self.force + (to.force - self.force) * s,
             gravity: self.gravity + (to.gravity - self.gravity) * s,
+            stiffening,
         }
     }
 
@@ -100,10 +113,15 @@ impl<T: RealField + Copy> LoadState<T> {
         for (t, o) in torques.iter_mut().zip(other.torques.iter()) {
             *t -= *o;
         }
+        let mut stiffening = self.stiffening;
+        for (t, o) in stiffening.iter_mut().zip(other.stiffening.iter()) {
+            *t -= *o;
+        }
         LoadState {
             torques,
             force: self.force - other.force,
             gravity: self.gravity - other.gravity,
+            stiffening,
         }
     }
 }
@@ -154,6 +172,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             force: load.tip_force_n
                 + Vector2::new(T::zero(), -load.payload_kg * self.robot.gravity_m_s2()),
             gravity: T::one(),
+            stiffening: self.stiffening(&torques),
         }
     }
 
@@ -243,6 +262,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         }
         if self.has_plates {
             self.plate_load_gradient(q, st, first, out, hess.as_deref_mut());
+        }
+        if self.has_stiffening {
+            self.stiffening_gradient(q, st, first, out, hess.as_deref_mut());
         }
         // Energy Σ_k c_k θ_k with c = +M_i at a section's first node, −M_i at its last.
         for i in 0..self.robot.sections().len() {

@@ -107,7 +107,8 @@ impl PyRobot {
     /// `base` = {`angle_deg`, `offset_m`}, and `section`: a list of dicts with `length_m`,
     /// `elements`, `ei_n_m2`, optional `ea_n`, `linear_density_kg_m`,
     /// `chamber_coefficients_m3`, `max_pressure_kpa`, optional `chamber_quadratic_m3_per_kpa`,
-    /// `chamber_cubic_m3_per_kpa2`, `plate_length_m`, `plate_mass_kg`. Unknown keys raise
+    /// `chamber_cubic_m3_per_kpa2`, `plate_length_m`, `plate_mass_kg`, `ei_per_kpa_n_m2`.
+    /// Unknown keys raise
     /// ValueError.
     #[staticmethod]
     fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<Self> {
