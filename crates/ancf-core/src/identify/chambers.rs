@@ -6,6 +6,7 @@ use crate::load::Load;
 use crate::robot::{Base, Robot, Section, MAX_CHAMBERS};
 use crate::solver::Solver;
 
+use super::curve::{curve_torque, fit_curve, grows_in_magnitude};
 use super::error::IdentifyError;
 use super::stats::{fit_line, fit_through_origin, student_t_975, InterceptFit};
 
@@ -54,19 +55,56 @@ pub struct ChamberFit {
     pub max_pressure_kpa: f64,
     /// The fit with an intercept; `None` when all pressures of the chamber are equal.
     pub with_intercept: Option<InterceptFit>,
+    /// Degree of the fitted curve `M = 1000·p·(S + Q·p + C·p²)`: 1 (S alone), 2 or 3.
+    pub degree: usize,
+    /// `Q_j`, m³/kPa (a robot file's `chamber_quadratic_m3_per_kpa`; 0 below degree 2).
+    pub quadratic_m3_per_kpa: f64,
+    /// Standard error of `Q_j`, m³/kPa.
+    pub quadratic_std_error_m3_per_kpa: f64,
+    /// `C_j`, m³/kPa² (a robot file's `chamber_cubic_m3_per_kpa2`; 0 below degree 3).
+    pub cubic_m3_per_kpa2: f64,
+    /// Standard error of `C_j`, m³/kPa².
+    pub cubic_std_error_m3_per_kpa2: f64,
     ei_over_l: f64,
 }
 
 impl ChamberFit {
-    /// The 95 % confidence interval of `S_j`, m³.
+    /// The 95 % confidence interval of `S_j`, m³ (`n − degree` degrees of freedom).
     pub fn ci95_m3(&self) -> (f64, f64) {
-        let h = student_t_975(self.points.saturating_sub(1)) * self.std_error_m3;
+        let h = self.t975() * self.std_error_m3;
         (self.coefficient_m3 - h, self.coefficient_m3 + h)
+    }
+
+    /// The 95 % confidence intervals of `Q_j` (m³/kPa) and `C_j` (m³/kPa²).
+    pub fn ci95_curve(&self) -> [(f64, f64); 2] {
+        let t = self.t975();
+        let (q, sq) = (
+            self.quadratic_m3_per_kpa,
+            self.quadratic_std_error_m3_per_kpa,
+        );
+        let (c, sc) = (self.cubic_m3_per_kpa2, self.cubic_std_error_m3_per_kpa2);
+        [(q - t * sq, q + t * sq), (c - t * sc, c + t * sc)]
+    }
+
+    fn t975(&self) -> f64 {
+        student_t_975(self.points.saturating_sub(self.degree.max(1)))
     }
 
     /// The bending angle the fit predicts at a pressure, degrees.
     pub fn angle_deg_at(&self, pressure_kpa: f64) -> f64 {
-        (self.coefficient_m3 * pressure_kpa * 1e3 / self.ei_over_l).to_degrees()
+        if self.degree <= 1 {
+            return (self.coefficient_m3 * pressure_kpa * 1e3 / self.ei_over_l).to_degrees();
+        }
+        (curve_torque(&self.curve(), pressure_kpa) / self.ei_over_l).to_degrees()
+    }
+
+    /// `[S, Q, C]`, m³, m³/kPa, m³/kPa².
+    fn curve(&self) -> [f64; 3] {
+        [
+            self.coefficient_m3,
+            self.quadratic_m3_per_kpa,
+            self.cubic_m3_per_kpa2,
+        ]
     }
 }
 
@@ -90,6 +128,29 @@ impl ChamberFits {
             *v = f.coefficient_m3;
         }
         s
+    }
+
+    /// The quadratic terms `Q_j`, m³/kPa, chamber 1 first.
+    pub fn quadratic_m3_per_kpa(&self) -> [f64; MAX_CHAMBERS] {
+        let mut s = [0.0; MAX_CHAMBERS];
+        for (v, f) in s.iter_mut().zip(self.fits()) {
+            *v = f.quadratic_m3_per_kpa;
+        }
+        s
+    }
+
+    /// The cubic terms `C_j`, m³/kPa², chamber 1 first.
+    pub fn cubic_m3_per_kpa2(&self) -> [f64; MAX_CHAMBERS] {
+        let mut s = [0.0; MAX_CHAMBERS];
+        for (v, f) in s.iter_mut().zip(self.fits()) {
+            *v = f.cubic_m3_per_kpa2;
+        }
+        s
+    }
+
+    /// The degree of the curves (1: linear chambers).
+    pub fn degree(&self) -> usize {
+        self.fits().first().map_or(1, |f| f.degree)
     }
 }
 
@@ -116,6 +177,25 @@ pub fn fit_chambers(
     length_m: f64,
     tests: &[BendingTest],
 ) -> Result<ChamberFits, IdentifyError> {
+    fit_chambers_curve(ei_n_m2, length_m, tests, 1)
+}
+
+/// [`fit_chambers`] with a curve of `degree` 1, 2 or 3 per chamber,
+/// `M = 1000·p·(S + Q·p + C·p²)` (`p` in kPa), fitted through the origin; each tested chamber
+/// needs `degree + 1` tests, and the fitted torque must grow in magnitude over the pressures
+/// tested (as a robot file requires).
+pub fn fit_chambers_curve(
+    ei_n_m2: f64,
+    length_m: f64,
+    tests: &[BendingTest],
+    degree: usize,
+) -> Result<ChamberFits, IdentifyError> {
+    if !(1..=3).contains(&degree) {
+        return Err(IdentifyError::InvalidParameter {
+            field: "degree",
+            reason: "must be 1, 2 or 3",
+        });
+    }
     if !(ei_n_m2.is_finite() && ei_n_m2 > 0.0) {
         return Err(IdentifyError::InvalidParameter {
             field: "ei_n_m2",
@@ -189,14 +269,17 @@ pub fn fit_chambers(
         if n == 0 && chamber > 1 {
             break;
         }
-        if n < 2 {
+        if n < degree + 1 {
             return Err(IdentifyError::TooFewPoints {
                 chamber: Some(chamber),
                 given: n,
-                needed: 2,
+                needed: degree + 1,
             });
         }
-        let fit = fit_one(chamber, ei_over_l, tests)?;
+        let mut fit = fit_one(chamber, ei_over_l, tests)?;
+        if degree > 1 {
+            fit_curve_of(&mut fit, tests, degree)?;
+        }
         let wrong = if chamber == 1 {
             fit.coefficient_m3 <= 0.0
         } else {
@@ -226,8 +309,59 @@ fn empty_fit(ei_over_l: f64) -> ChamberFit {
         max_residual_deg: 0.0,
         max_pressure_kpa: 0.0,
         with_intercept: None,
+        degree: 1,
+        quadratic_m3_per_kpa: 0.0,
+        quadratic_std_error_m3_per_kpa: 0.0,
+        cubic_m3_per_kpa2: 0.0,
+        cubic_std_error_m3_per_kpa2: 0.0,
         ei_over_l,
     }
+}
+
+/// Replaces the linear fit of `fit` by a curve of `degree` (2 or 3): coefficients, their
+/// errors, and the residual statistics of the curve.
+fn fit_curve_of(
+    fit: &mut ChamberFit,
+    tests: &[BendingTest],
+    degree: usize,
+) -> Result<(), IdentifyError> {
+    let (chamber, ei_over_l) = (fit.chamber, fit.ei_over_l);
+    let points = || {
+        tests
+            .iter()
+            .filter(move |t| t.chamber == chamber)
+            .map(move |t| (t.pressure_kpa, ei_over_l * t.angle_deg.to_radians()))
+    };
+    let curve = fit_curve(points, degree).ok_or(IdentifyError::NoSignal {
+        reason: "a chamber has fewer distinct non-zero pressures than the curve has terms",
+    })?;
+    let sign = if chamber == 1 { 1.0 } else { -1.0 };
+    if !grows_in_magnitude(&curve.coefficients, fit.max_pressure_kpa, sign) {
+        return Err(IdentifyError::InvalidParameter {
+            field: "degree",
+            reason: "gives a fitted chamber torque that does not grow with the pressure over the pressures tested; use a lower degree or more tests",
+        });
+    }
+    let [s, q, c] = curve.coefficients;
+    let [ss, sq, sc] = curve.std_errors;
+    fit.degree = degree;
+    fit.coefficient_m3 = s;
+    fit.std_error_m3 = ss;
+    fit.quadratic_m3_per_kpa = q;
+    fit.quadratic_std_error_m3_per_kpa = sq;
+    fit.cubic_m3_per_kpa2 = c;
+    fit.cubic_std_error_m3_per_kpa2 = sc;
+    fit.r_squared = curve.r_squared;
+    fit.rms_residual_n_m = curve.rms_residual;
+    fit.rms_residual_deg = (curve.rms_residual / ei_over_l).to_degrees();
+    fit.points = curve.n;
+    let mut max_deg = 0.0f64;
+    for (p, m) in points() {
+        let r = m - curve_torque(&curve.coefficients, p);
+        max_deg = max_deg.max((r / ei_over_l).to_degrees().abs());
+    }
+    fit.max_residual_deg = max_deg;
+    Ok(())
 }
 
 fn fit_one(
@@ -262,6 +396,11 @@ fn fit_one(
         max_residual_deg: max_deg,
         max_pressure_kpa: p_max / 1e3,
         with_intercept: fit_line(points),
+        degree: 1,
+        quadratic_m3_per_kpa: 0.0,
+        quadratic_std_error_m3_per_kpa: 0.0,
+        cubic_m3_per_kpa2: 0.0,
+        cubic_std_error_m3_per_kpa2: 0.0,
         ei_over_l,
     })
 }
@@ -329,6 +468,19 @@ pub fn fit_chambers_model<const N: usize>(
     tests: &[BendingTest],
     scratch: &mut [BendingTest],
 ) -> Result<ChamberFits, IdentifyError> {
+    fit_chambers_model_curve::<N>(ei_n_m2, length_m, elements, ea_n, tests, scratch, 1)
+}
+
+/// [`fit_chambers_model`] with curves of `degree` 1, 2 or 3 ([`fit_chambers_curve`]).
+pub fn fit_chambers_model_curve<const N: usize>(
+    ei_n_m2: f64,
+    length_m: f64,
+    elements: usize,
+    ea_n: Option<f64>,
+    tests: &[BendingTest],
+    scratch: &mut [BendingTest],
+    degree: usize,
+) -> Result<ChamberFits, IdentifyError> {
     if scratch.len() < tests.len() {
         return Err(IdentifyError::InvalidParameter {
             field: "scratch",
@@ -336,7 +488,7 @@ pub fn fit_chambers_model<const N: usize>(
         });
     }
     // Checks the data (units, chambers, signs) on the measured angles first.
-    fit_chambers(ei_n_m2, length_m, tests)?;
+    fit_chambers_curve(ei_n_m2, length_m, tests, degree)?;
     for (out, t) in scratch.iter_mut().zip(tests) {
         let m = model_torque_for_angle::<N>(
             length_m,
@@ -351,5 +503,5 @@ pub fn fit_chambers_model<const N: usize>(
             ..*t
         };
     }
-    fit_chambers(ei_n_m2, length_m, &scratch[..tests.len()])
+    fit_chambers_curve(ei_n_m2, length_m, &scratch[..tests.len()], degree)
 }

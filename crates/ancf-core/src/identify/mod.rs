@@ -60,13 +60,15 @@
 //! ```
 
 mod chambers;
+mod curve;
 mod error;
 mod flexural;
 mod stats;
 
 pub use chambers::{
-    fit_chambers, fit_chambers_model, model_torque_for_angle, BendingTest, ChamberFit, ChamberFits,
-    SUSPECT_PA_ABOVE_KPA, SUSPECT_RAD_BELOW_DEG,
+    fit_chambers, fit_chambers_curve, fit_chambers_model, fit_chambers_model_curve,
+    model_torque_for_angle, BendingTest, ChamberFit, ChamberFits, SUSPECT_PA_ABOVE_KPA,
+    SUSPECT_RAD_BELOW_DEG,
 };
 pub use error::IdentifyError;
 pub use flexural::{Cantilever, FlexuralFit, LoadingTest, ROOT_TOLERANCE, STANDARD_GRAVITY_M_S2};
