@@ -125,6 +125,11 @@ pub struct ChambersArgs {
     /// Pressure limit for the --toml snippet, kPa.
     #[arg(long, value_name = "P", default_value_t = DEFAULT_MAX_PRESSURE_KPA)]
     max_pressure_kpa: f64,
+    /// Degree of the chamber curve M = 1000·p·(S + Q·p + C·p²), p in kPa: 1 fits S
+    /// (chamber_coefficients_m3), 2 adds Q (chamber_quadratic_m3_per_kpa), 3 adds C
+    /// (chamber_cubic_m3_per_kpa2).
+    #[arg(long, value_name = "D", default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=3))]
+    degree: u8,
     /// Print only a `[[section]]` snippet for a robot file.
     #[arg(long, conflicts_with = "json")]
     toml: bool,
@@ -182,6 +187,7 @@ fn run_chambers(a: ChambersArgs) -> Result<()> {
         tests,
         torque_from,
         source: Some(source),
+        degree: usize::from(a.degree),
     })?;
     let snippet = fit.toml_section(
         a.linear_density_kg_m,
@@ -269,9 +275,14 @@ fn flexural_text(fit: &Flexural) -> String {
 fn chambers_text(fit: &Chambers) -> String {
     let mut o = String::new();
     let _ = (|| -> std::fmt::Result {
+        let curve = match fit.fits.degree() {
+            1 => "M = S_j P",
+            2 => "M = 1000·p·(S_j + Q_j·p) (p in kPa)",
+            _ => "M = 1000·p·(S_j + Q_j·p + C_j·p²) (p in kPa)",
+        };
         writeln!(
             o,
-            "model      M = EI θ / L (constant curvature, paper eq. 37) with EI = {} N·m², L = {} m; M = S_j P fitted through the origin",
+            "model      M = EI θ / L (constant curvature, paper eq. 37) with EI = {} N·m², L = {} m; {curve} fitted through the origin",
             fit.ei_n_m2, fit.length_m
         )?;
         for f in fit.fits.fits() {
@@ -289,6 +300,21 @@ fn chambers_text(fit: &Chambers) -> String {
                 "           R² = {:.6} (uncentred), {} tests up to {} kPa, angle residuals RMS {:.3}°, largest {:.3}°",
                 f.r_squared, f.points, f.max_pressure_kpa, f.rms_residual_deg, f.max_residual_deg
             )?;
+            if f.degree > 1 {
+                let [(ql, qh), (cl, ch)] = f.ci95_curve();
+                writeln!(
+                    o,
+                    "           chamber_quadratic_m3_per_kpa Q = {:+.6e} ± {:.2e}, 95 % interval [{ql:+.6e}, {qh:+.6e}]",
+                    f.quadratic_m3_per_kpa, f.quadratic_std_error_m3_per_kpa
+                )?;
+                if f.degree > 2 {
+                    writeln!(
+                        o,
+                        "           chamber_cubic_m3_per_kpa2 C = {:+.6e} ± {:.2e}, 95 % interval [{cl:+.6e}, {ch:+.6e}]",
+                        f.cubic_m3_per_kpa2, f.cubic_std_error_m3_per_kpa2
+                    )?;
+                }
+            }
             if let Some(i) = f.with_intercept {
                 writeln!(
                     o,

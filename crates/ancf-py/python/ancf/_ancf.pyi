@@ -600,11 +600,14 @@ def identify_chambers(
     torque_from: str = "arc",
     elements: int = 4,
     ea_n: float | None = None,
+    degree: int = 1,
 ) -> ChambersResult:
     """Chamber coefficients S_j (m³) from horizontal bending tests of a section of known EI
     (N·m²) and length (m): per test the chamber (1 or 2), gauge pressure (kPa) and total
     bending angle (degrees, counter-clockwise positive); M = EI θ / L fitted as S_j P
-    through the origin (as ``ancf identify chambers``). ValueError for bad data."""
+    through the origin (as ``ancf identify chambers``); ``degree`` 2 or 3 fits
+    M = 1000·p·(S + Q·p + C·p²) (keys chamber_quadratic_m3_per_kpa,
+    chamber_cubic_m3_per_kpa2). ValueError for bad data."""
 
 @final
 class RigInfo:

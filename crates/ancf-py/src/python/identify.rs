@@ -436,11 +436,14 @@ impl PyChambersResult {
 /// bad data (too few tests, a coefficient of the wrong sign, suspected pascals or radians)
 /// with the Rust message. ``torque_from="model"`` takes each torque from the forward model
 /// of the section (``elements``, ``ea_n`` in N) instead of M = EI θ / L, so that S suits
-/// that model exactly (the CLI's ``--torque-from model``).
+/// that model exactly (the CLI's ``--torque-from model``). ``degree`` 2 or 3 fits the
+/// curve M = 1000·p·(S + Q·p + C·p²) (p in kPa; the CLI's ``--degree``): ``to_dict()`` then
+/// adds ``chamber_quadratic_m3_per_kpa`` (and ``chamber_cubic_m3_per_kpa2``) with their
+/// standard errors and 95 % intervals.
 #[pyfunction]
 #[pyo3(
-    signature = (ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from="arc", elements=4, ea_n=None),
-    text_signature = "(ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from='arc', elements=4, ea_n=None)"
+    signature = (ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from="arc", elements=4, ea_n=None, degree=1),
+    text_signature = "(ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from='arc', elements=4, ea_n=None, degree=1)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn identify_chambers(
@@ -452,6 +455,7 @@ pub(super) fn identify_chambers(
     torque_from: &str,
     elements: usize,
     ea_n: Option<f64>,
+    degree: usize,
 ) -> PyResult<PyChambersResult> {
     let c = floats(chamber, "chamber")?;
     let p = floats(pressure_kpa, "pressure_kpa")?;
@@ -465,6 +469,7 @@ pub(super) fn identify_chambers(
         tests,
         torque_from,
         source: None,
+        degree,
     })
     .map_err(py_err)?;
     Ok(PyChambersResult { out })

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-use ancf_core::identify::{fit_chambers, fit_chambers_model, BendingTest, ChamberFits};
+use ancf_core::identify::{fit_chambers_curve, fit_chambers_model_curve, BendingTest, ChamberFits};
 use serde::Serialize;
 
 use super::{
@@ -102,6 +102,8 @@ pub struct ChambersRequest {
     pub torque_from: TorqueFrom,
     /// Their file, for messages.
     pub source: Option<TestSource>,
+    /// Degree of the chamber curve `M = 1000·p·(S + Q·p + C·p²)`: 1 (S alone), 2 or 3.
+    pub degree: usize,
 }
 
 /// A chamber identification and its data.
@@ -126,16 +128,17 @@ pub fn identify_chambers(req: &ChambersRequest) -> Result<Chambers> {
     let fits = match req.torque_from {
         TorqueFrom::Model { elements, ea_n } => {
             let mut scratch = tests.clone();
-            fit_chambers_model::<N>(
+            fit_chambers_model_curve::<N>(
                 req.ei_n_m2,
                 req.length_m,
                 elements,
                 ea_n,
                 tests,
                 &mut scratch,
+                req.degree,
             )
         }
-        TorqueFrom::Arc => fit_chambers(req.ei_n_m2, req.length_m, tests),
+        TorqueFrom::Arc => fit_chambers_curve(req.ei_n_m2, req.length_m, tests, req.degree),
     }
     .map_err(|e| locate(e, req.source.as_ref()))?;
     Ok(Chambers {
@@ -186,8 +189,28 @@ impl Chambers {
         let per_fit = |f: fn(&ancf_core::identify::ChamberFit) -> f64| -> Vec<f64> {
             fits.iter().map(f).collect()
         };
+        let curve = |f: fn(&ancf_core::identify::ChamberFit) -> f64, least: usize| {
+            (self.fits.degree() >= least).then(|| per_fit(f))
+        };
+        let ci = |k: usize, least: usize| {
+            (self.fits.degree() >= least).then(|| {
+                fits.iter()
+                    .map(|f| {
+                        let (a, b) = f.ci95_curve()[k];
+                        [a, b]
+                    })
+                    .collect()
+            })
+        };
         ChambersReport {
             chamber_coefficients_m3: per_fit(|f| f.coefficient_m3),
+            chamber_cubic_m3_per_kpa2: curve(|f| f.cubic_m3_per_kpa2, 3),
+            chamber_cubic_std_error_m3_per_kpa2: curve(|f| f.cubic_std_error_m3_per_kpa2, 3),
+            chamber_quadratic_m3_per_kpa: curve(|f| f.quadratic_m3_per_kpa, 2),
+            chamber_quadratic_std_error_m3_per_kpa: curve(|f| f.quadratic_std_error_m3_per_kpa, 2),
+            ci95_cubic_m3_per_kpa2: ci(1, 3),
+            ci95_quadratic_m3_per_kpa: ci(0, 2),
+            degree: (self.fits.degree() > 1).then(|| self.fits.degree()),
             ci95_m3: fits
                 .iter()
                 .map(|f| {
@@ -275,6 +298,17 @@ impl Chambers {
             let s: Vec<f64> = self.fits.fits().iter().map(|f| f.coefficient_m3).collect();
             writeln!(o, "chamber_coefficients_m3 = [{}]", join_num(&s))?;
             writeln!(o, "max_pressure_kpa = {}", num(max_pressure_kpa))?;
+            let d = self.fits.degree();
+            if d > 1 {
+                let n = self.fits.fits().len();
+                let q = &self.fits.quadratic_m3_per_kpa()[..n];
+                writeln!(o, "chamber_quadratic_m3_per_kpa = [{}]", join_num(q))?;
+            }
+            if d > 2 {
+                let n = self.fits.fits().len();
+                let c = &self.fits.cubic_m3_per_kpa2()[..n];
+                writeln!(o, "chamber_cubic_m3_per_kpa2 = [{}]", join_num(c))?;
+            }
             Ok(())
         })();
         Ok(o)
@@ -301,8 +335,29 @@ impl Chambers {
 pub struct ChambersReport {
     /// S_j through the origin, m³.
     pub chamber_coefficients_m3: Vec<f64>,
+    /// C_j, m³/kPa² (degree 3 only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub chamber_cubic_m3_per_kpa2: Option<Vec<f64>>,
+    /// Standard error of each C_j, m³/kPa² (degree 3 only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub chamber_cubic_std_error_m3_per_kpa2: Option<Vec<f64>>,
+    /// Q_j, m³/kPa (degree 2 and 3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub chamber_quadratic_m3_per_kpa: Option<Vec<f64>>,
+    /// Standard error of each Q_j, m³/kPa (degree 2 and 3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub chamber_quadratic_std_error_m3_per_kpa: Option<Vec<f64>>,
+    /// 95 % confidence interval of each C_j, m³/kPa² (degree 3 only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ci95_cubic_m3_per_kpa2: Option<Vec<[f64; 2]>>,
     /// 95 % confidence interval of each S_j, m³.
     pub ci95_m3: Vec<[f64; 2]>,
+    /// 95 % confidence interval of each Q_j, m³/kPa (degree 2 and 3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ci95_quadratic_m3_per_kpa: Option<Vec<[f64; 2]>>,
+    /// Degree of the chamber curves, when above 1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub degree: Option<usize>,
     /// The EI used, N·m².
     pub ei_n_m2: f64,
     /// The length used, m.
@@ -394,6 +449,7 @@ mod tests {
             tests: bending_tests(&c, &p, &a).unwrap(),
             torque_from,
             source: None,
+            degree: 1,
         };
         let out = identify_chambers(&req(TorqueFrom::Arc)).unwrap();
         let s = out.fits.coefficients_m3();
@@ -423,5 +479,57 @@ mod tests {
         };
         let e = identify_chambers(&few).unwrap_err();
         assert!(e.message.contains("at least 2 needed"), "{e}");
+    }
+
+    /// Forward solves of a section with cubic chambers, identified at degree 3 against the
+    /// same model: the curve comes back, under the robot file's key names, in the report
+    /// and its snippet; at degree 1 the curve keys are absent.
+    #[test]
+    fn a_cubic_chamber_curve_round_trips_through_forward_and_identify() {
+        let (ei, q, cu) = (0.0231, [-1.5e-9, -2e-9], [-1e-12, 1e-11]);
+        let s = Section::new(0.1528, 8, ei, 0.5, [1.23e-6, -1.36e-6], 200e3)
+            .with_chamber_curve(&q, &cu);
+        let base = Base {
+            angle_rad: 0.0,
+            offset_m: 0.0,
+        };
+        let m = Model::new(Robot::new(&[s], base, 0.0).unwrap()).unwrap();
+        let (mut c, mut p, mut a) = (Vec::new(), Vec::new(), Vec::new());
+        for kpa in [40.0, 80.0, 120.0, 160.0, 200.0] {
+            for sign in [1.0, -1.0] {
+                let f = m
+                    .forward(&ForwardRequest::new(
+                        Actuation::PressuresKpa(&[sign * kpa]),
+                        Names::Keys,
+                    ))
+                    .unwrap();
+                c.push(if sign > 0.0 { 1.0 } else { 2.0 });
+                p.push(kpa);
+                a.push(rad_to_deg(f.solution.tip().angle_rad));
+            }
+        }
+        let req = |degree| ChambersRequest {
+            ei_n_m2: ei,
+            length_m: 0.1528,
+            tests: bending_tests(&c, &p, &a).unwrap(),
+            torque_from: TorqueFrom::parse("model", 8, None, Names::Keys).unwrap(),
+            source: None,
+            degree,
+        };
+        let out = identify_chambers(&req(3)).unwrap();
+        let r = out.report(out.default_toml_section());
+        let got_q = r.chamber_quadratic_m3_per_kpa.clone().unwrap();
+        let got_c = r.chamber_cubic_m3_per_kpa2.clone().unwrap();
+        for j in 0..2 {
+            assert!((got_q[j] / q[j] - 1.0).abs() < 1e-6, "{got_q:?}");
+            assert!((got_c[j] / cu[j] - 1.0).abs() < 1e-5, "{got_c:?}");
+        }
+        assert_eq!(r.degree, Some(3));
+        assert!(r.toml_section.contains("chamber_quadratic_m3_per_kpa = ["));
+        assert!(r.toml_section.contains("chamber_cubic_m3_per_kpa2 = ["));
+        let lin = identify_chambers(&req(1)).unwrap();
+        let r1 = lin.report(lin.default_toml_section());
+        assert!(r1.chamber_quadratic_m3_per_kpa.is_none() && r1.degree.is_none());
+        assert!(!r1.toml_section.contains("quadratic"));
     }
 }
