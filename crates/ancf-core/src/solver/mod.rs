@@ -34,9 +34,11 @@
 //! - `newton`: the one Newton loop both solvers run, and the rotated update;
 //! - `system`: the solver's state, the loads along a path, and the assembly of the residual
 //!   and the tangent;
-//! - `options`: the tuning.
+//! - `options`: the tuning;
+//! - `plates` and `stiffening`: the terms of rigid end plates and of a pressure-dependent EI,
+//!   which `system` adds to its assembly (they read the solver's tables from `system`).
 //!
-//! Each file uses only the ones listed after it.
+//! Each of the first four files uses only the ones listed after it.
 
 use nalgebra::{Matrix4, RealField, Vector2, Vector4};
 
