@@ -7,6 +7,9 @@
 //!
 //! Run with `cargo test --release -p ancf-core --test actuation_curves`.
 
+// The FD loops index node and coordinate as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use ancf_core::tridiag::BlockTridiag;

@@ -8,6 +8,9 @@
 //!
 //! Run with `cargo test --release -p ancf-core --test plates`.
 
+// The FD loops index node and coordinate as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use std::f64::consts::FRAC_PI_2;

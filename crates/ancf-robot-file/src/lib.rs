@@ -610,7 +610,8 @@ mod tests {
     fn bad_plates_and_curves_name_the_key_and_the_file() {
         let dir = std::env::temp_dir().join(format!("ancf-robot-file-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let cases: [(&str, fn(&mut SectionFile)); 6] = [
+        type Edit = fn(&mut SectionFile);
+        let cases: [(&str, Edit); 6] = [
             // EI = 0.0231 − 2e-4 · 200 < 0 at the limit.
             ("ei_per_kpa_n_m2", |s| s.ei_per_kpa_n_m2 = -2e-4),
             ("plate_length_m", |s| s.plate_length_m = -0.01),
