@@ -479,6 +479,14 @@ impl<T: RealField + Copy> Robot<T> {
         Some(*q)
     }
 
+    /// Longest distance from the base plate's end to the tip, m: the flexible lengths and
+    /// the end plates (the flexible length alone without plates).
+    pub fn reach_m(&self) -> T {
+        self.sections()
+            .iter()
+            .fold(T::zero(), |acc, s| acc + s.length_m + s.plate_length_m)
+    }
+
     /// Number of nodes of the discretised backbone (`1 + Σ elements`).
     pub fn node_count(&self) -> usize {
         1 + self.sections().iter().map(|s| s.elements).sum::<usize>()

@@ -42,7 +42,7 @@ use ancf_core::Robot;
 /// empty by chance (which makes the boundary ragged and the estimate low) falls while the
 /// boundary excess `∝ h` falls as well.
 pub fn default_cell_m(robot: &Robot<f64>, samples: usize) -> f64 {
-    let reach = robot.length_m() + robot.base().offset_m;
+    let reach = robot.reach_m() + robot.base().offset_m;
     0.2 * reach / (samples.max(1) as f64).cbrt()
 }
 
@@ -92,7 +92,7 @@ impl OccupancyGrid {
         let b = robot.base();
         let (s, c) = b.angle_rad.sin_cos();
         let centre = [b.offset_m * c, b.offset_m * s];
-        let half = 1.1 * robot.length_m() + cell_m;
+        let half = 1.1 * robot.reach_m() + cell_m;
         let n = (2.0 * half / cell_m).ceil() as usize + 2;
         assert!(
             (n as f64) * (n as f64) < 4.0e9,

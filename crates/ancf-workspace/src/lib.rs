@@ -173,12 +173,12 @@ pub const DEFAULT_INFLATION: f64 = 2.5;
 pub const MAX_IMAGE_SPACINGS: f64 = 4.0;
 
 impl Estimator {
-    /// The default grid cell, m: `(L + offset) / 300` (1.02 mm for the paper robot) for
+    /// The default grid cell, m: `(reach + offset) / 300` (1.02 mm for the paper robot) for
     /// [`Estimator::PressureCells`], which needs no coarser cell with fewer samples;
     /// [`default_cell_m`] for [`Estimator::Points`].
     pub fn default_cell_m(&self, robot: &Robot<f64>, samples: usize) -> f64 {
         match self {
-            Estimator::PressureCells { .. } => (robot.length_m() + robot.base().offset_m) / 300.0,
+            Estimator::PressureCells { .. } => (robot.reach_m() + robot.base().offset_m) / 300.0,
             Estimator::Points => default_cell_m(robot, samples),
         }
     }
@@ -247,7 +247,7 @@ pub fn analyse(
         Estimator::PressureCells { inflation } => inflation,
         Estimator::Points => 0.0,
     };
-    let cap = MAX_IMAGE_SPACINGS * inflation * robot.length_m() * per_axis;
+    let cap = MAX_IMAGE_SPACINGS * inflation * robot.reach_m() * per_axis;
     let mut generators = Vec::with_capacity(sections.len());
     let stats = run(robot, payload_kg, mc, |s| {
         if let Outcome::Reached {

@@ -52,7 +52,12 @@ fn layout(plot: &BackbonePlot<'_>) -> Result<Layout> {
     let (sa, ca) = robot.base().angle_rad.sin_cos();
     let no_nodes = || anyhow!("nothing to plot: no nodes");
     let first = *plot.nodes.first().ok_or_else(no_nodes)?;
-    let tip = *plot.nodes.last().ok_or_else(no_nodes)?;
+    let last = *plot.nodes.last().ok_or_else(no_nodes)?;
+    // The tip is the tip plate's far end (the last node without one).
+    let tip = match robot.plate_m(plot.nodes, robot.sections().len() - 1) {
+        Some([_, end]) => Vector4::new(end.x, end.y, last[2], last[3]),
+        None => last,
+    };
     let plate = base_plate(robot);
     let unloaded = [
         (first[0], first[1]),
