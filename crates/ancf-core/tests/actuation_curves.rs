@@ -306,12 +306,26 @@ fn actuation_jacobian_matches_finite_differences_of_forward_solves() {
     }
 }
 
-/// Inverse round trips with the softening chambers and EI(P): forward at known pressures,
+/// Inverse round trips with the softening chambers, with and without EI(P): forward at known pressures,
 /// the inverse of that tip has those pressures among its solutions.
 #[test]
 fn inverse_round_trip_with_curves_and_ei_of_p() {
-    for angle in [-std::f64::consts::FRAC_PI_2, 0.0] {
-        let robot = nonlinear(angle);
+    let curve_only = |angle: f64| {
+        let r = nonlinear(angle);
+        let s: Vec<Section<f64>> = r
+            .sections()
+            .iter()
+            .map(|s| s.with_ei_per_kpa_n_m2(0.0))
+            .collect();
+        Robot::new(&s, r.base(), 9.81).unwrap()
+    };
+    let down = -std::f64::consts::FRAC_PI_2;
+    for (angle, robot) in [
+        (down, nonlinear(down)),
+        (0.0, nonlinear(0.0)),
+        (down, curve_only(down)),
+        (0.0, curve_only(0.0)),
+    ] {
         let solver = Solver::<f64, N>::new(&robot).unwrap();
         let atlas = Atlas::<f64, 512>::build(&solver, &Load::from_torques(&[0.0, 0.0]).unwrap(), 9)
             .unwrap();
