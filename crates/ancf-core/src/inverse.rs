@@ -305,8 +305,10 @@ impl<T: RealField + Copy, const N: usize> NewtonStep<T, N> for TipOnTarget<'_, T
         w: &mut Work<T, N>,
     ) -> Result<T, Fail> {
         let m = solver.node_count() - 1;
-        solver.assemble(q, &self.base.with_torques(*self.torques), w);
-        let b = solver.bordered(q, w, self.dims).ok_or(Fail::Singular)?;
+        solver.assemble(q, &solver.retorque(self.base, *self.torques), w);
+        let b = solver
+            .bordered(q, w, self.dims, self.torques)
+            .ok_or(Fail::Singular)?;
         let g = solver.tip_values(q, self.target[2]) - self.target;
         let r = w.residual_mut();
         for r in r.iter_mut().take(m) {
@@ -337,7 +339,17 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         } else {
             T::zero()
         };
-        Vector3::new(v[j][0], v[j][1], angle)
+        let d = self.tip_plate_m();
+        if d == T::zero() {
+            return Vector3::new(v[j][0], v[j][1], angle);
+        }
+        // The tip is r + d·t: its change adds d·(∂t/∂r')·δr'.
+        let (_, a, _) = crate::solver::tangent_terms(
+            nalgebra::Vector2::new(t[2], t[3]),
+            nalgebra::Vector2::zeros(),
+        );
+        let dp = a * nalgebra::Vector2::new(v[j][2], v[j][3]) * d;
+        Vector3::new(v[j][0] + dp.x, v[j][1] + dp.y, angle)
     }
 
     /// Tip values (x, y, angle continuous with `reference`).
@@ -354,6 +366,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         q: &Config<T, N>,
         w: &mut Work<T, N>,
         dims: usize,
+        torques: &[T; MAX_SECTIONS],
     ) -> Option<Bordered<T, N>> {
         let m = self.node_count() - 1;
         if !w.factor() {
@@ -364,7 +377,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             schur: Matrix3::identity(),
         };
         for i in 0..dims {
-            self.load_gradient(q, &LoadState::unit_torque(i), 1, &mut b.x[i], None);
+            self.load_gradient(q, &self.torque_column(i, torques), 1, &mut b.x[i], None);
             w.solve(&mut b.x[i][..m]);
             let col = self.target_rows(q, &b.x[i], dims);
             for r in 0..dims {
@@ -511,11 +524,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             }
             // Predictor: d(q, M)/dλ from the bordered tangent with the load change on the
             // equilibrium rows and the target change on the target rows.
-            let st = from_load.lerp(&to_load, lambda).with_torques(torques);
+            let st = self.retorque(&from_load.lerp(&to_load, lambda), torques);
             total += 1;
             self.assemble(&q, &st, &mut w);
             let b = self
-                .bordered(&q, &mut w, dims)
+                .bordered(&q, &mut w, dims, &torques)
                 .ok_or(SolveError::Singular)?;
             let mut rr = [Vector4::zeros(); N];
             self.load_gradient(&q, &delta_load, 1, &mut rr, None);
@@ -723,6 +736,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         if !w.factor() {
             return Err(SolveError::Singular);
         }
+        let mut torques = [T::zero(); MAX_SECTIONS];
+        torques[..s].copy_from_slice(sol.load.torques_n_m());
         let mut jac = ActuationJacobian {
             columns: [[Vector4::zeros(); N]; MAX_SECTIONS],
             tip: [[T::zero(); MAX_SECTIONS]; 3],
@@ -731,7 +746,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         };
         for i in 0..s {
             let col = &mut jac.columns[i];
-            self.load_gradient(&sol.config, &LoadState::unit_torque(i), 1, col, None);
+            let column = self.torque_column(i, &torques);
+            self.load_gradient(&sol.config, &column, 1, col, None);
             w.solve(&mut col[..m]);
             for v in col.iter_mut().take(m) {
                 *v = -*v;

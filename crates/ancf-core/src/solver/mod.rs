@@ -34,15 +34,18 @@
 //! - `newton`: the one Newton loop both solvers run, and the rotated update;
 //! - `system`: the solver's state, the loads along a path, and the assembly of the residual
 //!   and the tangent;
-//! - `options`: the tuning.
+//! - `options`: the tuning;
+//! - `plates` and `stiffening`: the terms of rigid end plates and of a pressure-dependent EI,
+//!   which `system` adds to its assembly (they read the solver's tables from `system`).
 //!
-//! Each file uses only the ones listed after it.
+//! Each of the first four files uses only the ones listed after it.
 
 use nalgebra::{Matrix4, RealField, Vector2, Vector4};
 
 use crate::config::Config;
 use crate::element::{ElementParams, ElementTables};
 use crate::error::SolveError;
+use crate::formulation::Formulation;
 use crate::load::Load;
 use crate::robot::{Robot, MAX_SECTIONS};
 use crate::scalar::c;
@@ -52,6 +55,8 @@ use crate::tridiag::BlockTridiag;
 mod newton;
 mod options;
 mod path;
+mod plates;
+mod stiffening;
 mod system;
 
 pub use options::SolverOptions;
@@ -67,6 +72,7 @@ pub use system::Solver;
 // Everything else in solver/ is private to it.
 pub(crate) use newton::{Fail, NewtonStep};
 pub(crate) use path::{PathEnd, PathStep};
+pub(crate) use plates::{far_end, tangent_terms};
 pub(crate) use system::{LoadState, Work};
 
 use newton::Equilibrium;
@@ -126,6 +132,19 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         if nodes > N {
             return Err(SolveError::TooManyNodes { nodes, capacity: N });
         }
+        // EI(P) enters through the paper element's bending matrix (`stiffening.rs`), which the
+        // accurate element's nonlinear bending energy does not have.
+        if robot.formulation() != Formulation::Paper
+            && robot
+                .sections()
+                .iter()
+                .any(|s| s.ei_per_kpa_n_m2 != T::zero())
+        {
+            return Err(SolveError::InvalidLoad {
+                field: "ei_per_kpa_n_m2",
+                reason: "must be 0 with formulation = \"accurate\" (pressure-dependent EI is implemented for the paper formulation only)",
+            });
+        }
         let g = robot.gravity_m_s2();
         let first = &robot.sections()[0];
         let dummy = ElementTables::new(&ElementParams {
@@ -136,8 +155,14 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         });
         let mut tables = [dummy; N];
         let mut section_nodes = [(0, 0); MAX_SECTIONS];
+        let mut joint_plate = [T::zero(); N];
+        let mut plates = [(T::zero(), T::zero()); MAX_SECTIONS];
         let mut e = 0;
         for (i, s) in robot.sections().iter().enumerate() {
+            plates[i] = (s.plate_length_m, s.plate_mass_kg * g);
+            if i > 0 {
+                joint_plate[e] = robot.sections()[i - 1].plate_length_m;
+            }
             let f = robot.formulation();
             let t = ElementTables::new_for(
                 &ElementParams {
@@ -163,6 +188,15 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             nodes,
             base: Vector4::new(b.offset_m * ca, b.offset_m * sa, ca, sa),
             length: robot.length_m(),
+            joint_plate,
+            has_plates: plates
+                .iter()
+                .any(|&(d, w)| d != T::zero() || w != T::zero()),
+            has_stiffening: robot
+                .sections()
+                .iter()
+                .any(|s| s.ei_per_kpa_n_m2 != T::zero()),
+            plates,
             options: SolverOptions::default(),
         })
     }
@@ -215,8 +249,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 let p = Vector2::new(self.base[0], self.base[1]) + dir * x;
                 q[k] = Vector4::new(p.x, p.y, dir.x, dir.y);
             }
+            x += s.plate_length_m;
         }
-        Config { q, len: self.nodes }
+        self.config(q)
     }
 
     /// The exact weightless shape under section torques: one circular arc per section with
@@ -228,7 +263,12 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let mut p = Vector2::new(self.base[0], self.base[1]);
         let mut k = 0;
         for (i, s) in self.robot.sections().iter().enumerate() {
-            let kappa = torques_n_m.get(i).copied().unwrap_or(T::zero()) / s.ei_n_m2;
+            let m = torques_n_m.get(i).copied().unwrap_or(T::zero());
+            let kappa = if self.has_stiffening {
+                m / (s.ei_n_m2 + s.stiffening_of_torque(m).0)
+            } else {
+                m / s.ei_n_m2
+            };
             let l = s.element_length_m();
             let dth = kappa * l;
             for _ in 0..s.elements {
@@ -245,8 +285,25 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 k += 1;
                 q[k] = Vector4::new(p.x, p.y, theta.cos(), theta.sin());
             }
+            if s.plate_length_m != T::zero() {
+                p += Vector2::new(theta.cos(), theta.sin()) * s.plate_length_m;
+            }
         }
-        Config { q, len: self.nodes }
+        self.config(q)
+    }
+
+    /// A configuration of this robot's nodes (with its tip plate).
+    fn config(&self, q: [Vector4<T>; N]) -> Config<T, N> {
+        Config {
+            q,
+            len: self.nodes,
+            tip_plate_m: self.tip_plate_m(),
+        }
+    }
+
+    /// Length of the tip plate (the last section's), m.
+    pub(crate) fn tip_plate_m(&self) -> T {
+        self.plates[self.robot.sections().len() - 1].0
     }
 
     /// Equilibrium under `load`, from the unloaded robot, on the branch continuous with it
@@ -258,6 +315,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             torques: full.torques,
             force: Vector2::zeros(),
             gravity: T::zero(),
+            stiffening: full.stiffening,
         };
         let mut work = self.work();
         let mut iterations = 0;
@@ -284,6 +342,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     torques: [T::zero(); MAX_SECTIONS],
                     force: Vector2::zeros(),
                     gravity: T::zero(),
+                    stiffening: [T::zero(); MAX_SECTIONS],
                 };
                 snaps = self
                     .follow(
@@ -330,6 +389,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let mut work = self.work();
         let mut iterations = 0;
         let mut q = start.config;
+        q.tip_plate_m = self.tip_plate_m();
         let end = self.follow(&mut q, &from, &to, &mut work, &mut iterations, "load step")?;
         Ok(self.finish(q, load, &to, &mut work, iterations, end))
     }
@@ -353,6 +413,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let mut iterations = 0;
         let mut q = *start;
         q.q[0] = self.base;
+        q.tip_plate_m = self.tip_plate_m();
         match self.newton(
             &mut Equilibrium { load: &st },
             &mut q,
@@ -384,7 +445,19 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let st = self.state(load);
         let mut e = T::zero();
         for el in 0..self.nodes - 1 {
-            e += self.tables[el].energy(&q.q[el], &q.q[el + 1], st.gravity);
+            let d = self.plate_before(el);
+            let qa = if d != T::zero() {
+                plates::far_end(&q.q[el], d)
+            } else {
+                q.q[el]
+            };
+            e += self.tables[el].energy(&qa, &q.q[el + 1], st.gravity);
+        }
+        if self.has_plates {
+            e += self.plate_energy(q, &st);
+        }
+        if self.has_stiffening {
+            e += self.stiffening_energy(q, &st);
         }
         let tip = q.q[self.nodes - 1];
         e -= st.force.x * tip[0] + st.force.y * tip[1];
@@ -419,6 +492,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         }
         for el in 0..self.nodes - 1 {
             let (lo, hi) = out.split_at_mut(el + 1);
+            if self.plate_before(el) != T::zero() {
+                let hess = Some((&mut haa, &mut hab, &mut hbb));
+                self.mapped_elastic(el, &q.q[el], &q.q[el + 1], &mut lo[el], &mut hi[0], hess);
+                continue;
+            }
             self.tables[el].accumulate_elastic(
                 &q.q[el],
                 &q.q[el + 1],
@@ -452,6 +530,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         iterations: usize,
         end: PathEnd,
     ) -> Solution<T, N> {
+        let mut q = q;
+        q.tip_plate_m = self.tip_plate_m();
         self.assemble_residual(&q, st, work);
         let residual = self.residual_norm(work);
         Solution {

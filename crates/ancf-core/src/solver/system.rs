@@ -39,6 +39,14 @@ pub struct Solver<T, const N: usize> {
     pub(super) base: Vector4<T>,
     /// Total flexible length, m: the scale of position updates.
     pub(super) length: T,
+    /// Per element, the length of the plate before its first node, m (0 for most).
+    pub(super) joint_plate: [T; N],
+    /// Per section, its end plate's length (m) and weight (N).
+    pub(super) plates: [(T, T); MAX_SECTIONS],
+    /// Whether any plate has a length or a mass (else the plate terms are skipped).
+    pub(super) has_plates: bool,
+    /// Whether any section's EI grows with its pressure.
+    pub(super) has_stiffening: bool,
     /// Newton and continuation settings.
     pub options: SolverOptions<T>,
 }
@@ -52,6 +60,8 @@ pub(crate) struct LoadState<T> {
     pub(super) force: Vector2<T>,
     /// Fraction of the robot's own weight, 0–1.
     pub(super) gravity: T,
+    /// Rise of each section's EI with its pressure, N·m² (0 for constant EI).
+    pub(super) stiffening: [T; MAX_SECTIONS],
 }
 
 impl<T: RealField + Copy> LoadState<T> {
@@ -63,6 +73,7 @@ impl<T: RealField + Copy> LoadState<T> {
             torques,
             force: Vector2::zeros(),
             gravity: T::zero(),
+            stiffening: [T::zero(); MAX_SECTIONS],
         }
     }
 
@@ -81,10 +92,18 @@ impl<T: RealField + Copy> LoadState<T> {
         {
             *t = *a + (*b - *a) * s;
         }
+        let mut stiffening = self.stiffening;
+        for (t, (a, b)) in stiffening
+            .iter_mut()
+            .zip(self.stiffening.iter().zip(to.stiffening.iter()))
+        {
+            *t = *a + (*b - *a) * s;
+        }
         LoadState {
             torques,
             force: self.force + (to.force - self.force) * s,
             gravity: self.gravity + (to.gravity - self.gravity) * s,
+            stiffening,
         }
     }
 
@@ -94,10 +113,15 @@ impl<T: RealField + Copy> LoadState<T> {
         for (t, o) in torques.iter_mut().zip(other.torques.iter()) {
             *t -= *o;
         }
+        let mut stiffening = self.stiffening;
+        for (t, o) in stiffening.iter_mut().zip(other.stiffening.iter()) {
+            *t -= *o;
+        }
         LoadState {
             torques,
             force: self.force - other.force,
             gravity: self.gravity - other.gravity,
+            stiffening,
         }
     }
 }
@@ -148,6 +172,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             force: load.tip_force_n
                 + Vector2::new(T::zero(), -load.payload_kg * self.robot.gravity_m_s2()),
             gravity: T::one(),
+            stiffening: self.stiffening(&torques),
         }
     }
 
@@ -177,6 +202,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             let (qa, qb) = (&q.q[el], &q.q[el + 1]);
             if el == 0 {
                 self.tables[0].accumulate_gradient(qa, qb, &mut g0, &mut w.r[0]);
+            } else if self.has_plates && self.plate_before(el) != T::zero() {
+                let (rlo, rhi) = w.r.split_at_mut(el);
+                self.mapped_elastic(el, qa, qb, &mut rlo[el - 1], &mut rhi[0], None);
             } else {
                 let (rlo, rhi) = w.r.split_at_mut(el);
                 self.tables[el].accumulate_gradient(qa, qb, &mut rlo[el - 1], &mut rhi[0]);
@@ -232,6 +260,12 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             out[t][0] -= st.force.x;
             out[t][1] -= st.force.y;
         }
+        if self.has_plates {
+            self.plate_load_gradient(q, st, first, out, hess.as_deref_mut());
+        }
+        if self.has_stiffening {
+            self.stiffening_gradient(q, st, first, out, hess.as_deref_mut());
+        }
         // Energy Σ_k c_k θ_k with c = +M_i at a section's first node, −M_i at its last.
         for i in 0..self.robot.sections().len() {
             let (a, b) = self.section_nodes[i];
@@ -276,6 +310,17 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     &mut h0a,
                     &mut h0b,
                     &mut w.k.diag[0],
+                );
+            } else if self.has_plates && self.plate_before(el) != T::zero() {
+                let (dlo, dhi) = w.k.diag.split_at_mut(el);
+                let (rlo, rhi) = w.r.split_at_mut(el);
+                self.mapped_elastic(
+                    el,
+                    qa,
+                    qb,
+                    &mut rlo[el - 1],
+                    &mut rhi[0],
+                    Some((&mut dlo[el - 1], &mut w.k.upper[el - 1], &mut dhi[0])),
                 );
             } else {
                 let (dlo, dhi) = w.k.diag.split_at_mut(el);
