@@ -1,14 +1,15 @@
 //! What the commands share: the robot options, output that is written as it is computed,
 //! and number formatting for the text reports.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::io::Write;
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use ancf_report::robot::{load_robot, robot_with_base, LoadedRobot};
 use ancf_report::{Model, Names};
 use anyhow::{Context, Result};
+
+pub use crate::output::{commit_all, Files, Output};
 
 /// The robot of a command: `--robot FILE` (or the built-in one) and `--base-angle-deg`.
 ///
@@ -45,89 +46,43 @@ pub fn emit(text: &str) -> Result<()> {
         .context("cannot write to standard output")
 }
 
-/// Writes a whole file, naming it in the error.
-pub fn write_file(path: &Path, what: &str, text: &str) -> Result<()> {
-    std::fs::write(path, text).with_context(|| format!("cannot write {what}{}", path.display()))
-}
-
-/// Where a report is written as it is computed: standard output, or a file. Nothing is
-/// written, and no file created, before the first row: a run refused before it leaves no
-/// partial output behind.
+/// Where a report is written as it is computed: an [`Output`] (standard output, or a file
+/// prepared before the computation and renamed into place only when the command commits
+/// it), with a head (a CSV header) written before the first row.
 pub struct Sink {
-    target: Target,
-    out: Option<BufWriter<Box<dyn Write>>>,
-    head: String,
-}
-
-enum Target {
-    Stdout,
-    File(PathBuf),
+    out: Output,
+    head: Option<String>,
 }
 
 impl Sink {
-    /// Standard output.
-    pub fn stdout() -> Self {
-        Sink {
-            target: Target::Stdout,
-            out: None,
-            head: String::new(),
-        }
-    }
-
-    /// A file.
-    pub fn file(path: &Path) -> Self {
-        Sink {
-            target: Target::File(path.to_path_buf()),
-            out: None,
-            head: String::new(),
-        }
-    }
-
-    /// `path` if given, else standard output.
-    pub fn file_or_stdout(path: Option<&Path>) -> Self {
-        path.map_or_else(Sink::stdout, Sink::file)
+    /// Rows into `out`.
+    pub fn new(out: Output) -> Self {
+        Sink { out, head: None }
     }
 
     /// The same sink, writing `head` (a CSV header) before its first row.
     #[must_use]
     pub fn with_head(mut self, head: String) -> Self {
-        self.head = head;
+        self.head = Some(head);
         self
-    }
-
-    fn error(&self) -> String {
-        match &self.target {
-            Target::Stdout => "cannot write to standard output".into(),
-            Target::File(p) => format!("cannot write {}", p.display()),
-        }
-    }
-
-    /// The writer, opened (and the head written) on first use.
-    fn out(&mut self) -> Result<&mut BufWriter<Box<dyn Write>>> {
-        if self.out.is_none() {
-            let w: Box<dyn Write> = match &self.target {
-                Target::Stdout => Box::new(std::io::stdout()),
-                Target::File(p) => Box::new(File::create(p).with_context(|| self.error())?),
-            };
-            let mut w = BufWriter::new(w);
-            w.write_all(self.head.as_bytes())
-                .with_context(|| self.error())?;
-            self.out = Some(w);
-        }
-        let error = self.error();
-        self.out.as_mut().context(error)
     }
 
     /// Appends `text`.
     pub fn write(&mut self, text: &str) -> Result<()> {
-        let error = self.error();
-        self.out()?.write_all(text.as_bytes()).context(error)
+        if let Some(head) = self.head.take() {
+            self.out.write_str(&head)?;
+        }
+        self.out.write_str(text)
     }
 
-    /// Writes out what is buffered (the head alone if there were no rows).
-    pub fn finish(mut self) -> Result<()> {
-        let error = self.error();
-        self.out()?.flush().context(error)
+    /// Writes out what is buffered (the head alone if there were no rows); the output is
+    /// returned to be committed with the command's others.
+    pub fn finish(mut self) -> Result<Output> {
+        if let Some(head) = self.head.take() {
+            self.out.write_str(&head)?;
+        }
+        self.out.flush()?;
+        Ok(self.out)
     }
 }
 
@@ -158,8 +113,8 @@ impl JsonRows {
         self.sink.write(&text)
     }
 
-    /// Ends the list, writes the summary and a newline.
-    pub fn finish(mut self, summary: &impl serde::Serialize) -> Result<()> {
+    /// Ends the list, writes the summary and a newline; returns the output to commit.
+    pub fn finish(mut self, summary: &impl serde::Serialize) -> Result<Output> {
         let text = serde_json::to_string(summary)?;
         self.sink.write(&format!("],\"summary\":{text}}}\n"))?;
         self.sink.finish()
@@ -220,11 +175,12 @@ mod tests {
         }
         let dir = std::env::temp_dir().join(format!("ancf-json-rows-{}", std::process::id()));
         for points in [vec![], vec![[1, 2]], vec![[1, 2], [3, 4]]] {
-            let mut j = JsonRows::start(Sink::file(&dir), "points").unwrap();
+            let out = Files::new([]).output(&dir, "JSON file").unwrap();
+            let mut j = JsonRows::start(Sink::new(out), "points").unwrap();
             for p in &points {
                 j.row(p).unwrap();
             }
-            j.finish(&[9u8]).unwrap();
+            j.finish(&[9u8]).unwrap().commit().unwrap();
             let whole = json_line(&Whole {
                 points,
                 summary: [9],

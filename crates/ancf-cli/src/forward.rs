@@ -12,7 +12,7 @@ use ancf_report::Names;
 use anyhow::{bail, Result};
 use clap::{ArgGroup, Args};
 
-use crate::common::{emit, join, json_line, trim, write_file, RobotArgs};
+use crate::common::{emit, join, json_line, trim, Files, RobotArgs};
 use crate::plot;
 
 /// Arguments of `ancf forward`.
@@ -64,6 +64,11 @@ pub struct ForwardArgs {
 pub fn run(args: ForwardArgs) -> Result<()> {
     let robot = args.robot.load()?;
     check_payload(args.payload_kg, Names::Flags)?;
+    let mut files = Files::new([args.robot.robot.as_deref()]);
+    let svg_out = match &args.svg {
+        Some(p) => Some(files.output(p, "SVG file")?),
+        None => None,
+    };
     let model = args.robot.model(&robot)?;
     let actuation = match (&args.pressures_kpa, &args.torques_n_m) {
         (Some(p), None) => Actuation::PressuresKpa(p),
@@ -73,14 +78,15 @@ pub fn run(args: ForwardArgs) -> Result<()> {
     };
     let request = ForwardRequest::new(actuation, Names::Flags).with_payload_kg(args.payload_kg);
     let result = model.forward(&request)?;
-    if let Some(path) = &args.svg {
+    if let Some(mut out) = svg_out {
         let svg = plot::backbone::backbone_svg(&plot::backbone::BackbonePlot {
             robot: result.model.robot(),
             nodes: result.solution.config.nodes(),
             payload_kg: result.payload_kg,
             title: &title(&result),
         })?;
-        write_file(path, "SVG file ", &svg)?;
+        out.write_str(&svg)?;
+        out.commit()?;
     }
     let stretch = result.max_stretch();
     if stretch > STRETCH_WARNING {

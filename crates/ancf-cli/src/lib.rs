@@ -12,6 +12,7 @@ pub mod common;
 pub mod device;
 pub mod forward;
 pub mod identify;
+pub mod output;
 pub mod plot;
 pub mod replay;
 /// Robot files (the `ancf-robot-file` crate, shared with the Python module).

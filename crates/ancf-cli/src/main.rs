@@ -54,6 +54,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if ancf_cli::output::is_closed_pipe(&e) => ancf_cli::output::exit_closed_pipe(),
         Err(e) => {
             eprintln!("error: {}", one_line_error(&e));
             ExitCode::FAILURE

@@ -13,7 +13,7 @@ use ancf_report::replay::{pressure_rows, replay, ReplayRequest, ReplayRow, Repla
 use ancf_report::{Names, PointStatus};
 use anyhow::Result;
 
-use crate::common::{emit, JsonRows, RobotArgs, Sink};
+use crate::common::{emit, Files, JsonRows, RobotArgs, Sink};
 
 /// Arguments of `ancf replay`.
 #[derive(clap::Args, Debug)]
@@ -42,7 +42,8 @@ pub struct ReplayArgs {
     /// Print one JSON object instead of the CSV.
     #[arg(long)]
     pub json: bool,
-    /// Write the CSV (or, with --json, the JSON) to this file instead of standard output.
+    /// Write the CSV (or, with --json, the JSON) to this file instead of standard output
+    /// (`-`: standard output).
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: Option<PathBuf>,
 }
@@ -137,6 +138,9 @@ fn to_text(s: &ReplaySummary) -> String {
 /// stdout as CSV, the summary go to stderr.
 pub fn run(args: ReplayArgs) -> Result<()> {
     let robot = args.robot.load()?;
+    let mut files = Files::new([Some(args.pressures.as_path()), args.robot.robot.as_deref()]);
+    let what = if args.json { "JSON report" } else { "CSV" };
+    let sink = Sink::new(files.output_or_stdout(args.output.as_deref(), what)?);
     let table = Table::read(&args.pressures)?;
     check_payload(args.payload_kg, Names::Flags)?;
     let model = args.robot.model(&robot)?;
@@ -150,7 +154,6 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         names: Names::Flags,
     };
     let targets = req.has_targets();
-    let sink = Sink::file_or_stdout(args.output.as_deref());
     let (mut csv, mut json) = if args.json {
         (None, Some(JsonRows::start(sink, "points")?))
     } else {
@@ -166,15 +169,17 @@ pub fn run(args: ReplayArgs) -> Result<()> {
             (None, None) => Ok(()),
         }
     })?;
-    if let Some(c) = csv {
-        c.finish()?;
+    let out = match (csv, json) {
+        (Some(c), _) => c.finish()?,
+        (None, Some(j)) => j.finish(&summary)?,
+        (None, None) => unreachable!("replay writes the CSV or the JSON"),
+    };
+    out.commit()?;
+    if !args.json {
         match &args.output {
-            Some(_) => emit(&to_text(&summary))?,
-            None => eprint!("{}", to_text(&summary)),
+            Some(p) if !crate::output::is_dash(p) => emit(&to_text(&summary))?,
+            _ => eprint!("{}", to_text(&summary)),
         }
-    }
-    if let Some(j) = json {
-        j.finish(&summary)?;
     }
     Ok(())
 }

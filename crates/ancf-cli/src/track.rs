@@ -15,7 +15,7 @@ use ancf_report::trajectory::{AngleUnit, Trajectory};
 use ancf_report::{Names, PointStatus};
 use anyhow::{bail, Result};
 
-use crate::common::{emit, join, write_file, JsonRows, RobotArgs, Sink};
+use crate::common::{commit_all, emit, join, Files, JsonRows, RobotArgs, Sink};
 use crate::plot::trajectory::Sketch;
 
 /// Arguments of `ancf track`.
@@ -37,10 +37,11 @@ pub struct TrackArgs {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub robot: RobotArgs,
-    /// Write the pressure CSV to this file instead of standard output.
+    /// Write the pressure CSV (or, with --json, the JSON) to this file instead of standard
+    /// output (`-`: standard output).
     #[arg(short = 'o', long = "output", value_name = "PRESSURES.csv")]
     pub output: Option<PathBuf>,
-    /// Print one JSON object (points and summary) on standard output instead of the CSV.
+    /// Print one JSON object (points and summary) instead of the CSV.
     #[arg(long)]
     pub json: bool,
     /// Also draw the targets, the predicted tip path and a few backbone shapes into this SVG.
@@ -160,13 +161,24 @@ fn svg_title(s: &TrackSummary) -> String {
     )
 }
 
-/// Runs `ancf track`: the CSV goes to `-o` or stdout (or JSON to stdout with `--json`); a
-/// note per branch jump or unreachable point, and the summary when the CSV goes to stdout,
-/// go to stderr. Fails (after writing everything) on unreachable points and branch jumps
+/// Runs `ancf track`: the CSV (or the JSON with `--json`) goes to `-o` or stdout; a note
+/// per branch jump or unreachable point, and the summary when the CSV goes to stdout, go to
+/// stderr (the summary goes to stdout when the CSV goes to a file). Fails (after writing everything) on unreachable points and branch jumps
 /// unless they are allowed.
 pub fn run(args: TrackArgs) -> Result<()> {
     let robot = args.robot.load()?;
     ancf_report::input::check_payload(args.payload_kg, Names::Flags)?;
+    let mut files = Files::new([Some(args.trajectory.as_path()), args.robot.robot.as_deref()]);
+    let what = if args.json {
+        "JSON report"
+    } else {
+        "pressure CSV"
+    };
+    let main = files.output_or_stdout(args.output.as_deref(), what)?;
+    let svg_out = match &args.svg {
+        Some(p) => Some(files.output(p, "SVG file")?),
+        None => None,
+    };
     let trajectory = Trajectory::read(&args.trajectory)?;
     for c in &trajectory.ignored_columns {
         eprintln!(
@@ -183,15 +195,13 @@ pub fn run(args: TrackArgs) -> Result<()> {
         payload_kg: args.payload_kg,
         names: Names::Flags,
     };
-    let mut csv = match (&args.output, args.json) {
-        (Some(path), _) => Some(Sink::file(path)),
-        (None, false) => Some(Sink::stdout()),
-        (None, true) => None,
-    }
-    .map(|sink| sink.with_head(csv_header(sections, angle)));
-    let mut json = match args.json {
-        true => Some(JsonRows::start(Sink::stdout(), "points")?),
-        false => None,
+    // `-o` receives exactly what would go to standard output: the CSV, or the JSON.
+    let (mut csv, mut json) = match args.json {
+        true => (None, Some(JsonRows::start(Sink::new(main), "points")?)),
+        false => (
+            Some(Sink::new(main).with_head(csv_header(sections, angle))),
+            None,
+        ),
     };
     let mut sketch = args.svg.as_ref().map(|_| Sketch::default());
     let done = track::<anyhow::Error>(&req, |row| {
@@ -210,26 +220,32 @@ pub fn run(args: TrackArgs) -> Result<()> {
         Ok(())
     })?;
     let summary = &done.summary;
-    if let Some(c) = csv {
-        c.finish()?;
-    }
-    if let Some(j) = json {
-        j.finish(summary)?;
-    } else if args.output.is_some() {
-        emit(&to_text(summary))?;
-    } else {
-        eprint!("{}", to_text(summary));
-    }
-    // Last: a plot that cannot be written leaves the reports whole.
-    if let (Some(path), Some(sketch)) = (&args.svg, sketch) {
-        let svg = sketch.svg(
-            &req.model,
-            &label,
-            summary.payload_kg,
-            SVG_SHAPES,
-            &svg_title(summary),
-        )?;
-        write_file(path, "SVG file ", &svg)?;
+    let main = match (csv, json) {
+        (Some(c), _) => c.finish()?,
+        (None, Some(j)) => j.finish(summary)?,
+        (None, None) => unreachable!("track writes the CSV or the JSON"),
+    };
+    let svg_out = match (svg_out, sketch) {
+        (Some(mut out), Some(sketch)) => {
+            let svg = sketch.svg(
+                &req.model,
+                &label,
+                summary.payload_kg,
+                SVG_SHAPES,
+                &svg_title(summary),
+            )?;
+            out.write_str(&svg)?;
+            Some(out)
+        }
+        _ => None,
+    };
+    // All outputs renamed into place together, after everything was computed.
+    commit_all([Some(main), svg_out])?;
+    if !args.json {
+        match &args.output {
+            Some(p) if !crate::output::is_dash(p) => emit(&to_text(summary))?,
+            _ => eprint!("{}", to_text(summary)),
+        }
     }
     match done.failure(args.allow_unreachable, args.allow_branch_jumps) {
         Some(why) => bail!("{why}"),

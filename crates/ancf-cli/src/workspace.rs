@@ -5,8 +5,7 @@
 //! a terminal), the CSV of samples (streamed, in sample order), the text report and the SVG.
 
 use std::fmt::Write as _;
-use std::fs::File;
-use std::io::{BufWriter, IsTerminal, Write};
+use std::io::IsTerminal;
 use std::num::NonZeroUsize;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
@@ -15,11 +14,11 @@ use ancf_core::Robot;
 use ancf_report::workspace::{WorkspaceOut, WorkspaceRequest};
 use ancf_report::Names;
 use ancf_workspace::{Estimator, MonteCarlo, Outcome, Sample};
-use anyhow::{anyhow, Context, Result};
+use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::common::{emit, json_line, trim, write_file, RobotArgs};
+use crate::common::{commit_all, emit, json_line, trim, Files, RobotArgs, Sink};
 use crate::plot::workspace::{workspace_svg, SVG_POINTS_PER_PAYLOAD};
 
 /// `ancf workspace`.
@@ -114,6 +113,15 @@ fn progress(total: u64) -> Option<ProgressBar> {
 /// Runs `ancf workspace`.
 pub fn run(args: WorkspaceArgs) -> Result<()> {
     let robot = args.robot.load()?;
+    let mut files = Files::new([args.robot.robot.as_deref()]);
+    let csv_out = match &args.csv {
+        Some(p) => Some(files.output(p, "CSV file")?),
+        None => None,
+    };
+    let svg_out = match &args.svg {
+        Some(p) => Some(files.output(p, "SVG file")?),
+        None => None,
+    };
     let model = args.robot.model(&robot)?;
     let req = WorkspaceRequest {
         payloads_kg: args.payload_kg.clone(),
@@ -138,18 +146,8 @@ pub fn run(args: WorkspaceArgs) -> Result<()> {
         .map(|_| args.samples.div_ceil(SVG_POINTS_PER_PAYLOAD).max(1));
     let mut kept: Vec<Vec<[f64; 2]>> = vec![Vec::new(); req.payloads_kg.len()];
     let mut reached = vec![0usize; req.payloads_kg.len()];
-    let mut csv = match &args.csv {
-        Some(p) => {
-            let file = File::create(p)
-                .with_context(|| format!("cannot create CSV file {}", p.display()))?;
-            let mut w = BufWriter::new(file);
-            w.write_all(csv_header(model.sections()).as_bytes())
-                .context("cannot write the CSV file")?;
-            Some(w)
-        }
-        None => None,
-    };
-    let mut csv_error: Option<std::io::Error> = None;
+    let mut csv = csv_out.map(|o| Sink::new(o).with_head(csv_header(model.sections())));
+    let mut csv_error: Option<anyhow::Error> = None;
     let mut line = String::new();
     let total = (args.samples as u64).saturating_mul(args.payload_kg.len() as u64);
     let bar = progress(total);
@@ -165,7 +163,7 @@ pub fn run(args: WorkspaceArgs) -> Result<()> {
         }
         if let Some(out) = csv.as_mut() {
             csv_line(&mut line, req.payloads_kg[k], s);
-            if let Err(e) = out.write_all(line.as_bytes()) {
+            if let Err(e) = out.write(&line) {
                 csv_error = Some(e);
                 return ControlFlow::Break(());
             }
@@ -176,16 +174,19 @@ pub fn run(args: WorkspaceArgs) -> Result<()> {
         b.finish_and_clear();
     }
     if let Some(e) = csv_error {
-        return Err(anyhow!(e).context("cannot write the CSV file"));
+        return Err(e);
     }
     let out = result?;
-    if let (Some(mut w), Some(p)) = (csv, &args.csv) {
-        w.flush()
-            .with_context(|| format!("cannot write CSV file {}", p.display()))?;
-    }
-    if let Some(path) = &args.svg {
-        write_file(path, "SVG file ", &workspace_svg(&out, &kept)?)?;
-    }
+    let csv_out = csv.map(Sink::finish).transpose()?;
+    let svg_out = match svg_out {
+        Some(mut o) => {
+            o.write_str(&workspace_svg(&out, &kept)?)?;
+            Some(o)
+        }
+        None => None,
+    };
+    // Renamed into place together, only once everything was computed.
+    commit_all([csv_out, svg_out])?;
     let text = if args.json {
         json_line(&out.report())?
     } else {

@@ -457,7 +457,10 @@ fn per_point_payload_changes_along_the_path() {
     }
     let p = write("payload.csv", &text);
     let out = scratch("payload-out.csv");
-    let o = ancf(&["track", s(&p), "-o", s(&out), "--json"]);
+    // `-o` receives what would go to stdout: the CSV here, the JSON with --json.
+    let o = ancf(&["track", s(&p), "-o", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ancf(&["track", s(&p), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v = json(&o);
     assert_eq!(v["summary"]["branch_jumps"], 0);

@@ -166,11 +166,21 @@ impl Table {
         Table::read_expecting(path, TRAJECTORY_HEADER)
     }
 
-    /// Reads and parses a file whose header should look like `example`.
+    /// Reads and parses a file (`-`: standard input) whose header should look like `example`.
     pub fn read_expecting(path: &Path, example: &str) -> Result<Self> {
-        let label = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::new(ErrorKind::Io, format!("cannot read {label}: {e}")))?;
+        let (label, text) = if path.as_os_str() == "-" {
+            // `-`: standard input.
+            let mut text = String::new();
+            std::io::Read::read_to_string(&mut std::io::stdin(), &mut text).map_err(|e| {
+                Error::new(ErrorKind::Io, format!("cannot read standard input: {e}"))
+            })?;
+            ("<stdin>".to_string(), text)
+        } else {
+            let label = path.display().to_string();
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| Error::new(ErrorKind::Io, format!("cannot read {label}: {e}")))?;
+            (label, text)
+        };
         Table::parse_expecting(&text, &label, example)
     }
 

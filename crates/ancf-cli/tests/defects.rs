@@ -1,0 +1,244 @@
+//! The defect classes of issue 10, one test (or a few) per class, run on the built binary:
+//! outputs never destroy data, bad numbers never panic or pass, streams are honest.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+mod common;
+use common::{ancf, scratch, stderr, stdout, write_scratch};
+
+const TRAJECTORY: &str = "x_m,y_m\n0.1,-0.27\n0.12,-0.26\n0.08,-0.28\n";
+
+/// Fails with one `error:` line mentioning each of `needles`, no panic.
+fn assert_fails(args: &[&str], needles: &[&str]) -> String {
+    let o = ancf(args);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "{args:?} succeeded:\n{}", stdout(&o));
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    let last = err.lines().last().unwrap_or_default().to_string();
+    assert!(last.starts_with("error: "), "{args:?}: {err}");
+    for n in needles {
+        assert!(
+            last.contains(n),
+            "{args:?}: {last:?} does not mention {n:?}"
+        );
+    }
+    last
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("UTF-8 scratch path")
+}
+
+/// A fresh scratch directory.
+fn dir(name: &str) -> PathBuf {
+    let d = scratch(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("scratch directory");
+    d
+}
+
+/// The names in `d`, sorted (to see that no temporary file is left behind).
+fn names(d: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(d)
+        .expect("readable")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
+    let d = dir("same-file");
+    let traj = d.join("t.csv");
+    std::fs::write(&traj, TRAJECTORY).unwrap();
+    let p = d.join("p.csv");
+    let o = ancf(&["track", s(&traj), "-o", s(&p)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = std::fs::read(&p).unwrap();
+    // The same file by its name, another spelling, and a symlink.
+    let other = d.join(".").join("p.csv");
+    let link = d.join("link.csv");
+    std::os::unix::fs::symlink(&p, &link).unwrap();
+    for out in [&p, &other, &link] {
+        assert_fails(&["replay", s(&p), "-o", s(out)], &["refusing to overwrite"]);
+        assert_fails(
+            &["replay", s(&p), "--json", "-o", s(out)],
+            &["refusing to overwrite"],
+        );
+    }
+    assert_fails(&["track", s(&traj), "-o", s(&traj)], &["refusing"]);
+    assert_fails(&["track", s(&traj), "--svg", s(&traj)], &["refusing"]);
+    // The robot file is an input too.
+    let robot = d.join("r.toml");
+    std::fs::write(&robot, stdout(&ancf(&["robot", "--print-default"]))).unwrap();
+    assert_fails(
+        &[
+            "forward",
+            "--pressures-kpa=0,0",
+            "--robot",
+            s(&robot),
+            "--svg",
+            s(&robot),
+        ],
+        &["refusing"],
+    );
+    // Two outputs on one file.
+    assert_fails(
+        &[
+            "track",
+            s(&traj),
+            "-o",
+            s(&d.join("x")),
+            "--svg",
+            s(&d.join("x")),
+        ],
+        &["its own file"],
+    );
+    assert_eq!(std::fs::read(&p).unwrap(), before, "the input was changed");
+    assert!(std::fs::read_to_string(&robot).unwrap().contains("[base]") || robot.exists());
+    assert_eq!(names(&d), ["link.csv", "p.csv", "r.toml", "t.csv"]);
+}
+
+#[test]
+fn output_directories_are_checked_before_the_computation() {
+    let d = dir("no-dir");
+    let missing = d.join("missing").join("w.csv");
+    let t = std::time::Instant::now();
+    // A long run: refused at once, not after the sampling.
+    assert_fails(
+        &["workspace", "--samples", "2000000", "--csv", s(&missing)],
+        &["does not exist"],
+    );
+    assert!(t.elapsed().as_secs_f64() < 5.0, "{:?}", t.elapsed());
+    assert_fails(
+        &["workspace", "--samples", "2000000", "--svg", s(&d)],
+        &["is a directory"],
+    );
+}
+
+#[test]
+fn a_failed_or_interrupted_run_leaves_the_old_file_and_no_partial_file() {
+    let d = dir("interrupt");
+    let csv = d.join("w.csv");
+    std::fs::write(&csv, "old\n").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ancf"))
+        .args(["workspace", "--samples", "2000000", "--csv", s(&csv)])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // SIGINT, as Ctrl-C.
+    let _ = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    let status = child.wait().unwrap();
+    assert!(!status.success());
+    assert_eq!(std::fs::read_to_string(&csv).unwrap(), "old\n");
+    assert_eq!(names(&d), ["w.csv"], "a temporary file was left behind");
+    // A failure after the outputs were prepared (a trajectory that does not parse).
+    let bad = d.join("bad.csv");
+    std::fs::write(&bad, "x_m,y_m\n0.1,nan\n").unwrap();
+    let out = d.join("p.csv");
+    std::fs::write(&out, "old\n").unwrap();
+    assert_fails(&["track", s(&bad), "-o", s(&out)], &[]);
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "old\n");
+    assert_eq!(names(&d), ["bad.csv", "p.csv", "w.csv"]);
+}
+
+#[test]
+fn a_successful_run_replaces_the_file_whole() {
+    let d = dir("replace");
+    let traj = write_scratch("replace-t.csv", TRAJECTORY);
+    let out = d.join("p.csv");
+    std::fs::write(&out, "old\n".repeat(10_000)).unwrap();
+    let o = ancf(&[
+        "track",
+        s(&traj),
+        "-o",
+        s(&out),
+        "--svg",
+        s(&d.join("p.svg")),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.starts_with("x_m,y_m,payload_kg,p1_kpa"), "{text}");
+    assert_eq!(text.lines().count(), 4);
+    assert_eq!(names(&d), ["p.csv", "p.svg"]);
+}
+
+#[test]
+fn dash_is_standard_input_and_output() {
+    let run = |args: &[&str], input: &str| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_ancf"))
+            .args(args)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::io::Write::write_all(&mut c.stdin.take().unwrap(), input.as_bytes()).unwrap();
+        c.wait_with_output().unwrap()
+    };
+    let o = run(&["track", "-", "-o", "-"], TRAJECTORY);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = stdout(&o);
+    assert!(csv.starts_with("x_m,y_m,"), "{csv}");
+    assert!(!Path::new("-").exists(), "a file named - was created");
+    let o = run(&["replay", "-", "--json", "-o", "-"], &csv);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("JSON");
+    assert_eq!(v["summary"]["rows"], 3);
+}
+
+#[test]
+fn dash_o_receives_what_would_go_to_stdout() {
+    let d = dir("dash-o");
+    let traj = d.join("t.csv");
+    std::fs::write(&traj, TRAJECTORY).unwrap();
+    let json = d.join("t.json");
+    let o = ancf(&["track", s(&traj), "--json", "-o", s(&json)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o), "", "track --json -o F printed on stdout");
+    let from_file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).expect("JSON in -o");
+    let o = ancf(&["track", s(&traj), "--json"]);
+    let from_stdout: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let pressures = |v: &serde_json::Value| -> Vec<serde_json::Value> {
+        let rows = v["points"].as_array().expect("points").iter();
+        rows.map(|p| p["pressures_kpa"].clone()).collect()
+    };
+    assert_eq!(pressures(&from_file), pressures(&from_stdout));
+}
+
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    // Enough rows to overflow the pipe's buffer.
+    let mut t = String::from("x_m,y_m\n");
+    for i in 0..20_000 {
+        let a = f64::from(i) * 1e-3;
+        t.push_str(&format!(
+            "{},{}\n",
+            0.1 + 0.02 * a.cos(),
+            -0.26 + 0.02 * a.sin()
+        ));
+    }
+    let traj = write_scratch("closed-pipe.csv", &t);
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ancf"))
+        .args(["track", s(&traj)])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut out = c.stdout.take().unwrap();
+    let mut first = [0u8; 16];
+    std::io::Read::read_exact(&mut out, &mut first).unwrap();
+    drop(out);
+    let o = c.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert!(!err.contains("error"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!o.status.success() || err.is_empty());
+}
