@@ -203,14 +203,79 @@ impl RobotLimits {
     }
 }
 
+/// Longest `--hold-s`, s (a year): beyond it a time is a typo, and far beyond it does not
+/// fit a `Duration`.
+const MAX_HOLD_S: f64 = 365.0 * 86_400.0;
+/// Slowest `--rate-hz`: one row a minute.
+const MIN_RATE_HZ: f64 = 1.0 / 60.0;
+/// Longest `--boot-wait-ms` and `--reply-timeout-ms`, ms.
+const MAX_WAIT_MS: u64 = 60_000;
+/// Most `--attempts`.
+const MAX_ATTEMPTS: u32 = 100;
+/// The link watchdog times the board accepts, ms (0 keeps its default).
+const WATCHDOG_MS: std::ops::RangeInclusive<u16> = 50..=5000;
+
+/// Range checks of the link's numbers, before anything is opened.
+fn check_link(link: &LinkArgs) -> Result<()> {
+    if !(1..=MAX_ATTEMPTS).contains(&link.attempts) {
+        bail!(
+            "--attempts must be 1 to {MAX_ATTEMPTS} (got {})",
+            link.attempts
+        );
+    }
+    if !(1..=MAX_WAIT_MS).contains(&link.reply_timeout_ms) {
+        bail!(
+            "--reply-timeout-ms must be 1 to {MAX_WAIT_MS} ms (got {})",
+            link.reply_timeout_ms
+        );
+    }
+    if link.boot_wait_ms > MAX_WAIT_MS {
+        bail!(
+            "--boot-wait-ms must be 0 to {MAX_WAIT_MS} ms (got {})",
+            link.boot_wait_ms
+        );
+    }
+    if link.watchdog_ms != 0 && !WATCHDOG_MS.contains(&link.watchdog_ms) {
+        // The board would clamp it: a shorter watchdog than asked for is not one to
+        // accept silently.
+        bail!(
+            "--watchdog-ms must be 0 (the board's default, 500 ms) or {} to {} ms, the range the board accepts (got {})",
+            WATCHDOG_MS.start(),
+            WATCHDOG_MS.end(),
+            link.watchdog_ms
+        );
+    }
+    Ok(())
+}
+
+/// A client that, if a panic unwinds past it (pressure may be applied), vents the rig and
+/// says so on stderr; ordinary ends go through [`PanicVent::into_inner`].
+struct PanicVent(Option<Client<Box<dyn Transport>>>);
+
+impl PanicVent {
+    fn client(&mut self) -> Result<&mut Client<Box<dyn Transport>>> {
+        self.0.as_mut().context("the link is closed")
+    }
+
+    fn into_inner(mut self) -> Result<Client<Box<dyn Transport>>> {
+        self.0.take().context("the link is closed")
+    }
+}
+
+impl Drop for PanicVent {
+    fn drop(&mut self) {
+        if let Some(client) = self.0.take() {
+            if std::thread::panicking() {
+                eprintln!("error: internal error (above); {}", vent_note(client));
+            }
+            // Otherwise the client's own drop vents.
+        }
+    }
+}
+
 /// Opens the link and handshakes; the client has the robot's limits.
 fn connect(link: &LinkArgs, robot: &RobotLimits) -> Result<(Client<Box<dyn Transport>>, String)> {
-    if link.attempts == 0 {
-        bail!("--attempts must be at least 1");
-    }
-    if link.reply_timeout_ms == 0 {
-        bail!("--reply-timeout-ms must be positive");
-    }
+    check_link(link)?;
     let (transport, label): (Box<dyn Transport>, String) = match (&link.port, link.mock) {
         (Some(port), false) => {
             let t =
@@ -352,15 +417,21 @@ fn plan_rows(
 
 /// Runs `ancf send`.
 pub fn run_send(args: SendArgs) -> Result<()> {
-    if !(args.rate_hz.is_finite() && args.rate_hz > 0.0 && args.rate_hz <= 1000.0) {
-        bail!("--rate-hz must be in (0, 1000] (got {})", args.rate_hz);
+    if !(args.rate_hz.is_finite() && (MIN_RATE_HZ..=1000.0).contains(&args.rate_hz)) {
+        bail!(
+            "--rate-hz must be {MIN_RATE_HZ:.6} (one row a minute) to 1000 rows per second (got {})",
+            args.rate_hz
+        );
     }
+    check_link(&args.link)?;
     let robot = RobotLimits::load(&args.link)?;
     let table = Table::read(&args.pressures)?;
     let rows = pressure_rows(&table, robot.robot.sections().len())?;
     let (rows_kpa, skipped) = plan_rows(&rows, &table.label, args.skip_not_ok, &robot)?;
     install_interrupt()?;
-    let (mut client, target) = connect(&args.link, &robot)?;
+    let (client, target) = connect(&args.link, &robot)?;
+    let mut guard = PanicVent(Some(client));
+    let client = guard.client()?;
     // The board's own limit is known only now: check every row against it too, still before
     // the first is sent.
     let mut planned = Vec::with_capacity(rows_kpa.len());
@@ -376,14 +447,14 @@ pub fn run_send(args: SendArgs) -> Result<()> {
     let period = Duration::from_secs_f64(1.0 / args.rate_hz);
     let bar = progress(planned.len());
     let t0 = client.now();
-    let (sent, late, failure) = stream(&mut client, &planned, (t0, period), &table.label, &bar);
+    let (sent, late, failure) = stream(client, &planned, (t0, period), &table.label, &bar);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     let duration = client.now().saturating_sub(t0);
     let stats: Stats = client.stats().clone();
     let watchdog = client.info().watchdog_ms;
-    let vent = client.close();
+    let vent = guard.into_inner()?.close();
     if let Some(f) = failure {
         let how = match vent {
             Ok(()) => "the rig was vented".to_string(),
@@ -648,14 +719,20 @@ pub fn run_device(args: DeviceArgs) -> Result<()> {
             pressures_kpa,
             hold_s,
         } => {
-            if let Some(h) = hold_s {
-                if !(h.is_finite() && h >= 0.0) {
-                    bail!("--hold-s must be a finite, non-negative time (got {h})");
+            let until = match hold_s {
+                Some(h) if h.is_finite() && (0.0..=MAX_HOLD_S).contains(&h) => {
+                    Duration::from_secs_f64(h)
                 }
-            }
+                Some(h) => bail!(
+                    "--hold-s must be 0 to {MAX_HOLD_S} s (a year; leave it out to hold until Ctrl-C) (got {h})"
+                ),
+                None => Duration::MAX,
+            };
             robot.check(&pressures_kpa, "--pressures-kpa: ")?;
             install_interrupt()?;
-            let (mut client, target) = connect(&args.link, &robot)?;
+            let (client, target) = connect(&args.link, &robot)?;
+            let mut guard = PanicVent(Some(client));
+            let client = guard.client()?;
             let t0 = client.now();
             let held = client
                 .set_pressures_kpa(&pressures_kpa)
@@ -674,13 +751,12 @@ pub fn run_device(args: DeviceArgs) -> Result<()> {
                             ""
                         }
                     );
-                    let until = hold_s.map_or(Duration::MAX, Duration::from_secs_f64);
                     client
                         .wait_until(t0.saturating_add(until), &interrupted)
                         .map_err(|e| held_error(e, "hold"))
                 });
             let t = client.now().saturating_sub(t0).as_secs_f64();
-            let note = vent_note(client);
+            let note = vent_note(guard.into_inner()?);
             match held {
                 Ok(true) => emit(&format!("{target}: held for {t:.2} s; {note}\n")),
                 Ok(false) => emit(&format!(
@@ -694,4 +770,41 @@ pub fn run_device(args: DeviceArgs) -> Result<()> {
 
 fn held_error(e: ClientError, what: &str) -> anyhow::Error {
     anyhow!("{what}: {e}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_after_pressure_was_applied_vents() {
+        let (link, handle) = SimLink::new(SimOptions {
+            device: DeviceConfig {
+                sections: 2,
+                ..DeviceConfig::default()
+            },
+            ..SimOptions::default()
+        });
+        let config = ClientConfig {
+            reply_timeout: Duration::from_millis(200),
+            attempts: 3,
+            watchdog_ms: 0,
+            section_limits_pa: None,
+            vent_on_drop: false,
+        };
+        let transport: Box<dyn Transport> = Box::new(link);
+        let client = Client::connect(transport, config).expect("handshake");
+        let h = handle.clone();
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+            let mut guard = PanicVent(Some(client));
+            let c = guard.client().expect("open");
+            c.set_pressures_kpa(&[50.0, -30.0]).expect("set");
+            assert_eq!(h.target_hpa(0), 500);
+            panic!("a bug after the pressures were applied");
+        }));
+        assert!(r.is_err());
+        // The client does not vent on drop here: the guard did.
+        assert_eq!(handle.target_hpa(0), 0);
+        assert_eq!(handle.target_hpa(1), 0);
+    }
 }

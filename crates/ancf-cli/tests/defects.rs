@@ -242,3 +242,37 @@ fn a_closed_stdout_ends_quietly() {
     assert!(!err.contains("panicked"), "{err}");
     assert!(!o.status.success() || err.is_empty());
 }
+
+#[test]
+fn durations_rates_and_counts_are_range_checked() {
+    for h in ["1e20", "-1", "NaN", "inf", "1e308"] {
+        let arg = format!("--hold-s={h}");
+        assert_fails(
+            &["device", "--mock", "set", "--pressures-kpa=10,10", &arg],
+            &["--hold-s must be"],
+        );
+    }
+    let p = write_scratch("rate.csv", "p1_kpa,p2_kpa\n10,10\n");
+    for r in ["1e-300", "0", "-1", "NaN", "1e308"] {
+        let arg = format!("--rate-hz={r}");
+        assert_fails(&["send", "--mock", s(&p), &arg], &["--rate-hz must be"]);
+    }
+    assert_fails(
+        &["device", "--mock", "--watchdog-ms", "10", "vent"],
+        &["--watchdog-ms must be", "50 to 5000"],
+    );
+    assert_fails(
+        &["device", "--mock", "--attempts", "4000000000", "vent"],
+        &["--attempts must be"],
+    );
+    assert_fails(
+        &[
+            "device",
+            "--mock",
+            "--reply-timeout-ms",
+            "18446744073709551615",
+            "vent",
+        ],
+        &["--reply-timeout-ms must be"],
+    );
+}
