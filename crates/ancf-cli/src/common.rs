@@ -128,6 +128,15 @@ pub fn json_line(value: &impl serde::Serialize) -> Result<String> {
     Ok(text)
 }
 
+/// `n` and the noun, plural unless `n` is 1: "1 point", "2 points", "0 rows".
+pub fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
 /// Values joined with ", " at a fixed number of decimals.
 pub fn join(values: &[f64], decimals: usize) -> String {
     values
@@ -156,6 +165,13 @@ pub fn trim(v: f64, decimals: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn counts_are_singular_at_one() {
+        assert_eq!(count(1, "point"), "1 point");
+        assert_eq!(count(0, "row"), "0 rows");
+        assert_eq!(count(2, "section"), "2 sections");
+    }
 
     #[test]
     fn trim_formats() {

@@ -35,7 +35,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
-use crate::common::{emit, json_line};
+use crate::common::{count, emit, json_line};
 
 /// How to reach the board (shared by `send` and `device`).
 #[derive(clap::Args, Debug, Clone)]
@@ -550,8 +550,12 @@ fn stream(
 
 fn send_text(r: &SendReport) -> String {
     let mut s = format!(
-        "sent {} rows of {} to {} at {} Hz in {:.2} s: every setpoint acknowledged",
-        r.sent, r.file, r.target, r.rate_hz, r.duration_s
+        "sent {} of {} to {} at {} Hz in {:.2} s: every setpoint acknowledged",
+        count(r.sent, "row"),
+        r.file,
+        r.target,
+        r.rate_hz,
+        r.duration_s
     );
     if r.retries > 0 {
         let _ = write!(s, " ({} resent)", r.retries);
@@ -560,13 +564,13 @@ fn send_text(r: &SendReport) -> String {
         let _ = write!(s, ", round trip median {med:.2} ms, max {max:.2} ms");
     }
     if r.skipped > 0 {
-        let _ = write!(s, "; {} rows not ok skipped", r.skipped);
+        let _ = write!(s, "; {} not ok skipped", count(r.skipped, "row"));
     }
     if r.late > 0 {
         let _ = write!(
             s,
-            "; {} rows late (the link is slower than --rate-hz)",
-            r.late
+            "; {} late (the link is slower than --rate-hz)",
+            count(r.late, "row")
         );
     }
     s.push_str("; vented\n");

@@ -12,7 +12,7 @@ use ancf_report::Names;
 use anyhow::{bail, Result};
 use clap::{ArgGroup, Args};
 
-use crate::common::{emit, join, json_line, trim, Files, RobotArgs};
+use crate::common::{count, emit, join, json_line, trim, Files, RobotArgs};
 use crate::plot;
 
 /// Arguments of `ancf forward`.
@@ -125,8 +125,8 @@ pub fn to_text(f: &Forward, robot_label: &str) -> String {
     let _ = (|| -> std::fmt::Result {
         writeln!(
             o,
-            "robot      {robot_label}: {} sections, {} nodes, {:.4} m flexible length",
-            robot.sections().len(),
+            "robot      {robot_label}: {}, {} nodes, {:.4} m flexible length",
+            count(robot.sections().len(), "section"),
             robot.node_count(),
             robot.length_m()
         )?;
@@ -170,6 +170,14 @@ pub fn to_text(f: &Forward, robot_label: &str) -> String {
             s.residual,
             if s.stable { "stable" } else { "NOT stable" }
         )?;
+        if s.snap_throughs > 0 {
+            writeln!(
+                o,
+                "           reached after {} snap-through{}: the loads buckle the robot onto another equilibrium branch",
+                s.snap_throughs,
+                if s.snap_throughs == 1 { "" } else { "s" }
+            )?;
+        }
         writeln!(
             o,
             "stretch    max | |r'| - 1 | = {:.2e}{}",

@@ -13,7 +13,7 @@ use ancf_report::replay::{pressure_rows, replay, ReplayRequest, ReplayRow, Repla
 use ancf_report::{Names, PointStatus};
 use anyhow::Result;
 
-use crate::common::{emit, Files, JsonRows, RobotArgs, Sink};
+use crate::common::{count, emit, Files, JsonRows, RobotArgs, Sink};
 
 /// Arguments of `ancf replay`.
 #[derive(clap::Args, Debug)]
@@ -112,13 +112,19 @@ fn to_text(s: &ReplaySummary) -> String {
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "replay     {}: {} rows; robot {}; base {}°",
-        s.input, s.rows, s.robot, s.base_angle_deg
+        "replay     {}: {}; robot {}; base {}°",
+        s.input,
+        count(s.rows, "row"),
+        s.robot,
+        s.base_angle_deg
     );
     let _ = writeln!(
         o,
-        "result     {} solved, {} skipped, {} failed, {} snap-throughs",
-        s.solved, s.skipped, s.failed, s.snap_throughs
+        "result     {} solved, {} skipped, {} failed, {}",
+        s.solved,
+        s.skipped,
+        s.failed,
+        count(s.snap_throughs, "snap-through")
     );
     if let (Some(max), Some(mean)) = (s.max_error_mm, s.mean_error_mm) {
         let _ = writeln!(

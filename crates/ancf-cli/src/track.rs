@@ -15,7 +15,7 @@ use ancf_report::trajectory::{AngleUnit, Trajectory};
 use ancf_report::{Names, PointStatus};
 use anyhow::{bail, Result};
 
-use crate::common::{commit_all, emit, join, Files, JsonRows, RobotArgs, Sink};
+use crate::common::{commit_all, count, emit, join, Files, JsonRows, RobotArgs, Sink};
 use crate::plot::trajectory::Sketch;
 
 /// Arguments of `ancf track`.
@@ -126,13 +126,19 @@ fn to_text(s: &TrackSummary) -> String {
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "track      {}: {} points; robot {}; payload {} kg (unless per point); base {}°",
-        s.trajectory, s.points, s.robot, s.payload_kg, s.base_angle_deg
+        "track      {}: {}; robot {}; payload {} kg (unless per point); base {}°",
+        s.trajectory,
+        count(s.points, "point"),
+        s.robot,
+        s.payload_kg,
+        s.base_angle_deg
     );
     let _ = writeln!(
         o,
-        "result     {} ok, {} branch jumps, {} unreachable",
-        s.ok, s.branch_jumps, s.unreachable
+        "result     {} ok, {}, {} unreachable",
+        s.ok,
+        count(s.branch_jumps, "branch jump"),
+        s.unreachable
     );
     if let Some(p) = s.max_abs_pressure_kpa {
         let _ = writeln!(o, "pressure   max |P| = {p:.1} kPa");
@@ -152,8 +158,8 @@ fn svg_title(s: &TrackSummary) -> String {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| s.trajectory.clone());
     format!(
-        "ancf track {name}: {} points, payload {} kg, max |P| {:.0} kPa, {} branch jumps, {} unreachable",
-        s.points,
+        "ancf track {name}: {}, payload {} kg, max |P| {:.0} kPa, {} branch jumps, {} unreachable",
+        count(s.points, "point"),
         s.payload_kg,
         s.max_abs_pressure_kpa.unwrap_or(0.0),
         s.branch_jumps,

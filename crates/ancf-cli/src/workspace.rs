@@ -18,7 +18,7 @@ use anyhow::Result;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::common::{commit_all, emit, json_line, trim, Files, RobotArgs, Sink};
+use crate::common::{commit_all, count, emit, json_line, trim, Files, RobotArgs, Sink};
 use crate::plot::workspace::{workspace_svg, SVG_POINTS_PER_PAYLOAD};
 
 /// `ancf workspace`.
@@ -204,17 +204,17 @@ fn to_text(out: &WorkspaceOut, robot_label: &str) -> String {
     let _ = (|| -> std::fmt::Result {
         writeln!(
             o,
-            "robot      {robot_label}: {} sections, {:.4} m flexible length, base {}°",
-            robot.sections().len(),
+            "robot      {robot_label}: {}, {:.4} m flexible length, base {}°",
+            count(robot.sections().len(), "section"),
             robot.length_m(),
             trim(info.model.base_angle_deg(), 3)
         )?;
         writeln!(
             o,
-            "sampling   {} samples per payload, seed {}, {} threads, {} solves, {:.2} s",
-            mc.samples,
+            "sampling   {} per payload, seed {}, {}, {} solves, {:.2} s",
+            count(mc.samples, "sample"),
             mc.seed,
-            out.threads(),
+            count(out.threads(), "thread"),
             info.solves(),
             out.time.as_secs_f64()
         )?;
@@ -241,6 +241,9 @@ fn to_text(out: &WorkspaceOut, robot_label: &str) -> String {
                 w.stats.snapped,
                 format!("{} pts", w.area.boundary_m.len())
             )?;
+            if let Some(why) = r.untrusted(info.model.sections()) {
+                writeln!(o, "  warning: area not to be trusted: {why}")?;
+            }
             if w.off_grid > 0 {
                 writeln!(
                     o,

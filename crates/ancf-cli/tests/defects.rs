@@ -276,3 +276,65 @@ fn durations_rates_and_counts_are_range_checked() {
         &["--reply-timeout-ms must be"],
     );
 }
+
+#[test]
+fn buckling_and_untrusted_areas_are_reported() {
+    // Pointing up with 50 g: the robot buckles over (the tip ends below the base).
+    let args = [
+        "forward",
+        "--pressures-kpa=0,0",
+        "--base-angle-deg",
+        "90",
+        "--payload-kg",
+        "0.05",
+    ];
+    let o = ancf(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("1 snap-through"), "{}", stdout(&o));
+    let o = ancf(&[&args[..], &["--json"]].concat());
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["snap_throughs"], 1);
+    assert!(v["tip"]["y_m"].as_f64().unwrap() < 0.1, "{v}");
+    // Hanging down it does not.
+    let v: serde_json::Value = serde_json::from_str(&stdout(&ancf(&[
+        "forward",
+        "--pressures-kpa=0,0",
+        "--json",
+    ])))
+    .unwrap();
+    assert_eq!(v["snap_throughs"], 0);
+    // Workspace: the JSON has `snapped` and says when too few samples were drawn.
+    let o = ancf(&["workspace", "--samples", "10", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let r = &v["results"][0];
+    assert_eq!(r["snapped"], 0);
+    assert_eq!(r["trusted"], false);
+    assert!(r["untrusted_because"]
+        .as_str()
+        .unwrap()
+        .contains("900 samples"));
+    let o = ancf(&["workspace", "--samples", "1000", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["results"][0]["trusted"], true, "{v}");
+    assert!(v["results"][0].get("untrusted_because").is_none());
+    let o = ancf(&["workspace", "--samples", "10"]);
+    assert!(stdout(&o).contains("warning: area not to be trusted"));
+    for h in ["1e6", "0", "-1", "NaN", "inf"] {
+        assert_fails(
+            &["workspace", "--samples", "10", &format!("--cell-mm={h}")],
+            &["--cell-mm must be"],
+        );
+    }
+}
+
+#[test]
+fn counts_of_one_are_singular() {
+    let traj = write_scratch("one.csv", "x_m,y_m\n0.1,-0.27\n");
+    let o = ancf(&["track", s(&traj), "-o", s(&scratch("one-p.csv"))]);
+    let text = stdout(&o);
+    assert!(text.contains(": 1 point;"), "{text}");
+    let o = ancf(&["workspace", "--samples", "10", "--threads", "1"]);
+    assert!(stdout(&o).contains("1 thread,"), "{}", stdout(&o));
+    let o = ancf(&["replay", s(&scratch("one-p.csv"))]);
+    assert!(stderr(&o).contains(": 1 row;"), "{}", stderr(&o));
+}

@@ -56,7 +56,9 @@ fn workspace_json_has_the_contract_keys() {
                 "failed",
                 "payload_kg",
                 "reduction_pct",
-                "samples"
+                "samples",
+                "snapped",
+                "trusted"
             ],
             "{e}"
         );

@@ -288,7 +288,7 @@ fn send_refuses_bad_files_before_sending_anything() {
     );
     let out = ok(&["send", "--mock", &bad, "--skip-not-ok", "--rate-hz", "100"]);
     assert!(
-        out.contains("sent 2 rows") && out.contains("1 rows not ok skipped"),
+        out.contains("sent 2 rows") && out.contains("1 row not ok skipped"),
         "{out}"
     );
     let high = write(

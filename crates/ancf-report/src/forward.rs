@@ -166,6 +166,7 @@ impl Forward {
             iterations: s.iterations,
             residual: s.residual,
             stable: s.stable,
+            snap_throughs: s.snap_throughs,
             max_stretch: self.max_stretch(),
         }
     }
@@ -205,6 +206,9 @@ pub struct ForwardReport {
     pub residual: f64,
     /// Whether the equilibrium is stable (positive definite tangent).
     pub stable: bool,
+    /// Snap-throughs on the way from the rest shape: the loads buckle the robot onto
+    /// another equilibrium branch (the equilibrium may still be stable).
+    pub snap_throughs: usize,
     /// Largest `| |r'| − 1 |` over the nodes (1): the model assumes a nearly inextensible
     /// backbone, so values beyond [`STRETCH_WARNING`] flag loads outside it.
     pub max_stretch: f64,

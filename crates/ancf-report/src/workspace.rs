@@ -92,16 +92,57 @@ pub struct PayloadWorkspace {
     pub time: Duration,
 }
 
+/// Pressure cells per axis below which the `cells` estimator's linearisation is too coarse:
+/// 30 per axis (900 samples for two sections) keeps the paper robot's area within 2 % of the
+/// converged one (measured: 1.8 % at 1000 samples, 5.7 % at 300, +53 % at 10).
+const MIN_PRESSURE_CELLS_PER_AXIS: f64 = 30.0;
+/// Reached tips per marked cell below which the `points` estimator misses cells: with
+/// Poisson hits a cell of the workspace stays empty with probability e^−λ (14 % at 2).
+const MIN_TIPS_PER_CELL: f64 = 2.0;
+
 impl PayloadWorkspace {
-    /// The payload's entry in the report (`WorkspaceResult.to_dict()`).
-    pub fn report(&self) -> PayloadReport {
+    /// Why the area cannot be trusted (too few samples for the estimator and cell size), if
+    /// it cannot.
+    pub fn untrusted(&self, sections: usize) -> Option<String> {
         let w = &self.workspace;
+        let n = w.stats.samples as f64;
+        match w.estimator {
+            Estimator::PressureCells { .. } => {
+                let per_axis = n.powf(1.0 / sections.max(1) as f64);
+                (per_axis < MIN_PRESSURE_CELLS_PER_AXIS).then(|| {
+                    let need = MIN_PRESSURE_CELLS_PER_AXIS.powi(sections as i32).ceil();
+                    format!(
+                        "too few samples for the cells estimator: {} samples give {per_axis:.1} pressure cells per axis; use at least {need} samples for an area within a few %",
+                        w.stats.samples
+                    )
+                })
+            }
+            Estimator::Points => {
+                let cells = w.area.area_m2 / (w.area.cell_m * w.area.cell_m);
+                let per_cell = w.stats.reached as f64 / cells.max(1.0);
+                (per_cell < MIN_TIPS_PER_CELL).then(|| {
+                    format!(
+                        "too few samples for the points estimator at {:.3} mm cells: {per_cell:.2} reached tips per marked cell (at least {MIN_TIPS_PER_CELL} needed), so the area is underestimated; use more samples or a larger --cell-mm",
+                        w.area.cell_m * 1e3
+                    )
+                })
+            }
+        }
+    }
+
+    /// The payload's entry in the report (`WorkspaceResult.to_dict()`).
+    pub fn report(&self, sections: usize) -> PayloadReport {
+        let w = &self.workspace;
+        let untrusted = self.untrusted(sections);
         PayloadReport {
             payload_kg: w.payload_kg,
             area_m2: w.area.area_m2,
             reduction_pct: self.reduction_pct,
             samples: w.stats.samples,
             failed: w.stats.failed,
+            snapped: w.stats.snapped,
+            trusted: untrusted.is_none(),
+            untrusted_because: untrusted,
             boundary_m: w.area.boundary_m.clone(),
         }
     }
@@ -127,7 +168,11 @@ impl WorkspaceOut {
     /// The report: the JSON object of `ancf workspace --json`.
     pub fn report(&self) -> WorkspaceReport {
         WorkspaceReport {
-            results: self.results.iter().map(PayloadWorkspace::report).collect(),
+            results: self
+                .results
+                .iter()
+                .map(|r| r.report(self.info.model.sections()))
+                .collect(),
             estimator: self.info.description(),
         }
     }
@@ -146,6 +191,14 @@ pub struct PayloadReport {
     pub samples: usize,
     /// Samples that reached no stable equilibrium.
     pub failed: usize,
+    /// Samples whose equilibrium was reached by snapping through (buckling) to another
+    /// branch.
+    pub snapped: usize,
+    /// Whether the area can be trusted: enough samples for the estimator and cell size.
+    pub trusted: bool,
+    /// Why not, when it cannot.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub untrusted_because: Option<String>,
     /// Boundary polygon, counter-clockwise, m.
     pub boundary_m: Vec<[f64; 2]>,
 }
@@ -191,7 +244,19 @@ fn check(model: &Model, req: &WorkspaceRequest) -> Result<f64> {
             "{} must be a positive size (got {h})",
             names.of("cell_mm")
         ))),
-        Some(h) => Ok(h * 1e-3),
+        Some(h) => {
+            // The coarsest default (points at one sample): a coarser grid only measures
+            // the grid.
+            let max_m = Estimator::Points.default_cell_m(model.robot(), 1);
+            if h * 1e-3 > max_m {
+                return Err(Error::invalid(format!(
+                    "{} must be at most {:.3} mm (a fifth of the robot's reach); {h} mm cells cannot resolve the workspace",
+                    names.of("cell_mm"),
+                    max_m * 1e3
+                )));
+            }
+            Ok(h * 1e-3)
+        }
         None => Ok(req.estimator.default_cell_m(model.robot(), samples)),
     }
 }
@@ -302,6 +367,13 @@ mod tests {
         assert_eq!(lib.area, b.workspace.area);
         let r = out.report();
         assert_eq!(r.results[1].samples, 300);
+        // 300 samples are 17 pressure cells per axis: flagged.
+        assert!(!r.results[0].trusted);
+        assert!(r.results[0]
+            .untrusted_because
+            .as_deref()
+            .unwrap()
+            .contains("900 samples"));
         assert!(r.estimator.ends_with("300 samples per payload, seed 1, signed pressures uniform over each section's range (both chambers), cold solves"));
     }
 
@@ -327,6 +399,12 @@ mod tests {
         let mut req = small_request(vec![0.0]);
         req.cell_mm = Some(1e-6);
         assert!(run(req).message.contains("cell size"));
+        let mut req = small_request(vec![0.0]);
+        req.cell_mm = Some(1e6);
+        req.names = Names::Flags;
+        assert!(run(req)
+            .message
+            .contains("--cell-mm must be at most 61.120 mm"));
         assert_eq!(
             parse_estimator("points", Names::Keys).unwrap(),
             Estimator::Points

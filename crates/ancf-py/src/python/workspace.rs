@@ -250,10 +250,11 @@ impl PyWorkspaceResult {
     }
 
     /// The entry of this payload in `results` of `ancf workspace --json`: {"payload_kg",
-    /// "area_m2", "reduction_pct", "samples", "failed", "boundary_m"}. The whole object is
+    /// "area_m2", "reduction_pct", "samples", "failed", "snapped", "trusted",
+    /// "untrusted_because" (only when not trusted), "boundary_m"}. The whole object is
     /// `{"results": [r.to_dict() for r in results], "estimator": results[0].estimator}`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.out.report())
+        to_py(py, &self.out.report(self.info.model.sections()))
     }
 
     fn __repr__(&self) -> String {
