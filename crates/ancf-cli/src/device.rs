@@ -29,8 +29,10 @@ use ancf_hw::sim::{FaultPlan, SimClock, SimLink, SimOptions};
 use ancf_hw::transport::Transport;
 use ancf_hw::{Pressures, Status};
 use ancf_report::csv::Table;
+use ancf_report::provenance::{self, Provenance};
 use ancf_report::replay::{pressure_rows, PressureRow};
-use ancf_report::robot::load_robot;
+use ancf_report::robot::{load_robot, robot_with_base};
+use ancf_report::Names;
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
@@ -95,6 +97,14 @@ pub struct SendArgs {
     /// Print one JSON object instead of the summary line.
     #[arg(long)]
     pub json: bool,
+    /// Base angle of the rig, degrees counter-clockwise from +x (default: the robot's);
+    /// checked against the file's `# ancf track:` line.
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    pub base_angle_deg: Option<f64>,
+    /// Send a file computed for another robot or base angle (its `# ancf track:` line)
+    /// anyway.
+    #[arg(long)]
+    pub allow_mismatch: bool,
 }
 
 /// Arguments of `ancf device`.
@@ -426,6 +436,10 @@ pub fn run_send(args: SendArgs) -> Result<()> {
     check_link(&args.link)?;
     let robot = RobotLimits::load(&args.link)?;
     let table = Table::read(&args.pressures)?;
+    let rig = robot_with_base(&robot.robot, args.base_angle_deg, Names::Flags)?;
+    let ours = Provenance::of(&robot.label, &rig, 0.0);
+    // Said once the file is known to be sendable (an error stays one line).
+    let note = provenance::check(&table, &ours, args.allow_mismatch, "--allow-mismatch")?;
     let rows = pressure_rows(&table, robot.robot.sections().len())?;
     let (rows_kpa, skipped) = plan_rows(&rows, &table.label, args.skip_not_ok, &robot)?;
     install_interrupt()?;
@@ -443,6 +457,9 @@ pub fn run_send(args: SendArgs) -> Result<()> {
             line: r.line,
             pressures,
         });
+    }
+    if let Some(note) = note {
+        eprintln!("{note}");
     }
     let period = Duration::from_secs_f64(1.0 / args.rate_hz);
     let bar = progress(planned.len());

@@ -9,9 +9,10 @@ use std::path::PathBuf;
 
 use ancf_report::csv::{csv_field, Table};
 use ancf_report::input::check_payload;
+use ancf_report::provenance::{self, Provenance};
 use ancf_report::replay::{pressure_rows, replay, ReplayRequest, ReplayRow, ReplaySummary};
 use ancf_report::{Names, PointStatus};
-use anyhow::Result;
+use anyhow::{bail, Result};
 
 use crate::common::{count, emit, Files, JsonRows, RobotArgs, Sink};
 
@@ -42,6 +43,13 @@ pub struct ReplayArgs {
     /// Print one JSON object instead of the CSV.
     #[arg(long)]
     pub json: bool,
+    /// Replay a file computed for another robot or base angle (its `# ancf track:` line)
+    /// anyway.
+    #[arg(long)]
+    pub allow_mismatch: bool,
+    /// Fail (after writing everything) when a row's error to its target exceeds this, mm.
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
+    pub max_error_mm: Option<f64>,
     /// Write the CSV (or, with --json, the JSON) to this file instead of standard output
     /// (`-`: standard output).
     #[arg(short = 'o', long = "output", value_name = "FILE")]
@@ -149,8 +157,19 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let sink = Sink::new(files.output_or_stdout(args.output.as_deref(), what)?);
     let table = Table::read(&args.pressures)?;
     check_payload(args.payload_kg, Names::Flags)?;
+    if let Some(x) = args.max_error_mm {
+        if !(x.is_finite() && x >= 0.0) {
+            bail!("--max-error-mm must be a finite, non-negative distance (got {x})");
+        }
+    }
     let model = args.robot.model(&robot)?;
+    let ours = Provenance::of(&robot.label, model.robot(), args.payload_kg);
+    let origin = provenance::check(&table, &ours, args.allow_mismatch, "--allow-mismatch")?;
     let rows = pressure_rows(&table, model.sections())?;
+    // Said once the file is known to be replayable (an error stays one line).
+    if let Some(origin) = origin {
+        eprintln!("{origin}");
+    }
     let req = ReplayRequest {
         model,
         robot_label: robot.label,
@@ -165,9 +184,17 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     } else {
         (Some(sink.with_head(csv_header(targets))), None)
     };
+    // Rows beyond --max-error-mm: how many, and the first.
+    let mut beyond: (usize, Option<(usize, f64)>) = (0, None);
     let summary = replay::<anyhow::Error>(&req, |row| {
         if let Some(n) = note(&req.label, row) {
             eprintln!("{n}");
+        }
+        if let (Some(max), Some(e)) = (args.max_error_mm, row.error_m()) {
+            if e * 1e3 > max {
+                beyond.0 += 1;
+                beyond.1.get_or_insert((row.line, e * 1e3));
+            }
         }
         match (csv.as_mut(), json.as_mut()) {
             (Some(c), _) => c.write(&csv_row(row, targets)),
@@ -186,6 +213,13 @@ pub fn run(args: ReplayArgs) -> Result<()> {
             Some(p) if !crate::output::is_dash(p) => emit(&to_text(&summary))?,
             _ => eprint!("{}", to_text(&summary)),
         }
+    }
+    if let (Some(max), (n, Some((line, e)))) = (args.max_error_mm, beyond) {
+        bail!(
+            "{}: {} beyond --max-error-mm {max} (first: line {line}, {e:.3e} mm)",
+            req.label,
+            count(n, "row")
+        );
     }
     Ok(())
 }

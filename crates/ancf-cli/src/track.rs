@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use ancf_report::csv::csv_field;
+use ancf_report::provenance::Provenance;
 use ancf_report::replay::PressureRow;
 use ancf_report::status::reason;
 use ancf_report::track::{track, TrackRequest, TrackRow, TrackSummary};
@@ -59,7 +60,7 @@ pub struct TrackArgs {
 /// Backbone shapes in `track --svg`.
 const SVG_SHAPES: usize = 5;
 
-/// The header of the pressure CSV:
+/// The header of the pressure CSV (after the `# ancf track:` line):
 /// `x_m,y_m[,angle],payload_kg,p1_kpa..pS_kpa,m1_n_m..mS_n_m,status,iterations` (the angle
 /// column, as in the input, only for pose targets).
 fn csv_header(sections: usize, angle: Option<AngleUnit>) -> String {
@@ -194,6 +195,8 @@ pub fn run(args: TrackArgs) -> Result<()> {
     }
     let model = args.robot.model(&robot)?;
     let (sections, angle, label) = (model.sections(), trajectory.angle, trajectory.label.clone());
+    // The first line of the CSV: what the pressures are for (checked by replay and send).
+    let provenance = Provenance::of(&robot.label, model.robot(), args.payload_kg);
     let req = TrackRequest {
         model,
         robot_label: robot.label,
@@ -205,7 +208,11 @@ pub fn run(args: TrackArgs) -> Result<()> {
     let (mut csv, mut json) = match args.json {
         true => (None, Some(JsonRows::start(Sink::new(main), "points")?)),
         false => (
-            Some(Sink::new(main).with_head(csv_header(sections, angle))),
+            Some(Sink::new(main).with_head(format!(
+                "{}{}",
+                provenance.line(),
+                csv_header(sections, angle)
+            ))),
             None,
         ),
     };

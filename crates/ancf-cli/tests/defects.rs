@@ -164,8 +164,9 @@ fn a_successful_run_replaces_the_file_whole() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&out).unwrap();
-    assert!(text.starts_with("x_m,y_m,payload_kg,p1_kpa"), "{text}");
-    assert_eq!(text.lines().count(), 4);
+    assert!(text.starts_with("# ancf track: robot=built-in"), "{text}");
+    assert!(text.contains("\nx_m,y_m,payload_kg,p1_kpa"), "{text}");
+    assert_eq!(text.lines().count(), 5);
     assert_eq!(names(&d), ["p.csv", "p.svg"]);
 }
 
@@ -185,7 +186,7 @@ fn dash_is_standard_input_and_output() {
     let o = run(&["track", "-", "-o", "-"], TRAJECTORY);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = stdout(&o);
-    assert!(csv.starts_with("x_m,y_m,"), "{csv}");
+    assert!(csv.contains("\nx_m,y_m,"), "{csv}");
     assert!(!Path::new("-").exists(), "a file named - was created");
     let o = run(&["replay", "-", "--json", "-o", "-"], &csv);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -337,4 +338,72 @@ fn counts_of_one_are_singular() {
     assert!(stdout(&o).contains("1 thread,"), "{}", stdout(&o));
     let o = ancf(&["replay", s(&scratch("one-p.csv"))]);
     assert!(stderr(&o).contains(": 1 row;"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_pressure_file_names_its_robot_and_base_angle() {
+    let d = dir("provenance");
+    let traj = d.join("t.csv");
+    std::fs::write(&traj, TRAJECTORY).unwrap();
+    let level = d.join("level.csv");
+    // Some targets are unreachable pointing sideways (exit 1); the file is still written.
+    ancf(&["track", s(&traj), "--base-angle-deg", "0", "-o", s(&level)]);
+    let first = std::fs::read_to_string(&level).unwrap();
+    let first = first.lines().next().unwrap().to_string();
+    assert!(
+        first.starts_with("# ancf track: robot=built-in robot_sha256=")
+            && first.ends_with(" base_angle_deg=0 payload_kg=0"),
+        "{first}"
+    );
+    // Replayed (or sent) at the robot's own base angle: refused, naming both.
+    assert_fails(
+        &["replay", s(&level)],
+        &["base angle 0°, not -90°", "--allow-mismatch"],
+    );
+    assert_fails(&["send", "--mock", s(&level)], &["base angle 0°, not -90°"]);
+    let o = ancf(&["replay", s(&level), "--allow-mismatch"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ancf(&["replay", s(&level), "--base-angle-deg", "0"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("note:"), "{}", stderr(&o));
+    // Another robot (a changed limit): refused by its hash.
+    let text = stdout(&ancf(&["robot", "--print-default"])).replacen(
+        "max_pressure_kpa = 200.0",
+        "max_pressure_kpa = 190.0",
+        1,
+    );
+    let robot = d.join("r.toml");
+    std::fs::write(&robot, text).unwrap();
+    let hanging = d.join("hanging.csv");
+    let o = ancf(&["track", s(&traj), "-o", s(&hanging)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_fails(
+        &["replay", s(&hanging), "--robot", s(&robot)],
+        &["robot built-in (sha256", "--allow-mismatch"],
+    );
+    // A hand-written file: accepted with a one-line note.
+    let hand = d.join("hand.csv");
+    std::fs::write(&hand, "p1_kpa,p2_kpa\n10,10\n").unwrap();
+    let o = ancf(&["replay", s(&hand)]);
+    assert!(o.status.success());
+    assert!(stderr(&o).starts_with("note: "), "{}", stderr(&o));
+    // --max-error-mm: exit non-zero when a row misses its target by more.
+    let o = ancf(&["replay", s(&hanging), "--max-error-mm", "0.001"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let wrong = d.join("wrong.csv");
+    let shifted =
+        std::fs::read_to_string(&hanging)
+            .unwrap()
+            .replacen("\n0.1,-0.27,", "\n0.1,-0.2,", 1);
+    std::fs::write(&wrong, shifted).unwrap();
+    assert_fails(
+        &["replay", s(&wrong), "--max-error-mm", "1"],
+        &["1 row beyond --max-error-mm 1", "line 3"],
+    );
+    for x in ["-1", "NaN", "inf"] {
+        assert_fails(
+            &["replay", s(&hanging), &format!("--max-error-mm={x}")],
+            &["--max-error-mm must be"],
+        );
+    }
 }

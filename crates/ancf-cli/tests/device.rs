@@ -32,6 +32,8 @@ fn assert_fails(args: &[&str], needles: &[&str]) -> String {
     let lines: Vec<&str> = err
         .lines()
         .filter(|l| !l.ends_with("until Ctrl-C") && !l.contains(": holding "))
+        // The note on a hand-written file without the `# ancf track:` line.
+        .filter(|l| !l.starts_with("note: "))
         .collect();
     assert_eq!(lines.len(), 1, "{args:?}: not one line: {err:?}");
     assert!(lines[0].starts_with("error: "), "{args:?}: {err}");
@@ -489,7 +491,8 @@ fn ctrl_c_vents_before_exiting() {
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert!(
-        err.starts_with("error: interrupted after") && err.contains("the rig was vented"),
+        // After the note on the hand-written file's missing `# ancf track:` line.
+        err.contains("\nerror: interrupted after") && err.contains("the rig was vented"),
         "{err}"
     );
     let st = vd.state();

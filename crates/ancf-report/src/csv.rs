@@ -26,6 +26,8 @@ pub struct Table {
     pub columns: Vec<String>,
     /// Data rows.
     pub rows: Vec<Row>,
+    /// The first line when it is a comment (a pressure file's `# ancf track:` line), trimmed.
+    pub first_comment: Option<String>,
 }
 
 /// One data row.
@@ -153,11 +155,18 @@ impl Table {
                 "{label}: no header line (expected column names such as {example})"
             )));
         };
+        let first_comment = text
+            .lines()
+            .next()
+            .map(str::trim)
+            .filter(|l| l.starts_with('#'))
+            .map(str::to_string);
         Ok(Table {
             label: label.to_string(),
             header_line,
             columns,
             rows,
+            first_comment,
         })
     }
 
