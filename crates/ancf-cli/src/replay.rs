@@ -166,10 +166,6 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let ours = Provenance::of(&robot.label, model.robot(), args.payload_kg);
     let origin = provenance::check(&table, &ours, args.allow_mismatch, "--allow-mismatch")?;
     let rows = pressure_rows(&table, model.sections())?;
-    // Said once the file is known to be replayable (an error stays one line).
-    if let Some(origin) = origin {
-        eprintln!("{origin}");
-    }
     let req = ReplayRequest {
         model,
         robot_label: robot.label,
@@ -202,6 +198,10 @@ pub fn run(args: ReplayArgs) -> Result<()> {
             (None, None) => Ok(()),
         }
     })?;
+    // Said once the file was replayed (an error stays one line).
+    if let Some(origin) = origin {
+        eprintln!("{origin}");
+    }
     let out = match (csv, json) {
         (Some(c), _) => c.finish()?,
         (None, Some(j)) => j.finish(&summary)?,

@@ -174,11 +174,13 @@ fn csv_goes_to_stdout_and_the_summary_to_stderr() {
     let o = ancf(&["track", s(&shipped("T"))]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
+    // After the `# ancf track:` line.
     assert!(
-        out.starts_with("x_m,y_m,payload_kg,p1_kpa,p2_kpa,m1_n_m,m2_n_m,status,iterations\n"),
+        out.starts_with("# ancf track: ")
+            && out.contains("\nx_m,y_m,payload_kg,p1_kpa,p2_kpa,m1_n_m,m2_n_m,status,iterations\n"),
         "{out}"
     );
-    assert_eq!(out.lines().count(), 39);
+    assert_eq!(out.lines().count(), 40);
     assert!(stderr(&o).contains("38 ok, 0 branch jumps, 0 unreachable"));
     assert!(stderr(&o).contains("max |P|"));
 }
@@ -328,7 +330,8 @@ fn unreachable_targets_are_listed_and_can_be_allowed() {
     let o = ancf(&["replay", s(&out), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains(":3: skipped: unreachable"),
+        // Line 4: after the `# ancf track:` line and the header.
+        stderr(&o).contains(":4: skipped: unreachable"),
         "{}",
         stderr(&o)
     );

@@ -40,7 +40,7 @@ pub struct Row {
 }
 
 /// The header a trajectory or pressure file starts with, for the message of a file without.
-const TRAJECTORY_HEADER: &str = "x_m,y_m";
+pub(crate) const TRAJECTORY_HEADER: &str = "x_m,y_m";
 
 fn skip_blanks(chars: &mut std::iter::Peekable<std::str::Chars<'_>>) {
     while chars.peek().is_some_and(|c| *c == ' ' || *c == '\t') {
@@ -112,6 +112,20 @@ fn check_header(fields: &[String], label: &str, line: usize) -> Result<()> {
     Ok(())
 }
 
+/// The text of a file (`-`: standard input) and the label that names it in messages.
+pub fn read_text(path: &Path) -> Result<(String, String)> {
+    if path.as_os_str() == "-" {
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin(), &mut text)
+            .map_err(|e| Error::new(ErrorKind::Io, format!("cannot read standard input: {e}")))?;
+        return Ok(("<stdin>".to_string(), text));
+    }
+    let label = path.display().to_string();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::new(ErrorKind::Io, format!("cannot read {label}: {e}")))?;
+    Ok((label, text))
+}
+
 impl Table {
     /// Parses CSV text; `label` names it in messages.
     pub fn parse(text: &str, label: &str) -> Result<Self> {
@@ -121,9 +135,36 @@ impl Table {
     /// Parses CSV text whose header should look like `example` (named in the message of a
     /// file without a header).
     pub fn parse_expecting(text: &str, label: &str, example: &str) -> Result<Self> {
-        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let mut header: Option<(usize, Vec<String>)> = None;
         let mut rows = Vec::new();
+        let mut table = Table::visit(text, label, example, |_, row| {
+            rows.push(row.clone());
+            Ok(())
+        })?;
+        table.rows = rows;
+        Ok(table)
+    }
+
+    /// Parses CSV text row by row: each data row goes to `on_row` with the table so far (its
+    /// header; no rows), and the header-only table is returned. Memory stays that of one
+    /// row, whatever the number of rows.
+    pub fn visit(
+        text: &str,
+        label: &str,
+        example: &str,
+        mut on_row: impl FnMut(&Table, &Row) -> Result<()>,
+    ) -> Result<Self> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let first_comment = text
+            .lines()
+            .next()
+            .map(str::trim)
+            .filter(|l| l.starts_with('#'))
+            .map(str::to_string);
+        let mut table: Option<Table> = None;
+        let mut row = Row {
+            line: 0,
+            fields: Vec::new(),
+        };
         for (i, raw) in text.lines().enumerate() {
             let line = i + 1;
             let trimmed = raw.trim();
@@ -132,41 +173,36 @@ impl Table {
             }
             let fields = split_fields(trimmed)
                 .map_err(|e| Error::invalid(format!("{label}:{line}: {e}")))?;
-            match &header {
+            match &table {
                 None => {
                     check_header(&fields, label, line)?;
-                    header = Some((line, fields));
+                    table = Some(Table {
+                        label: label.to_string(),
+                        header_line: line,
+                        columns: fields,
+                        rows: Vec::new(),
+                        first_comment: first_comment.clone(),
+                    });
                 }
-                Some((_, columns)) => {
-                    if fields.len() != columns.len() {
+                Some(t) => {
+                    if fields.len() != t.columns.len() {
                         return Err(Error::invalid(format!(
                             "{label}:{line}: {} fields, but the header has {} columns ({})",
                             fields.len(),
-                            columns.len(),
-                            columns.join(",")
+                            t.columns.len(),
+                            t.columns.join(",")
                         )));
                     }
-                    rows.push(Row { line, fields });
+                    row.line = line;
+                    row.fields = fields;
+                    on_row(t, &row)?;
                 }
             }
         }
-        let Some((header_line, columns)) = header else {
-            return Err(Error::invalid(format!(
+        table.ok_or_else(|| {
+            Error::invalid(format!(
                 "{label}: no header line (expected column names such as {example})"
-            )));
-        };
-        let first_comment = text
-            .lines()
-            .next()
-            .map(str::trim)
-            .filter(|l| l.starts_with('#'))
-            .map(str::to_string);
-        Ok(Table {
-            label: label.to_string(),
-            header_line,
-            columns,
-            rows,
-            first_comment,
+            ))
         })
     }
 
@@ -177,19 +213,7 @@ impl Table {
 
     /// Reads and parses a file (`-`: standard input) whose header should look like `example`.
     pub fn read_expecting(path: &Path, example: &str) -> Result<Self> {
-        let (label, text) = if path.as_os_str() == "-" {
-            // `-`: standard input.
-            let mut text = String::new();
-            std::io::Read::read_to_string(&mut std::io::stdin(), &mut text).map_err(|e| {
-                Error::new(ErrorKind::Io, format!("cannot read standard input: {e}"))
-            })?;
-            ("<stdin>".to_string(), text)
-        } else {
-            let label = path.display().to_string();
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| Error::new(ErrorKind::Io, format!("cannot read {label}: {e}")))?;
-            (label, text)
-        };
+        let (label, text) = read_text(path)?;
         Table::parse_expecting(&text, &label, example)
     }
 

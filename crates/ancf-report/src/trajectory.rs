@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use crate::csv::Table;
+use crate::csv::{read_text, Row, Table, TRAJECTORY_HEADER};
 use crate::error::{Error, Result};
 
 /// One target of a trajectory.
@@ -70,18 +70,75 @@ pub struct Trajectory {
 pub const TRAJECTORY_COLUMNS: [&str; 5] = ["x_m", "y_m", "payload_kg", "angle_deg", "angle_rad"];
 
 impl Trajectory {
-    /// Parses a trajectory.
+    /// Parses a trajectory, row by row (no table of the whole file is kept: a million
+    /// points take their 48 bytes each and no more).
     pub fn parse(text: &str, label: &str) -> Result<Self> {
-        Trajectory::from_table(&Table::parse(text, label)?)
+        let mut columns: Option<Columns> = None;
+        let mut points = Vec::new();
+        let header = Table::visit(text, label, TRAJECTORY_HEADER, |t, row| {
+            let c = match &columns {
+                Some(c) => c,
+                None => columns.insert(Columns::of(t)?),
+            };
+            points.push(c.point(t, row)?);
+            Ok(())
+        })?;
+        let columns = match columns {
+            Some(c) => c,
+            None => Columns::of(&header)?,
+        };
+        Trajectory::new(&header, &columns, points)
     }
 
-    /// Reads and parses a trajectory file.
+    /// Reads and parses a trajectory file (`-`: standard input).
     pub fn read(path: &Path) -> Result<Self> {
-        Trajectory::from_table(&Table::read(path)?)
+        let (label, text) = read_text(path)?;
+        Trajectory::parse(&text, &label)
     }
 
     /// The trajectory in a parsed table.
     pub fn from_table(t: &Table) -> Result<Self> {
+        let columns = Columns::of(t)?;
+        let points = t
+            .rows
+            .iter()
+            .map(|row| columns.point(t, row))
+            .collect::<Result<Vec<_>>>()?;
+        Trajectory::new(t, &columns, points)
+    }
+
+    fn new(t: &Table, columns: &Columns, points: Vec<TrajectoryPoint>) -> Result<Self> {
+        if points.is_empty() {
+            return Err(Error::invalid(format!(
+                "{}: no points (only a header)",
+                t.label
+            )));
+        }
+        Ok(Trajectory {
+            label: t.label.clone(),
+            header_line: t.header_line,
+            points,
+            angle: columns.angle.map(|(_, u)| u),
+            ignored_columns: t
+                .columns
+                .iter()
+                .filter(|c| !TRAJECTORY_COLUMNS.contains(&c.as_str()))
+                .cloned()
+                .collect(),
+        })
+    }
+}
+
+/// Where a trajectory's columns are.
+struct Columns {
+    x: usize,
+    y: usize,
+    payload: Option<usize>,
+    angle: Option<(usize, AngleUnit)>,
+}
+
+impl Columns {
+    fn of(t: &Table) -> Result<Self> {
         let x = t.require("x_m")?;
         let y = t.require("y_m")?;
         let payload = t.column("payload_kg");
@@ -96,44 +153,32 @@ impl Trajectory {
             (None, Some(c)) => Some((c, AngleUnit::Radians)),
             (None, None) => None,
         };
-        let mut points = Vec::with_capacity(t.rows.len());
-        for row in &t.rows {
-            let payload_kg = t.optional_payload(row, payload)?;
-            let angle_rad = match angle {
-                Some((c, unit)) => {
-                    let v = t.number(row, c)?;
-                    Some(match unit {
-                        AngleUnit::Degrees => v.to_radians(),
-                        AngleUnit::Radians => v,
-                    })
-                }
-                None => None,
-            };
-            points.push(TrajectoryPoint {
-                line: row.line,
-                x_m: t.number(row, x)?,
-                y_m: t.number(row, y)?,
-                angle_rad,
-                payload_kg,
-            });
-        }
-        if points.is_empty() {
-            return Err(Error::invalid(format!(
-                "{}: no points (only a header)",
-                t.label
-            )));
-        }
-        Ok(Trajectory {
-            label: t.label.clone(),
-            header_line: t.header_line,
-            points,
-            angle: angle.map(|(_, u)| u),
-            ignored_columns: t
-                .columns
-                .iter()
-                .filter(|c| !TRAJECTORY_COLUMNS.contains(&c.as_str()))
-                .cloned()
-                .collect(),
+        Ok(Columns {
+            x,
+            y,
+            payload,
+            angle,
+        })
+    }
+
+    fn point(&self, t: &Table, row: &Row) -> Result<TrajectoryPoint> {
+        let payload_kg = t.optional_payload(row, self.payload)?;
+        let angle_rad = match self.angle {
+            Some((c, unit)) => {
+                let v = t.number(row, c)?;
+                Some(match unit {
+                    AngleUnit::Degrees => v.to_radians(),
+                    AngleUnit::Radians => v,
+                })
+            }
+            None => None,
+        };
+        Ok(TrajectoryPoint {
+            line: row.line,
+            x_m: t.number(row, self.x)?,
+            y_m: t.number(row, self.y)?,
+            angle_rad,
+            payload_kg,
         })
     }
 }
