@@ -128,6 +128,37 @@ pub fn json_line(value: &impl serde::Serialize) -> Result<String> {
     Ok(text)
 }
 
+/// Notes printed one by one before the rest are only counted: thousands of warning lines
+/// hide the one that matters.
+pub const NOTES_SHOWN: usize = 10;
+
+/// Per-row warnings on stderr: the first [`NOTES_SHOWN`] in full, then only counted.
+#[derive(Default)]
+pub struct Notes {
+    seen: usize,
+}
+
+impl Notes {
+    /// Prints `note` unless enough were.
+    pub fn add(&mut self, note: &str) {
+        self.seen += 1;
+        if self.seen <= NOTES_SHOWN {
+            eprintln!("{note}");
+        }
+    }
+
+    /// The line that says how many were not printed, if any were not.
+    pub fn rest(&self, what: &str) -> Option<String> {
+        (self.seen > NOTES_SHOWN).then(|| {
+            format!(
+                "warning: {} more {what} not listed one by one ({} in all)",
+                self.seen - NOTES_SHOWN,
+                self.seen
+            )
+        })
+    }
+}
+
 /// `n` and the noun, plural unless `n` is 1: "1 point", "2 points", "0 rows".
 pub fn count(n: usize, noun: &str) -> String {
     if n == 1 {

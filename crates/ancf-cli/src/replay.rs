@@ -14,7 +14,7 @@ use ancf_report::replay::{pressure_rows, replay, ReplayRequest, ReplayRow, Repla
 use ancf_report::{Names, PointStatus};
 use anyhow::{bail, Result};
 
-use crate::common::{count, emit, Files, JsonRows, RobotArgs, Sink};
+use crate::common::{count, emit, Files, JsonRows, Notes, RobotArgs, Sink};
 
 /// Arguments of `ancf replay`.
 #[derive(clap::Args, Debug)]
@@ -182,9 +182,10 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     };
     // Rows beyond --max-error-mm: how many, and the first.
     let mut beyond: (usize, Option<(usize, f64)>) = (0, None);
+    let mut notes = Notes::default();
     let summary = replay::<anyhow::Error>(&req, |row| {
         if let Some(n) = note(&req.label, row) {
-            eprintln!("{n}");
+            notes.add(&n);
         }
         if let (Some(max), Some(e)) = (args.max_error_mm, row.error_m()) {
             if e * 1e3 > max {
@@ -198,6 +199,9 @@ pub fn run(args: ReplayArgs) -> Result<()> {
             (None, None) => Ok(()),
         }
     })?;
+    if let Some(rest) = notes.rest("rows skipped, failed or snapped") {
+        eprintln!("{rest}");
+    }
     // Said once the file was replayed (an error stays one line).
     if let Some(origin) = origin {
         eprintln!("{origin}");

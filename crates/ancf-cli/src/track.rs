@@ -16,7 +16,7 @@ use ancf_report::trajectory::{AngleUnit, Trajectory};
 use ancf_report::{Names, PointStatus};
 use anyhow::{bail, Result};
 
-use crate::common::{commit_all, count, emit, join, Files, JsonRows, RobotArgs, Sink};
+use crate::common::{commit_all, count, emit, join, Files, JsonRows, Notes, RobotArgs, Sink};
 use crate::plot::trajectory::Sketch;
 
 /// Arguments of `ancf track`.
@@ -217,9 +217,10 @@ pub fn run(args: TrackArgs) -> Result<()> {
         ),
     };
     let mut sketch = args.svg.as_ref().map(|_| Sketch::default());
+    let mut notes = Notes::default();
     let done = track::<anyhow::Error>(&req, |row| {
         if let Some(n) = note(&label, row) {
-            eprintln!("{n}");
+            notes.add(&n);
         }
         if let Some(c) = csv.as_mut() {
             c.write(&csv_row(row, sections, angle))?;
@@ -232,6 +233,16 @@ pub fn run(args: TrackArgs) -> Result<()> {
         }
         Ok(())
     })?;
+    if let Some(rest) = notes.rest("points not ok") {
+        let mut lines = Vec::new();
+        if !done.unreachable_lines.is_empty() {
+            lines.push(format!("unreachable: lines {}", done.unreachable_lines));
+        }
+        if !done.branch_jump_lines.is_empty() {
+            lines.push(format!("branch jumps: lines {}", done.branch_jump_lines));
+        }
+        eprintln!("{rest}: {}", lines.join("; "));
+    }
     let summary = &done.summary;
     let main = match (csv, json) {
         (Some(c), _) => c.finish()?,

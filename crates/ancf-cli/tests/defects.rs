@@ -407,3 +407,35 @@ fn a_pressure_file_names_its_robot_and_base_angle() {
         );
     }
 }
+
+#[test]
+fn many_unreachable_points_are_summarised_and_far_ones_rejected_at_once() {
+    let mut t = String::from("x_m,y_m\n");
+    for i in 0..20_000 {
+        t.push_str(&format!("{},5\n", 5.0 + f64::from(i) * 1e-3));
+    }
+    t.push_str("0.1,-0.27\n");
+    let traj = write_scratch("far.csv", &t);
+    let t0 = std::time::Instant::now();
+    let o = ancf(&["track", s(&traj), "-o", s(&scratch("far-p.csv"))]);
+    assert!(t0.elapsed().as_secs_f64() < 5.0, "{:?}", t0.elapsed());
+    let err = stderr(&o);
+    assert!(!o.status.success());
+    assert!(err.lines().count() < 15, "{} lines", err.lines().count());
+    assert!(err.contains("19990 more points not ok"), "{err}");
+    let last = err.lines().last().unwrap();
+    assert!(last.len() < 200, "{last}");
+    assert!(
+        last.contains("20000 of 20001 points unreachable (lines 2-20001;"),
+        "{last}"
+    );
+    // Scattered lines: the first few ranges, then an ellipsis.
+    let mut t = String::from("x_m,y_m\n");
+    for i in 0..40 {
+        t.push_str(if i % 2 == 0 { "9,9\n" } else { "0.1,-0.27\n" });
+    }
+    let traj = write_scratch("scattered.csv", &t);
+    let o = ancf(&["track", s(&traj)]);
+    let last = stderr(&o).lines().last().unwrap().to_string();
+    assert!(last.contains("(lines 2, 4, 6, 8, 10, …;"), "{last}");
+}

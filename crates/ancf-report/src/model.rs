@@ -109,6 +109,29 @@ impl Model {
         self.robot.sections().len()
     }
 
+    /// A sound bound on the tip's distance from the base mount with `payload_kg` at the tip,
+    /// m: base offset + flexible length × (1 + the largest stretch). Pressures only bend
+    /// (pure moments), so the axial force anywhere is at most the weight of the robot and
+    /// the payload, and the stretch at most that over the smallest axial rigidity; ten
+    /// times that, and never less than the 10 % the workspace grid allows, keeps the bound
+    /// safe against the penalty's coupling with bending.
+    pub fn reach_bound_m(&self, payload_kg: f64) -> f64 {
+        let r = &self.robot;
+        let mass: f64 = r
+            .sections()
+            .iter()
+            .map(|s| s.linear_density_kg_m * s.length_m)
+            .sum();
+        let weight = r.gravity_m_s2().abs() * (mass + payload_kg.max(0.0));
+        let ea = r
+            .sections()
+            .iter()
+            .map(|s| s.ea_resolved_n())
+            .fold(f64::INFINITY, f64::min);
+        let stretch = (10.0 * weight / ea).max(0.1);
+        r.base().offset_m.abs() + r.length_m() * (1.0 + stretch)
+    }
+
     /// Base angle, degrees.
     pub fn base_angle_deg(&self) -> f64 {
         rad_to_deg(self.robot.base().angle_rad)

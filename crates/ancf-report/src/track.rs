@@ -131,10 +131,72 @@ pub struct TrackTally {
     pub total_solve_us: f64,
     /// Longest solve of a point, µs.
     pub max_solve_us: f64,
-    /// Lines of the unreachable points.
-    pub unreachable_lines: Vec<usize>,
-    /// Lines of the branch jumps.
-    pub branch_jump_lines: Vec<usize>,
+    /// Lines of the unreachable points (the first ranges).
+    pub unreachable_lines: LineRanges,
+    /// Lines of the branch jumps (the first ranges).
+    pub branch_jump_lines: LineRanges,
+}
+
+/// Line numbers summarised in constant memory: how many, and the first few ranges of
+/// consecutive lines (`12-40, 57, 90-95, …`), for messages about many points.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LineRanges {
+    /// Lines added.
+    pub count: usize,
+    /// The first ranges, inclusive.
+    pub ranges: Vec<(usize, usize)>,
+    /// Whether lines beyond the kept ranges were added.
+    pub more: bool,
+}
+
+/// Ranges a [`LineRanges`] keeps.
+const KEPT_RANGES: usize = 5;
+
+impl LineRanges {
+    /// Adds a line (lines come in increasing order).
+    pub fn push(&mut self, line: usize) {
+        self.count += 1;
+        if self.more {
+            return;
+        }
+        if let Some((_, end)) = self.ranges.last_mut() {
+            if line == *end + 1 {
+                *end = line;
+                return;
+            }
+        }
+        if self.ranges.len() < KEPT_RANGES {
+            self.ranges.push((line, line));
+        } else {
+            self.more = true;
+        }
+    }
+
+    /// Whether no line was added.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+}
+
+impl std::fmt::Display for LineRanges {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut first = true;
+        for &(a, b) in &self.ranges {
+            if !first {
+                f.write_str(", ")?;
+            }
+            first = false;
+            if a == b {
+                write!(f, "{a}")?;
+            } else {
+                write!(f, "{a}-{b}")?;
+            }
+        }
+        if self.more {
+            f.write_str(", …")?;
+        }
+        Ok(())
+    }
 }
 
 impl TrackTally {
@@ -205,35 +267,37 @@ pub struct Tracked {
     /// The totals.
     pub summary: TrackSummary,
     /// Lines of the unreachable points.
-    pub unreachable_lines: Vec<usize>,
+    pub unreachable_lines: LineRanges,
     /// Lines of the branch jumps.
-    pub branch_jump_lines: Vec<usize>,
+    pub branch_jump_lines: LineRanges,
 }
 
 impl Tracked {
     /// Why the run should fail: unreachable points and branch jumps, unless allowed.
     pub fn failure(&self, allow_unreachable: bool, allow_branch_jumps: bool) -> Option<String> {
         let n = self.summary.points;
-        let lines = |l: &[usize]| {
-            l.iter()
-                .map(usize::to_string)
-                .collect::<Vec<_>>()
-                .join(", ")
+        let lines = |l: &LineRanges| {
+            let word = if l.ranges.len() == 1 && l.ranges[0].0 == l.ranges[0].1 {
+                "line"
+            } else {
+                "lines"
+            };
+            format!("{word} {l}")
         };
         let mut parts = Vec::new();
         let unreachable = &self.unreachable_lines;
         if !allow_unreachable && !unreachable.is_empty() {
             parts.push(format!(
-                "{} of {n} points unreachable (line {}; --allow-unreachable accepts them)",
-                unreachable.len(),
+                "{} of {n} points unreachable ({}; --allow-unreachable accepts them)",
+                unreachable.count,
                 lines(unreachable)
             ));
         }
         let jumps = &self.branch_jump_lines;
         if !allow_branch_jumps && !jumps.is_empty() {
             parts.push(format!(
-                "{} of {n} points need a branch jump (line {}; --allow-branch-jumps accepts them)",
-                jumps.len(),
+                "{} of {n} points need a branch jump ({}; --allow-branch-jumps accepts them)",
+                jumps.count,
                 lines(jumps)
             ));
         }

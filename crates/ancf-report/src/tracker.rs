@@ -8,7 +8,7 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use ancf_core::{Continuity, PointStatus as CorePointStatus, Target};
+use ancf_core::{Continuity, InverseError, PointStatus as CorePointStatus, Target};
 
 use crate::error::{Error, Result};
 use crate::model::{InvSol, Model, N};
@@ -105,6 +105,20 @@ impl Tracker {
     /// ends, which is then a `branch-jump`.
     pub fn step(&mut self, target: &Target<f64>, payload_kg: f64) -> TrackStep {
         let t0 = Instant::now();
+        let (x, y) = match *target {
+            Target::Position { x_m, y_m } | Target::Pose { x_m, y_m, .. } => (x_m, y_m),
+        };
+        if x.hypot(y) > self.model.reach_bound_m(payload_kg) {
+            // Beyond any tip the robot could have: unreachable at once, with no solve; the
+            // next point starts cold, as after any unreachable one.
+            self.continuity.reset();
+            return TrackStep {
+                status: PointStatus::Unreachable(InverseError::NoSolution),
+                solution: None,
+                solve_time: t0.elapsed(),
+                atlas_time: Duration::ZERO,
+            };
+        }
         let mut built: Option<Duration> = None;
         let model = &self.model;
         let point = self
