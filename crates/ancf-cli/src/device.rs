@@ -205,6 +205,10 @@ impl RobotLimits {
 
     /// The robot's own checks (finite, limit, chamber), with `what` in front of the error.
     fn check(&self, kpa: &[f64], what: &str) -> Result<()> {
+        if kpa.len() == self.robot.sections().len() {
+            ancf_report::input::check_pressures_kpa(&self.robot, kpa)
+                .map_err(|e| anyhow!("{what}{e} ({})", self.label))?;
+        }
         let pa: Vec<f64> = kpa.iter().map(|p| p * 1e3).collect();
         self.robot
             .load_from_pressures_pa(&pa)

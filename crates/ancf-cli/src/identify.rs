@@ -47,15 +47,16 @@ enum IdentifyCommand {
 #[command(group(ArgGroup::new("data").required(true).args(["tip_mass_kg", "tests"])))]
 pub struct FlexuralArgs {
     /// Flexible length of the section, m.
-    #[arg(long, value_name = "L")]
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
     length_m: f64,
     /// Mass per unit length of the section, kg/m.
-    #[arg(long, value_name = "RHO")]
+    #[arg(long, value_name = "RHO", allow_hyphen_values = true)]
     linear_density_kg_m: f64,
     /// Tip mass of a single test, kg (with --deflection-m).
     #[arg(
         long,
         value_name = "M",
+        allow_hyphen_values = true,
         requires = "deflection_m",
         conflicts_with = "tests"
     )]
@@ -75,7 +76,7 @@ pub struct FlexuralArgs {
     #[arg(long, value_name = "N", default_value_t = DEFAULT_ELEMENTS)]
     elements: usize,
     /// Axial rigidity, N (default: the core's rule 700 EI / l², scaled with each EI tried).
-    #[arg(long, value_name = "EA")]
+    #[arg(long, value_name = "EA", allow_hyphen_values = true)]
     ea_n: Option<f64>,
     /// Chamber coefficients for the --toml snippet, m³ (default: the paper's, marked as a
     /// placeholder).
@@ -99,17 +100,17 @@ pub struct FlexuralArgs {
 #[derive(Args, Debug)]
 pub struct ChambersArgs {
     /// Flexural rigidity of the section (e.g. from `ancf identify flexural`), N·m².
-    #[arg(long, value_name = "EI")]
+    #[arg(long, value_name = "EI", allow_hyphen_values = true)]
     ei_n_m2: f64,
     /// Flexible length of the section, m.
-    #[arg(long, value_name = "L")]
+    #[arg(long, value_name = "L", allow_hyphen_values = true)]
     length_m: f64,
     /// The bending tests: a CSV with columns chamber,pressure_kpa,angle_deg (chamber 1 or 2;
     /// gauge pressure; total bending angle, counter-clockwise positive).
     #[arg(long, value_name = "FILE.csv")]
     data: PathBuf,
     /// Linear density for the --toml snippet, kg/m (default 0.5, the built-in assumption).
-    #[arg(long, value_name = "RHO")]
+    #[arg(long, value_name = "RHO", allow_hyphen_values = true)]
     linear_density_kg_m: Option<f64>,
     /// Elements for the --toml snippet (and the model of `--torque-from model`).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_ELEMENTS)]
@@ -120,10 +121,15 @@ pub struct ChambersArgs {
     #[arg(long, value_name = "HOW", default_value = "arc", value_parser = ["arc", "model"])]
     torque_from: String,
     /// Axial rigidity of the model for `--torque-from model`, N (default: the core's rule).
-    #[arg(long, value_name = "EA")]
+    #[arg(long, value_name = "EA", allow_hyphen_values = true)]
     ea_n: Option<f64>,
     /// Pressure limit for the --toml snippet, kPa.
-    #[arg(long, value_name = "P", default_value_t = DEFAULT_MAX_PRESSURE_KPA)]
+    #[arg(
+        long,
+        value_name = "P",
+        default_value_t = DEFAULT_MAX_PRESSURE_KPA,
+        allow_hyphen_values = true
+    )]
     max_pressure_kpa: f64,
     /// Print only a `[[section]]` snippet for a robot file.
     #[arg(long, conflicts_with = "json")]

@@ -31,7 +31,8 @@ pub struct WorkspaceArgs {
         value_name = "M[,M2,...]",
         value_delimiter = ',',
         num_args = 1,
-        default_value = "0"
+        default_value = "0",
+        allow_hyphen_values = true
     )]
     payload_kg: Vec<f64>,
     #[command(flatten)]
@@ -48,7 +49,7 @@ pub struct WorkspaceArgs {
     estimator: String,
     /// Cell size of the area grid, mm (default: L/300 = 1.02 mm for the paper robot with
     /// `cells`; 0.2 L / N^(1/3) = 2.25 mm at 20000 samples with `points`).
-    #[arg(long, value_name = "H")]
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
     cell_mm: Option<f64>,
     /// Worker threads (default: all cores; the result does not depend on it).
     #[arg(long, value_name = "T")]

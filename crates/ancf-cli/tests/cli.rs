@@ -237,11 +237,11 @@ fn svg_is_written() {
 fn bad_pressures_are_refused() {
     assert_fails(
         &["forward", "--pressures-kpa=250,0"],
-        &["section 1", "250.0 kPa", "200.0 kPa"],
+        &["section 1", "250 kPa", "200 kPa"],
     );
     assert_fails(
         &["forward", "--pressures-kpa", "0,-201"],
-        &["section 2", "201.0 kPa"],
+        &["section 2", "201 kPa"],
     );
     assert_fails(
         &["forward", "--pressures-kpa=1,2,3"],

@@ -439,3 +439,42 @@ fn many_unreachable_points_are_summarised_and_far_ones_rejected_at_once() {
     let last = stderr(&o).lines().last().unwrap().to_string();
     assert!(last.contains("(lines 2, 4, 6, 8, 10, …;"), "{last}");
 }
+
+#[test]
+fn errors_name_the_real_cause() {
+    // Huge and barely-too-high pressures: the limit, with the value as given.
+    assert_fails(
+        &["forward", "--pressures-kpa=1e308,0"],
+        &["|1e308 kPa| exceeds the section's limit of 200 kPa"],
+    );
+    let e = assert_fails(
+        &["forward", "--pressures-kpa=200.0000001,0"],
+        &["200.0000001 kPa"],
+    );
+    assert!(e.len() < 200, "{e}");
+    assert_fails(
+        &["device", "--mock", "set", "--pressures-kpa=200.0000001,0"],
+        &["200.0000001 kPa"],
+    );
+    // Negative numbers after a flag reach validation, not the argument parser.
+    assert_fails(
+        &["workspace", "--payload-kg", "-0.1"],
+        &["--payload-kg", "negative"],
+    );
+    assert_fails(&["workspace", "--cell-mm", "-1"], &["--cell-mm must be"]);
+    assert_fails(
+        &[
+            "identify",
+            "flexural",
+            "--length-m",
+            "0.15",
+            "--linear-density-kg-m",
+            "0.5",
+            "--tip-mass-kg",
+            "-0.05",
+            "--deflection-m",
+            "-0.04",
+        ],
+        &["tip_mass_kg", "negative"],
+    );
+}

@@ -101,7 +101,7 @@ fn set_refuses_bad_pressures_before_connecting() {
             "--hold-s",
             "0",
         ],
-        &["section 1", "200.0 kPa"],
+        &["section 1", "200 kPa"],
     );
     assert_fails(
         &[
@@ -139,7 +139,7 @@ fn set_refuses_bad_pressures_before_connecting() {
             "--hold-s",
             "0",
         ],
-        &["section 2", "150.0 kPa", "robot150.toml"],
+        &["section 2", "150 kPa", "robot150.toml"],
     );
     assert_fails(
         &[
@@ -299,7 +299,7 @@ fn send_refuses_bad_files_before_sending_anything() {
     );
     assert_fails(
         &["send", "--mock", &high],
-        &["high.csv:4", "section 2", "200.0 kPa"],
+        &["high.csv:4", "section 2", "200 kPa"],
     );
     let nan = write("nan.csv", "p1_kpa,p2_kpa\n1,2\nNaN,3\n");
     assert_fails(
@@ -398,7 +398,7 @@ fn send_and_status_through_a_pty() {
     let high = write("pty-high.csv", "p1_kpa,p2_kpa\n10,10\n300,0\n");
     assert_fails(
         &["send", "--port", &port, "--boot-wait-ms", "0", &high],
-        &["pty-high.csv:3", "200.0 kPa"],
+        &["pty-high.csv:3", "200 kPa"],
     );
     assert_eq!(vd.state().recorder.accepted.len(), 15, "nothing sent");
 }

@@ -498,7 +498,7 @@ fn replay_reports_the_path_and_refuses_bad_pressures() {
     let over = write("over.csv", "p1_kpa,p2_kpa\n100,-50\n250,-50\n");
     assert_fails(
         &["replay", s(&over)],
-        &["over.csv:3", "section 1", "250.0 kPa", "200.0 kPa"],
+        &["over.csv:3", "section 1", "250 kPa", "200 kPa"],
     );
     let missing = write("missing-p.csv", "p1_kpa\n100\n");
     assert_fails(

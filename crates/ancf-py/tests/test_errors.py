@@ -19,7 +19,7 @@ def test_exception_hierarchy():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(pressures_kpa=[250, 0]), r"section 1: \|250.0 kPa\| exceeds the section's limit of 200.0 kPa"),
+        (dict(pressures_kpa=[250, 0]), r"section 1: \|250 kPa\| exceeds the section's limit of 200 kPa"),
         (dict(pressures_kpa=[0, -200.5]), "section 2: .*exceeds"),
         (dict(pressures_kpa=[np.nan, 0]), "section 1: the pressure is not a finite number"),
         (dict(pressures_kpa=[1.0]), "1 values given for a robot with 2 sections"),

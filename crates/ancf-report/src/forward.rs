@@ -94,6 +94,7 @@ impl Model {
                     }
                     .into());
                 }
+                crate::input::check_pressures_kpa(self.robot(), p)?;
                 let mut pa = [0.0; MAX_SECTIONS];
                 let mut kpa = [0.0; MAX_SECTIONS];
                 for i in 0..s {
@@ -258,7 +259,7 @@ mod tests {
             (e.kind, e.message.as_str()),
             (
                 ErrorKind::InvalidInput,
-                "section 1: |250.0 kPa| exceeds the section's limit of 200.0 kPa"
+                "section 1: |250 kPa| exceeds the section's limit of 200 kPa"
             )
         );
         let e = kind(Actuation::PressuresKpa(&[f64::NAN, 0.0]), 0.0);

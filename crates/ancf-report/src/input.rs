@@ -70,3 +70,38 @@ mod tests {
         );
     }
 }
+
+/// A number for a message: shortest round-trip form (enough digits to tell `200.0000001`
+/// from `200`), with an exponent when very large or small (never 309 digits).
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && a.is_finite() && !(1e-4..1e7).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// Signed pressures in kPa checked against the robot before any conversion: finite and
+/// within each section's limit, the value printed as given. `Pa` from a huge kPa value would
+/// overflow to infinity and be called "not finite"; a limit printed with one decimal would
+/// say `200.0` exceeds `200.0`.
+pub fn check_pressures_kpa(robot: &ancf_core::Robot<f64>, kpa: &[f64]) -> Result<()> {
+    for (i, (&p, s)) in kpa.iter().zip(robot.sections()).enumerate() {
+        let section = i + 1;
+        if !p.is_finite() {
+            return Err(Error::invalid(format!(
+                "section {section}: the pressure {p} kPa is not a finite number"
+            )));
+        }
+        let limit_kpa = s.max_pressure_pa / 1e3;
+        if p.abs() > limit_kpa {
+            return Err(Error::invalid(format!(
+                "section {section}: |{} kPa| exceeds the section's limit of {} kPa",
+                num(p.abs()),
+                num(limit_kpa)
+            )));
+        }
+    }
+    Ok(())
+}

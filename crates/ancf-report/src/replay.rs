@@ -306,6 +306,8 @@ fn row_load(model: &Model, req: &ReplayRequest, line: usize, kpa: &[f64]) -> Res
             kpa.len()
         )));
     }
+    crate::input::check_pressures_kpa(model.robot(), kpa)
+        .map_err(|e| e.context(&format!("{}:{line}", req.label)))?;
     let mut pa = [0.0; MAX_SECTIONS];
     for (p, k) in pa.iter_mut().zip(kpa) {
         *p = k * 1e3;
