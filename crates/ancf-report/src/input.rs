@@ -50,27 +50,6 @@ pub fn check_finite(key: &str, values: &[f64], names: Names) -> Result<()> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn names_are_spelled_as_the_front_end_takes_them() {
-        assert_eq!(Names::Keys.of("payload_kg"), "payload_kg");
-        assert_eq!(Names::Flags.of("base_angle_deg"), "--base-angle-deg");
-        let e = check_payload(-0.1, Names::Flags).unwrap_err();
-        assert_eq!(
-            e.message,
-            "--payload-kg must be a finite mass, not negative (got -0.1)"
-        );
-        let e = check_finite("torques_n_m", &[0.1, f64::INFINITY], Names::Keys).unwrap_err();
-        assert_eq!(
-            e.message,
-            "torques_n_m: section 2: inf is not a finite number"
-        );
-    }
-}
-
 /// A number for a message: shortest round-trip form (enough digits to tell `200.0000001`
 /// from `200`), with an exponent when very large or small (never 309 digits).
 pub fn num(v: f64) -> String {
@@ -104,4 +83,34 @@ pub fn check_pressures_kpa(robot: &ancf_core::Robot<f64>, kpa: &[f64]) -> Result
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_in_messages_have_enough_digits_and_never_309() {
+        assert_eq!(num(200.0000001), "200.0000001");
+        assert_eq!(num(200.0), "200");
+        assert_eq!(num(1e308), "1e308");
+        assert_eq!(num(-2.5e-9), "-2.5e-9");
+        assert_eq!(num(0.0), "0");
+    }
+
+    #[test]
+    fn names_are_spelled_as_the_front_end_takes_them() {
+        assert_eq!(Names::Keys.of("payload_kg"), "payload_kg");
+        assert_eq!(Names::Flags.of("base_angle_deg"), "--base-angle-deg");
+        let e = check_payload(-0.1, Names::Flags).unwrap_err();
+        assert_eq!(
+            e.message,
+            "--payload-kg must be a finite mass, not negative (got -0.1)"
+        );
+        let e = check_finite("torques_n_m", &[0.1, f64::INFINITY], Names::Keys).unwrap_err();
+        assert_eq!(
+            e.message,
+            "torques_n_m: section 2: inf is not a finite number"
+        );
+    }
 }
