@@ -70,7 +70,7 @@ pub fn check_pressures_kpa(robot: &ancf_core::Robot<f64>, kpa: &[f64]) -> Result
         let section = i + 1;
         if !p.is_finite() {
             return Err(Error::invalid(format!(
-                "section {section}: the pressure {p} kPa is not a finite number"
+                "section {section}: the pressure is not a finite number (got {p} kPa)"
             )));
         }
         let limit_kpa = s.max_pressure_pa / 1e3;

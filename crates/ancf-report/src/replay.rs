@@ -427,7 +427,7 @@ mod tests {
         .unwrap_err();
         assert_eq!(solved, 0);
         assert!(
-            err.message.starts_with("p.csv:3: section 1: |250.0 kPa|"),
+            err.message.starts_with("p.csv:3: section 1: |250 kPa|"),
             "{err}"
         );
     }
