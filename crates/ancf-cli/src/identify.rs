@@ -73,7 +73,7 @@ pub struct FlexuralArgs {
     #[arg(long, value_name = "FILE.csv")]
     tests: Option<PathBuf>,
     /// Elements of the model; use the robot file's count so that the EI suits it.
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_ELEMENTS)]
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_ELEMENTS, allow_hyphen_values = true)]
     elements: usize,
     /// Axial rigidity, N (default: the core's rule 700 EI / l², scaled with each EI tried).
     #[arg(long, value_name = "EA", allow_hyphen_values = true)]
@@ -113,7 +113,7 @@ pub struct ChambersArgs {
     #[arg(long, value_name = "RHO", allow_hyphen_values = true)]
     linear_density_kg_m: Option<f64>,
     /// Elements for the --toml snippet (and the model of `--torque-from model`).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_ELEMENTS)]
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_ELEMENTS, allow_hyphen_values = true)]
     elements: usize,
     /// How a bending angle becomes a torque: `arc`, `M = EI θ / L` (paper eq. 37, an exact
     /// inextensible arc), or `model`, inverting the forward model itself (`--elements`,

@@ -27,3 +27,29 @@ pub fn one_line_error(e: &anyhow::Error) -> String {
         .collect::<Vec<_>>()
         .join(" ")
 }
+
+/// A command-line usage error as one `error: …` line with exit code 2 (clap's own form adds
+/// a usage block and a tip); `--help` and `--version` print as usual.
+pub fn usage_error(e: clap::Error) -> std::process::ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit()
+    }
+    // The message is the text before clap's usage block and tip, on one line.
+    let text = e.to_string();
+    let message: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty())
+        .collect();
+    let message = message.join(" ");
+    let message = message.strip_prefix("error: ").unwrap_or(&message);
+    eprintln!("error: {message} (see --help)");
+    std::process::ExitCode::from(2)
+}

@@ -51,7 +51,10 @@ struct RobotFileArgs {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return ancf_cli::usage_error(e),
+    };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if ancf_cli::output::is_closed_pipe(&e) => ancf_cli::output::exit_closed_pipe(),

@@ -38,7 +38,12 @@ pub struct WorkspaceArgs {
     #[command(flatten)]
     robot: RobotArgs,
     /// Pressure samples per payload.
-    #[arg(long, value_name = "N", default_value_t = 20_000)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 20_000,
+        allow_hyphen_values = true
+    )]
     samples: usize,
     /// Seed of the pressure samples (the result is identical for a given seed on any machine).
     #[arg(long, value_name = "S", default_value_t = 1)]
@@ -52,7 +57,7 @@ pub struct WorkspaceArgs {
     #[arg(long, value_name = "H", allow_hyphen_values = true)]
     cell_mm: Option<f64>,
     /// Worker threads (default: all cores; the result does not depend on it).
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
     threads: Option<NonZeroUsize>,
     /// Warm-start each solve from a neighbouring sample (faster; see the library docs for why
     /// it is not the default).

@@ -26,8 +26,19 @@ impl Names {
     }
 }
 
-/// Refuses a payload that is not a finite, non-negative mass.
+/// Heaviest payload, kg: far beyond any soft robot's, and below the masses whose weight
+/// overflows the solver's tolerances (1e308 kg was called "buckling").
+pub const MAX_PAYLOAD_KG: f64 = 100.0;
+
+/// Refuses a payload that is not a finite, non-negative mass up to [`MAX_PAYLOAD_KG`].
 pub fn check_payload(payload_kg: f64, names: Names) -> Result<()> {
+    if payload_kg > MAX_PAYLOAD_KG && payload_kg.is_finite() {
+        return Err(Error::invalid(format!(
+            "{} must be at most {MAX_PAYLOAD_KG} kg (got {})",
+            names.of("payload_kg"),
+            num(payload_kg)
+        )));
+    }
     if payload_kg.is_finite() && payload_kg >= 0.0 {
         Ok(())
     } else {

@@ -212,6 +212,9 @@ pub struct WorkspaceReport {
     pub estimator: String,
 }
 
+/// Most samples per payload: 10⁸ (about half an hour on two cores).
+pub const MAX_SAMPLES: usize = 100_000_000;
+
 /// Refuses an empty or negative payload list, a sample count of zero and a bad cell size;
 /// the cell size, m.
 fn check(model: &Model, req: &WorkspaceRequest) -> Result<f64> {
@@ -236,6 +239,12 @@ fn check(model: &Model, req: &WorkspaceRequest) -> Result<f64> {
     if samples == 0 {
         return Err(Error::invalid(format!(
             "{} must be at least 1",
+            names.of("samples")
+        )));
+    }
+    if samples > MAX_SAMPLES {
+        return Err(Error::invalid(format!(
+            "{} must be at most {MAX_SAMPLES} (hours of sampling per payload; got {samples})",
             names.of("samples")
         )));
     }

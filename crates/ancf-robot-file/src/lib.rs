@@ -23,6 +23,8 @@
 //! same way.
 #![warn(missing_docs)]
 
+mod ranges;
+
 use std::f64::consts::PI;
 use std::fmt::{self, Write as _};
 use std::path::{Path, PathBuf};
@@ -211,6 +213,7 @@ impl RobotFile {
 
     /// Validates and converts to a core robot (kPa → Pa, deg → rad).
     pub fn to_robot(&self) -> Result<Robot<f64>, RobotFileError> {
+        self.check_ranges()?;
         let mut sections = Vec::with_capacity(self.sections.len());
         for (i, s) in self.sections.iter().enumerate() {
             let given = s.chamber_coefficients_m3.len();

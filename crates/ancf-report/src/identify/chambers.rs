@@ -123,6 +123,14 @@ pub struct Chambers {
 pub fn identify_chambers(req: &ChambersRequest) -> Result<Chambers> {
     let t0 = Instant::now();
     let tests = &req.tests;
+    super::within("ei_n_m2", req.ei_n_m2, 1e-9, 1e9, "N·m²")?;
+    super::within("length_m", req.length_m, 1e-4, 100.0, "m")?;
+    for t in tests {
+        super::within("pressure_kpa", t.pressure_kpa, -1e5, 1e5, "kPa")?;
+        // An arc of constant curvature turns at most half a turn either way; beyond it
+        // the test is in radians ×57 or a typo.
+        super::within("angle_deg", t.angle_deg, -180.0, 180.0, "degrees")?;
+    }
     let fits = match req.torque_from {
         TorqueFrom::Model { elements, ea_n } => {
             let mut scratch = tests.clone();
@@ -138,6 +146,18 @@ pub fn identify_chambers(req: &ChambersRequest) -> Result<Chambers> {
         TorqueFrom::Arc => fit_chambers(req.ei_n_m2, req.length_m, tests),
     }
     .map_err(|e| locate(e, req.source.as_ref()))?;
+    for f in fits.fits() {
+        let (a, b) = f.ci95_m3();
+        if ![f.coefficient_m3, f.std_error_m3, a, b]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(Error::invalid(format!(
+                "chamber {}: the fit is not finite (S = {} m³): the tests and EI, L are outside what a linear fit can take",
+                f.chamber, f.coefficient_m3
+            )));
+        }
+    }
     Ok(Chambers {
         ei_n_m2: req.ei_n_m2,
         length_m: req.length_m,

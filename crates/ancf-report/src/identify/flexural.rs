@@ -64,8 +64,28 @@ pub struct Flexural {
 pub fn identify_flexural(req: &FlexuralRequest) -> Result<Flexural> {
     let t0 = Instant::now();
     let rig = &req.rig;
+    super::within("length_m", rig.length_m, 1e-4, 100.0, "m")?;
+    super::within(
+        "linear_density_kg_m",
+        rig.linear_density_kg_m,
+        0.0,
+        1e3,
+        "kg/m",
+    )?;
+    for t in &req.tests {
+        // (A deflection beyond the length is the core's to refuse: it says why.)
+        super::within("tip_mass_kg", t.tip_mass_kg, 0.0, 100.0, "kg")?;
+    }
     let at = |e| locate(e, req.source.as_ref());
     let fit = rig.fit_ei::<N>(&req.tests).map_err(at)?;
+    let ci = fit.ci95_n_m2().map_or([0.0; 2], |(a, b)| [a, b]);
+    let numbers = [fit.ei_n_m2, fit.std_error_n_m2.unwrap_or(0.0), ci[0], ci[1]];
+    if !numbers.iter().all(|v| v.is_finite()) {
+        return Err(Error::invalid(format!(
+            "the fit is not finite (EI = {} N·m²): the tests are outside what the model can fit",
+            fit.ei_n_m2
+        )));
+    }
     let model_m = req
         .tests
         .iter()

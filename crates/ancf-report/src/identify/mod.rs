@@ -8,7 +8,7 @@
 
 use ancf_core::identify::IdentifyError;
 
-use crate::error::Error;
+use crate::error::{Error, Result};
 
 mod chambers;
 mod flexural;
@@ -73,4 +73,19 @@ fn num(v: f64) -> String {
 
 fn join_num(v: &[f64]) -> String {
     v.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", ")
+}
+/// `value` of `key` finite and within `[lo, hi]`, else a message naming the key, its unit
+/// and the range: checked before a fit, so that an absurd input is named rather than a
+/// non-finite result printed or a later step blamed.
+fn within(key: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
+    if value.is_finite() && (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(Error::invalid(format!(
+            "{key} = {} is outside {} to {} ({unit})",
+            crate::input::num(value),
+            crate::input::num(lo),
+            crate::input::num(hi)
+        )))
+    }
 }
