@@ -8,6 +8,7 @@ use std::sync::Arc;
 use ancf_report::robot::{load_robot, robot_with_base, LoadedRobot};
 use ancf_report::{Model, Names};
 use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 pub use crate::output::{commit_all, Files, Output};
 
@@ -126,6 +127,21 @@ pub fn json_line(value: &impl serde::Serialize) -> Result<String> {
     let mut text = serde_json::to_string(value)?;
     text.push('\n');
     Ok(text)
+}
+
+/// A progress bar of `total` `unit`s on stderr, only when stderr is a terminal and not
+/// `quiet` (never in a pipe, a log or a test).
+pub fn progress(total: u64, label: &str, unit: &str, quiet: bool) -> Option<ProgressBar> {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+    let template = format!("{label} [{{bar:40}}] {{pos}}/{{len}} {unit}, {{per_sec}}, eta {{eta}}");
+    if let Ok(style) = ProgressStyle::with_template(&template) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    Some(bar)
 }
 
 /// Notes printed one by one before the rest are only counted: thousands of warning lines

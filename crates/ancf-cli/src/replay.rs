@@ -14,7 +14,7 @@ use ancf_report::replay::{pressure_rows, replay, ReplayRequest, ReplayRow, Repla
 use ancf_report::{Names, PointStatus};
 use anyhow::{bail, Result};
 
-use crate::common::{count, emit, Files, JsonRows, Notes, RobotArgs, Sink};
+use crate::common::{count, emit, progress, Files, JsonRows, Notes, RobotArgs, Sink};
 
 /// Arguments of `ancf replay`.
 #[derive(clap::Args, Debug)]
@@ -50,6 +50,9 @@ pub struct ReplayArgs {
     /// Fail (after writing everything) when a row's error to its target exceeds this, mm.
     #[arg(long, value_name = "MM", allow_hyphen_values = true)]
     pub max_error_mm: Option<f64>,
+    /// No progress bar (there is none anyway when stderr is not a terminal).
+    #[arg(long)]
+    pub quiet: bool,
     /// Write the CSV (or, with --json, the JSON) to this file instead of standard output
     /// (`-`: standard output).
     #[arg(short = 'o', long = "output", value_name = "FILE")]
@@ -183,7 +186,11 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     // Rows beyond --max-error-mm: how many, and the first.
     let mut beyond: (usize, Option<(usize, f64)>) = (0, None);
     let mut notes = Notes::default();
+    let bar = progress(req.rows.len() as u64, "replay", "rows", args.quiet);
     let summary = replay::<anyhow::Error>(&req, |row| {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
         if let Some(n) = note(&req.label, row) {
             notes.add(&n);
         }
@@ -199,6 +206,9 @@ pub fn run(args: ReplayArgs) -> Result<()> {
             (None, None) => Ok(()),
         }
     })?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
     if let Some(rest) = notes.rest("rows skipped, failed or snapped") {
         eprintln!("{rest}");
     }

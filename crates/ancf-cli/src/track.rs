@@ -16,7 +16,9 @@ use ancf_report::trajectory::{AngleUnit, Trajectory};
 use ancf_report::{Names, PointStatus};
 use anyhow::{bail, Result};
 
-use crate::common::{commit_all, count, emit, join, Files, JsonRows, Notes, RobotArgs, Sink};
+use crate::common::{
+    commit_all, count, emit, join, progress, Files, JsonRows, Notes, RobotArgs, Sink,
+};
 use crate::plot::trajectory::Sketch;
 
 /// Arguments of `ancf track`.
@@ -48,6 +50,9 @@ pub struct TrackArgs {
     /// Also draw the targets, the predicted tip path and a few backbone shapes into this SVG.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// No progress bar (there is none anyway when stderr is not a terminal).
+    #[arg(long)]
+    pub quiet: bool,
     /// Exit 0 even if some points are unreachable (their rows have no pressures).
     #[arg(long)]
     pub allow_unreachable: bool,
@@ -218,7 +223,16 @@ pub fn run(args: TrackArgs) -> Result<()> {
     };
     let mut sketch = args.svg.as_ref().map(|_| Sketch::default());
     let mut notes = Notes::default();
+    let bar = progress(
+        req.trajectory.points.len() as u64,
+        "track",
+        "points",
+        args.quiet,
+    );
     let done = track::<anyhow::Error>(&req, |row| {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
         if let Some(n) = note(&label, row) {
             notes.add(&n);
         }
@@ -233,6 +247,9 @@ pub fn run(args: TrackArgs) -> Result<()> {
         }
         Ok(())
     })?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
     if let Some(rest) = notes.rest("points not ok") {
         let mut lines = Vec::new();
         if !done.unreachable_lines.is_empty() {

@@ -2,10 +2,9 @@
 //!
 //! The sampling, the area estimator and the report are `ancf_report::workspace` (over the
 //! `ancf_workspace` library); this module adds the flags, a progress bar (only when stderr is
-//! a terminal), the CSV of samples (streamed, in sample order), the text report and the SVG.
+//! a terminal, not with `--quiet`), the CSV of samples (streamed, in sample order), the text report and the SVG.
 
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::num::NonZeroUsize;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
@@ -16,9 +15,8 @@ use ancf_report::Names;
 use ancf_workspace::{Estimator, MonteCarlo, Outcome, Sample};
 use anyhow::Result;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::common::{commit_all, count, emit, json_line, trim, Files, RobotArgs, Sink};
+use crate::common::{commit_all, count, emit, json_line, progress, trim, Files, RobotArgs, Sink};
 use crate::plot::workspace::{workspace_svg, SVG_POINTS_PER_PAYLOAD};
 
 /// `ancf workspace`.
@@ -66,6 +64,9 @@ pub struct WorkspaceArgs {
     /// Print one JSON object instead of the text report.
     #[arg(long)]
     json: bool,
+    /// No progress bar (there is none anyway when stderr is not a terminal).
+    #[arg(long)]
+    quiet: bool,
     /// Write every sample (payload, pressures, tip, status) to this CSV file.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
@@ -100,20 +101,6 @@ fn csv_line(line: &mut String, payload_kg: f64, s: &Sample) {
         Some(t) => writeln!(line, ",{},{},{status}", t[0], t[1]),
         None => writeln!(line, ",,,{status}"),
     };
-}
-
-/// A progress bar on stderr when it is a terminal.
-fn progress(total: u64) -> Option<ProgressBar> {
-    if !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template(
-        "workspace [{bar:40}] {pos}/{len} samples, {per_sec}, eta {eta}",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    Some(bar)
 }
 
 /// Runs `ancf workspace`.
@@ -156,7 +143,7 @@ pub fn run(args: WorkspaceArgs) -> Result<()> {
     let mut csv_error: Option<anyhow::Error> = None;
     let mut line = String::new();
     let total = (args.samples as u64).saturating_mul(args.payload_kg.len() as u64);
-    let bar = progress(total);
+    let bar = progress(total, "workspace", "samples", args.quiet);
     let result = model.workspace(&req, &mut |k, s| {
         if let Some(b) = &bar {
             b.inc(1);

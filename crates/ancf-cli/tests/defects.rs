@@ -475,6 +475,6 @@ fn errors_name_the_real_cause() {
             "--deflection-m",
             "-0.04",
         ],
-        &["tip_mass_kg = -0.05 is outside 0 to 100"],
+        &["tip_mass_kg = -0.05 is negative"],
     );
 }

@@ -106,7 +106,10 @@ def test_workspace_results_have_the_documented_shapes(robot):
     assert r.estimator.startswith("occupancy grid of 1.019 mm cells")
     assert r.robot == robot and r.solve_time_s > 0 and r.iterations > 0
     assert r.boundary_m is r.boundary_m and r.tips_m is r.tips_m
-    assert set(r.to_dict()) == {"payload_kg", "area_m2", "reduction_pct", "samples", "failed", "boundary_m"}
+    # "untrusted_because" only when the area cannot be trusted (too few samples).
+    assert set(r.to_dict()) - {"untrusted_because"} == {
+        "payload_kg", "area_m2", "reduction_pct", "samples", "failed", "snapped", "trusted",
+        "boundary_m"}
     assert "cm²" in repr(r)
     # Without return_samples: no sample arrays, the same numbers.
     lean = robot.workspace(0.03, samples=1000)

@@ -48,12 +48,15 @@ pub struct FlexuralFit {
 }
 
 impl FlexuralFit {
-    /// The 95 % confidence interval of `EI`, N·m² (`EI ± t₀.₉₇₅,ₙ₋₁ · se`), when a standard
-    /// error exists.
+    /// The 95 % confidence interval of `EI`, N·m², when a standard error exists: on the
+    /// log scale the fit works in (`EI · exp(± t₀.₉₇₅,ₙ₋₁ · se / EI)`, `se / EI` being the
+    /// standard error of `ln EI`), so it is never negative, as `EI ± t · se` was for few,
+    /// noisy tests.
     pub fn ci95_n_m2(&self) -> Option<(f64, f64)> {
         let se = self.std_error_n_m2?;
         let t = student_t_975(self.tests.saturating_sub(1));
-        Some((self.ei_n_m2 - t * se, self.ei_n_m2 + t * se))
+        let f = exp(t * se / self.ei_n_m2);
+        Some((self.ei_n_m2 / f, self.ei_n_m2 * f))
     }
 }
 
@@ -551,6 +554,29 @@ fn brent<E>(
 mod tests {
     use super::*;
     use nalgebra::ComplexField;
+
+    #[test]
+    fn the_interval_is_on_the_log_scale_and_never_negative() {
+        // Few noisy tests: a standard error of 60 % of EI, 2 degrees of freedom.
+        let fit = FlexuralFit {
+            ei_n_m2: 0.02,
+            rms_residual_m: 0.0,
+            max_residual_m: 0.0,
+            std_error_n_m2: Some(0.012),
+            ei_per_deflection_n_m2_per_m: 0.0,
+            tests: 3,
+            solves: 0,
+        };
+        let (lo, hi) = fit.ci95_n_m2().unwrap();
+        // t(0.975, 2) = 4.302653: EI ± t·se would start at -0.0316.
+        let f = (4.302_652_729_911_275_f64 * 0.6).exp();
+        assert!(lo > 0.0);
+        // (The tabulated t is within 1e-5 of the exact quantile used here.)
+        assert!((lo * f / 0.02 - 1.0).abs() < 1e-4, "{lo}");
+        assert!((hi / f / 0.02 - 1.0).abs() < 1e-4, "{hi}");
+        // Symmetric in ln EI.
+        assert!((lo * hi - 0.02 * 0.02).abs() < 1e-15);
+    }
 
     #[test]
     fn brent_finds_a_cubic_root() {

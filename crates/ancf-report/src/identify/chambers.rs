@@ -125,11 +125,12 @@ pub fn identify_chambers(req: &ChambersRequest) -> Result<Chambers> {
     let tests = &req.tests;
     super::within("ei_n_m2", req.ei_n_m2, 1e-9, 1e9, "N·m²")?;
     super::within("length_m", req.length_m, 1e-4, 100.0, "m")?;
-    for t in tests {
-        super::within("pressure_kpa", t.pressure_kpa, -1e5, 1e5, "kPa")?;
+    for (i, t) in tests.iter().enumerate() {
+        let row = |key: &str| format!("row {}: {key}", i + 1);
+        super::within(&row("pressure_kpa"), t.pressure_kpa, -1e5, 1e5, "kPa")?;
         // An arc of constant curvature turns at most half a turn either way; beyond it
         // the test is in radians ×57 or a typo.
-        super::within("angle_deg", t.angle_deg, -180.0, 180.0, "degrees")?;
+        super::within(&row("angle_deg"), t.angle_deg, -180.0, 180.0, "degrees")?;
     }
     let fits = match req.torque_from {
         TorqueFrom::Model { elements, ea_n } => {

@@ -72,9 +72,10 @@ pub fn identify_flexural(req: &FlexuralRequest) -> Result<Flexural> {
         1e3,
         "kg/m",
     )?;
-    for t in &req.tests {
+    for (i, t) in req.tests.iter().enumerate() {
         // (A deflection beyond the length is the core's to refuse: it says why.)
-        super::within("tip_mass_kg", t.tip_mass_kg, 0.0, 100.0, "kg")?;
+        let key = format!("row {}: tip_mass_kg", i + 1);
+        super::within(&key, t.tip_mass_kg, 0.0, 100.0, "kg")?;
     }
     let at = |e| locate(e, req.source.as_ref());
     let fit = rig.fit_ei::<N>(&req.tests).map_err(at)?;

@@ -77,8 +77,12 @@ fn join_num(v: &[f64]) -> String {
 /// `value` of `key` finite and within `[lo, hi]`, else a message naming the key, its unit
 /// and the range: checked before a fit, so that an absurd input is named rather than a
 /// non-finite result printed or a later step blamed.
+///
+/// Non-finite values, and zero or negative ones of a positive quantity (`lo >= 0`), are
+/// left to the fits' own checks, which already name them.
 fn within(key: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
-    if value.is_finite() && (lo..=hi).contains(&value) {
+    let theirs = !value.is_finite() || (lo >= 0.0 && value <= 0.0);
+    if theirs || (lo..=hi).contains(&value) {
         Ok(())
     } else {
         Err(Error::invalid(format!(
