@@ -710,10 +710,24 @@ fn status_text(j: &StatusJson) -> String {
             i + 1,
             x.target_kpa,
             x.output_kpa,
-            x.phase
+            phase_words(&x.phase, x.target_kpa)
         );
     }
     s
+}
+
+/// A section's phase for people: "switching" on a board that was just vented (a reset or a
+/// handshake) is its dead time before the boot vent, not a chamber change under way.
+fn phase_words(phase: &str, target_kpa: f64) -> String {
+    match (phase, target_kpa == 0.0) {
+        ("switching", true) => {
+            "vented (both valves closed for the dead time, then each chamber exhausts once)".into()
+        }
+        ("switching", false) => "switching chambers (both valves closed for the dead time)".into(),
+        ("venting", _) => "venting (the chamber exhausts through its regulator)".into(),
+        ("opening", _) => "opening (the setpoint waits for the valve to settle)".into(),
+        (other, _) => other.into(),
+    }
 }
 
 /// Runs `ancf device`.

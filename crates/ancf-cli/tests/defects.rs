@@ -478,3 +478,12 @@ fn errors_name_the_real_cause() {
         &["tip_mass_kg = -0.05 is negative"],
     );
 }
+
+#[test]
+fn a_freshly_vented_board_is_not_called_switching() {
+    let o = ancf(&["device", "--mock", "--boot-wait-ms", "0", "status"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(!text.contains(", switching"), "{text}");
+    assert!(text.contains("valves closed, vented"), "{text}");
+}
