@@ -487,3 +487,32 @@ fn a_freshly_vented_board_is_not_called_switching() {
     assert!(!text.contains(", switching"), "{text}");
     assert!(text.contains("valves closed, vented"), "{text}");
 }
+
+#[test]
+fn the_track_svg_holds_what_a_picture_can_show() {
+    // 50 000 points: ten laps of a 2 cm circle.
+    let mut t = String::from("x_m,y_m\n");
+    for i in 0..50_000 {
+        let a = f64::from(i) * std::f64::consts::TAU * 10.0 / 50_000.0;
+        t.push_str(&format!(
+            "{},{}\n",
+            0.08 + 0.02 * a.cos(),
+            -0.26 + 0.02 * a.sin()
+        ));
+    }
+    let traj = write_scratch("svg-50k.csv", &t);
+    let svg = scratch("svg-50k.svg");
+    let o = ancf(&[
+        "track",
+        s(&traj),
+        "-o",
+        s(&scratch("svg-50k-p.csv")),
+        "--svg",
+        s(&svg),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let size = std::fs::metadata(&svg).unwrap().len();
+    // Bounded whatever the number of points (200 000 give 1.4 MB; they gave 60 MB).
+    assert!(size < 2_500_000, "{size} bytes");
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<path") || size > 10_000);
+}

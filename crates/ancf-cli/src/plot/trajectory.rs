@@ -553,21 +553,124 @@ impl Sketch {
                 Ok(())
             })?;
         }
+        // What a picture can show: steps under 1/1000 of the drawing's extent merge, at
+        // most MAX_PATH points per path and MAX_MARKERS markers per kind (a 200 k-point
+        // track made a 60 MB SVG).
+        let step = extent(&self.targets) / 1000.0;
+        let targets = decimate(&self.targets, step);
+        let predicted = decimate_broken(&predicted, step);
         trajectory_svg(&TrajectoryPlot {
             robot: model.robot(),
-            targets: &self.targets,
+            targets: &targets,
             predicted: &predicted,
-            unreachable: &self.unreachable,
-            branch_jumps: &self.branch_jumps,
+            unreachable: &thin(&self.unreachable),
+            branch_jumps: &thin(&self.branch_jumps),
             shapes: &shape_nodes,
             title,
         })
     }
 }
 
+/// Most markers of one kind in a drawing.
+const MAX_MARKERS: usize = 2000;
+
+/// The larger side of the points' bounding box, m (0 for none).
+fn extent(points: &[(f64, f64)]) -> f64 {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in points {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if points.is_empty() {
+        0.0
+    } else {
+        (x1 - x0).max(y1 - y0)
+    }
+}
+
+/// Most points of one drawn path (a path that goes round many times keeps every k-th).
+const MAX_PATH: usize = 5_000;
+
+/// A polyline without the points closer than `step` to the last one kept (the last point
+/// is always kept), then every k-th point if more than [`MAX_PATH`] remain.
+fn decimate(points: &[(f64, f64)], step: f64) -> Vec<(f64, f64)> {
+    let close = merge_close(points, step);
+    let k = close.len().div_ceil(MAX_PATH).max(1);
+    if k == 1 {
+        return close;
+    }
+    let mut out: Vec<(f64, f64)> = close.iter().step_by(k).copied().collect();
+    if let (Some(&last), Some(&kept)) = (close.last(), out.last()) {
+        if last != kept {
+            out.push(last);
+        }
+    }
+    out
+}
+
+/// The points at least `step` from the last one kept, and the last.
+fn merge_close(points: &[(f64, f64)], step: f64) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for (i, &p) in points.iter().enumerate() {
+        let far = out
+            .last()
+            .is_none_or(|&(x, y)| (p.0 - x).hypot(p.1 - y) >= step);
+        if far || i + 1 == points.len() {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// [`decimate`] for a path with gaps (`None`), which are kept.
+fn decimate_broken(points: &[Option<(f64, f64)>], step: f64) -> Vec<Option<(f64, f64)>> {
+    let mut out = Vec::new();
+    let mut run: Vec<(f64, f64)> = Vec::new();
+    for p in points {
+        match p {
+            Some(p) => run.push(*p),
+            None => {
+                out.extend(decimate(&run, step).into_iter().map(Some));
+                run.clear();
+                out.push(None);
+            }
+        }
+    }
+    out.extend(decimate(&run, step).into_iter().map(Some));
+    out
+}
+
+/// Every k-th marker, at most [`MAX_MARKERS`].
+fn thin(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let k = points.len().div_ceil(MAX_MARKERS).max(1);
+    points.iter().step_by(k).copied().collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn decimation_keeps_the_shape_and_the_gaps() {
+        let line: Vec<(f64, f64)> = (0..=1000).map(|i| (f64::from(i) * 1e-4, 0.0)).collect();
+        let d = decimate(&line, 1e-2);
+        // 0.1 m in 1 cm steps: 11 points, both ends kept.
+        assert_eq!(d.len(), 11);
+        assert_eq!(d.first(), line.first());
+        assert_eq!(d.last(), line.last());
+        let broken: Vec<Option<(f64, f64)>> = line
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| (i != 500).then_some(p))
+            .collect();
+        let d = decimate_broken(&broken, 1e-2);
+        assert_eq!(d.iter().filter(|p| p.is_none()).count(), 1);
+        assert_eq!(thin(&line).len(), 1001);
+        let many: Vec<(f64, f64)> = (0..10_000).map(|i| (f64::from(i), 0.0)).collect();
+        assert!(thin(&many).len() <= MAX_MARKERS);
+    }
 
     #[test]
     fn clipping_keeps_the_inside() {
