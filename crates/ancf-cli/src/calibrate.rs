@@ -16,7 +16,7 @@ use ancf_robot_file::RobotFile;
 use anyhow::Result;
 use clap::Args;
 
-use crate::common::{emit, json_line, trim, write_file, RobotArgs};
+use crate::common::{commit_all, emit, json_line, trim, Files, RobotArgs};
 use crate::plot::calibration::calibration_svg;
 
 /// The header a poses file should start with, for the message of a file without.
@@ -77,6 +77,20 @@ pub struct CalibrateArgs {
 /// Runs `ancf calibrate`.
 pub fn run(args: CalibrateArgs) -> Result<()> {
     let loaded = args.robot.load()?;
+    // Every output is checked (not an input, writable) before the fit runs.
+    let mut files = Files::new([
+        args.robot.robot.as_deref(),
+        Some(args.data.as_path()),
+        args.markers.as_deref(),
+    ]);
+    let mut robot_out = match &args.robot_out {
+        Some(p) => Some(files.output(p, "robot file")?),
+        None => None,
+    };
+    let mut svg_out = match &args.svg {
+        Some(p) => Some(files.output(p, "SVG file")?),
+        None => None,
+    };
     let model = args.robot.model(&loaded)?;
     let table = Table::read_expecting(&args.data, POSES_HEADER)?;
     let markers = match &args.markers {
@@ -99,18 +113,18 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
     for w in &c.report.warnings {
         eprintln!("warning: {w}");
     }
-    if let Some(path) = &args.robot_out {
-        write_file(path, "robot file ", &robot_file_text(&c))?;
+    if let Some(out) = robot_out.as_mut() {
+        out.write_str(&robot_file_text(&c))?;
+    }
+    if let Some(out) = svg_out.as_mut() {
+        out.write_str(&calibration_svg(&c)?)?;
     }
     if args.json {
         emit(&json_line(&c.report)?)?;
     } else {
         emit(&text(&c.report))?;
     }
-    if let Some(path) = &args.svg {
-        write_file(path, "SVG file ", &calibration_svg(&c)?)?;
-    }
-    Ok(())
+    commit_all([robot_out, svg_out])
 }
 
 /// The fitted robot as a robot file, with a header saying where it came from.

@@ -29,13 +29,15 @@ use ancf_hw::sim::{FaultPlan, SimClock, SimLink, SimOptions};
 use ancf_hw::transport::Transport;
 use ancf_hw::{Pressures, Status};
 use ancf_report::csv::Table;
+use ancf_report::provenance::{self, Provenance};
 use ancf_report::replay::{pressure_rows, PressureRow};
-use ancf_report::robot::load_robot;
+use ancf_report::robot::{load_robot, robot_with_base};
+use ancf_report::Names;
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
-use crate::common::{emit, json_line};
+use crate::common::{count, emit, json_line};
 
 /// How to reach the board (shared by `send` and `device`).
 #[derive(clap::Args, Debug, Clone)]
@@ -95,6 +97,14 @@ pub struct SendArgs {
     /// Print one JSON object instead of the summary line.
     #[arg(long)]
     pub json: bool,
+    /// Base angle of the rig, degrees counter-clockwise from +x (default: the robot's);
+    /// checked against the file's `# ancf track:` line.
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    pub base_angle_deg: Option<f64>,
+    /// Send a file computed for another robot or base angle (its `# ancf track:` line)
+    /// anyway.
+    #[arg(long)]
+    pub allow_mismatch: bool,
 }
 
 /// Arguments of `ancf device`.
@@ -195,6 +205,10 @@ impl RobotLimits {
 
     /// The robot's own checks (finite, limit, chamber), with `what` in front of the error.
     fn check(&self, kpa: &[f64], what: &str) -> Result<()> {
+        if kpa.len() == self.robot.sections().len() {
+            ancf_report::input::check_pressures_kpa(&self.robot, kpa)
+                .map_err(|e| anyhow!("{what}{e} ({})", self.label))?;
+        }
         let pa: Vec<f64> = kpa.iter().map(|p| p * 1e3).collect();
         self.robot
             .load_from_pressures_pa(&pa)
@@ -203,14 +217,79 @@ impl RobotLimits {
     }
 }
 
+/// Longest `--hold-s`, s (a year): beyond it a time is a typo, and far beyond it does not
+/// fit a `Duration`.
+const MAX_HOLD_S: f64 = 365.0 * 86_400.0;
+/// Slowest `--rate-hz`: one row a minute.
+const MIN_RATE_HZ: f64 = 1.0 / 60.0;
+/// Longest `--boot-wait-ms` and `--reply-timeout-ms`, ms.
+const MAX_WAIT_MS: u64 = 60_000;
+/// Most `--attempts`.
+const MAX_ATTEMPTS: u32 = 100;
+/// The link watchdog times the board accepts, ms (0 keeps its default).
+const WATCHDOG_MS: std::ops::RangeInclusive<u16> = 50..=5000;
+
+/// Range checks of the link's numbers, before anything is opened.
+fn check_link(link: &LinkArgs) -> Result<()> {
+    if !(1..=MAX_ATTEMPTS).contains(&link.attempts) {
+        bail!(
+            "--attempts must be 1 to {MAX_ATTEMPTS} (got {})",
+            link.attempts
+        );
+    }
+    if !(1..=MAX_WAIT_MS).contains(&link.reply_timeout_ms) {
+        bail!(
+            "--reply-timeout-ms must be 1 to {MAX_WAIT_MS} ms (got {})",
+            link.reply_timeout_ms
+        );
+    }
+    if link.boot_wait_ms > MAX_WAIT_MS {
+        bail!(
+            "--boot-wait-ms must be 0 to {MAX_WAIT_MS} ms (got {})",
+            link.boot_wait_ms
+        );
+    }
+    if link.watchdog_ms != 0 && !WATCHDOG_MS.contains(&link.watchdog_ms) {
+        // The board would clamp it: a shorter watchdog than asked for is not one to
+        // accept silently.
+        bail!(
+            "--watchdog-ms must be 0 (the board's default, 500 ms) or {} to {} ms, the range the board accepts (got {})",
+            WATCHDOG_MS.start(),
+            WATCHDOG_MS.end(),
+            link.watchdog_ms
+        );
+    }
+    Ok(())
+}
+
+/// A client that, if a panic unwinds past it (pressure may be applied), vents the rig and
+/// says so on stderr; ordinary ends go through [`PanicVent::into_inner`].
+struct PanicVent(Option<Client<Box<dyn Transport>>>);
+
+impl PanicVent {
+    fn client(&mut self) -> Result<&mut Client<Box<dyn Transport>>> {
+        self.0.as_mut().context("the link is closed")
+    }
+
+    fn into_inner(mut self) -> Result<Client<Box<dyn Transport>>> {
+        self.0.take().context("the link is closed")
+    }
+}
+
+impl Drop for PanicVent {
+    fn drop(&mut self) {
+        if let Some(client) = self.0.take() {
+            if std::thread::panicking() {
+                eprintln!("error: internal error (above); {}", vent_note(client));
+            }
+            // Otherwise the client's own drop vents.
+        }
+    }
+}
+
 /// Opens the link and handshakes; the client has the robot's limits.
 fn connect(link: &LinkArgs, robot: &RobotLimits) -> Result<(Client<Box<dyn Transport>>, String)> {
-    if link.attempts == 0 {
-        bail!("--attempts must be at least 1");
-    }
-    if link.reply_timeout_ms == 0 {
-        bail!("--reply-timeout-ms must be positive");
-    }
+    check_link(link)?;
     let (transport, label): (Box<dyn Transport>, String) = match (&link.port, link.mock) {
         (Some(port), false) => {
             let t =
@@ -352,15 +431,25 @@ fn plan_rows(
 
 /// Runs `ancf send`.
 pub fn run_send(args: SendArgs) -> Result<()> {
-    if !(args.rate_hz.is_finite() && args.rate_hz > 0.0 && args.rate_hz <= 1000.0) {
-        bail!("--rate-hz must be in (0, 1000] (got {})", args.rate_hz);
+    if !(args.rate_hz.is_finite() && (MIN_RATE_HZ..=1000.0).contains(&args.rate_hz)) {
+        bail!(
+            "--rate-hz must be {MIN_RATE_HZ:.6} (one row a minute) to 1000 rows per second (got {})",
+            args.rate_hz
+        );
     }
+    check_link(&args.link)?;
     let robot = RobotLimits::load(&args.link)?;
     let table = Table::read(&args.pressures)?;
+    let rig = robot_with_base(&robot.robot, args.base_angle_deg, Names::Flags)?;
+    let ours = Provenance::of(&robot.label, &rig, 0.0);
+    // Said once the file is known to be sendable (an error stays one line).
+    let note = provenance::check(&table, &ours, args.allow_mismatch, "--allow-mismatch")?;
     let rows = pressure_rows(&table, robot.robot.sections().len())?;
     let (rows_kpa, skipped) = plan_rows(&rows, &table.label, args.skip_not_ok, &robot)?;
     install_interrupt()?;
-    let (mut client, target) = connect(&args.link, &robot)?;
+    let (client, target) = connect(&args.link, &robot)?;
+    let mut guard = PanicVent(Some(client));
+    let client = guard.client()?;
     // The board's own limit is known only now: check every row against it too, still before
     // the first is sent.
     let mut planned = Vec::with_capacity(rows_kpa.len());
@@ -373,17 +462,20 @@ pub fn run_send(args: SendArgs) -> Result<()> {
             pressures,
         });
     }
+    if let Some(note) = note {
+        eprintln!("{note}");
+    }
     let period = Duration::from_secs_f64(1.0 / args.rate_hz);
     let bar = progress(planned.len());
     let t0 = client.now();
-    let (sent, late, failure) = stream(&mut client, &planned, (t0, period), &table.label, &bar);
+    let (sent, late, failure) = stream(client, &planned, (t0, period), &table.label, &bar);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     let duration = client.now().saturating_sub(t0);
     let stats: Stats = client.stats().clone();
     let watchdog = client.info().watchdog_ms;
-    let vent = client.close();
+    let vent = guard.into_inner()?.close();
     if let Some(f) = failure {
         let how = match vent {
             Ok(()) => "the rig was vented".to_string(),
@@ -479,8 +571,12 @@ fn stream(
 
 fn send_text(r: &SendReport) -> String {
     let mut s = format!(
-        "sent {} rows of {} to {} at {} Hz in {:.2} s: every setpoint acknowledged",
-        r.sent, r.file, r.target, r.rate_hz, r.duration_s
+        "sent {} of {} to {} at {} Hz in {:.2} s: every setpoint acknowledged",
+        count(r.sent, "row"),
+        r.file,
+        r.target,
+        r.rate_hz,
+        r.duration_s
     );
     if r.retries > 0 {
         let _ = write!(s, " ({} resent)", r.retries);
@@ -489,13 +585,13 @@ fn send_text(r: &SendReport) -> String {
         let _ = write!(s, ", round trip median {med:.2} ms, max {max:.2} ms");
     }
     if r.skipped > 0 {
-        let _ = write!(s, "; {} rows not ok skipped", r.skipped);
+        let _ = write!(s, "; {} not ok skipped", count(r.skipped, "row"));
     }
     if r.late > 0 {
         let _ = write!(
             s,
-            "; {} rows late (the link is slower than --rate-hz)",
-            r.late
+            "; {} late (the link is slower than --rate-hz)",
+            count(r.late, "row")
         );
     }
     s.push_str("; vented\n");
@@ -614,10 +710,24 @@ fn status_text(j: &StatusJson) -> String {
             i + 1,
             x.target_kpa,
             x.output_kpa,
-            x.phase
+            phase_words(&x.phase, x.target_kpa)
         );
     }
     s
+}
+
+/// A section's phase for people: "switching" on a board that was just vented (a reset or a
+/// handshake) is its dead time before the boot vent, not a chamber change under way.
+fn phase_words(phase: &str, target_kpa: f64) -> String {
+    match (phase, target_kpa == 0.0) {
+        ("switching", true) => {
+            "vented (both valves closed for the dead time, then each chamber exhausts once)".into()
+        }
+        ("switching", false) => "switching chambers (both valves closed for the dead time)".into(),
+        ("venting", _) => "venting (the chamber exhausts through its regulator)".into(),
+        ("opening", _) => "opening (the setpoint waits for the valve to settle)".into(),
+        (other, _) => other.into(),
+    }
 }
 
 /// Runs `ancf device`.
@@ -648,14 +758,20 @@ pub fn run_device(args: DeviceArgs) -> Result<()> {
             pressures_kpa,
             hold_s,
         } => {
-            if let Some(h) = hold_s {
-                if !(h.is_finite() && h >= 0.0) {
-                    bail!("--hold-s must be a finite, non-negative time (got {h})");
+            let until = match hold_s {
+                Some(h) if h.is_finite() && (0.0..=MAX_HOLD_S).contains(&h) => {
+                    Duration::from_secs_f64(h)
                 }
-            }
+                Some(h) => bail!(
+                    "--hold-s must be 0 to {MAX_HOLD_S} s (a year; leave it out to hold until Ctrl-C) (got {h})"
+                ),
+                None => Duration::MAX,
+            };
             robot.check(&pressures_kpa, "--pressures-kpa: ")?;
             install_interrupt()?;
-            let (mut client, target) = connect(&args.link, &robot)?;
+            let (client, target) = connect(&args.link, &robot)?;
+            let mut guard = PanicVent(Some(client));
+            let client = guard.client()?;
             let t0 = client.now();
             let held = client
                 .set_pressures_kpa(&pressures_kpa)
@@ -674,13 +790,12 @@ pub fn run_device(args: DeviceArgs) -> Result<()> {
                             ""
                         }
                     );
-                    let until = hold_s.map_or(Duration::MAX, Duration::from_secs_f64);
                     client
                         .wait_until(t0.saturating_add(until), &interrupted)
                         .map_err(|e| held_error(e, "hold"))
                 });
             let t = client.now().saturating_sub(t0).as_secs_f64();
-            let note = vent_note(client);
+            let note = vent_note(guard.into_inner()?);
             match held {
                 Ok(true) => emit(&format!("{target}: held for {t:.2} s; {note}\n")),
                 Ok(false) => emit(&format!(
@@ -694,4 +809,41 @@ pub fn run_device(args: DeviceArgs) -> Result<()> {
 
 fn held_error(e: ClientError, what: &str) -> anyhow::Error {
     anyhow!("{what}: {e}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panic_after_pressure_was_applied_vents() {
+        let (link, handle) = SimLink::new(SimOptions {
+            device: DeviceConfig {
+                sections: 2,
+                ..DeviceConfig::default()
+            },
+            ..SimOptions::default()
+        });
+        let config = ClientConfig {
+            reply_timeout: Duration::from_millis(200),
+            attempts: 3,
+            watchdog_ms: 0,
+            section_limits_pa: None,
+            vent_on_drop: false,
+        };
+        let transport: Box<dyn Transport> = Box::new(link);
+        let client = Client::connect(transport, config).expect("handshake");
+        let h = handle.clone();
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+            let mut guard = PanicVent(Some(client));
+            let c = guard.client().expect("open");
+            c.set_pressures_kpa(&[50.0, -30.0]).expect("set");
+            assert_eq!(h.target_hpa(0), 500);
+            panic!("a bug after the pressures were applied");
+        }));
+        assert!(r.is_err());
+        // The client does not vent on drop here: the guard did.
+        assert_eq!(handle.target_hpa(0), 0);
+        assert_eq!(handle.target_hpa(1), 0);
+    }
 }

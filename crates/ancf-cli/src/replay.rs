@@ -9,11 +9,12 @@ use std::path::PathBuf;
 
 use ancf_report::csv::{csv_field, Table};
 use ancf_report::input::check_payload;
+use ancf_report::provenance::{self, Provenance};
 use ancf_report::replay::{pressure_rows, replay, ReplayRequest, ReplayRow, ReplaySummary};
 use ancf_report::{Names, PointStatus};
-use anyhow::Result;
+use anyhow::{bail, Result};
 
-use crate::common::{emit, JsonRows, RobotArgs, Sink};
+use crate::common::{count, emit, progress, Files, JsonRows, Notes, RobotArgs, Sink};
 
 /// Arguments of `ancf replay`.
 #[derive(clap::Args, Debug)]
@@ -42,7 +43,18 @@ pub struct ReplayArgs {
     /// Print one JSON object instead of the CSV.
     #[arg(long)]
     pub json: bool,
-    /// Write the CSV (or, with --json, the JSON) to this file instead of standard output.
+    /// Replay a file computed for another robot or base angle (its `# ancf track:` line)
+    /// anyway.
+    #[arg(long)]
+    pub allow_mismatch: bool,
+    /// Fail (after writing everything) when a row's error to its target exceeds this, mm.
+    #[arg(long, value_name = "MM", allow_hyphen_values = true)]
+    pub max_error_mm: Option<f64>,
+    /// No progress bar (there is none anyway when stderr is not a terminal).
+    #[arg(long)]
+    pub quiet: bool,
+    /// Write the CSV (or, with --json, the JSON) to this file instead of standard output
+    /// (`-`: standard output).
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: Option<PathBuf>,
 }
@@ -111,13 +123,19 @@ fn to_text(s: &ReplaySummary) -> String {
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "replay     {}: {} rows; robot {}; base {}°",
-        s.input, s.rows, s.robot, s.base_angle_deg
+        "replay     {}: {}; robot {}; base {}°",
+        s.input,
+        count(s.rows, "row"),
+        s.robot,
+        s.base_angle_deg
     );
     let _ = writeln!(
         o,
-        "result     {} solved, {} skipped, {} failed, {} snap-throughs",
-        s.solved, s.skipped, s.failed, s.snap_throughs
+        "result     {} solved, {} skipped, {} failed, {}",
+        s.solved,
+        s.skipped,
+        s.failed,
+        count(s.snap_throughs, "snap-through")
     );
     if let (Some(max), Some(mean)) = (s.max_error_mm, s.mean_error_mm) {
         let _ = writeln!(
@@ -137,9 +155,19 @@ fn to_text(s: &ReplaySummary) -> String {
 /// stdout as CSV, the summary go to stderr.
 pub fn run(args: ReplayArgs) -> Result<()> {
     let robot = args.robot.load()?;
+    let mut files = Files::new([Some(args.pressures.as_path()), args.robot.robot.as_deref()]);
+    let what = if args.json { "JSON report" } else { "CSV" };
+    let sink = Sink::new(files.output_or_stdout(args.output.as_deref(), what)?);
     let table = Table::read(&args.pressures)?;
     check_payload(args.payload_kg, Names::Flags)?;
+    if let Some(x) = args.max_error_mm {
+        if !(x.is_finite() && x >= 0.0) {
+            bail!("--max-error-mm must be a finite, non-negative distance (got {x})");
+        }
+    }
     let model = args.robot.model(&robot)?;
+    let ours = Provenance::of(&robot.label, model.robot(), args.payload_kg);
+    let origin = provenance::check(&table, &ours, args.allow_mismatch, "--allow-mismatch")?;
     let rows = pressure_rows(&table, model.sections())?;
     let req = ReplayRequest {
         model,
@@ -150,15 +178,27 @@ pub fn run(args: ReplayArgs) -> Result<()> {
         names: Names::Flags,
     };
     let targets = req.has_targets();
-    let sink = Sink::file_or_stdout(args.output.as_deref());
     let (mut csv, mut json) = if args.json {
         (None, Some(JsonRows::start(sink, "points")?))
     } else {
         (Some(sink.with_head(csv_header(targets))), None)
     };
+    // Rows beyond --max-error-mm: how many, and the first.
+    let mut beyond: (usize, Option<(usize, f64)>) = (0, None);
+    let mut notes = Notes::default();
+    let bar = progress(req.rows.len() as u64, "replay", "rows", args.quiet);
     let summary = replay::<anyhow::Error>(&req, |row| {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
         if let Some(n) = note(&req.label, row) {
-            eprintln!("{n}");
+            notes.add(&n);
+        }
+        if let (Some(max), Some(e)) = (args.max_error_mm, row.error_m()) {
+            if e * 1e3 > max {
+                beyond.0 += 1;
+                beyond.1.get_or_insert((row.line, e * 1e3));
+            }
         }
         match (csv.as_mut(), json.as_mut()) {
             (Some(c), _) => c.write(&csv_row(row, targets)),
@@ -166,15 +206,34 @@ pub fn run(args: ReplayArgs) -> Result<()> {
             (None, None) => Ok(()),
         }
     })?;
-    if let Some(c) = csv {
-        c.finish()?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    if let Some(rest) = notes.rest("rows skipped, failed or snapped") {
+        eprintln!("{rest}");
+    }
+    // Said once the file was replayed (an error stays one line).
+    if let Some(origin) = origin {
+        eprintln!("{origin}");
+    }
+    let out = match (csv, json) {
+        (Some(c), _) => c.finish()?,
+        (None, Some(j)) => j.finish(&summary)?,
+        (None, None) => unreachable!("replay writes the CSV or the JSON"),
+    };
+    out.commit()?;
+    if !args.json {
         match &args.output {
-            Some(_) => emit(&to_text(&summary))?,
-            None => eprint!("{}", to_text(&summary)),
+            Some(p) if !crate::output::is_dash(p) => emit(&to_text(&summary))?,
+            _ => eprint!("{}", to_text(&summary)),
         }
     }
-    if let Some(j) = json {
-        j.finish(&summary)?;
+    if let (Some(max), (n, Some((line, e)))) = (args.max_error_mm, beyond) {
+        bail!(
+            "{}: {} beyond --max-error-mm {max} (first: line {line}, {e:.3e} mm)",
+            req.label,
+            count(n, "row")
+        );
     }
     Ok(())
 }

@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use ancf_report::csv::csv_field;
+use ancf_report::provenance::Provenance;
 use ancf_report::replay::PressureRow;
 use ancf_report::status::reason;
 use ancf_report::track::{track, TrackRequest, TrackRow, TrackSummary};
@@ -15,7 +16,9 @@ use ancf_report::trajectory::{AngleUnit, Trajectory};
 use ancf_report::{Names, PointStatus};
 use anyhow::{bail, Result};
 
-use crate::common::{emit, join, write_file, JsonRows, RobotArgs, Sink};
+use crate::common::{
+    commit_all, count, emit, join, progress, Files, JsonRows, Notes, RobotArgs, Sink,
+};
 use crate::plot::trajectory::Sketch;
 
 /// Arguments of `ancf track`.
@@ -37,15 +40,19 @@ pub struct TrackArgs {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub robot: RobotArgs,
-    /// Write the pressure CSV to this file instead of standard output.
+    /// Write the pressure CSV (or, with --json, the JSON) to this file instead of standard
+    /// output (`-`: standard output).
     #[arg(short = 'o', long = "output", value_name = "PRESSURES.csv")]
     pub output: Option<PathBuf>,
-    /// Print one JSON object (points and summary) on standard output instead of the CSV.
+    /// Print one JSON object (points and summary) instead of the CSV.
     #[arg(long)]
     pub json: bool,
     /// Also draw the targets, the predicted tip path and a few backbone shapes into this SVG.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// No progress bar (there is none anyway when stderr is not a terminal).
+    #[arg(long)]
+    pub quiet: bool,
     /// Exit 0 even if some points are unreachable (their rows have no pressures).
     #[arg(long)]
     pub allow_unreachable: bool,
@@ -58,7 +65,7 @@ pub struct TrackArgs {
 /// Backbone shapes in `track --svg`.
 const SVG_SHAPES: usize = 5;
 
-/// The header of the pressure CSV:
+/// The header of the pressure CSV (after the `# ancf track:` line):
 /// `x_m,y_m[,angle],payload_kg,p1_kpa..pS_kpa,m1_n_m..mS_n_m,status,iterations` (the angle
 /// column, as in the input, only for pose targets).
 fn csv_header(sections: usize, angle: Option<AngleUnit>) -> String {
@@ -125,13 +132,19 @@ fn to_text(s: &TrackSummary) -> String {
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "track      {}: {} points; robot {}; payload {} kg (unless per point); base {}°",
-        s.trajectory, s.points, s.robot, s.payload_kg, s.base_angle_deg
+        "track      {}: {}; robot {}; payload {} kg (unless per point); base {}°",
+        s.trajectory,
+        count(s.points, "point"),
+        s.robot,
+        s.payload_kg,
+        s.base_angle_deg
     );
     let _ = writeln!(
         o,
-        "result     {} ok, {} branch jumps, {} unreachable",
-        s.ok, s.branch_jumps, s.unreachable
+        "result     {} ok, {}, {} unreachable",
+        s.ok,
+        count(s.branch_jumps, "branch jump"),
+        s.unreachable
     );
     if let Some(p) = s.max_abs_pressure_kpa {
         let _ = writeln!(o, "pressure   max |P| = {p:.1} kPa");
@@ -151,8 +164,8 @@ fn svg_title(s: &TrackSummary) -> String {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| s.trajectory.clone());
     format!(
-        "ancf track {name}: {} points, payload {} kg, max |P| {:.0} kPa, {} branch jumps, {} unreachable",
-        s.points,
+        "ancf track {name}: {}, payload {} kg, max |P| {:.0} kPa, {} branch jumps, {} unreachable",
+        count(s.points, "point"),
         s.payload_kg,
         s.max_abs_pressure_kpa.unwrap_or(0.0),
         s.branch_jumps,
@@ -160,13 +173,24 @@ fn svg_title(s: &TrackSummary) -> String {
     )
 }
 
-/// Runs `ancf track`: the CSV goes to `-o` or stdout (or JSON to stdout with `--json`); a
-/// note per branch jump or unreachable point, and the summary when the CSV goes to stdout,
-/// go to stderr. Fails (after writing everything) on unreachable points and branch jumps
+/// Runs `ancf track`: the CSV (or the JSON with `--json`) goes to `-o` or stdout; a note
+/// per branch jump or unreachable point, and the summary when the CSV goes to stdout, go to
+/// stderr (the summary goes to stdout when the CSV goes to a file). Fails (after writing everything) on unreachable points and branch jumps
 /// unless they are allowed.
 pub fn run(args: TrackArgs) -> Result<()> {
     let robot = args.robot.load()?;
     ancf_report::input::check_payload(args.payload_kg, Names::Flags)?;
+    let mut files = Files::new([Some(args.trajectory.as_path()), args.robot.robot.as_deref()]);
+    let what = if args.json {
+        "JSON report"
+    } else {
+        "pressure CSV"
+    };
+    let main = files.output_or_stdout(args.output.as_deref(), what)?;
+    let svg_out = match &args.svg {
+        Some(p) => Some(files.output(p, "SVG file")?),
+        None => None,
+    };
     let trajectory = Trajectory::read(&args.trajectory)?;
     for c in &trajectory.ignored_columns {
         eprintln!(
@@ -176,6 +200,8 @@ pub fn run(args: TrackArgs) -> Result<()> {
     }
     let model = args.robot.model(&robot)?;
     let (sections, angle, label) = (model.sections(), trajectory.angle, trajectory.label.clone());
+    // The first line of the CSV: what the pressures are for (checked by replay and send).
+    let provenance = Provenance::of(&robot.label, model.robot(), args.payload_kg);
     let req = TrackRequest {
         model,
         robot_label: robot.label,
@@ -183,20 +209,32 @@ pub fn run(args: TrackArgs) -> Result<()> {
         payload_kg: args.payload_kg,
         names: Names::Flags,
     };
-    let mut csv = match (&args.output, args.json) {
-        (Some(path), _) => Some(Sink::file(path)),
-        (None, false) => Some(Sink::stdout()),
-        (None, true) => None,
-    }
-    .map(|sink| sink.with_head(csv_header(sections, angle)));
-    let mut json = match args.json {
-        true => Some(JsonRows::start(Sink::stdout(), "points")?),
-        false => None,
+    // `-o` receives exactly what would go to standard output: the CSV, or the JSON.
+    let (mut csv, mut json) = match args.json {
+        true => (None, Some(JsonRows::start(Sink::new(main), "points")?)),
+        false => (
+            Some(Sink::new(main).with_head(format!(
+                "{}{}",
+                provenance.line(),
+                csv_header(sections, angle)
+            ))),
+            None,
+        ),
     };
     let mut sketch = args.svg.as_ref().map(|_| Sketch::default());
+    let mut notes = Notes::default();
+    let bar = progress(
+        req.trajectory.points.len() as u64,
+        "track",
+        "points",
+        args.quiet,
+    );
     let done = track::<anyhow::Error>(&req, |row| {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
         if let Some(n) = note(&label, row) {
-            eprintln!("{n}");
+            notes.add(&n);
         }
         if let Some(c) = csv.as_mut() {
             c.write(&csv_row(row, sections, angle))?;
@@ -209,27 +247,46 @@ pub fn run(args: TrackArgs) -> Result<()> {
         }
         Ok(())
     })?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    if let Some(rest) = notes.rest("points not ok") {
+        let mut lines = Vec::new();
+        if !done.unreachable_lines.is_empty() {
+            lines.push(format!("unreachable: lines {}", done.unreachable_lines));
+        }
+        if !done.branch_jump_lines.is_empty() {
+            lines.push(format!("branch jumps: lines {}", done.branch_jump_lines));
+        }
+        eprintln!("{rest}: {}", lines.join("; "));
+    }
     let summary = &done.summary;
-    if let Some(c) = csv {
-        c.finish()?;
-    }
-    if let Some(j) = json {
-        j.finish(summary)?;
-    } else if args.output.is_some() {
-        emit(&to_text(summary))?;
-    } else {
-        eprint!("{}", to_text(summary));
-    }
-    // Last: a plot that cannot be written leaves the reports whole.
-    if let (Some(path), Some(sketch)) = (&args.svg, sketch) {
-        let svg = sketch.svg(
-            &req.model,
-            &label,
-            summary.payload_kg,
-            SVG_SHAPES,
-            &svg_title(summary),
-        )?;
-        write_file(path, "SVG file ", &svg)?;
+    let main = match (csv, json) {
+        (Some(c), _) => c.finish()?,
+        (None, Some(j)) => j.finish(summary)?,
+        (None, None) => unreachable!("track writes the CSV or the JSON"),
+    };
+    let svg_out = match (svg_out, sketch) {
+        (Some(mut out), Some(sketch)) => {
+            let svg = sketch.svg(
+                &req.model,
+                &label,
+                summary.payload_kg,
+                SVG_SHAPES,
+                &svg_title(summary),
+            )?;
+            out.write_str(&svg)?;
+            Some(out)
+        }
+        _ => None,
+    };
+    // All outputs renamed into place together, after everything was computed.
+    commit_all([Some(main), svg_out])?;
+    if !args.json {
+        match &args.output {
+            Some(p) if !crate::output::is_dash(p) => emit(&to_text(summary))?,
+            _ => eprint!("{}", to_text(summary)),
+        }
     }
     match done.failure(args.allow_unreachable, args.allow_branch_jumps) {
         Some(why) => bail!("{why}"),

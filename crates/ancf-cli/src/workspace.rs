@@ -2,11 +2,9 @@
 //!
 //! The sampling, the area estimator and the report are `ancf_report::workspace` (over the
 //! `ancf_workspace` library); this module adds the flags, a progress bar (only when stderr is
-//! a terminal), the CSV of samples (streamed, in sample order), the text report and the SVG.
+//! a terminal, not with `--quiet`), the CSV of samples (streamed, in sample order), the text report and the SVG.
 
 use std::fmt::Write as _;
-use std::fs::File;
-use std::io::{BufWriter, IsTerminal, Write};
 use std::num::NonZeroUsize;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
@@ -15,11 +13,10 @@ use ancf_core::Robot;
 use ancf_report::workspace::{WorkspaceOut, WorkspaceRequest};
 use ancf_report::Names;
 use ancf_workspace::{Estimator, MonteCarlo, Outcome, Sample};
-use anyhow::{anyhow, Context, Result};
+use anyhow::Result;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::common::{emit, json_line, trim, write_file, RobotArgs};
+use crate::common::{commit_all, count, emit, json_line, progress, trim, Files, RobotArgs, Sink};
 use crate::plot::workspace::{workspace_svg, SVG_POINTS_PER_PAYLOAD};
 
 /// `ancf workspace`.
@@ -32,13 +29,19 @@ pub struct WorkspaceArgs {
         value_name = "M[,M2,...]",
         value_delimiter = ',',
         num_args = 1,
-        default_value = "0"
+        default_value = "0",
+        allow_hyphen_values = true
     )]
     payload_kg: Vec<f64>,
     #[command(flatten)]
     robot: RobotArgs,
     /// Pressure samples per payload.
-    #[arg(long, value_name = "N", default_value_t = 20_000)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 20_000,
+        allow_hyphen_values = true
+    )]
     samples: usize,
     /// Seed of the pressure samples (the result is identical for a given seed on any machine).
     #[arg(long, value_name = "S", default_value_t = 1)]
@@ -49,10 +52,10 @@ pub struct WorkspaceArgs {
     estimator: String,
     /// Cell size of the area grid, mm (default: L/300 = 1.02 mm for the paper robot with
     /// `cells`; 0.2 L / N^(1/3) = 2.25 mm at 20000 samples with `points`).
-    #[arg(long, value_name = "H")]
+    #[arg(long, value_name = "H", allow_hyphen_values = true)]
     cell_mm: Option<f64>,
     /// Worker threads (default: all cores; the result does not depend on it).
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_hyphen_values = true)]
     threads: Option<NonZeroUsize>,
     /// Warm-start each solve from a neighbouring sample (faster; see the library docs for why
     /// it is not the default).
@@ -61,6 +64,9 @@ pub struct WorkspaceArgs {
     /// Print one JSON object instead of the text report.
     #[arg(long)]
     json: bool,
+    /// No progress bar (there is none anyway when stderr is not a terminal).
+    #[arg(long)]
+    quiet: bool,
     /// Write every sample (payload, pressures, tip, status) to this CSV file.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
@@ -97,23 +103,18 @@ fn csv_line(line: &mut String, payload_kg: f64, s: &Sample) {
     };
 }
 
-/// A progress bar on stderr when it is a terminal.
-fn progress(total: u64) -> Option<ProgressBar> {
-    if !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template(
-        "workspace [{bar:40}] {pos}/{len} samples, {per_sec}, eta {eta}",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    Some(bar)
-}
-
 /// Runs `ancf workspace`.
 pub fn run(args: WorkspaceArgs) -> Result<()> {
     let robot = args.robot.load()?;
+    let mut files = Files::new([args.robot.robot.as_deref()]);
+    let csv_out = match &args.csv {
+        Some(p) => Some(files.output(p, "CSV file")?),
+        None => None,
+    };
+    let svg_out = match &args.svg {
+        Some(p) => Some(files.output(p, "SVG file")?),
+        None => None,
+    };
     let model = args.robot.model(&robot)?;
     let req = WorkspaceRequest {
         payloads_kg: args.payload_kg.clone(),
@@ -138,21 +139,11 @@ pub fn run(args: WorkspaceArgs) -> Result<()> {
         .map(|_| args.samples.div_ceil(SVG_POINTS_PER_PAYLOAD).max(1));
     let mut kept: Vec<Vec<[f64; 2]>> = vec![Vec::new(); req.payloads_kg.len()];
     let mut reached = vec![0usize; req.payloads_kg.len()];
-    let mut csv = match &args.csv {
-        Some(p) => {
-            let file = File::create(p)
-                .with_context(|| format!("cannot create CSV file {}", p.display()))?;
-            let mut w = BufWriter::new(file);
-            w.write_all(csv_header(model.sections()).as_bytes())
-                .context("cannot write the CSV file")?;
-            Some(w)
-        }
-        None => None,
-    };
-    let mut csv_error: Option<std::io::Error> = None;
+    let mut csv = csv_out.map(|o| Sink::new(o).with_head(csv_header(model.sections())));
+    let mut csv_error: Option<anyhow::Error> = None;
     let mut line = String::new();
     let total = (args.samples as u64).saturating_mul(args.payload_kg.len() as u64);
-    let bar = progress(total);
+    let bar = progress(total, "workspace", "samples", args.quiet);
     let result = model.workspace(&req, &mut |k, s| {
         if let Some(b) = &bar {
             b.inc(1);
@@ -165,7 +156,7 @@ pub fn run(args: WorkspaceArgs) -> Result<()> {
         }
         if let Some(out) = csv.as_mut() {
             csv_line(&mut line, req.payloads_kg[k], s);
-            if let Err(e) = out.write_all(line.as_bytes()) {
+            if let Err(e) = out.write(&line) {
                 csv_error = Some(e);
                 return ControlFlow::Break(());
             }
@@ -176,16 +167,19 @@ pub fn run(args: WorkspaceArgs) -> Result<()> {
         b.finish_and_clear();
     }
     if let Some(e) = csv_error {
-        return Err(anyhow!(e).context("cannot write the CSV file"));
+        return Err(e);
     }
     let out = result?;
-    if let (Some(mut w), Some(p)) = (csv, &args.csv) {
-        w.flush()
-            .with_context(|| format!("cannot write CSV file {}", p.display()))?;
-    }
-    if let Some(path) = &args.svg {
-        write_file(path, "SVG file ", &workspace_svg(&out, &kept)?)?;
-    }
+    let csv_out = csv.map(Sink::finish).transpose()?;
+    let svg_out = match svg_out {
+        Some(mut o) => {
+            o.write_str(&workspace_svg(&out, &kept)?)?;
+            Some(o)
+        }
+        None => None,
+    };
+    // Renamed into place together, only once everything was computed.
+    commit_all([csv_out, svg_out])?;
     let text = if args.json {
         json_line(&out.report())?
     } else {
@@ -203,17 +197,17 @@ fn to_text(out: &WorkspaceOut, robot_label: &str) -> String {
     let _ = (|| -> std::fmt::Result {
         writeln!(
             o,
-            "robot      {robot_label}: {} sections, {:.4} m flexible length, base {}°",
-            robot.sections().len(),
+            "robot      {robot_label}: {}, {:.4} m flexible length, base {}°",
+            count(robot.sections().len(), "section"),
             robot.length_m(),
             trim(info.model.base_angle_deg(), 3)
         )?;
         writeln!(
             o,
-            "sampling   {} samples per payload, seed {}, {} threads, {} solves, {:.2} s",
-            mc.samples,
+            "sampling   {} per payload, seed {}, {}, {} solves, {:.2} s",
+            count(mc.samples, "sample"),
             mc.seed,
-            out.threads(),
+            count(out.threads(), "thread"),
             info.solves(),
             out.time.as_secs_f64()
         )?;
@@ -240,6 +234,9 @@ fn to_text(out: &WorkspaceOut, robot_label: &str) -> String {
                 w.stats.snapped,
                 format!("{} pts", w.area.boundary_m.len())
             )?;
+            if let Some(why) = r.untrusted(info.model.sections()) {
+                writeln!(o, "  warning: area not to be trusted: {why}")?;
+            }
             if w.off_grid > 0 {
                 writeln!(
                     o,

@@ -32,6 +32,8 @@ fn assert_fails(args: &[&str], needles: &[&str]) -> String {
     let lines: Vec<&str> = err
         .lines()
         .filter(|l| !l.ends_with("until Ctrl-C") && !l.contains(": holding "))
+        // The note on a hand-written file without the `# ancf track:` line.
+        .filter(|l| !l.starts_with("note: "))
         .collect();
     assert_eq!(lines.len(), 1, "{args:?}: not one line: {err:?}");
     assert!(lines[0].starts_with("error: "), "{args:?}: {err}");
@@ -99,7 +101,7 @@ fn set_refuses_bad_pressures_before_connecting() {
             "--hold-s",
             "0",
         ],
-        &["section 1", "200.0 kPa"],
+        &["section 1", "200 kPa"],
     );
     assert_fails(
         &[
@@ -137,7 +139,7 @@ fn set_refuses_bad_pressures_before_connecting() {
             "--hold-s",
             "0",
         ],
-        &["section 2", "150.0 kPa", "robot150.toml"],
+        &["section 2", "150 kPa", "robot150.toml"],
     );
     assert_fails(
         &[
@@ -288,7 +290,7 @@ fn send_refuses_bad_files_before_sending_anything() {
     );
     let out = ok(&["send", "--mock", &bad, "--skip-not-ok", "--rate-hz", "100"]);
     assert!(
-        out.contains("sent 2 rows") && out.contains("1 rows not ok skipped"),
+        out.contains("sent 2 rows") && out.contains("1 row not ok skipped"),
         "{out}"
     );
     let high = write(
@@ -297,7 +299,7 @@ fn send_refuses_bad_files_before_sending_anything() {
     );
     assert_fails(
         &["send", "--mock", &high],
-        &["high.csv:4", "section 2", "200.0 kPa"],
+        &["high.csv:4", "section 2", "200 kPa"],
     );
     let nan = write("nan.csv", "p1_kpa,p2_kpa\n1,2\nNaN,3\n");
     assert_fails(
@@ -396,7 +398,7 @@ fn send_and_status_through_a_pty() {
     let high = write("pty-high.csv", "p1_kpa,p2_kpa\n10,10\n300,0\n");
     assert_fails(
         &["send", "--port", &port, "--boot-wait-ms", "0", &high],
-        &["pty-high.csv:3", "200.0 kPa"],
+        &["pty-high.csv:3", "200 kPa"],
     );
     assert_eq!(vd.state().recorder.accepted.len(), 15, "nothing sent");
 }
@@ -489,7 +491,8 @@ fn ctrl_c_vents_before_exiting() {
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert!(
-        err.starts_with("error: interrupted after") && err.contains("the rig was vented"),
+        // After the note on the hand-written file's missing `# ancf track:` line.
+        err.contains("\nerror: interrupted after") && err.contains("the rig was vented"),
         "{err}"
     );
     let st = vd.state();

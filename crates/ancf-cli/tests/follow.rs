@@ -30,9 +30,10 @@ fn twin_robot() -> String {
     )
 }
 
-/// The `p` columns of a CSV with a header, as text (bit for bit).
+/// The `p` columns of a CSV with a header, as text (bit for bit); `#` lines (track's
+/// provenance line) are not data.
 fn p_columns(csv: &str) -> Vec<Vec<String>> {
-    let mut lines = csv.lines();
+    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let cols: Vec<usize> = (0..header.len())
         .filter(|&i| header[i].starts_with('p') && header[i].ends_with("_kpa"))
@@ -62,7 +63,7 @@ fn follow_sends_what_track_computes_bit_for_bit() {
             let (track, follow) = (stdout(&t), stdout(&f));
             assert_eq!(p_columns(&follow), p_columns(&track), "{name} {payload}");
             // track's columns first, then solve_us,send_us.
-            let th = track.lines().next().unwrap();
+            let th = track.lines().find(|l| !l.starts_with('#')).unwrap();
             assert_eq!(
                 follow.lines().next().unwrap(),
                 format!("{th},solve_us,send_us")

@@ -174,11 +174,13 @@ fn csv_goes_to_stdout_and_the_summary_to_stderr() {
     let o = ancf(&["track", s(&shipped("T"))]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
+    // After the `# ancf track:` line.
     assert!(
-        out.starts_with("x_m,y_m,payload_kg,p1_kpa,p2_kpa,m1_n_m,m2_n_m,status,iterations\n"),
+        out.starts_with("# ancf track: ")
+            && out.contains("\nx_m,y_m,payload_kg,p1_kpa,p2_kpa,m1_n_m,m2_n_m,status,iterations\n"),
         "{out}"
     );
-    assert_eq!(out.lines().count(), 39);
+    assert_eq!(out.lines().count(), 40);
     assert!(stderr(&o).contains("38 ok, 0 branch jumps, 0 unreachable"));
     assert!(stderr(&o).contains("max |P|"));
 }
@@ -328,7 +330,8 @@ fn unreachable_targets_are_listed_and_can_be_allowed() {
     let o = ancf(&["replay", s(&out), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains(":3: skipped: unreachable"),
+        // Line 4: after the `# ancf track:` line and the header.
+        stderr(&o).contains(":4: skipped: unreachable"),
         "{}",
         stderr(&o)
     );
@@ -457,7 +460,10 @@ fn per_point_payload_changes_along_the_path() {
     }
     let p = write("payload.csv", &text);
     let out = scratch("payload-out.csv");
-    let o = ancf(&["track", s(&p), "-o", s(&out), "--json"]);
+    // `-o` receives what would go to stdout: the CSV here, the JSON with --json.
+    let o = ancf(&["track", s(&p), "-o", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ancf(&["track", s(&p), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v = json(&o);
     assert_eq!(v["summary"]["branch_jumps"], 0);
@@ -492,7 +498,7 @@ fn replay_reports_the_path_and_refuses_bad_pressures() {
     let over = write("over.csv", "p1_kpa,p2_kpa\n100,-50\n250,-50\n");
     assert_fails(
         &["replay", s(&over)],
-        &["over.csv:3", "section 1", "250.0 kPa", "200.0 kPa"],
+        &["over.csv:3", "section 1", "250 kPa", "200 kPa"],
     );
     let missing = write("missing-p.csv", "p1_kpa\n100\n");
     assert_fails(

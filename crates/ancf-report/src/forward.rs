@@ -94,6 +94,7 @@ impl Model {
                     }
                     .into());
                 }
+                crate::input::check_pressures_kpa(self.robot(), p)?;
                 let mut pa = [0.0; MAX_SECTIONS];
                 let mut kpa = [0.0; MAX_SECTIONS];
                 for i in 0..s {
@@ -177,6 +178,7 @@ impl Forward {
             iterations: s.iterations,
             residual: s.residual,
             stable: s.stable,
+            snap_throughs: s.snap_throughs,
             max_stretch: self.max_stretch(),
         }
     }
@@ -219,6 +221,9 @@ pub struct ForwardReport {
     pub residual: f64,
     /// Whether the equilibrium is stable (positive definite tangent).
     pub stable: bool,
+    /// Snap-throughs on the way from the rest shape: the loads buckle the robot onto
+    /// another equilibrium branch (the equilibrium may still be stable).
+    pub snap_throughs: usize,
     /// Largest `| |r'| − 1 |` over the nodes (1): the model assumes a nearly inextensible
     /// backbone, so values beyond [`STRETCH_WARNING`] flag loads outside it.
     pub max_stretch: f64,
@@ -268,7 +273,7 @@ mod tests {
             (e.kind, e.message.as_str()),
             (
                 ErrorKind::InvalidInput,
-                "section 1: |250.0 kPa| exceeds the section's limit of 200.0 kPa"
+                "section 1: |250 kPa| exceeds the section's limit of 200 kPa"
             )
         );
         let e = kind(Actuation::PressuresKpa(&[f64::NAN, 0.0]), 0.0);
