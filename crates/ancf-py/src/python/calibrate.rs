@@ -231,6 +231,7 @@ fn dict_table(d: &Bound<'_, PyDict>) -> PyResult<Table> {
         header_line: 1,
         columns,
         rows,
+        first_comment: None,
     })
 }
 
