@@ -1,4 +1,4 @@
-//! The formulation study of issue 11: worst tip errors per case group against the exact
+//! The formulation study: worst tip errors per case group against the exact
 //! Kirchhoff rod at 2, 4, 8, 16 elements per section, with the observed orders, for the paper
 //! and the accurate formulation, and beside
 //! them the peer, Exudyn 1.13.6's `ANCFCable2D` (see `ancf_suite::study`).

@@ -1,4 +1,4 @@
-//! The formulation study of issue 11: four case groups, each solved exactly by
+//! The formulation study: four case groups, each solved exactly by
 //! [`crate::kirchhoff`], and the worst tip error of a formulation per group and element
 //! count, with the observed convergence order. `examples/formulations.rs` prints the tables
 //! (ours beside the peer, Exudyn's `ANCFCable2D`, measured by `scripts/peer/exudyn.sh`).
@@ -35,7 +35,7 @@ pub const ELEMENT_COUNTS: [usize; 4] = [2, 4, 8, 16];
 /// Node capacity of the solver used for our formulations (2 sections × 16 elements fit).
 pub const NODES: usize = 65;
 
-/// The four case groups of issue 11.
+/// The four case groups of the formulation study.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Group {
     /// (a) Pure end moment: circular arcs.

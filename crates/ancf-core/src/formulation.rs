@@ -6,8 +6,8 @@
 /// Why so much larger than [`crate::DEFAULT_EA_FACTOR`]: the accurate element integrates the
 /// axial strain at the three Lobatto points only, which leaves a cubic element free to bend
 /// inextensibly, so a stiff penalty no longer locks; what is left of the axial term is the
-/// shortening `ε ≈ tension / EA`. Measured on the study of issue 11
-/// (`examples/formulations.rs`): 1e3 leaves the elastica at 1.6e-4 L with 8 elements (the
+/// shortening `ε ≈ tension / EA`. Measured on the formulation study
+/// (`examples/formulations.rs` in the repository): 1e3 leaves the elastica at 1.6e-4 L with 8 elements (the
 /// shortening), 3e3 halves that, and from 1e4 the solver's load path fails on a few robot
 /// cases (the axial valley gets too narrow for its continuation): 3000 is the robust choice.
 pub const ACCURATE_EA_FACTOR: f64 = 3000.0;
