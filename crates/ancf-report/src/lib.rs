@@ -57,7 +57,6 @@ pub mod model;
 pub mod provenance;
 pub mod replay;
 pub mod robot;
-pub mod sha256;
 pub mod status;
 pub mod target_stream;
 pub mod track;

@@ -10,7 +10,7 @@ use ancf_robot_file::RobotFile;
 
 use crate::error::{Error, Result};
 use crate::robot::BUILT_IN_ROBOT;
-use crate::sha256::sha256_hex;
+use sha2::{Digest, Sha256};
 
 /// What starts the line.
 pub const PREFIX: &str = "# ancf track:";
@@ -31,7 +31,8 @@ pub struct Provenance {
 /// The hash of a robot, independent of its base angle and of how its file was written.
 pub fn robot_sha256(robot: &Robot<f64>) -> String {
     let level = robot.with_base_angle_rad(0.0).unwrap_or(*robot);
-    sha256_hex(RobotFile::from_robot(&level).to_toml_string().as_bytes())
+    let digest = Sha256::digest(RobotFile::from_robot(&level).to_toml_string().as_bytes());
+    digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 impl Provenance {
