@@ -12,13 +12,12 @@
 
 mod common;
 
-use ancf_core::tridiag::BlockTridiag;
 use ancf_core::{
     ActuationError, Atlas, Base, Config, Load, PointStatus, Robot, Section, Solver, Target, Tracker,
 };
-use nalgebra::{DMatrix, Vector4};
+use nalgebra::DMatrix;
 
-use common::Rng;
+use common::{dense, gradient_of, with_coord, Rng};
 
 const N: usize = 17;
 
@@ -176,33 +175,6 @@ fn weightless_arcs_bend_with_the_pressure_dependent_ei() {
             .tip();
         assert!((s0.x_m - x).hypot(s0.y_m - y) > 100.0 * e);
     }
-}
-
-fn gradient_of(s: &Solver<f64, N>, q: &Config<f64, N>, l: &Load<f64>) -> Vec<Vector4<f64>> {
-    let mut g = vec![Vector4::zeros(); s.node_count()];
-    s.gradient(q, l, &mut g).unwrap();
-    g
-}
-
-fn with_coord(q: &Config<f64, N>, node: usize, i: usize, delta: f64) -> Config<f64, N> {
-    let mut nodes = q.nodes().to_vec();
-    nodes[node][i] += delta;
-    Config::from_nodes(&nodes).unwrap()
-}
-
-fn dense(k: &BlockTridiag<f64, N>) -> DMatrix<f64> {
-    let m = k.len;
-    let mut d = DMatrix::zeros(4 * m, 4 * m);
-    for j in 0..m {
-        d.view_mut((4 * j, 4 * j), (4, 4)).copy_from(&k.diag[j]);
-        if j + 1 < m {
-            d.view_mut((4 * j, 4 * j + 4), (4, 4))
-                .copy_from(&k.upper[j]);
-            d.view_mut((4 * j + 4, 4 * j), (4, 4))
-                .copy_from(&k.upper[j].transpose());
-        }
-    }
-    d
 }
 
 /// With EI(P) (and plates, whose map the stiffening goes through), the analytic gradient and

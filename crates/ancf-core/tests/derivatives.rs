@@ -9,11 +9,10 @@ mod common;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use ancf_core::element::{ElementParams, ElementTables};
-use ancf_core::tridiag::BlockTridiag;
 use ancf_core::{Base, Config, Load, Robot, Section, Solver, DEFAULT_EA_FACTOR};
 use nalgebra::{DMatrix, SMatrix, SVector, Vector4};
 
-use common::Rng;
+use common::{dense, gradient_of, with_coord, Rng};
 
 /// Relative step of the central differences (of the coordinate's natural scale).
 const FD_STEP: f64 = 1e-6;
@@ -291,39 +290,12 @@ fn perturbed(solver: &Solver<f64, N>, load: &Load<f64>, rng: &mut Rng) -> Config
     Config::from_nodes(&nodes).unwrap()
 }
 
-fn with_coord(q: &Config<f64, N>, node: usize, i: usize, delta: f64) -> Config<f64, N> {
-    let mut nodes = q.nodes().to_vec();
-    nodes[node][i] += delta;
-    Config::from_nodes(&nodes).unwrap()
-}
-
 fn node_scale(i: usize, robot: &Robot<f64>) -> f64 {
     if i < 2 {
         robot.sections()[0].element_length_m()
     } else {
         1.0
     }
-}
-
-fn gradient_of(solver: &Solver<f64, N>, q: &Config<f64, N>, load: &Load<f64>) -> Vec<Vector4<f64>> {
-    let mut g = vec![Vector4::zeros(); solver.node_count()];
-    solver.gradient(q, load, &mut g).unwrap();
-    g
-}
-
-fn dense(k: &BlockTridiag<f64, N>) -> DMatrix<f64> {
-    let m = k.len;
-    let mut d = DMatrix::zeros(4 * m, 4 * m);
-    for j in 0..m {
-        d.view_mut((4 * j, 4 * j), (4, 4)).copy_from(&k.diag[j]);
-        if j + 1 < m {
-            d.view_mut((4 * j, 4 * j + 4), (4, 4))
-                .copy_from(&k.upper[j]);
-            d.view_mut((4 * j + 4, 4 * j), (4, 4))
-                .copy_from(&k.upper[j].transpose());
-        }
-    }
-    d
 }
 
 /// The paper robot hanging down and horizontal, and a very soft one of the same geometry

@@ -15,11 +15,10 @@ mod common;
 
 use std::f64::consts::FRAC_PI_2;
 
-use ancf_core::tridiag::BlockTridiag;
 use ancf_core::{Atlas, Base, Config, Load, Robot, Section, Solver, Target};
-use nalgebra::{DMatrix, Vector4};
+use nalgebra::DMatrix;
 
-use common::Rng;
+use common::{dense, gradient_of, with_coord, Rng};
 
 const N: usize = 17;
 
@@ -36,33 +35,6 @@ fn plated(angle_rad: f64, plate_kg: f64) -> Robot<f64> {
         offset_m: 0.011,
     };
     Robot::new(&s, base, 9.81).unwrap()
-}
-
-fn gradient_of(solver: &Solver<f64, N>, q: &Config<f64, N>, load: &Load<f64>) -> Vec<Vector4<f64>> {
-    let mut g = vec![Vector4::zeros(); solver.node_count()];
-    solver.gradient(q, load, &mut g).unwrap();
-    g
-}
-
-fn with_coord(q: &Config<f64, N>, node: usize, i: usize, delta: f64) -> Config<f64, N> {
-    let mut nodes = q.nodes().to_vec();
-    nodes[node][i] += delta;
-    Config::from_nodes(&nodes).unwrap()
-}
-
-fn dense(k: &BlockTridiag<f64, N>) -> DMatrix<f64> {
-    let m = k.len;
-    let mut d = DMatrix::zeros(4 * m, 4 * m);
-    for j in 0..m {
-        d.view_mut((4 * j, 4 * j), (4, 4)).copy_from(&k.diag[j]);
-        if j + 1 < m {
-            d.view_mut((4 * j, 4 * j + 4), (4, 4))
-                .copy_from(&k.upper[j]);
-            d.view_mut((4 * j + 4, 4 * j), (4, 4))
-                .copy_from(&k.upper[j].transpose());
-        }
-    }
-    d
 }
 
 /// Gradient vs central differences of the energy, tangent vs central differences of the

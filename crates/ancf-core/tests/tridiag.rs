@@ -6,9 +6,9 @@
 mod common;
 
 use ancf_core::tridiag::{BlockTridiag, Factor};
-use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
+use nalgebra::{DVector, Matrix4, Vector4};
 
-use common::Rng;
+use common::{dense, Rng};
 
 fn matrix(rng: &mut Rng) -> Matrix4<f64> {
     Matrix4::from_fn(|_, _| rng.sym())
@@ -24,21 +24,6 @@ fn vector(rng: &mut Rng) -> Vector4<f64> {
 }
 
 const CAP: usize = 20;
-
-fn dense(k: &BlockTridiag<f64, CAP>) -> DMatrix<f64> {
-    let m = k.len;
-    let mut d = DMatrix::zeros(4 * m, 4 * m);
-    for j in 0..m {
-        d.view_mut((4 * j, 4 * j), (4, 4)).copy_from(&k.diag[j]);
-        if j + 1 < m {
-            d.view_mut((4 * j, 4 * j + 4), (4, 4))
-                .copy_from(&k.upper[j]);
-            d.view_mut((4 * j + 4, 4 * j), (4, 4))
-                .copy_from(&k.upper[j].transpose());
-        }
-    }
-    d
-}
 
 fn flat(x: &[Vector4<f64>]) -> DVector<f64> {
     DVector::from_iterator(4 * x.len(), x.iter().flat_map(|v| v.iter().copied()))
