@@ -167,3 +167,82 @@ def test_bad_arguments():
         ancf.Rig.open("/dev/null", watchdog_ms=10)
     with pytest.raises(ancf.RigError, match="cannot open"):
         ancf.Rig.open("/nonexistent/tty")
+
+
+# The child for the Ctrl-C tests: a script with a Rig open and pressures set, either asleep
+# or in a loop of set_pressures calls (so that the SIGINT can land inside the Rust call).
+# After the with block has handled the KeyboardInterrupt (vented and closed), the `finally`
+# reads the simulated board itself, not over the link, and prints what it holds.
+CTRL_C_CHILD = """
+import sys, time
+import ancf
+mode = sys.argv[1]
+rig = ancf.Rig.mock()
+try:
+    with rig:
+        rig.set_pressures([150.0, -120.0])
+        time.sleep(0.4)  # past the chamber-switching sequence: the regulators are pressurised
+        st = rig.mock_board_status()
+        print("ready", *st.targets_kpa, *st.outputs_kpa, flush=True)
+        i = 0
+        while True:
+            if mode == "sleep":
+                time.sleep(60)
+            else:
+                i += 1
+                rig.set_pressures([100.0 + i % 50, -120.0])
+                time.sleep(0.002)
+finally:
+    st = rig.mock_board_status()
+    print("board", *st.targets_kpa, *st.outputs_kpa, st.watchdog_trips, flush=True)
+"""
+
+
+@pytest.mark.parametrize("mode", ["sleep", "calls"])
+def test_ctrl_c_vents_the_board_and_ends_as_a_keyboard_interrupt(mode):
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    child = subprocess.Popen(
+        [sys.executable, "-c", CTRL_C_CHILD, mode],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        ready = child.stdout.readline().split()
+        assert ready and ready[0] == "ready", (ready, child.stderr.read() if not ready else "")
+        # The board was pressurised: targets 150/-120, both regulators at their setpoints.
+        assert [float(v) for v in ready[1:]][:2] == [150.0, -120.0]
+        assert [float(v) for v in ready[1:]][2:] == [150.0, 120.0]
+        time.sleep(0.3)  # inside the sleep or the loop of calls
+        t0 = time.monotonic()
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=10)
+        took = time.monotonic() - t0
+    finally:
+        if child.poll() is None:
+            child.kill()
+    board = out.split()
+    assert board and board[0] == "board", (out, err)
+    targets, outputs, trips = board[1:3], board[3:5], board[5]
+    # Vented by the host (the with block), not by the board's watchdog: every target and
+    # regulator setpoint zero on the board itself, no watchdog trip.
+    assert [float(v) for v in targets] == [0.0, 0.0], (out, err)
+    assert [float(v) for v in outputs] == [0.0, 0.0], (out, err)
+    assert trips == "0"
+    # KeyboardInterrupt semantics: the traceback, and the process ends by SIGINT (as Python
+    # does for an uncaught KeyboardInterrupt), promptly.
+    assert "KeyboardInterrupt" in err, err
+    assert child.returncode == -signal.SIGINT, (child.returncode, err)
+    assert took < 2.0, took
+
+
+def test_mock_board_status_is_for_the_mock_only():
+    rig = ancf.Rig.mock()
+    rig.set_pressures([10.0, 0.0])
+    np.testing.assert_array_equal(rig.mock_board_status().targets_kpa, [10.0, 0.0])
+    rig.close()
+    assert rig.mock_board_status().vented  # read on the board, after close

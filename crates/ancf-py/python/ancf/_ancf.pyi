@@ -713,6 +713,9 @@ class RigInfo:
     @property
     def link(self) -> str:
         """The port, or "simulated device"."""
+    @property
+    def faults_before(self) -> list[str]:
+        """Sticky faults from before this session (e.g. "watchdog-vented"), by name."""
 
 @final
 class RigStatus:
@@ -749,11 +752,18 @@ class Rig:
     board's limit raise ValueError and nothing is sent. Every I/O call releases the GIL."""
     @staticmethod
     def open(
-        port: str, robot: Optional[Robot] = None, baud: int = 115200, watchdog_ms: int = 500
+        port: str,
+        robot: Optional[Robot] = None,
+        baud: int = 115200,
+        watchdog_ms: int = 500,
+        boot_wait_ms: int = 2000,
+        reply_timeout_ms: int = 200,
     ) -> Rig:
-        """Opens the serial port, waits 2 s for an Arduino bootloader, handshakes (which
-        vents and arms the board) and starts the heartbeat. ``robot``: the limits checked on
-        the host (the built-in robot if None); it must have the board's section count."""
+        """Opens the serial port, waits ``boot_wait_ms`` for an Arduino bootloader (0 for a
+        board that does not reset), handshakes (which vents and arms the board) and starts
+        the heartbeat; each request waits ``reply_timeout_ms`` (3 attempts). ``robot``: the
+        limits checked on the host (the built-in robot if None); it must have the board's
+        section count."""
     @staticmethod
     def mock(robot: Optional[Robot] = None, faults: Optional[str] = None) -> Rig:
         """The built-in board model on the wall clock (its 500 ms watchdog really trips).
@@ -775,6 +785,9 @@ class Rig:
     def status(self) -> RigStatus: ...
     def close(self) -> None:
         """Vents, stops the heartbeat, ends the session; RigError if the rig had failed."""
+    def mock_board_status(self) -> RigStatus:
+        """Rig.mock only: the simulated board's own status, read on the board (also after
+        close or Ctrl-C); RigError for a real port."""
     def __enter__(self) -> Rig: ...
     def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> bool: ...
 

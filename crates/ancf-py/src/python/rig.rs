@@ -24,7 +24,7 @@ use ancf_hw::device::DeviceConfig;
 use ancf_hw::message::{DeviceInfo, Status};
 use ancf_hw::rig::{Rig, RigError as HwRigError};
 use ancf_hw::serial::SerialTransport;
-use ancf_hw::sim::{FaultPlan, SimClock, SimLink, SimOptions};
+use ancf_hw::sim::{FaultPlan, SimClock, SimHandle, SimLink, SimOptions};
 use ancf_hw::transport::Transport;
 
 use super::robot::PyRobot;
@@ -38,10 +38,6 @@ create_exception!(
     "The rig failed: the handshake did not succeed, the board stopped answering (the rig then \
      tried to vent and stays failed: every later call raises this), or the rig is closed."
 );
-
-/// Wait after opening the port: an Arduino Nano resets when its port opens and starts the
-/// sketch after its bootloader (the CLI's `--boot-wait-ms` default).
-const BOOT_WAIT: Duration = Duration::from_millis(2000);
 
 type Link = Box<dyn Transport + Send>;
 
@@ -122,6 +118,13 @@ impl PyRigInfo {
     #[getter]
     fn link(&self) -> &str {
         &self.link
+    }
+
+    /// The board's sticky faults from before this session, by name (the handshake reports
+    /// and clears them): e.g. "watchdog-vented" after a host that died without venting.
+    #[getter]
+    fn faults_before(&self) -> Vec<&'static str> {
+        self.info.faults.names().collect()
     }
 
     fn __repr__(&self) -> String {
@@ -232,6 +235,8 @@ pub struct PyRig {
     robot: ancf_core::Robot<f64>,
     label: String,
     info: Py<PyRigInfo>,
+    /// The simulated board itself, for `Rig.mock` (read directly, not over the link).
+    board: Option<SimHandle>,
 }
 
 impl PyRig {
@@ -241,9 +246,12 @@ impl PyRig {
         robot: ancf_core::Robot<f64>,
         label: String,
         watchdog_ms: u16,
+        reply_timeout: Duration,
+        board: Option<SimHandle>,
     ) -> PyResult<PyRig> {
         let config = ClientConfig {
             watchdog_ms,
+            reply_timeout,
             section_limits_pa: Some(robot.sections().iter().map(|s| s.max_pressure_pa).collect()),
             ..ClientConfig::default()
         };
@@ -261,6 +269,7 @@ impl PyRig {
             robot,
             label,
             info: Py::new(py, info)?,
+            board,
         })
     }
 }
@@ -268,29 +277,54 @@ impl PyRig {
 #[pymethods]
 impl PyRig {
     /// Opens the board on serial port `port` at `baud` (the firmware's ANCF_BAUD), waits
-    /// 2 s for an Arduino's bootloader, handshakes (which vents and arms the board) asking
-    /// for a link watchdog of `watchdog_ms` (50-5000; 0 keeps the board's default), and
-    /// starts the heartbeat. `robot` (an `ancf.Robot`; the built-in robot if None) gives
-    /// the limits checked on the host and must have as many sections as the board.
+    /// `boot_wait_ms` (2 s: an Arduino's bootloader after the reset that opening the port
+    /// causes; 0 for a board that does not reset), handshakes (which vents and arms the
+    /// board) asking for a link watchdog of `watchdog_ms` (50-5000; 0 keeps the board's
+    /// default), and starts the heartbeat. Each request waits `reply_timeout_ms` for its
+    /// reply (3 attempts; the CLI's `--reply-timeout-ms`), which sets `detection_bound_s`.
+    /// `robot` (an `ancf.Robot`; the built-in robot if None) gives the limits checked on
+    /// the host and must have as many sections as the board.
     #[staticmethod]
-    #[pyo3(signature = (port, robot=None, baud=115_200, watchdog_ms=500))]
+    #[pyo3(signature = (port, robot=None, baud=115_200, watchdog_ms=500, boot_wait_ms=2000, reply_timeout_ms=200))]
     fn open(
         py: Python<'_>,
         port: &str,
         robot: Option<&Bound<'_, PyAny>>,
         baud: u32,
         watchdog_ms: u16,
+        boot_wait_ms: u32,
+        reply_timeout_ms: u32,
     ) -> PyResult<PyRig> {
         if watchdog_ms != 0 && !(50..=5000).contains(&watchdog_ms) {
             return Err(PyValueError::new_err(format!(
                 "watchdog_ms must be 0 or in 50..=5000 (got {watchdog_ms})"
             )));
         }
+        if boot_wait_ms > 60_000 {
+            return Err(PyValueError::new_err(format!(
+                "boot_wait_ms must be in 0..=60000 (got {boot_wait_ms})"
+            )));
+        }
+        if !(10..=10_000).contains(&reply_timeout_ms) {
+            return Err(PyValueError::new_err(format!(
+                "reply_timeout_ms must be in 10..=10000 (got {reply_timeout_ms})"
+            )));
+        }
         let (robot, label) = core_robot(robot)?;
+        let boot_wait = Duration::from_millis(boot_wait_ms.into());
         let link = py
-            .detach(|| SerialTransport::open(port, baud, BOOT_WAIT))
+            .detach(|| SerialTransport::open(port, baud, boot_wait))
             .map_err(|e| RigError::new_err(e.to_string()))?;
-        PyRig::start(py, Box::new(link), robot, label, watchdog_ms)
+        let reply_timeout = Duration::from_millis(reply_timeout_ms.into());
+        PyRig::start(
+            py,
+            Box::new(link),
+            robot,
+            label,
+            watchdog_ms,
+            reply_timeout,
+            None,
+        )
     }
 
     /// The built-in model of the board (the firmware's state machine) on the wall clock,
@@ -310,7 +344,7 @@ impl PyRig {
             .unwrap_or("")
             .parse()
             .map_err(|e: ancf_hw::sim::FaultSpecError| PyValueError::new_err(e.to_string()))?;
-        let (link, _board) = SimLink::new(SimOptions {
+        let (link, board) = SimLink::new(SimOptions {
             device: DeviceConfig {
                 sections: robot.sections().len() as u8,
                 ..DeviceConfig::default()
@@ -319,7 +353,30 @@ impl PyRig {
             clock: SimClock::Real,
             ..SimOptions::default()
         });
-        PyRig::start(py, Box::new(link), robot, label, 0)
+        let reply_timeout = ClientConfig::default().reply_timeout;
+        PyRig::start(
+            py,
+            Box::new(link),
+            robot,
+            label,
+            0,
+            reply_timeout,
+            Some(board),
+        )
+    }
+
+    /// Testing hook for `Rig.mock`: the simulated board's status read on the board itself,
+    /// not over the link, so that it also works after `close()`, a failure or Ctrl-C (what
+    /// the board really holds, not what the host believes). RigError for a real port.
+    fn mock_board_status(&self) -> PyResult<PyRigStatus> {
+        match &self.board {
+            Some(board) => Ok(PyRigStatus {
+                status: board.status(),
+            }),
+            None => Err(RigError::new_err(
+                "mock_board_status is only for Rig.mock (a real board answers status())",
+            )),
+        }
     }
 
     /// What the board reported in the handshake (a `RigInfo`: `firmware`, `sections`,
