@@ -12,6 +12,10 @@
 # 4. With simavr: the real firmware on a simulated ATmega328P, its UART on a pseudo-terminal,
 #    driven by the real `ancf` binary: handshake, set and hold, a streamed track file, and a
 #    host killed mid-session (the board's link watchdog must vent within its time).
+# 5. The Python rig client (ancf.Rig) against the same simulated firmware:
+#    firmware/sim/test_rig_firmware.py, run by scripts/test-python.sh (it needs the wheel,
+#    which that script builds; scripts/test.sh runs this script first) with the simulator and
+#    the ELF this script leaves in target/firmware.
 #
 # Installs gcc-avr, avr-libc, arduino-mk, libsimavr-dev and libelf-dev with apt when they are
 # missing (as root, DEBIAN_FRONTEND=noninteractive); says so loudly when it cannot, and still

@@ -37,14 +37,33 @@ rm -rf "$wheels"
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps \
     --force-reinstall "$wheels"/ancf-*.whl
 
-step "pytest crates/ancf-py/tests"
+# The Python rig client against the real firmware in simavr (firmware/sim/test_rig_firmware.py)
+# needs the simulator and the Nano build that scripts/test-firmware.sh leaves in target/firmware
+# (scripts/test.sh runs it before this script); without them it is skipped, loudly.
+sim=$root/target/firmware/nano_sim
+elf=$root/target/firmware/nano/ancf_regulator_.elf
+firmware_tests=()
+loud() { printf '\n!!!!!!!!\n!!! WARNING: %s\n!!!!!!!!\n\n' "$*" >&2; }
+if [ -x "$sim" ] && [ -f "$elf" ]; then
+    stale=$(find firmware/ancf_regulator firmware/sim -type f ! -name '*.py' -newer "$elf" | head -1)
+    if [ -n "$stale" ]; then
+        loud "$stale is newer than the Nano build $elf: the Python rig client was NOT run against the firmware (run scripts/test-firmware.sh first)"
+    else
+        firmware_tests=("$root/firmware/sim/test_rig_firmware.py")
+        export ANCF_NANO_SIM=$sim ANCF_NANO_ELF=$elf
+    fi
+else
+    loud "no simavr harness in target/firmware (scripts/test-firmware.sh builds it when simavr is installed): the Python rig client was NOT run against the firmware"
+fi
+
+step "pytest crates/ancf-py/tests ${firmware_tests[*]:+and firmware/sim/test_rig_firmware.py}"
 junit=$(mktemp --suffix=.xml)
 trap 'rm -f "$junit"' EXIT
 status=0
 # Run from outside the source tree so that `import ancf` is the installed wheel.
 (cd /tmp && ANCF_BIN="$root/target/release/ancf" ANCF_REQUIRE_CLI=1 \
     "$root/$venv/bin/python" -m pytest -q -p no:cacheprovider "$root/crates/ancf-py/tests" \
-    --junitxml="$junit") || status=$?
+    "${firmware_tests[@]}" --junitxml="$junit") || status=$?
 
 if [ "${BENCH:-0}" = 1 ]; then
     step "overhead benchmark"
