@@ -110,6 +110,15 @@ pub struct FollowArgs {
     /// Seed of the twin's noise.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub twin_seed: u64,
+    /// The twin's chamber-switch dead time, ms: when a section's pressure changes sign, its
+    /// chamber pressure is held at 0 this long while the valves switch (0: instantaneous).
+    #[arg(
+        long,
+        value_name = "MS",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub twin_switch_ms: f64,
     /// Measurements (and feedback corrections) per second within a target.
     #[arg(
         long,
@@ -280,6 +289,7 @@ pub fn run(args: FollowArgs) -> Result<()> {
                     tau_s: args.twin_tau_s,
                     noise_m: args.twin_noise_mm * 1e-3,
                     seed: args.twin_seed,
+                    switch_s: args.twin_switch_ms * 1e-3,
                 },
             )?)
         }

@@ -348,6 +348,37 @@ fn the_twin_closes_the_loop_in_virtual_time() {
         fb_err.contains("feedback   ") && fb_err.contains("0 held"),
         "{fb_err}"
     );
+    // The chamber-switch dead time: 0 is the default, bit for bit; 100 ms (section 1 changes
+    // chamber twice a lap) costs accuracy; a negative one is refused in one line.
+    // (Every column but the timings.)
+    let untimed = |csv: &str| -> Vec<String> {
+        csv.lines()
+            .map(|l| {
+                let mut f: Vec<&str> = l.split(',').collect();
+                f.drain(9..11);
+                f.join(",")
+            })
+            .collect()
+    };
+    let (sw0, _, _) = run(&["--feedback", "twin", "--twin-switch-ms", "0"]);
+    assert!(
+        untimed(&sw0) == untimed(&fb),
+        "a zero dead time changed the run"
+    );
+    let (sw, _, _) = run(&["--feedback", "twin", "--twin-switch-ms", "100"]);
+    assert_eq!(sw.lines().count(), 115);
+    assert!(err(&sw) > err(&fb), "{} <= {}", err(&sw), err(&fb));
+    let mut a = vec!["follow", "--mock", "--twin", &twin_robot[..]];
+    a.extend(["--twin-switch-ms", "-5", f.to_str().unwrap()]);
+    let o = ancf(&a);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("--twin-switch-ms: -5 ms"), "{e}");
+    assert_eq!(
+        e.lines().filter(|l| l.starts_with("error:")).count(),
+        1,
+        "{e}"
+    );
 }
 
 #[test]

@@ -12,9 +12,15 @@
 //! errors of the given standard deviation on x and y, from a seeded generator, so runs
 //! repeat exactly.
 //!
-//! The twin does not model the board's chamber switching sequence (a section whose sign
-//! changes is vented for about 0.3 s on the real board): it applies the signed setpoints
-//! the board accepted, quantised to the board's 0.1 kPa.
+//! The twin applies the signed setpoints the board accepted, quantised to the board's
+//! 0.1 kPa. Optionally it models the solenoid valves' switch (`--twin-switch-ms`, default 0:
+//! none): when a section's setpoint changes sign, the other chamber's valve has to open
+//! (and the first one vent) before pressure builds again, so for the dead time that
+//! section's regulator input is 0 (the chamber pressure decays through the lag towards 0;
+//! with τ = 0 it is 0), then the new setpoint applies. The chamber a section is on is the
+//! sign of its last non-zero setpoint; a zero setpoint switches nothing, and a sign change
+//! during a switch restarts it. (The real board vents a section for about 0.3 s when its
+//! sign changes, its chamber-switching sequence.)
 
 use std::sync::Arc;
 
@@ -36,6 +42,9 @@ pub struct TwinOptions {
     pub noise_m: f64,
     /// Seed of the noise.
     pub seed: u64,
+    /// Chamber-switch dead time, s: a section whose setpoint changes sign gets 0 for this
+    /// long, then the new setpoint (0: switching is instantaneous).
+    pub switch_s: f64,
 }
 
 impl Default for TwinOptions {
@@ -45,6 +54,7 @@ impl Default for TwinOptions {
             tau_s: 0.0,
             noise_m: 0.0,
             seed: 1,
+            switch_s: 0.0,
         }
     }
 }
@@ -55,6 +65,10 @@ pub struct Twin {
     model: Arc<Model>,
     opts: TwinOptions,
     pressures_kpa: [f64; MAX_SECTIONS],
+    /// The chamber each section is on: the sign of its last non-zero setpoint (0: none yet).
+    chamber: [i8; MAX_SECTIONS],
+    /// What is left of each section's chamber switch, s.
+    switch_left_s: [f64; MAX_SECTIONS],
     solution: Sol,
     rng: u64,
 }
@@ -80,6 +94,12 @@ impl Twin {
                 opts.noise_m * 1e3
             )));
         }
+        if !(opts.switch_s.is_finite() && opts.switch_s >= 0.0) {
+            return Err(Error::invalid(format!(
+                "--twin-switch-ms: {} ms; give a dead time of 0 or more",
+                opts.switch_s * 1e3
+            )));
+        }
         let s = model.sections();
         let zeros = [0.0; MAX_SECTIONS];
         let req = ForwardRequest::new(Actuation::PressuresKpa(&zeros[..s]), Names::Flags)
@@ -92,6 +112,8 @@ impl Twin {
             model,
             opts,
             pressures_kpa: zeros,
+            chamber: [0; MAX_SECTIONS],
+            switch_left_s: [0.0; MAX_SECTIONS],
             solution,
             rng: opts.seed ^ 0x9E37_79B9_7F4A_7C15,
         })
@@ -112,13 +134,44 @@ impl Twin {
                 setpoint_kpa.len()
             )));
         }
-        let keep = if self.opts.tau_s > 0.0 {
-            (-dt_s.max(0.0) / self.opts.tau_s).exp()
-        } else {
-            0.0
-        };
-        for (p, u) in self.pressures_kpa[..s].iter_mut().zip(setpoint_kpa) {
-            *p = u + (*p - u) * keep;
+        let dt_s = dt_s.max(0.0);
+        for (i, &u) in setpoint_kpa.iter().enumerate() {
+            let sign = if u > 0.0 {
+                1
+            } else if u < 0.0 {
+                -1
+            } else {
+                0
+            };
+            if sign != 0 && sign != self.chamber[i] {
+                if self.chamber[i] != 0 {
+                    self.switch_left_s[i] = self.opts.switch_s;
+                }
+                self.chamber[i] = sign;
+            }
+            // The lag, exact for a piecewise-constant input: 0 for what is left of the
+            // switch within this step, then the setpoint (no split at all without a switch,
+            // so a zero dead time changes nothing).
+            // A switch that ends within a nanosecond of the step's end ends with it (the
+            // steps' sum need not hit the dead time exactly).
+            let left = self.switch_left_s[i];
+            let dead = if left <= 0.0 {
+                0.0
+            } else if left >= dt_s - 1e-9 {
+                dt_s
+            } else {
+                left
+            };
+            self.switch_left_s[i] = if left > dt_s + 1e-9 { left - dt_s } else { 0.0 };
+            let live = dt_s - dead;
+            let (keep_dead, keep_live) = (self.keep(dead), self.keep(live));
+            let p = &mut self.pressures_kpa[i];
+            if dead > 0.0 {
+                *p *= keep_dead;
+            }
+            if dead == 0.0 || live > 0.0 {
+                *p = u + (*p - u) * keep_live;
+            }
         }
         let mut req = ForwardRequest::new(
             Actuation::PressuresKpa(&self.pressures_kpa[..s]),
@@ -136,6 +189,15 @@ impl Twin {
         };
         self.solution = solved.solution;
         Ok(())
+    }
+
+    /// The lag's factor `e^(−t/τ)` over `t` s (0 without a lag).
+    fn keep(&self, t_s: f64) -> f64 {
+        if self.opts.tau_s > 0.0 {
+            (-t_s / self.opts.tau_s).exp()
+        } else {
+            0.0
+        }
     }
 
     /// The pressures the regulators put into the chambers now, kPa.
@@ -222,6 +284,89 @@ mod tests {
     }
 
     #[test]
+    fn a_sign_change_holds_the_section_at_zero_for_the_dead_time() {
+        // Hand-computed: τ = 0.1 s, a 50 ms switch.
+        let mut t = twin(TwinOptions {
+            tau_s: 0.1,
+            switch_s: 0.05,
+            ..TwinOptions::default()
+        });
+        let e = |x: f64| x.exp();
+        // From rest: no valve to switch, the lag only (section 2 stays at 0 all along).
+        t.advance(0.1, &[100.0, 0.0]).unwrap();
+        let p0 = 100.0 * (1.0 - e(-1.0));
+        assert!((t.pressures_kpa()[0] - p0).abs() < 1e-12);
+        // The sign changes: 50 ms of input 0, then 50 ms of −50 kPa.
+        t.advance(0.1, &[-50.0, 0.0]).unwrap();
+        let p1 = p0 * e(-0.5);
+        let p2 = -50.0 + (p1 + 50.0) * e(-0.5);
+        assert!(
+            (t.pressures_kpa()[0] - p2).abs() < 1e-12,
+            "{:?}",
+            t.pressures_kpa()
+        );
+        // The switch is over: the lag alone.
+        t.advance(0.02, &[-50.0, 0.0]).unwrap();
+        let p3 = -50.0 + (p2 + 50.0) * e(-0.2);
+        assert!((t.pressures_kpa()[0] - p3).abs() < 1e-12);
+        assert_eq!(t.pressures_kpa()[1], 0.0);
+    }
+
+    #[test]
+    fn without_lag_the_dead_time_spans_steps_and_restarts() {
+        let mut t = twin(TwinOptions {
+            switch_s: 0.03,
+            ..TwinOptions::default()
+        });
+        let mut trace = Vec::new();
+        for u in [
+            80.0, 80.0, -40.0, -40.0, -40.0, -40.0, 0.0, -40.0, 60.0, -40.0, -40.0, -40.0, -40.0,
+        ] {
+            t.advance(0.01, &[u, 0.0]).unwrap();
+            trace.push(t.pressures_kpa()[0]);
+        }
+        // + at once from rest; the switch to − holds 0 for three 10 ms steps; a zero setpoint
+        // switches nothing (the chamber stays −); + then − again restarts the switch.
+        let expect = [
+            80.0, 80.0, 0.0, 0.0, 0.0, -40.0, 0.0, -40.0, 0.0, 0.0, 0.0, 0.0, -40.0,
+        ];
+        assert_eq!(trace, expect);
+        // And the arm is the forward solve of the held pressures: vented at a held 0.
+        let m = Model::new(Robot::paper()).unwrap();
+        let f = m
+            .forward(&ForwardRequest::new(
+                Actuation::PressuresKpa(&[-40.0, 0.0]),
+                Names::Keys,
+            ))
+            .unwrap();
+        let tip = f.solution.tip();
+        let [x, y] = t.true_tip_m();
+        assert!((x - tip.x_m).abs() < 1e-9 && (y - tip.y_m).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_zero_dead_time_changes_nothing() {
+        let opts = TwinOptions {
+            tau_s: 0.07,
+            ..TwinOptions::default()
+        };
+        let (mut a, mut b) = (twin(opts), twin(opts));
+        for (k, u) in [[90.0, -30.0], [-60.0, 40.0], [0.0, -20.0], [75.5, 10.0]]
+            .iter()
+            .enumerate()
+        {
+            let dt = 0.01 * (k + 1) as f64;
+            a.advance(dt, u).unwrap();
+            // The old formula, written out.
+            let keep = (-dt / 0.07f64).exp();
+            for (p, u) in b.pressures_kpa[..2].iter_mut().zip(u) {
+                *p = u + (*p - u) * keep;
+            }
+            assert_eq!(a.pressures_kpa(), &b.pressures_kpa[..2]);
+        }
+    }
+
+    #[test]
     fn noise_has_the_given_spread_and_repeats() {
         let opts = TwinOptions {
             noise_m: 2e-4,
@@ -255,6 +400,14 @@ mod tests {
             },
             TwinOptions {
                 payload_kg: -0.1,
+                ..TwinOptions::default()
+            },
+            TwinOptions {
+                switch_s: -0.01,
+                ..TwinOptions::default()
+            },
+            TwinOptions {
+                switch_s: f64::INFINITY,
                 ..TwinOptions::default()
             },
         ] {

@@ -310,3 +310,98 @@ fn the_stability_bound_is_real() {
     let unstable = twin_run_with_gain(true, 0.0, 0.0, 1.5);
     assert!(unstable.0 > 5.0, "{unstable:?}");
 }
+
+/// `name` (a shipped trajectory) `laps` times over.
+fn laps_of(name: &str, laps: usize) -> String {
+    let path = root().join(format!("examples/trajectories/{name}.csv"));
+    let t = Trajectory::parse(&std::fs::read_to_string(path).unwrap(), name).unwrap();
+    let mut o = String::from("x_m,y_m\n");
+    for _ in 0..laps {
+        for p in &t.points {
+            o.push_str(&format!("{},{}\n", p.x_m, p.y_m));
+        }
+    }
+    o
+}
+
+/// Sign changes of any section's pressure on the wire (zeros skipped: they switch nothing).
+fn sign_changes(sent: &[Vec<f64>]) -> usize {
+    let mut last = [0.0f64; 8];
+    let mut n = 0;
+    for p in sent {
+        for (l, &v) in last.iter_mut().zip(p) {
+            if v != 0.0 {
+                if *l != 0.0 && (v > 0.0) != (*l > 0.0) {
+                    n += 1;
+                }
+                *l = v;
+            }
+        }
+    }
+    n
+}
+
+/// Three laps of `name` on the softer twin with a chamber-switch dead time: the rows, and
+/// the sign changes the twin saw on the wire.
+fn switch_run(name: &str, feedback: bool, switch_s: f64, tau_s: f64) -> (Vec<FollowRow>, usize) {
+    let model = Model::new(ancf_core::Robot::paper()).unwrap();
+    let real = load_robot(Some(&root().join("examples/robots/paper-softer.toml"))).unwrap();
+    let mut twin = Twin::new(
+        Model::new(real.robot).unwrap(),
+        TwinOptions {
+            tau_s,
+            switch_s,
+            seed: 13,
+            ..TwinOptions::default()
+        },
+    )
+    .unwrap();
+    let fb = if feedback {
+        FeedbackSource::Twin
+    } else {
+        FeedbackSource::Off
+    };
+    let (rows, board) = run(&request(model, fb), &laps_of(name, 3), Some(&mut twin));
+    assert_eq!(rows.len(), 114);
+    (rows, sign_changes(&board.sent))
+}
+
+#[test]
+fn the_chamber_switch_dead_time_costs_only_where_a_sign_changes() {
+    println!(
+        "| trajectory | τ | switch | sign changes (3 laps) | run | 3rd-lap mean | 3rd-lap max |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for name in ["circle", "S"] {
+        for tau in [0.0, 0.1] {
+            for fb in [false, true] {
+                let what = if fb { "feedback" } else { "feedforward" };
+                let (base, changes0) = switch_run(name, fb, 0.0, tau);
+                let (mean0, max0) = last_lap(&base, 38);
+                println!("| {name} | {tau} s | 0 ms | {changes0} | {what} | {mean0:.3} mm | {max0:.3} mm |");
+                for switch_ms in [50.0, 100.0, 300.0] {
+                    let (rows, changes) = switch_run(name, fb, switch_ms * 1e-3, tau);
+                    let (mean, max) = last_lap(&rows, 38);
+                    println!("| {name} | {tau} s | {switch_ms} ms | {changes} | {what} | {mean:.3} mm | {max:.3} mm |");
+                    let tips = |r: &[FollowRow]| -> Vec<[f64; 2]> {
+                        r.iter().map(|r| r.true_tip_m.unwrap()).collect()
+                    };
+                    if changes0 == 0 {
+                        // No valve ever switches: the dead time changes nothing, bit for bit.
+                        assert_eq!(changes, 0);
+                        assert_eq!(tips(&rows), tips(&base), "{name} {what} {switch_ms} ms");
+                    } else {
+                        // A section vented for the dead time drops the arm: the worst target
+                        // of the lap is further off than without it.
+                        assert_ne!(tips(&rows), tips(&base));
+                        assert!(max > max0, "{name} {what} {switch_ms} ms: {max} <= {max0}");
+                    }
+                }
+            }
+        }
+    }
+    // The circle crosses zero (section 1 changes chamber twice a lap), the S does not (its
+    // results above are the same with any dead time).
+    assert_eq!(switch_run("circle", false, 0.0, 0.0).1, 6);
+    assert_eq!(switch_run("S", true, 0.0, 0.0).1, 0);
+}
