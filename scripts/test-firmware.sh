@@ -15,7 +15,8 @@
 # 5. The Python rig client (ancf.Rig) against the same simulated firmware:
 #    firmware/sim/test_rig_firmware.py, run by scripts/test-python.sh (it needs the wheel,
 #    which that script builds; scripts/test.sh runs this script first) with the simulator and
-#    the ELF this script leaves in target/firmware.
+#    the ELF this script leaves in target/firmware, if their sources have not changed since
+#    (target/firmware/sim-sources.sha256).
 #
 # Installs gcc-avr, avr-libc, arduino-mk, libsimavr-dev and libelf-dev with apt when they are
 # missing (as root, DEBIAN_FRONTEND=noninteractive); says so loudly when it cannot, and still
@@ -89,6 +90,10 @@ fi
 
 # ---- 3. the sketch for the Nano --------------------------------------------------------------
 ELF=$OUT/nano/ancf_regulator_.elf
+# What scripts/test-python.sh checks before it runs the Python rig client against this build:
+# the hashes of the sources the ELF and the simulator were built from (written in step 4).
+STAMP=$OUT/sim-sources.sha256
+rm -f "$STAMP"
 built=""
 if [ -f /usr/share/arduino/Arduino.mk ] && command -v avr-gcc > /dev/null; then
     rm -rf "$OUT/nano"
@@ -119,6 +124,7 @@ fi
 if [ -n "$built" ] && [ -f /usr/include/simavr/sim_avr.h ] \
     && gcc -O2 -Wall -I/usr/include/simavr firmware/sim/nano_sim.c -o "$OUT/nano_sim" \
         -lsimavr -lsimavrparts -lelf -lpthread -lutil 2> "$OUT/sim-build.log"; then
+    sha256sum firmware/ancf_regulator/* firmware/sim/nano_sim.c > "$STAMP"
     cargo build --release -q -p ancf-cli --bin ancf
     ANCF=$ROOT/target/release/ancf
     LOG=$OUT/sim.log

@@ -44,10 +44,10 @@ sim=$root/target/firmware/nano_sim
 elf=$root/target/firmware/nano/ancf_regulator_.elf
 firmware_tests=()
 loud() { printf '\n!!!!!!!!\n!!! WARNING: %s\n!!!!!!!!\n\n' "$*" >&2; }
-if [ -x "$sim" ] && [ -f "$elf" ]; then
-    stale=$(find firmware/ancf_regulator firmware/sim -type f ! -name '*.py' -newer "$elf" | head -1)
-    if [ -n "$stale" ]; then
-        loud "$stale is newer than the Nano build $elf: the Python rig client was NOT run against the firmware (run scripts/test-firmware.sh first)"
+stamp=$root/target/firmware/sim-sources.sha256
+if [ -x "$sim" ] && [ -f "$elf" ] && [ -f "$stamp" ]; then
+    if ! sha256sum --check --status "$stamp"; then
+        loud "the firmware or simulator sources changed since scripts/test-firmware.sh built $elf: the Python rig client was NOT run against the firmware (run scripts/test-firmware.sh first)"
     else
         firmware_tests=("$root/firmware/sim/test_rig_firmware.py")
         export ANCF_NANO_SIM=$sim ANCF_NANO_ELF=$elf

@@ -3,9 +3,13 @@
 //! The binary (`src/main.rs`) only parses arguments and dispatches. The commands' requests,
 //! runs and JSON reports are the `ancf-report` crate, shared with the Python module; each
 //! module here adds a command's flags, text output, plots and files:
-//! [`forward`], [`track`], [`replay`], [`workspace`], [`identify`], and [`device`] (`send`,
-//! `device`: the pressure rig). [`common`] holds what they share (the robot options, output
-//! written as it is computed), [`plot`] the SVG drawings.
+//! [`forward`], [`track`], [`replay`], [`workspace`], [`identify`], [`calibrate`],
+//! [`device`] (`send`, `device`: the pressure rig) and [`follow`] (live control: targets
+//! streamed in, solved warm and sent as they arrive, with optional model-based feedback from
+//! measured tips and a digital twin of a different arm to try it on without hardware; the
+//! loop, controller and twin are `ancf_report::{follow, feedback, twin}`). [`common`] holds
+//! what they share (the robot options, output written as it is computed), [`plot`] the SVG
+//! drawings.
 #![warn(missing_docs)]
 
 pub mod calibrate;
