@@ -194,4 +194,10 @@ else
 fi
 
 echo "firmware: $passed passed, $failed failed"
+# In cargo's form too, so that scripts/test.sh's closing total counts these checks.
+if [ "$failed" = 0 ]; then
+    echo "test result: ok. $passed passed; 0 failed; 0 ignored; 0 measured; 0 filtered out"
+else
+    echo "test result: FAILED. $passed passed; $failed failed; 0 ignored; 0 measured; 0 filtered out"
+fi
 [ "$failed" = 0 ]
