@@ -165,6 +165,12 @@ def test_bad_arguments():
         ancf.Rig.mock(robot="paper")
     with pytest.raises(ValueError, match="watchdog_ms"):
         ancf.Rig.open("/dev/null", watchdog_ms=10)
+    with pytest.raises(ValueError, match="reply_timeout_ms"):
+        ancf.Rig.open("/dev/null", reply_timeout_ms=5)
+    with pytest.raises(ValueError, match="boot_wait_ms"):
+        ancf.Rig.open("/dev/null", boot_wait_ms=70_000)
+    with pytest.raises(OverflowError):
+        ancf.Rig.open("/dev/null", boot_wait_ms=-1)
     with pytest.raises(ancf.RigError, match="cannot open"):
         ancf.Rig.open("/nonexistent/tty")
 
