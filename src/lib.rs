@@ -9,6 +9,7 @@ pub mod accuracy;
 pub mod json;
 pub mod kirchhoff;
 pub mod mocap;
+pub mod spatial;
 pub mod study;
 
 /// xorshift64: the reference tests' tiny deterministic generator (the core's own tests carry
