@@ -714,3 +714,55 @@ fn bad_input_is_a_one_line_error() {
         })
         .is_err());
 }
+
+#[test]
+fn the_horizontal_paper_arm_tips_sideways_at_60_g_and_200_kpa() {
+    // The stability case: stable in its plane (planar reference), unstable out of it
+    // at GJ = EI/1.5. Independent certificate: along the symmetric branch a small sideways
+    // tip force f gives the displacement H⁻¹f, and fᵀH⁻¹f < 0 proves that the energy's
+    // Hessian H is not positive definite — whatever Jacobi's test says. At GJ = EI the arm is
+    // stable and yields along the force.
+    let planar = planar_paper(0.0, [200.0, 200.0], 0.06);
+    assert!(planar.solve().unwrap().stable);
+    let sideways = |ratio: f64| {
+        let rod = Rod::planar(&planar, ratio);
+        let shape = solve(&rod);
+        let push = |n: f64| {
+            solve(&rod.clone().with_tip_wrench([0.0, 0.0, n], [0.0; 3]))
+                .tip
+                .position_m[2]
+        };
+        let (dz, half) = (push(1e-3), push(0.5e-3));
+        // Linear in the force: the equilibrium next to the symmetric one, `H⁻¹f`.
+        assert!((half / dz - 0.5).abs() < 0.02, "{half} {dz}");
+        (shape.stable, shape.jacobi_det, dz)
+    };
+    let (stable, det, dz) = sideways(1.0 / 1.5);
+    println!(
+        "GJ = EI/1.5: stable {stable}, det η(0) {det:.3e}, 1 mN sideways moves the tip {dz:.3e} m"
+    );
+    assert!(!stable && det < 0.0 && dz < 0.0);
+    let (stable, det, dz) = sideways(1.0);
+    println!(
+        "GJ = EI: stable {stable}, det η(0) {det:.3e}, 1 mN sideways moves the tip {dz:.3e} m"
+    );
+    assert!(stable && det > 0.0 && dz > 0.0);
+    // Over a grid of arms, a negative sideways compliance never comes with `stable`.
+    for p in [
+        [200.0, 200.0],
+        [200.0, 0.0],
+        [-200.0, -200.0],
+        [200.0, -200.0],
+    ] {
+        for grams in [0.0, 30.0, 60.0] {
+            for ratio in [1.0 / 3.0, 1.0 / 1.5, 1.0] {
+                let rod = Rod::planar(&planar_paper(0.0, p, grams * 1e-3), ratio);
+                let shape = solve(&rod);
+                let dz = solve(&rod.with_tip_wrench([0.0, 0.0, 1e-3], [0.0; 3]))
+                    .tip
+                    .position_m[2];
+                assert!(dz > 0.0 || !shape.stable, "{p:?} {grams} g {ratio}: {dz}");
+            }
+        }
+    }
+}
