@@ -515,6 +515,13 @@ impl GvsPoly<'_> {
                 weight -= s.linear_density_kg_m * dot(g, r) * wgt * h / 3.0;
             }
             e += weight;
+            // The end plate: a rigid offset along the tangent, its weight at its middle.
+            if s.plate_length_m > 0.0 || s.plate_mass_kg > 0.0 {
+                let d3 = col(&big_r, 2);
+                let middle = add(r, scale(0.5 * s.plate_length_m, d3));
+                e -= s.plate_mass_kg * dot(g, middle);
+                r = add(r, scale(s.plate_length_m, d3));
+            }
         }
         let f = add(rod.tip_force_n, scale(rod.payload_kg, g));
         self.last_tip.set(r);
@@ -522,6 +529,27 @@ impl GvsPoly<'_> {
     }
 
     fn solve(&self) -> (Vec3, usize) {
+        let (tip, it, _) = self.solve_full();
+        (tip, it)
+    }
+
+    /// The gradient of the energy by fourth-order central differences.
+    fn grad(&self, x: &[f64]) -> Vec<f64> {
+        let d = 1e-4;
+        (0..x.len())
+            .map(|j| {
+                let mut xp = x.to_vec();
+                let mut at = |dx: f64| {
+                    xp[j] = x[j] + dx;
+                    self.energy(&xp)
+                };
+                (-at(2.0 * d) + 8.0 * at(d) - 8.0 * at(-d) + at(-2.0 * d)) / (12.0 * d)
+            })
+            .collect()
+    }
+
+    /// Tip, Newton iterations and the converged strain coefficients.
+    fn solve_full(&self) -> (Vec3, usize, Vec<f64>) {
         let mut x = vec![0.0; self.dofs()];
         for (k, s) in self.rod.sections.iter().enumerate() {
             let base = 3 * self.modes * k;
@@ -530,19 +558,7 @@ impl GvsPoly<'_> {
             x[base + 2] = s.moment_n_m[2] / s.gj_n_m2;
         }
         let energy = |x: &[f64]| self.energy(x);
-        let grad = |x: &[f64]| {
-            let d = 1e-4;
-            (0..x.len())
-                .map(|j| {
-                    let mut xp = x.to_vec();
-                    let mut at = |dx: f64| {
-                        xp[j] = x[j] + dx;
-                        self.energy(&xp)
-                    };
-                    (-at(2.0 * d) + 8.0 * at(d) - 8.0 * at(-d) + at(-2.0 * d)) / (12.0 * d)
-                })
-                .collect::<Vec<f64>>()
-        };
+        let grad = |x: &[f64]| self.grad(x);
         let hess = |x: &[f64]| fd_hessian(x, &grad, 1e-3);
         let obj = Objective {
             energy: &energy,
@@ -551,7 +567,7 @@ impl GvsPoly<'_> {
         };
         let it = newton(&mut x, &obj, 1e-10, 40);
         self.energy(&x);
-        (self.last_tip.get(), it)
+        (self.last_tip.get(), it, x)
     }
 }
 
@@ -1075,6 +1091,28 @@ fn main() {
         bisect(0.5, 1.0, &|r| stable(60.0, r)),
         bisect(0.3, 1.0, &|r| stable(0.0, r)),
     );
+    // A third, independent view: the same arm in the Legendre-strain prototype (6 modes per
+    // section, plates included), whose Newton matrix is the energy Hessian. The number of its
+    // negative eigenvalues is the number of negative pivots of LDLᵀ (Sylvester's law of
+    // inertia).
+    println!("\n200/200 kPa, 60 g, horizontal: the Legendre-strain prototype's energy Hessian");
+    for ratio in [1.0 / 1.5, 1.0] {
+        let rod = Rod::planar(&paper_planar(0.0, [200.0, 200.0], 0.06), ratio);
+        let exact = rod.solve().expect("reference");
+        let gp = GvsPoly {
+            rod: &rod,
+            modes: 6,
+            last_tip: std::cell::Cell::new([0.0; 3]),
+        };
+        let (tip, _, x) = gp.solve_full();
+        let h = fd_hessian(&x, &|x| gp.grad(x), 1e-3);
+        let (negative, smallest) = inertia(h);
+        println!(
+            "GJ/EI = {ratio:.3}: tip differs from the reference by {:.2e} m; negative eigenvalues {negative}; smallest |pivot| {smallest:.2e}; reference stable {}",
+            norm(sub(tip, exact.tip.position_m)),
+            exact.stable
+        );
+    }
     let t0 = Instant::now();
     let rod = Rod::planar(&paper_planar(0.0, [200.0, 200.0], 0.06), 1.0 / 1.5);
     let reps = 20;
@@ -1085,6 +1123,28 @@ fn main() {
         "\nreference solve (paper robot with plates, load path + stability): {:.2} ms",
         t0.elapsed().as_secs_f64() * 1e3 / reps as f64
     );
+}
+
+/// The number of negative pivots of `LDLᵀ` without pivoting (the negative eigenvalues, when
+/// no pivot vanishes) and the smallest pivot's size.
+fn inertia(mut a: Vec<Vec<f64>>) -> (usize, f64) {
+    let n = a.len();
+    let mut negative = 0;
+    let mut smallest = f64::INFINITY;
+    for k in 0..n {
+        let d = a[k][k];
+        smallest = smallest.min(d.abs());
+        if d < 0.0 {
+            negative += 1;
+        }
+        for i in k + 1..n {
+            let f = a[i][k] / d;
+            for j in k + 1..n {
+                a[i][j] -= f * a[k][j];
+            }
+        }
+    }
+    (negative, smallest)
 }
 
 fn svg_det(path: &str, curve: &[(f64, f64, bool)]) {
