@@ -1,9 +1,11 @@
-//! The spatial formulation study (crates/ancf-core/docs/spatial-formulation.md): two
+//! The spatial formulation study (crates/ancf-core/docs/spatial-formulation.md): three
 //! prototypes — a spatial ANCF cable with a twist coordinate per node (`[r, r', φ]`, 7
-//! coordinates) and a geometrically exact Kirchhoff rod with piecewise-constant strain
-//! (SoRoSim's GVS, 3 strains per element) — against the exact spatial rod
-//! (`ancf_suite::spatial`) on spatial arm cases at 2/4/8 elements per section, and the
-//! stability case of the horizontal arm. Writes the figures beside the doc.
+//! coordinates), and a geometrically exact Kirchhoff rod parameterised by its strains (as
+//! SoRoSim's GVS) with constant strain per element (3 per element) or Legendre polynomials per
+//! section (3 per mode) — against the exact spatial rod (`ancf_suite::spatial`) on spatial
+//! arm cases at 2/4/8 elements (modes) per section; then the stability of the horizontal arm
+//! (the reference's Jacobi test, a sideways push, bisection of the limits, and the inertia of
+//! the Legendre prototype's energy Hessian). Writes the figures beside the doc.
 //!
 //! ```text
 //! cargo run --release -p ancf-suite --example spatial_study
