@@ -2,13 +2,18 @@
 //! last accepted equilibrium, one pose per thread), its marker predictions, residuals and,
 //! when asked, their derivatives in the solver's unknowns.
 //!
-//! A pose's derivative column for a robot parameter θ is `∂marker/∂q · dq/dθ` with
-//! `dq/dθ = −K⁻¹ ∂R/∂θ` ([`ancf_core::EquilibriumTangent`]); `∂R/∂θ` is a central difference
-//! of the residual at the equilibrium's free nodes between two robots that differ in θ only
-//! ([`Solver::residual`]). It is exact up to rounding for the parameters the residual is
-//! affine in (EI, density, chamber coefficients; a step of 1 % of the value) and
-//! second-order for the base angle (a step of 1e-5 rad: error ~1e-10 relative). The frame
-//! moves only the predictions, so its columns are analytic.
+//! A pose's derivative column for a robot parameter θ is `∂marker/∂q · dq/dθ + ∂marker/∂θ`
+//! with `dq/dθ = −K⁻¹ ∂R/∂θ` ([`ancf_core::EquilibriumTangent`]); `∂R/∂θ` is a difference
+//! quotient of the residual at the equilibrium's free nodes between robots that differ in θ
+//! only ([`Solver::residual`]). It is exact up to rounding for the parameters the residual
+//! is affine in (EI, density, chamber coefficients and curve terms, plate masses, EI(P); a
+//! step of 1 % of the value) and second-order for the base angle (1e-5 rad) and the plate
+//! lengths (1e-5 of the section's length; error ~1e-10 relative). Where the step would leave
+//! the parameter's bound (a plate or density at 0) the quotient is one-sided: two points for
+//! an affine parameter (still exact), three for a plate length (`(−3R₀ + 4R₁ − R₂)/2h`, still
+//! second order). `∂marker/∂θ` is non-zero for a plate length only: a marker sits on the
+//! plate's distal face, `d` along the tangent from the section's last node. The frame moves
+//! only the predictions, so its columns are analytic.
 
 use ancf_core::nalgebra::{Matrix2, Vector2, Vector4};
 use ancf_core::{Load, Robot};
@@ -55,11 +60,10 @@ struct Solvers {
     perturbed: Vec<Option<Perturbed>>,
 }
 
+/// A difference stencil of the residual in one parameter: `∂R/∂θ ≈ Σ w_k R(θ + h_k)`, one
+/// robot and solver per point.
 struct Perturbed {
-    plus: (Robot<f64>, Box<ModelSolver>),
-    minus: (Robot<f64>, Box<ModelSolver>),
-    /// `θ₊ − θ₋`.
-    width: f64,
+    points: Vec<(Robot<f64>, Box<ModelSolver>, f64)>,
 }
 
 /// The robot a pose is solved with: the fitted one, with the pose's own base angle moved by
@@ -92,32 +96,26 @@ fn solvers(
                 continue;
             }
             let v = values[k];
-            let step = if p.target.affine() {
-                0.01 * v.abs().max(1e-300)
-            } else {
-                1e-5
-            };
-            let at = |d: f64| -> Result<(Robot<f64>, Box<ModelSolver>), String> {
+            let h = p.difference_step(v, &problem.robot);
+            let at = |d: f64, w: f64| -> Result<(Robot<f64>, Box<ModelSolver>, f64), String> {
                 let mut vs = values.to_vec();
                 vs[k] = v + d;
                 let (rb, _) =
                     apply(problem.params, &vs, &problem.robot, frame).map_err(|e| e.message)?;
                 let rb = pose_robot(&rb, &problem.robot, pose).ok_or("bad base angle")?;
                 let s = ModelSolver::new(&rb).map_err(|e| e.to_string())?;
-                Ok((rb, Box::new(s)))
+                Ok((rb, Box::new(s), w))
             };
-            // A density at zero cannot step below it: a one-sided difference there (exact,
-            // the residual is affine in it).
-            let down = match p.target {
-                Target::Density(_) if v - step < 0.0 => 0.0,
-                _ => step,
+            // At a bound the quotient looks forward only (exact for an affine parameter,
+            // second order with three points for a plate length).
+            let points = if v - h >= p.lower {
+                vec![at(h, 0.5 / h)?, at(-h, -0.5 / h)?]
+            } else if p.target.affine() {
+                vec![at(h, 1.0 / h)?, at(0.0, -1.0 / h)?]
+            } else {
+                vec![at(0.0, -1.5 / h)?, at(h, 2.0 / h)?, at(2.0 * h, -0.5 / h)?]
             };
-            let (plus, minus) = (at(step)?, at(-down)?);
-            perturbed.push(Some(Perturbed {
-                plus,
-                minus,
-                width: step + down,
-            }));
+            perturbed.push(Some(Perturbed { points }));
         }
     }
     Ok(Solvers {
@@ -176,18 +174,33 @@ fn node_of(robot: &Robot<f64>, m: &Marker) -> usize {
     }
 }
 
-/// A marker's position in the robot frame and its derivative by its node's `[x, y, x', y']`.
-fn marker_point(m: &Marker, node: &Vector4<f64>) -> (Vector2<f64>, [Vector2<f64>; 4]) {
+/// The section (0-based) whose end a marker sits at: its plate carries the marker.
+fn section_of(robot: &Robot<f64>, m: &Marker) -> usize {
+    match m.attachment {
+        Attachment::Tip => robot.sections().len() - 1,
+        Attachment::SectionEnd(k) => k - 1,
+    }
+}
+
+/// A marker's position in the robot frame, its derivative by its node's `[x, y, x', y']`,
+/// and the unit tangent there (the derivative by the plate length `plate_m`: the marker sits
+/// on the plate's distal face, `plate_m` along the tangent from the node).
+fn marker_point(
+    m: &Marker,
+    node: &Vector4<f64>,
+    plate_m: f64,
+) -> (Vector2<f64>, [Vector2<f64>; 4], Vector2<f64>) {
     let r = Vector2::new(node[0], node[1]);
     let d = Vector2::new(node[2], node[3]);
     let len = d.norm();
     let u = d / len;
     let rot = Matrix2::new(0.0, -1.0, 1.0, 0.0);
     let n = rot * u;
-    let p = r + u * m.tangent_m + n * m.normal_m;
+    let along = plate_m + m.tangent_m;
+    let p = r + u * along + n * m.normal_m;
     // ∂u/∂d = (I − u uᵀ)/|d|; ∂p/∂d = (t I + n_off R90) ∂u/∂d.
     let du = (Matrix2::identity() - u * u.transpose()) / len;
-    let dp = (Matrix2::identity() * m.tangent_m + rot * m.normal_m) * du;
+    let dp = (Matrix2::identity() * along + rot * m.normal_m) * du;
     (
         p,
         [
@@ -196,7 +209,22 @@ fn marker_point(m: &Marker, node: &Vector4<f64>) -> (Vector2<f64>, [Vector2<f64>
             dp.column(0).into(),
             dp.column(1).into(),
         ],
+        u,
     )
+}
+
+/// One residual row's linearisation.
+struct Row {
+    /// The node it depends on.
+    node: usize,
+    /// `∂row/∂node`.
+    g: [f64; 4],
+    /// The marker in the robot frame (for the frame rotation's column).
+    point: Vector2<f64>,
+    /// 0, 1: the marker's x, y; 2: the tip angle.
+    axis: usize,
+    /// The section whose plate carries the marker, and `∂row/∂(plate length)`.
+    plate: Option<(usize, f64)>,
 }
 
 /// Wraps an angle difference into (−π, π].
@@ -227,12 +255,15 @@ impl Problem<'_> {
         let mut rows = Vec::new();
         let mut groups = Vec::new();
         let mut predicted = Vec::new();
-        // Per row: the node it depends on and ∂row/∂node, plus the robot-frame point.
-        let mut lin: Vec<(usize, [f64; 4], Vector2<f64>, usize)> = Vec::new();
+        // Per row: the node it depends on and ∂row/∂node, the robot-frame point, the axis,
+        // and the plate it sits on with ∂row/∂(plate length).
+        let mut lin: Vec<Row> = Vec::new();
         for o in &pose.observations {
             let m = &self.markers[o.marker];
             let node = node_of(&sv.robot, m);
-            let (p, dp) = marker_point(m, &nodes[node]);
+            let sec = section_of(&sv.robot, m);
+            let plate = sv.robot.sections()[sec].plate_length_m;
+            let (p, dp, unit) = marker_point(m, &nodes[node], plate);
             let pm = rf * p + t;
             predicted.push([pm.x, pm.y]);
             groups.push((rows.len(), 2));
@@ -242,7 +273,13 @@ impl Problem<'_> {
                 for (c, d) in dp.iter().enumerate() {
                     g[c] = (rf * d)[axis];
                 }
-                lin.push((node, g, p, axis));
+                lin.push(Row {
+                    node,
+                    g,
+                    point: p,
+                    axis,
+                    plate: Some((sec, (rf * unit)[axis])),
+                });
             }
         }
         if let Some(measured) = pose.tip_angle_rad {
@@ -252,7 +289,13 @@ impl Problem<'_> {
             rows.push(length * wrap(a - measured));
             let r2 = tip[2] * tip[2] + tip[3] * tip[3];
             let g = [0.0, 0.0, -length * tip[3] / r2, length * tip[2] / r2];
-            lin.push((nodes.len() - 1, g, Vector2::zeros(), 2));
+            lin.push(Row {
+                node: nodes.len() - 1,
+                g,
+                point: Vector2::zeros(),
+                axis: 2,
+                plate: None,
+            });
         }
         let p = self.params.len();
         let mut jacobian = Vec::new();
@@ -263,38 +306,43 @@ impl Problem<'_> {
                 .equilibrium_tangent(&sol)
                 .map_err(|e| e.to_string())?;
             let free = tangent.free_nodes();
-            let mut plus = [Vector4::zeros(); N];
-            let mut minus = [Vector4::zeros(); N];
+            let mut acc = [Vector4::zeros(); N];
+            let mut r = [Vector4::zeros(); N];
             for (j, param) in self.params.iter().enumerate() {
                 let dtheta = param.derivative(u[j]);
                 if let Some(pt) = &sv.perturbed[j] {
-                    let lp = load(&pt.plus.0, pose)?;
-                    let lm = load(&pt.minus.0, pose)?;
-                    pt.plus
-                        .1
-                        .residual(&sol.config, &lp, &mut plus[..free])
-                        .map_err(|e| e.to_string())?;
-                    pt.minus
-                        .1
-                        .residual(&sol.config, &lm, &mut minus[..free])
-                        .map_err(|e| e.to_string())?;
-                    let width = pt.width;
-                    for (a, b) in plus.iter_mut().zip(&minus).take(free) {
-                        // dq/dθ = −K⁻¹ ∂R/∂θ: the sign goes in with the right-hand side.
-                        *a = -(*a - *b) / width;
+                    acc[..free].fill(Vector4::zeros());
+                    for (rb, solver, w) in &pt.points {
+                        let l = load(rb, pose)?;
+                        solver
+                            .residual(&sol.config, &l, &mut r[..free])
+                            .map_err(|e| e.to_string())?;
+                        for (a, b) in acc.iter_mut().zip(&r).take(free) {
+                            *a += b * *w;
+                        }
                     }
-                    tangent.solve_in_place(&mut plus[..free]);
-                    for (row, (node, g, _, _)) in lin.iter().enumerate() {
-                        let dq = plus[node - 1];
-                        let v: f64 = (0..4).map(|c| g[c] * dq[c]).sum();
+                    // dq/dθ = −K⁻¹ ∂R/∂θ: the sign goes in with the right-hand side.
+                    for a in acc.iter_mut().take(free) {
+                        *a = -*a;
+                    }
+                    tangent.solve_in_place(&mut acc[..free]);
+                    for (row, l) in lin.iter().enumerate() {
+                        let dq = acc[l.node - 1];
+                        let mut v: f64 = (0..4).map(|c| l.g[c] * dq[c]).sum();
+                        if let (Target::PlateLength(i), Some((sec, du))) = (param.target, l.plate)
+                        {
+                            if i == sec {
+                                v += du;
+                            }
+                        }
                         jacobian[row * p + j] = v * dtheta;
                     }
                 } else {
-                    for (row, (_, _, pr, axis)) in lin.iter().enumerate() {
-                        let v = match (param.target, *axis) {
+                    for (row, l) in lin.iter().enumerate() {
+                        let v = match (param.target, l.axis) {
                             (Target::FrameX, 0) | (Target::FrameY, 1) => 1.0,
                             (Target::FrameAngle, 2) => length,
-                            (Target::FrameAngle, a) => (drf * pr)[a],
+                            (Target::FrameAngle, a) => (drf * l.point)[a],
                             _ => 0.0,
                         };
                         jacobian[row * p + j] = v * dtheta;

@@ -2,7 +2,11 @@
 //! the log / typical-size scaling of the unknowns) and Nielsen's damping update.
 //!
 //! A step is kept only when every kept pose still solves, without snapping, and the cost
-//! falls; a step that makes a pose fail is rejected like one that raises the cost. With the
+//! falls; a step that makes a pose fail is rejected like one that raises the cost.
+//! Parameters with a lower bound (a plate or density fitted from 0) are kept on it by
+//! projection: a parameter at its bound whose step points out is held there and the step
+//! solved for the others; a step that would cross a bound is cut at it, and its predicted
+//! reduction is that of the cut step, `−gᵀs − ½ sᵀA s`. With the
 //! Huber loss each observation (a marker's x and y together) is weighted by
 //! `min(1, δ/|e|)`, `δ = 2 σ̂`, `σ̂` the median observation error over the Rayleigh median
 //! `1.1774` (robust to a swapped marker), re-estimated after each kept step.
@@ -136,6 +140,46 @@ pub fn normal_equations(
     (a, g)
 }
 
+/// The damped Gauss–Newton step `(A + λD) s = −g`, with the parameters that sit on their
+/// lower bound and would step out of it held fixed (`None`: not positive definite).
+fn bounded_step(
+    a: &DMatrix<f64>,
+    g: &DVector<f64>,
+    lambda: f64,
+    max_diag: f64,
+    u: &[f64],
+    lower: &[f64],
+) -> Option<DVector<f64>> {
+    let p = g.len();
+    let mut held = vec![false; p];
+    loop {
+        let mut m = a.clone();
+        let mut rhs = -g;
+        for i in 0..p {
+            m[(i, i)] += lambda * a[(i, i)].max(1e-12 * max_diag).max(1e-300);
+            if held[i] {
+                for k in 0..p {
+                    m[(i, k)] = 0.0;
+                    m[(k, i)] = 0.0;
+                }
+                m[(i, i)] = 1.0;
+                rhs[i] = 0.0;
+            }
+        }
+        let step = m.cholesky()?.solve(&rhs);
+        let mut more = false;
+        for i in 0..p {
+            if !held[i] && u[i] <= lower[i] && step[i] < 0.0 {
+                held[i] = true;
+                more = true;
+            }
+        }
+        if !more {
+            return Some(step);
+        }
+    }
+}
+
 /// Runs LM from `u0` on `poses`; `start` is their equilibrium at `u0` (the warm starts).
 pub fn fit(
     problem: &Problem<'_>,
@@ -144,6 +188,7 @@ pub fn fit(
     loss: Loss,
 ) -> Result<LmResult, (usize, String)> {
     let p = problem.params.len();
+    let lower: Vec<f64> = problem.params.iter().map(|p| p.lower_unknown()).collect();
     let mut u = u0;
     let none: Vec<Option<Sol>> = vec![None; poses.len()];
     let mut evals = problem.evaluate(&u, poses, &none, true)?;
@@ -166,21 +211,34 @@ pub fn fit(
             break;
         }
         iterations += 1;
-        let mut m = a.clone();
-        for i in 0..p {
-            m[(i, i)] += lambda * a[(i, i)].max(1e-12 * max_diag).max(1e-300);
-        }
-        let Some(chol) = m.cholesky() else {
+        let Some(step) = bounded_step(&a, &g, lambda, max_diag, &u, &lower) else {
             lambda *= nu;
             nu *= 2.0;
             continue;
         };
-        let step = chol.solve(&(-&g));
         if step.amax() <= 1e-11 * (1.0 + u.iter().fold(0.0f64, |m, v| m.max(v.abs()))) {
             converged = true;
             break;
         }
-        let trial: Vec<f64> = u.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
+        let mut cut = false;
+        let trial: Vec<f64> = u
+            .iter()
+            .zip(step.iter())
+            .zip(&lower)
+            .map(|((a, b), lo)| {
+                if a + b < *lo {
+                    cut = true;
+                    *lo
+                } else {
+                    a + b
+                }
+            })
+            .collect();
+        let step = if cut {
+            DVector::from_iterator(p, trial.iter().zip(&u).map(|(t, u)| t - u))
+        } else {
+            step
+        };
         let prev: Vec<Option<Sol>> = evals.iter().map(|e| Some(e.sol)).collect();
         let next = match problem.evaluate(&trial, poses, &prev, true) {
             Ok(e) => e,
@@ -194,9 +252,13 @@ pub fn fit(
         let c_new = cost(&next, delta);
         // Predicted reduction of the local quadratic model, ½ δᵀ(λ D δ − g).
         let mut predicted: f64 = 0.0;
-        for i in 0..p {
-            let d = lambda * a[(i, i)].max(1e-12 * max_diag).max(1e-300);
-            predicted += 0.5 * step[i] * (d * step[i] - g[i]);
+        if cut || step.iter().zip(&u).zip(&lower).any(|((s, u), lo)| *s == 0.0 && u <= lo) {
+            predicted = -g.dot(&step) - 0.5 * step.dot(&(&a * &step));
+        } else {
+            for i in 0..p {
+                let d = lambda * a[(i, i)].max(1e-12 * max_diag).max(1e-300);
+                predicted += 0.5 * step[i] * (d * step[i] - g[i]);
+            }
         }
         let rho = (c - c_new) / predicted.max(1e-300);
         if c_new < c && rho > 0.0 {

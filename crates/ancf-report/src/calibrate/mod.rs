@@ -37,7 +37,8 @@ pub struct CalibrateRequest<'a> {
     pub robot_label: String,
     /// The poses.
     pub table: &'a Table,
-    /// The `--fit` groups (`ei`, `chambers`, `density`, `base-angle`, `frame`).
+    /// The `--fit` groups (`ei`, `chambers`, `density`, `base-angle`, `frame`, `plates`,
+    /// `chamber-curves`, `ei-pressure`).
     pub fit: Vec<String>,
     /// Marker offsets by marker name.
     pub markers: MarkerOffsets,
@@ -243,7 +244,7 @@ pub fn calibrate(request: &CalibrateRequest<'_>) -> Result<Calibration> {
         .collect();
     let (robot_fit, frame_fit) = params::apply(&params, &values, &robot, &Frame::default())?;
     let st = fit_stats(&fitted, &params, rows, request.loss);
-    let parameters = parameter_reports(&params, &u0, &values, &st);
+    let parameters = parameter_reports(&params, &u0, &fitted.u, &values, &st);
     let mut warnings = st.warnings.clone();
     if !data.unused_columns.is_empty() {
         warnings.push(format!(
@@ -355,9 +356,28 @@ fn weighted_share(evals: &[PoseEval], w: &[Vec<f64>]) -> f64 {
     }
 }
 
+/// The 95 % interval of a parameter at unknown `u` (SI value `v`, standard error `se`),
+/// reported unit: for a log-fitted one the interval of `u` mapped back,
+/// `sign · exp(u ± t se_u)` with `se_u = se / |dθ/du|` — asymmetric, never crossing zero, as
+/// the covariance is a quadratic model in `u`, not in θ; for a plain one `v ± t se`. `None`
+/// when a bound is not finite (an interval wider than `f64` holds).
+fn ci95(p: &Param, u: f64, v: f64, se: f64, t: f64) -> Option<[f64; 2]> {
+    let ci = match p.scaling {
+        params::Scaling::Log { .. } => {
+            let su = se / p.derivative(u).abs();
+            let (a, b) = (p.value(u - t * su), p.value(u + t * su));
+            let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+            [p.reported(lo), p.reported(hi)]
+        }
+        params::Scaling::Plain { .. } => [p.reported(v - t * se), p.reported(v + t * se)],
+    };
+    ci.iter().all(|b| b.is_finite()).then_some(ci)
+}
+
 fn parameter_reports(
     params: &[Param],
     u0: &[f64],
+    u: &[f64],
     values: &[f64],
     st: &stats::Stats,
 ) -> Vec<ParameterReport> {
@@ -373,7 +393,7 @@ fn parameter_reports(
                 start: p.reported(p.value(u0[i])),
                 value: p.reported(v),
                 std_error: se.map(|s| p.reported(s)),
-                ci95: se.map(|s| [p.reported(v - st.t95 * s), p.reported(v + st.t95 * s)]),
+                ci95: se.and_then(|s| ci95(p, u[i], v, s, st.t95)),
             }
         })
         .collect()

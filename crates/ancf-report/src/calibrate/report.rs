@@ -18,9 +18,11 @@ pub struct ParameterReport {
     pub start: f64,
     /// Fitted value.
     pub value: f64,
-    /// Standard error (null: not determined by the data).
+    /// Standard error (null: not determined by the data), linearised at the fit.
     pub std_error: Option<f64>,
-    /// 95 % interval `[low, high]` (null: not determined).
+    /// 95 % interval `[low, high]` (null: not determined): for a parameter fitted in log
+    /// space the interval of its logarithm mapped back (asymmetric, never crossing zero),
+    /// else `value ± t · std_error`.
     pub ci95: Option<[f64; 2]>,
 }
 

@@ -138,6 +138,19 @@ fn separating_poses(a: Target, b: Target) -> &'static str {
         (Chamber(..), Density(_)) | (Density(_), Chamber(..)) => {
             "poses at several pressures with and without payload separate them"
         }
+        (ChamberQuadratic(..) | ChamberCubic(..), EiPressure(_))
+        | (EiPressure(_), ChamberQuadratic(..) | ChamberCubic(..)) => {
+            "poses with different payloads at the same pressures separate them (a payload bends against the pressurised EI, not through the chamber torque)"
+        }
+        (Chamber(..) | ChamberQuadratic(..) | ChamberCubic(..), Chamber(..) | ChamberQuadratic(..) | ChamberCubic(..)) => {
+            "poses at low and at high pressure on each chamber separate a chamber's coefficient from its curve terms"
+        }
+        (PlateMass(_), Density(_)) | (Density(_), PlateMass(_)) => {
+            "markers at every section end, with poses bent both ways, separate a plate's weight (at the section's end) from the section's own (along it)"
+        }
+        (PlateLength(_), _) | (_, PlateLength(_)) => {
+            "markers at the section ends, with poses bent both ways, separate a plate's length from the bending"
+        }
         (BaseAngle, FrameAngle) | (FrameAngle, BaseAngle) => {
             "the mounting angle and the mocap rotation look alike unless gravity tells them apart: poses with payloads and unpressurised poses separate them"
         }
