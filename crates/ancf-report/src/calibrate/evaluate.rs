@@ -8,7 +8,7 @@
 //! only ([`Solver::residual`]). It is exact up to rounding for the parameters the residual
 //! is affine in (EI, density, chamber coefficients and curve terms, plate masses, EI(P); a
 //! step of 1 % of the value) and second-order for the base angle (1e-5 rad) and the plate
-//! lengths (1e-5 of the section's length; error ~1e-10 relative). Where the step would leave
+//! lengths (1e-6 of the section's length; error ~1e-8 relative). Where the step would leave
 //! the parameter's bound (a plate or density at 0) the quotient is one-sided: two points for
 //! an affine parameter (still exact), three for a plate length (`(−3R₀ + 4R₁ − R₂)/2h`, still
 //! second order). `∂marker/∂θ` is non-zero for a plate length only: a marker sits on the
@@ -329,8 +329,7 @@ impl Problem<'_> {
                     for (row, l) in lin.iter().enumerate() {
                         let dq = acc[l.node - 1];
                         let mut v: f64 = (0..4).map(|c| l.g[c] * dq[c]).sum();
-                        if let (Target::PlateLength(i), Some((sec, du))) = (param.target, l.plate)
-                        {
+                        if let (Target::PlateLength(i), Some((sec, du))) = (param.target, l.plate) {
                             if i == sec {
                                 v += du;
                             }

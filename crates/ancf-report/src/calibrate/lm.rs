@@ -51,6 +51,12 @@ pub struct LmResult {
     pub huber_delta_m: Option<f64>,
 }
 
+/// Largest change of any unknown in one step: typical sizes, or a factor `e³` of a log-fitted
+/// one. Far from the data (plates started at 0, say) the first Gauss–Newton step can jump
+/// dozens of typical sizes into another valley; this keeps steps where the local model
+/// still holds.
+pub const MAX_STEP: f64 = 3.0;
+
 /// Most LM steps.
 pub const MAX_ITERATIONS: usize = 100;
 
@@ -211,7 +217,7 @@ pub fn fit(
             break;
         }
         iterations += 1;
-        let Some(step) = bounded_step(&a, &g, lambda, max_diag, &u, &lower) else {
+        let Some(mut step) = bounded_step(&a, &g, lambda, max_diag, &u, &lower) else {
             lambda *= nu;
             nu *= 2.0;
             continue;
@@ -220,7 +226,12 @@ pub fn fit(
             converged = true;
             break;
         }
-        let mut cut = false;
+        // A trust region in the scaled unknowns: no step moves a parameter by more than
+        // MAX_STEP typical sizes (a factor e^MAX_STEP in log space).
+        let mut cut = step.amax() > MAX_STEP;
+        if cut {
+            step *= MAX_STEP / step.amax();
+        }
         let trial: Vec<f64> = u
             .iter()
             .zip(step.iter())
@@ -252,7 +263,13 @@ pub fn fit(
         let c_new = cost(&next, delta);
         // Predicted reduction of the local quadratic model, ½ δᵀ(λ D δ − g).
         let mut predicted: f64 = 0.0;
-        if cut || step.iter().zip(&u).zip(&lower).any(|((s, u), lo)| *s == 0.0 && u <= lo) {
+        if cut
+            || step
+                .iter()
+                .zip(&u)
+                .zip(&lower)
+                .any(|((s, u), lo)| *s == 0.0 && u <= lo)
+        {
             predicted = -g.dot(&step) - 0.5 * step.dot(&(&a * &step));
         } else {
             for i in 0..p {

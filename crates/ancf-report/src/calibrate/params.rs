@@ -375,12 +375,14 @@ impl Param {
 
     /// The step of the difference quotient of the residual in this parameter at SI value
     /// `v`: 1 % of the value (or of a typical change at zero) where the residual is affine
-    /// (any step is exact, this one keeps rounding small); `1e-5` rad for the base angle and
-    /// `1e-5` of the section's length for a plate (second order: truncation ~1e-10).
+    /// (any step is exact, this one keeps rounding small); `1e-5` rad for the base angle
+    /// (second order: truncation ~1e-10) and `1e-6` of the section's length for a plate
+    /// (the residual curves strongly in it, through the axial penalty of the element after
+    /// the plate: `1e-5` leaves 1e-6 relative, `1e-6` about 1e-8).
     pub fn difference_step(&self, v: f64, robot: &Robot<f64>) -> f64 {
         match self.target {
             Target::BaseAngle => 1e-5,
-            Target::PlateLength(i) => 1e-5 * robot.sections()[i].length_m,
+            Target::PlateLength(i) => 1e-6 * robot.sections()[i].length_m,
             _ => {
                 let typical = match self.scaling {
                     Scaling::Plain { scale, .. } => scale.abs(),
@@ -491,7 +493,10 @@ mod tests {
         let s: Vec<_> = r
             .sections()
             .iter()
-            .map(|s| s.with_plate(0.02, 0.05).with_chamber_curve(&[-1e-9, 1e-9], &[1e-12, 0.0]))
+            .map(|s| {
+                s.with_plate(0.02, 0.05)
+                    .with_chamber_curve(&[-1e-9, 1e-9], &[1e-12, 0.0])
+            })
             .collect();
         let rc = Robot::new(&s, r.base(), r.gravity_m_s2()).unwrap();
         let y = expand(&["plates".into(), "chamber-curves".into()], &rc).unwrap();
