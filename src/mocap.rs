@@ -2,8 +2,9 @@
 //! "real arm" of the calibration tests and of the shipped example data set
 //! (`examples/data/poses.csv`, written by `examples/calibration_data.rs`).
 //!
-//! A [`TrueArm`] is a two-or-more-section arm with linear chambers (torque `S_j P_j`, the
-//! chamber by the pressure's sign, as the model's signed pressures); each pose is solved by
+//! A [`TrueArm`] is a two-or-more-section arm with linear or softening chambers (torque
+//! `1000·p·(S_j + Q_j p)` N·m at `p` kPa, the chamber by the pressure's sign, as the model's
+//! signed pressures) and optional rigid end plates; each pose is solved by
 //! shooting (~1e-13 m), its section-joint and tip markers written in the CSV columns `ancf
 //! calibrate` reads, with seeded Gaussian noise added to the written values only.
 
@@ -21,6 +22,26 @@ pub struct TrueSection {
     pub linear_density_kg_m: f64,
     /// Chamber coefficients (counter-clockwise > 0, clockwise < 0), m³.
     pub chambers_m3: [f64; 2],
+    /// Quadratic chamber terms `Q_j`, m³/kPa (0: linear; the opposite sign of `S_j`:
+    /// softening, the torque grows less than in proportion to the pressure).
+    pub chamber_quadratic_m3_per_kpa: [f64; 2],
+    /// Length of the rigid end plate after the flexible part, m (0: none).
+    pub plate_length_m: f64,
+    /// Mass of that plate, kg.
+    pub plate_mass_kg: f64,
+}
+
+impl TrueSection {
+    /// The torque pair of a signed pressure, N·m: `1000·p·(S_j + Q_j p)`, `p = |P̄|` kPa.
+    pub fn torque_n_m(&self, pressure_kpa: f64) -> f64 {
+        let j = usize::from(pressure_kpa < 0.0);
+        let (p, q) = (pressure_kpa.abs(), self.chamber_quadratic_m3_per_kpa[j]);
+        if q == 0.0 {
+            // The linear chamber exactly as before (same rounding: the example data).
+            return self.chambers_m3[j] * p * 1e3;
+        }
+        1e3 * p * (self.chambers_m3[j] + q * p)
+    }
 }
 
 /// The true arm: sections base first, hanging at `base_angle_rad`, gravity 9.81 m/s².
@@ -39,7 +60,7 @@ pub struct TruePose {
     pub pressures_kpa: Vec<f64>,
     /// Payload, kg.
     pub payload_kg: f64,
-    /// Exact section-end markers `s1..s{S-1}` then the tip, m.
+    /// Exact section-end markers `s1..s{S-1}` (the plates' distal faces) then the tip, m.
     pub markers_m: Vec<[f64; 2]>,
 }
 
@@ -54,16 +75,46 @@ impl TrueArm {
                     ei_n_m2: 0.0290,
                     linear_density_kg_m: 0.40,
                     chambers_m3: [1.00e-6, -1.60e-6],
+                    chamber_quadratic_m3_per_kpa: [0.0; 2],
+                    plate_length_m: 0.0,
+                    plate_mass_kg: 0.0,
                 },
                 TrueSection {
                     length_m: 0.1528,
                     ei_n_m2: 0.0150,
                     linear_density_kg_m: 0.62,
                     chambers_m3: [1.70e-6, -1.25e-6],
+                    chamber_quadratic_m3_per_kpa: [0.0; 2],
+                    plate_length_m: 0.0,
+                    plate_mass_kg: 0.0,
                 },
             ],
             base_angle_rad: -core::f64::consts::FRAC_PI_2,
         }
+    }
+
+    /// [`TrueArm::unlike_paper`] with softening chambers: each chamber's torque at 180 kPa
+    /// is `softening` (e.g. 0.15) below the linear one, `Q_j = −softening · S_j / 180 kPa`
+    /// (still monotone up to 200 kPa for `softening < 0.45`).
+    pub fn unlike_paper_softening(softening: f64) -> Self {
+        let mut arm = Self::unlike_paper();
+        for s in &mut arm.sections {
+            for j in 0..2 {
+                s.chamber_quadratic_m3_per_kpa[j] = -softening * s.chambers_m3[j] / 180.0;
+            }
+        }
+        arm
+    }
+
+    /// [`TrueArm::unlike_paper`] with rigid end plates (22 mm and 35 g after section 1,
+    /// 15 mm and 20 g at the tip), the markers on their distal faces.
+    pub fn unlike_paper_with_plates() -> Self {
+        let mut arm = Self::unlike_paper();
+        for (s, (d, m)) in arm.sections.iter_mut().zip([(0.022, 0.035), (0.015, 0.020)]) {
+            s.plate_length_m = d;
+            s.plate_mass_kg = m;
+        }
+        arm
     }
 
     /// The exact pose under signed pressures (kPa) and a payload.
@@ -73,14 +124,10 @@ impl TrueArm {
             .iter()
             .zip(pressures_kpa)
             .map(|(s, &p)| {
-                let c = if p >= 0.0 {
-                    s.chambers_m3[0]
-                } else {
-                    s.chambers_m3[1]
-                };
                 Section::new(s.length_m, s.ei_n_m2)
                     .with_density(s.linear_density_kg_m)
-                    .with_torque(c * p.abs() * 1e3)
+                    .with_torque(s.torque_n_m(p))
+                    .with_plate(s.plate_length_m, s.plate_mass_kg)
             })
             .collect();
         let rod = Rod::new(sections, self.base_angle_rad)
