@@ -110,7 +110,11 @@ impl TrueArm {
     /// 15 mm and 20 g at the tip), the markers on their distal faces.
     pub fn unlike_paper_with_plates() -> Self {
         let mut arm = Self::unlike_paper();
-        for (s, (d, m)) in arm.sections.iter_mut().zip([(0.022, 0.035), (0.015, 0.020)]) {
+        for (s, (d, m)) in arm
+            .sections
+            .iter_mut()
+            .zip([(0.022, 0.035), (0.015, 0.020)])
+        {
             s.plate_length_m = d;
             s.plate_mass_kg = m;
         }

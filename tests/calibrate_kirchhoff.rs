@@ -89,11 +89,17 @@ fn softening_chambers_need_the_chamber_curves() {
     let (_, linear, before) = held_out(&arm, &["ei", "chambers", "density"]);
     let (c, curves, _) = held_out(&arm, &["ei", "chambers", "density", "chamber-curves"]);
     assert!(curves <= 0.5e-3, "with chamber-curves {curves}");
-    assert!(linear >= 1e-3 && linear >= 3.0 * curves, "linear {linear}, curves {curves}");
+    assert!(
+        linear >= 1e-3 && linear >= 3.0 * curves,
+        "linear {linear}, curves {curves}"
+    );
     assert!(before >= 3e-3, "start {before}");
     // The fitted curves soften, as the truth's (Q of the opposite sign of S).
     for p in &c.report.parameters {
-        if let Some(j) = p.name.strip_prefix("section1.chamber_quadratic_m3_per_kpa[") {
+        if let Some(j) = p
+            .name
+            .strip_prefix("section1.chamber_quadratic_m3_per_kpa[")
+        {
             let s = if j.starts_with('0') { 1.0 } else { -1.0 };
             assert!(p.value * s < 0.0, "{p:?}");
         }
@@ -121,6 +127,10 @@ fn end_plates_are_fitted_from_none() {
         ("section1.plate_length_m", 0.022),
         ("section2.plate_length_m", 0.015),
     ] {
-        assert!((length(name) - want).abs() < 3e-3, "{name}: {}", length(name));
+        assert!(
+            (length(name) - want).abs() < 3e-3,
+            "{name}: {}",
+            length(name)
+        );
     }
 }
