@@ -33,8 +33,10 @@ pub struct CalibrateArgs {
     data: PathBuf,
     #[command(flatten)]
     robot: RobotArgs,
-    /// Parameters to fit, comma separated: ei, chambers, density, base-angle, frame (the
-    /// others stay at the start robot's values).
+    /// Parameters to fit, comma separated: ei, chambers, density, base-angle, frame,
+    /// plates (plate_length_m, plate_mass_kg), chamber-curves (the quadratic chamber terms,
+    /// and the cubic ones where the start robot has them), ei-pressure (ei_per_kpa_n_m2); the
+    /// others stay at the start robot's values.
     #[arg(
         long,
         value_name = "LIST",

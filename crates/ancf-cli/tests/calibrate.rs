@@ -97,8 +97,8 @@ fn calibrate_errors_are_one_line() {
             "mm.csv:3: tip_y_m",
         ),
         (
-            vec!["--data", "examples/data/poses.csv", "--fit", "ei-pressure"],
-            "does not have ei-pressure yet",
+            vec!["--data", "examples/data/poses.csv", "--fit", "ei,stiffness"],
+            "unknown parameter group \"stiffness\"",
         ),
         (
             vec![
@@ -120,6 +120,83 @@ fn calibrate_errors_are_one_line() {
         assert!(e.starts_with("error: ") && e.contains(want), "{e}");
         assert_eq!(e.trim_end().lines().count(), 1, "{e}");
         assert!(out.stdout.is_empty());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn calibrate_writes_the_extension_keys_it_fitted() {
+    let dir = std::env::temp_dir().join(format!("ancf-calibrate-ext-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let toml = dir.join("fit.toml");
+    let out = ancf(&[
+        "calibrate",
+        "--robot",
+        "examples/robots/paper-with-plates.toml",
+        "--data",
+        "examples/data/poses.csv",
+        "--fit",
+        "ei,chambers,plates,chamber-curves,ei-pressure",
+        "--json",
+        "--robot-out",
+        toml.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let text = std::fs::read_to_string(&toml).unwrap();
+    let robot = ancf_robot_file::parse_robot(&text).unwrap();
+    let mut seen = 0;
+    for p in v["parameters"].as_array().unwrap() {
+        let name = p["name"].as_str().unwrap();
+        let value = p["value"].as_f64().unwrap();
+        let (section, key) = name.split_once('.').unwrap();
+        let s = &robot.sections()[section["section".len()..].parse::<usize>().unwrap() - 1];
+        let (key, j) = match key.split_once('[') {
+            Some((k, j)) => (k, j.trim_end_matches(']').parse::<usize>().unwrap()),
+            None => (key, 0),
+        };
+        // The written robot holds every fitted value (to the last digit or so: the TOML
+        // writer and reader round a 2e-17 kg plate by one unit in the last place).
+        let written = match key {
+            "plate_length_m" => s.plate_length_m,
+            "plate_mass_kg" => s.plate_mass_kg,
+            "chamber_quadratic_m3_per_kpa" => s.chamber_quadratic_m3_per_kpa[j],
+            "ei_per_kpa_n_m2" => s.ei_per_kpa_n_m2,
+            "ei_n_m2" => s.ei_n_m2,
+            "chamber_coefficients_m3" => s.chamber_coefficients_m3[j],
+            other => panic!("unexpected parameter {other}"),
+        };
+        assert!(
+            (written - value).abs() <= 4.0 * f64::EPSILON * value.abs(),
+            "{name}: {written:e} written, {value:e} fitted"
+        );
+        if value != 0.0 {
+            assert!(text.contains(&format!("{key} =")), "{key} missing:\n{text}");
+            seen += 1;
+        }
+    }
+    assert!(seen >= 10, "{seen}");
+    // A fit without the extensions writes none of their keys (they are at their defaults).
+    let out = ancf(&[
+        "calibrate",
+        "--data",
+        "examples/data/poses.csv",
+        "--fit",
+        "ei",
+        "--robot-out",
+        toml.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let text = std::fs::read_to_string(&toml).unwrap();
+    for key in ["plate_length_m", "chamber_quadratic", "ei_per_kpa"] {
+        assert!(
+            !text.lines().any(|l| l.starts_with(key)),
+            "{key} written:\n{text}"
+        );
     }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -83,8 +83,6 @@ def test_known_parameters_are_recovered_from_forward_poses(robot):
 
 
 def test_bad_input_is_a_one_line_value_error(robot, repo):
-    with pytest.raises(ValueError, match="does not have plates yet"):
-        ancf.calibrate(robot, repo / POSES, ["plates"])
     with pytest.raises(ValueError, match="unknown parameter group"):
         ancf.calibrate(robot, repo / POSES, ["stiffness"])
     mm = {"p1_kpa": [0, 10], "p2_kpa": [0, 0], "tip_x_m": [0.0, 0.05], "tip_y_m": [-0.3, -290.0]}
@@ -97,3 +95,19 @@ def test_bad_input_is_a_one_line_value_error(robot, repo):
         ancf.calibrate(robot, repo / POSES, ["ei"], holdout=1.5)
     with pytest.raises(ValueError, match="loss"):
         ancf.calibrate(robot, repo / POSES, ["ei"], loss="l1")
+
+
+def test_extension_groups_fit_and_are_written(robot, repo):
+    r = ancf.calibrate(robot, repo / POSES, ["ei", "chambers", "density", "chamber-curves", "ei-pressure"])
+    names = [p["name"] for p in r.parameters]
+    assert "section1.chamber_quadratic_m3_per_kpa[0]" in names
+    assert "section2.ei_per_kpa_n_m2" in names
+    toml = r.robot_toml()
+    assert "chamber_quadratic_m3_per_kpa" in toml and "ei_per_kpa_n_m2" in toml
+    assert "plate_length_m" not in toml.replace("# plate_length_m", "")
+    for p in r.parameters:
+        lo, hi = p["ci95"]
+        assert lo <= p["value"] <= hi
+        if p["name"].endswith("ei_n_m2"):
+            # Fitted in log space: the interval is asymmetric and stays positive.
+            assert 0 < lo and hi - p["value"] > p["value"] - lo

@@ -283,7 +283,8 @@ fn marker_offsets(markers: Option<&Bound<'_, PyAny>>) -> PyResult<MarkerOffsets>
 /// `ancf calibrate`. `data` is a CSV path or a dict of equal-length columns with the CSV's
 /// names (`p1_kpa`.., `payload_kg`, `base_angle_deg`, `tip_x_m`, `tip_y_m`, `s1_x_m`, …;
 /// NaN or None is a lost marker). `fit` lists parameter groups ("ei", "chambers",
-/// "density", "base-angle", "frame"; or one comma-separated string). `markers` gives
+/// "density", "base-angle", "frame", "plates", "chamber-curves", "ei-pressure"; or one
+/// comma-separated string). `markers` gives
 /// marker offsets, m ({"tip": {"tangent_m": 0.0, "normal_m": 0.012}} or a TOML path),
 /// `holdout` a fraction of rows kept out of the fit (chosen by `seed`), `loss` "l2" or
 /// "huber". Raises ValueError for bad data (the message names the line), ConvergenceError
