@@ -19,9 +19,10 @@ use crate::error::{Error, ErrorKind, Result};
 /// Where a marker sits on the backbone.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Attachment {
-    /// The tip (the end of the last section).
+    /// The tip (the end of the last section; with a plate there, its distal face).
     Tip,
-    /// The end of section `k` (1-based, `k < S`), where section `k + 1` starts.
+    /// The end of section `k` (1-based, `k < S`), where section `k + 1` starts: with an end
+    /// plate, the plate's distal face.
     SectionEnd(usize),
 }
 

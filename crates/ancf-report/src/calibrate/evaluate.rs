@@ -106,14 +106,18 @@ fn solvers(
                 let s = ModelSolver::new(&rb).map_err(|e| e.to_string())?;
                 Ok((rb, Box::new(s), w))
             };
-            // At a bound the quotient looks forward only (exact for an affine parameter,
-            // second order with three points for a plate length).
-            let points = if v - h >= p.lower {
-                vec![at(h, 0.5 / h)?, at(-h, -0.5 / h)?]
-            } else if p.target.affine() {
-                vec![at(h, 1.0 / h)?, at(0.0, -1.0 / h)?]
+            // At a bound (or where the robot's own check refuses the step down: a curve at
+            // the edge of monotone) the quotient looks forward only (exact for an affine
+            // parameter, second order with three points for a plate length).
+            let down = if v - h >= p.lower {
+                at(-h, -0.5 / h).ok()
             } else {
-                vec![at(0.0, -1.5 / h)?, at(h, 2.0 / h)?, at(2.0 * h, -0.5 / h)?]
+                None
+            };
+            let points = match down {
+                Some(minus) => vec![at(h, 0.5 / h)?, minus],
+                None if p.target.affine() => vec![at(h, 1.0 / h)?, at(0.0, -1.0 / h)?],
+                None => vec![at(0.0, -1.5 / h)?, at(h, 2.0 / h)?, at(2.0 * h, -0.5 / h)?],
             };
             perturbed.push(Some(Perturbed { points }));
         }

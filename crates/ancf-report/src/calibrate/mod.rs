@@ -3,10 +3,12 @@
 //! correlations, identifiability warnings and a held-out prediction error.
 //!
 //! - [`data`]: the CSV columns, markers and their offsets, and the input checks;
-//! - [`params`]: the table of parameters (`--fit` groups, names, units, scaling);
+//! - [`params`]: the table of parameters (`--fit` groups, names, units, scaling, bounds),
+//!   the model extensions (plates, chamber curves, EI(P)) included;
 //! - [`evaluate`]: one evaluation (every pose solved, residuals, derivatives), threaded;
-//! - [`lm`]: the Levenberg–Marquardt loop and the losses;
-//! - [`stats`]: covariance, intervals, correlations, warnings;
+//! - [`lm`]: the Levenberg–Marquardt loop (bounds by projection, a step cap), the losses;
+//! - [`stats`]: covariance, standard errors, correlations, warnings (the intervals, in log
+//!   space for log-fitted parameters, are made here in `ci95`);
 //! - [`report`]: the serde report.
 
 pub mod data;
@@ -94,7 +96,8 @@ pub struct PosePrediction {
     pub held_out: bool,
     /// Per observation: marker index, measured, predicted (mocap frame, m).
     pub markers: Vec<(usize, [f64; 2], [f64; 2])>,
-    /// The predicted backbone nodes `(x, y)` in the mocap frame, m.
+    /// The predicted backbone `(x, y)` in the mocap frame, m: the nodes, and each end
+    /// plate's far end after its section's last node.
     pub backbone_m: Vec<[f64; 2]>,
 }
 
@@ -260,14 +263,14 @@ pub fn calibrate(request: &CalibrateRequest<'_>) -> Result<Calibration> {
         &data,
         &mut left_out,
     );
-    let mut poses = predictions(&train, &fitted.evals, &frame_fit, false);
+    let mut poses = predictions(&robot_fit, &train, &fitted.evals, &frame_fit, false);
     if let Some((evals, h)) = &holdout {
         let kept: Vec<&Pose> = test
             .iter()
             .copied()
             .filter(|p| h.lines.contains(&p.line))
             .collect();
-        poses.extend(predictions(&kept, evals, &frame_fit, true));
+        poses.extend(predictions(&robot_fit, &kept, evals, &frame_fit, true));
     }
     left_out.sort_by_key(|l| l.line);
     let report = CalibrationReport {
@@ -433,36 +436,44 @@ fn holdout_report(
 }
 
 fn predictions(
+    robot: &Robot<f64>,
     poses: &[&Pose],
     evals: &[PoseEval],
     frame: &Frame,
     held_out: bool,
 ) -> Vec<PosePrediction> {
     let (s, c) = frame.angle_deg.to_radians().sin_cos();
+    let to_mocap = |x: f64, y: f64| [c * x - s * y + frame.x_m, s * x + c * y + frame.y_m];
     poses
         .iter()
         .zip(evals)
-        .map(|(p, e)| PosePrediction {
-            line: p.line,
-            held_out,
-            markers: p
-                .observations
-                .iter()
-                .zip(&e.predicted)
-                .map(|(o, pr)| (o.marker, o.xy_m, *pr))
-                .collect(),
-            backbone_m: e
-                .sol
-                .config
-                .nodes()
-                .iter()
-                .map(|n| {
-                    [
-                        c * n[0] - s * n[1] + frame.x_m,
-                        s * n[0] + c * n[1] + frame.y_m,
-                    ]
-                })
-                .collect(),
+        .map(|(p, e)| {
+            // The nodes, with each end plate's far end after its section's last node.
+            let nodes = e.sol.config.nodes();
+            let mut backbone_m = vec![to_mocap(nodes[0][0], nodes[0][1])];
+            let mut last = 0;
+            for (k, sec) in robot.sections().iter().enumerate() {
+                for n in &nodes[last + 1..=last + sec.elements] {
+                    backbone_m.push(to_mocap(n[0], n[1]));
+                }
+                last += sec.elements;
+                if sec.plate_length_m > 0.0 {
+                    if let Some([_, far]) = robot.plate_m(nodes, k) {
+                        backbone_m.push(to_mocap(far.x, far.y));
+                    }
+                }
+            }
+            PosePrediction {
+                line: p.line,
+                held_out,
+                markers: p
+                    .observations
+                    .iter()
+                    .zip(&e.predicted)
+                    .map(|(o, pr)| (o.marker, o.xy_m, *pr))
+                    .collect(),
+                backbone_m,
+            }
         })
         .collect()
 }

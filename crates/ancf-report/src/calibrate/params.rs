@@ -503,7 +503,8 @@ mod tests {
         assert_eq!(y[0].scaling, Scaling::Log { sign: 1.0 });
         assert_eq!(y[0].lower_unknown(), f64::NEG_INFINITY);
         assert_eq!(y[5].name, "section1.chamber_cubic_m3_per_kpa2[0]");
-        assert_eq!(y.len(), 4 + 5);
+        assert_eq!(y.len(), 4 + 6);
+        assert_eq!(y[8].name, "section2.chamber_cubic_m3_per_kpa2[0]");
         for q in &y {
             let v = get(q.target, &rc, &Frame::default());
             assert!((q.value(q.unknown(v)) - v).abs() <= 1e-15 * v.abs());
