@@ -678,3 +678,29 @@ fn log_space_intervals_are_asymmetric_and_keep_their_sign() {
         assert!(t > 1.96 && t < 2.1, "{}: t {t}", p.name);
     }
 }
+
+#[test]
+fn curve_and_pressure_stiffening_need_payload_variation() {
+    // Without payloads a softer chamber curve and a stiffer EI(P) bend the arm alike (the
+    // arm's own weight barely tells them apart): the warning names the pair and payloads.
+    // With payloads at the same pressures they separate and nothing is said.
+    let t = extended(true);
+    let fit = ["chamber-curves", "ei-pressure"];
+    let warned = |payloads: &[f64]| -> Vec<String> {
+        let tb = table(&poses(&t, payloads, 0.0003, 21));
+        let c = calibrate(&CalibrateRequest::new(t, "truth", &tb, &fit)).unwrap();
+        c.report
+            .warnings
+            .into_iter()
+            .filter(|w| w.contains("told apart"))
+            .collect()
+    };
+    let w = warned(&[0.0]);
+    assert!(
+        w.iter().any(|w| w.contains("chamber_quadratic")
+            && w.contains("ei_per_kpa_n_m2")
+            && w.contains("payloads")),
+        "{w:?}"
+    );
+    assert!(warned(&[0.0, 0.03, 0.06]).is_empty());
+}
