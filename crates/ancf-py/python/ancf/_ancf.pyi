@@ -635,7 +635,8 @@ class CalibrationResult:
     @property
     def parameters(self) -> list[dict[str, Any]]:
         """Per parameter: name (e.g. "section1.ei_n_m2", "frame.x_m"), unit, start, value,
-        std_error, ci95 ([low, high]; None where the data do not determine it)."""
+        std_error, ci95 ([low, high]; None where the data do not determine it; for a
+        parameter fitted as a logarithm the log-space interval mapped back: asymmetric)."""
     @property
     def frame(self) -> dict[str, float]:
         """{"x_m", "y_m", "angle_deg"} of the mocap frame (zero unless fitted)."""
@@ -684,8 +685,8 @@ def calibrate(
     units_checked: bool = False,
     threads: Optional[int] = None,
 ) -> CalibrationResult:
-    """Fits the model's parameters ("ei", "chambers", "density", "base-angle", "frame") to
-    measured static poses, as ``ancf calibrate``: ``data`` a poses CSV path or a dict of
+    """Fits the model's parameters ("ei", "chambers", "density", "base-angle", "frame",
+    "plates", "chamber-curves", "ei-pressure") to measured static poses, as ``ancf calibrate``: ``data`` a poses CSV path or a dict of
     equal-length columns with the CSV's names (p1_kpa.., payload_kg, base_angle_deg,
     tip_x_m, tip_y_m, s1_x_m, ...; NaN/None a lost marker); marker offsets in m; ``holdout``
     a fraction of rows kept out of the fit. ValueError for bad data (naming the line)."""

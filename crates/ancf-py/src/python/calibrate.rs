@@ -82,7 +82,8 @@ impl PyCalibrationResult {
 
     /// One dict per parameter: name (robot-file path, e.g. "section1.ei_n_m2", or
     /// "frame.x_m"), unit, start, value, std_error and ci95 ([low, high]; None where the
-    /// data do not determine it), in the parameter's unit.
+    /// data do not determine it; for a parameter fitted as a logarithm the log-space
+    /// interval mapped back, so asymmetric), in the parameter's unit.
     #[getter]
     fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.field(py, "parameters")
