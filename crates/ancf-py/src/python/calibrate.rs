@@ -82,7 +82,8 @@ impl PyCalibrationResult {
 
     /// One dict per parameter: name (robot-file path, e.g. "section1.ei_n_m2", or
     /// "frame.x_m"), unit, start, value, std_error and ci95 ([low, high]; None where the
-    /// data do not determine it), in the parameter's unit.
+    /// data do not determine it; for a parameter fitted as a logarithm the log-space
+    /// interval mapped back, so asymmetric), in the parameter's unit.
     #[getter]
     fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.field(py, "parameters")
@@ -283,7 +284,8 @@ fn marker_offsets(markers: Option<&Bound<'_, PyAny>>) -> PyResult<MarkerOffsets>
 /// `ancf calibrate`. `data` is a CSV path or a dict of equal-length columns with the CSV's
 /// names (`p1_kpa`.., `payload_kg`, `base_angle_deg`, `tip_x_m`, `tip_y_m`, `s1_x_m`, …;
 /// NaN or None is a lost marker). `fit` lists parameter groups ("ei", "chambers",
-/// "density", "base-angle", "frame"; or one comma-separated string). `markers` gives
+/// "density", "base-angle", "frame", "plates", "chamber-curves", "ei-pressure"; or one
+/// comma-separated string). `markers` gives
 /// marker offsets, m ({"tip": {"tangent_m": 0.0, "normal_m": 0.012}} or a TOML path),
 /// `holdout` a fraction of rows kept out of the fit (chosen by `seed`), `loss` "l2" or
 /// "huber". Raises ValueError for bad data (the message names the line), ConvergenceError

@@ -3,10 +3,12 @@
 //! correlations, identifiability warnings and a held-out prediction error.
 //!
 //! - [`data`]: the CSV columns, markers and their offsets, and the input checks;
-//! - [`params`]: the table of parameters (`--fit` groups, names, units, scaling);
+//! - [`params`]: the table of parameters (`--fit` groups, names, units, scaling, bounds),
+//!   the model extensions (plates, chamber curves, EI(P)) included;
 //! - [`evaluate`]: one evaluation (every pose solved, residuals, derivatives), threaded;
-//! - [`lm`]: the Levenberg–Marquardt loop and the losses;
-//! - [`stats`]: covariance, intervals, correlations, warnings;
+//! - [`lm`]: the Levenberg–Marquardt loop (bounds by projection, a step cap), the losses;
+//! - [`stats`]: covariance, standard errors, correlations, warnings (the intervals, in log
+//!   space for log-fitted parameters, are made here in `ci95`);
 //! - [`report`]: the serde report.
 
 pub mod data;
@@ -37,7 +39,8 @@ pub struct CalibrateRequest<'a> {
     pub robot_label: String,
     /// The poses.
     pub table: &'a Table,
-    /// The `--fit` groups (`ei`, `chambers`, `density`, `base-angle`, `frame`).
+    /// The `--fit` groups (`ei`, `chambers`, `density`, `base-angle`, `frame`, `plates`,
+    /// `chamber-curves`, `ei-pressure`).
     pub fit: Vec<String>,
     /// Marker offsets by marker name.
     pub markers: MarkerOffsets,
@@ -93,7 +96,8 @@ pub struct PosePrediction {
     pub held_out: bool,
     /// Per observation: marker index, measured, predicted (mocap frame, m).
     pub markers: Vec<(usize, [f64; 2], [f64; 2])>,
-    /// The predicted backbone nodes `(x, y)` in the mocap frame, m.
+    /// The predicted backbone `(x, y)` in the mocap frame, m: the nodes, and each end
+    /// plate's far end after its section's last node.
     pub backbone_m: Vec<[f64; 2]>,
 }
 
@@ -243,7 +247,7 @@ pub fn calibrate(request: &CalibrateRequest<'_>) -> Result<Calibration> {
         .collect();
     let (robot_fit, frame_fit) = params::apply(&params, &values, &robot, &Frame::default())?;
     let st = fit_stats(&fitted, &params, rows, request.loss);
-    let parameters = parameter_reports(&params, &u0, &values, &st);
+    let parameters = parameter_reports(&params, &u0, &fitted.u, &values, &st);
     let mut warnings = st.warnings.clone();
     if !data.unused_columns.is_empty() {
         warnings.push(format!(
@@ -259,14 +263,14 @@ pub fn calibrate(request: &CalibrateRequest<'_>) -> Result<Calibration> {
         &data,
         &mut left_out,
     );
-    let mut poses = predictions(&train, &fitted.evals, &frame_fit, false);
+    let mut poses = predictions(&robot_fit, &train, &fitted.evals, &frame_fit, false);
     if let Some((evals, h)) = &holdout {
         let kept: Vec<&Pose> = test
             .iter()
             .copied()
             .filter(|p| h.lines.contains(&p.line))
             .collect();
-        poses.extend(predictions(&kept, evals, &frame_fit, true));
+        poses.extend(predictions(&robot_fit, &kept, evals, &frame_fit, true));
     }
     left_out.sort_by_key(|l| l.line);
     let report = CalibrationReport {
@@ -355,9 +359,28 @@ fn weighted_share(evals: &[PoseEval], w: &[Vec<f64>]) -> f64 {
     }
 }
 
+/// The 95 % interval of a parameter at unknown `u` (SI value `v`, standard error `se`),
+/// reported unit: for a log-fitted one the interval of `u` mapped back,
+/// `sign · exp(u ± t se_u)` with `se_u = se / |dθ/du|` — asymmetric, never crossing zero, as
+/// the covariance is a quadratic model in `u`, not in θ; for a plain one `v ± t se`. `None`
+/// when a bound is not finite (an interval wider than `f64` holds).
+fn ci95(p: &Param, u: f64, v: f64, se: f64, t: f64) -> Option<[f64; 2]> {
+    let ci = match p.scaling {
+        params::Scaling::Log { .. } => {
+            let su = se / p.derivative(u).abs();
+            let (a, b) = (p.value(u - t * su), p.value(u + t * su));
+            let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+            [p.reported(lo), p.reported(hi)]
+        }
+        params::Scaling::Plain { .. } => [p.reported(v - t * se), p.reported(v + t * se)],
+    };
+    ci.iter().all(|b| b.is_finite()).then_some(ci)
+}
+
 fn parameter_reports(
     params: &[Param],
     u0: &[f64],
+    u: &[f64],
     values: &[f64],
     st: &stats::Stats,
 ) -> Vec<ParameterReport> {
@@ -373,7 +396,7 @@ fn parameter_reports(
                 start: p.reported(p.value(u0[i])),
                 value: p.reported(v),
                 std_error: se.map(|s| p.reported(s)),
-                ci95: se.map(|s| [p.reported(v - st.t95 * s), p.reported(v + st.t95 * s)]),
+                ci95: se.and_then(|s| ci95(p, u[i], v, s, st.t95)),
             }
         })
         .collect()
@@ -413,36 +436,44 @@ fn holdout_report(
 }
 
 fn predictions(
+    robot: &Robot<f64>,
     poses: &[&Pose],
     evals: &[PoseEval],
     frame: &Frame,
     held_out: bool,
 ) -> Vec<PosePrediction> {
     let (s, c) = frame.angle_deg.to_radians().sin_cos();
+    let to_mocap = |x: f64, y: f64| [c * x - s * y + frame.x_m, s * x + c * y + frame.y_m];
     poses
         .iter()
         .zip(evals)
-        .map(|(p, e)| PosePrediction {
-            line: p.line,
-            held_out,
-            markers: p
-                .observations
-                .iter()
-                .zip(&e.predicted)
-                .map(|(o, pr)| (o.marker, o.xy_m, *pr))
-                .collect(),
-            backbone_m: e
-                .sol
-                .config
-                .nodes()
-                .iter()
-                .map(|n| {
-                    [
-                        c * n[0] - s * n[1] + frame.x_m,
-                        s * n[0] + c * n[1] + frame.y_m,
-                    ]
-                })
-                .collect(),
+        .map(|(p, e)| {
+            // The nodes, with each end plate's far end after its section's last node.
+            let nodes = e.sol.config.nodes();
+            let mut backbone_m = vec![to_mocap(nodes[0][0], nodes[0][1])];
+            let mut last = 0;
+            for (k, sec) in robot.sections().iter().enumerate() {
+                for n in &nodes[last + 1..=last + sec.elements] {
+                    backbone_m.push(to_mocap(n[0], n[1]));
+                }
+                last += sec.elements;
+                if sec.plate_length_m > 0.0 {
+                    if let Some([_, far]) = robot.plate_m(nodes, k) {
+                        backbone_m.push(to_mocap(far.x, far.y));
+                    }
+                }
+            }
+            PosePrediction {
+                line: p.line,
+                held_out,
+                markers: p
+                    .observations
+                    .iter()
+                    .zip(&e.predicted)
+                    .map(|(o, pr)| (o.marker, o.xy_m, *pr))
+                    .collect(),
+                backbone_m,
+            }
         })
         .collect()
 }
