@@ -88,6 +88,10 @@ pub struct FlexuralArgs {
         num_args = 1
     )]
     chamber_coefficients_m3: Option<Vec<f64>>,
+    /// The units have been checked: skip the unit heuristics for all columns (suspected
+    /// deflections in millimetres, tip masses in grams), e.g. for real small-bend tests.
+    #[arg(long)]
+    units_checked: bool,
     /// Print only a `[[section]]` snippet for a robot file.
     #[arg(long, conflicts_with = "json")]
     toml: bool,
@@ -136,6 +140,10 @@ pub struct ChambersArgs {
     /// (chamber_cubic_m3_per_kpa2).
     #[arg(long, value_name = "D", default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=3))]
     degree: u8,
+    /// The units have been checked: skip the unit heuristics for all columns (suspected
+    /// pressures in pascals or megapascals, angles in radians), e.g. for real small-bend tests.
+    #[arg(long)]
+    units_checked: bool,
     /// Print only a `[[section]]` snippet for a robot file.
     #[arg(long, conflicts_with = "json")]
     toml: bool,
@@ -170,7 +178,13 @@ fn run_flexural(a: FlexuralArgs) -> Result<()> {
     };
     let mut rig = Cantilever::new(a.length_m, a.linear_density_kg_m).with_elements(a.elements);
     rig.ea_n = a.ea_n;
-    let fit = identify_flexural(&FlexuralRequest { rig, tests, source })?;
+    rig.units_checked = a.units_checked;
+    let fit = identify_flexural(&FlexuralRequest {
+        rig,
+        tests,
+        source,
+        names: Names::Flags,
+    })?;
     let snippet = fit.toml_section(a.chamber_coefficients_m3.as_deref(), Names::Flags)?;
     if a.toml {
         emit(&snippet)
@@ -194,6 +208,8 @@ fn run_chambers(a: ChambersArgs) -> Result<()> {
         torque_from,
         source: Some(source),
         degree: usize::from(a.degree),
+        units_checked: a.units_checked,
+        names: Names::Flags,
     })?;
     let snippet = fit.toml_section(
         a.linear_density_kg_m,

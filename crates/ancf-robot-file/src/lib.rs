@@ -26,13 +26,32 @@
 //! Keys at their defaults are left out of the files the toolkit writes, so a file without the
 //! optional keys is written back as it was.
 //!
+//! **Defaults of the robot as a whole.** `gravity_m_s2` and the `[base]` table are optional
+//! on purpose, so that a file can describe the sections alone (as the `[[section]]` snippets
+//! of `ancf identify` do): left out, gravity is [`DEFAULT_GRAVITY_M_S2`] (9.81 m/s², along
+//! −y), the base angle [`DEFAULT_BASE_ANGLE_DEG`] (−90°, hanging down) and the base offset 0.
+//! A robot on a horizontal bench or in orbit must say so (`gravity_m_s2 = 0.0`,
+//! `angle_deg = 0.0`); every command's `--base-angle-deg` overrides the file's angle.
+//!
+//! **Ranges.** Beyond the core's checks (positive lengths, signs of the coefficients), values
+//! far outside their physical ranges are refused naming the key and the file: a length of
+//! 1e308 m, an EI of 1e-300 N·m², a base angle of 1e6°, non-finite values; and `elements`
+//! against the real bound, the solver's [`MAX_NODES`] nodes (`1 + Σ elements`), before any
+//! solve.
+//!
 //! Unknown keys are refused, so that a typo (`lenght_m`) is an error rather than a silently
-//! ignored value. Values are checked by [`ancf_core::Robot::new`], whose errors name the key.
+//! ignored value. Values are checked by [`ancf_core::Robot::new`], whose errors name the key;
+//! errors of [`load`] also name the file.
 //! A crate of its own so that every command of the CLI and the Python module read robots the
 //! same way.
 #![warn(missing_docs)]
 
 mod ranges;
+
+pub use ranges::{
+    default_ea_n, EA_FACTOR_RANGE, LINEAR_DENSITY_KG_M_RANGE, MAX_CHAMBER_COEFFICIENT_M3,
+    MAX_NODES, MAX_PRESSURE_KPA_RANGE,
+};
 
 use std::f64::consts::PI;
 use std::fmt::{self, Write as _};
@@ -164,6 +183,8 @@ pub enum RobotFileError {
     },
     /// A section lists more chamber coefficients than the model supports.
     TooManyChambers {
+        /// Where the text came from, if a file.
+        path: Option<PathBuf>,
         /// 0-based section index.
         section: usize,
         /// Coefficients given.
@@ -199,11 +220,20 @@ impl fmt::Display for RobotFileError {
                 }
                 write!(f, ": {message}")
             }
-            RobotFileError::TooManyChambers { section, given } => write!(
-                f,
-                "section {}: chamber_coefficients_m3 lists {given} coefficients; at most {MAX_CHAMBERS} are supported",
-                section + 1
-            ),
+            RobotFileError::TooManyChambers {
+                path,
+                section,
+                given,
+            } => {
+                if let Some(p) = path {
+                    write!(f, "{}: ", p.display())?;
+                }
+                write!(
+                    f,
+                    "section {}: chamber_coefficients_m3 lists {given} coefficients; at most {MAX_CHAMBERS} are supported",
+                    section + 1
+                )
+            }
             RobotFileError::Robot { path, source } => match path {
                 Some(p) => write!(f, "{}: {source}", p.display()),
                 None => write!(f, "{source}"),
@@ -219,10 +249,19 @@ impl std::error::Error for RobotFileError {}
 impl RobotFile {
     /// Parses the TOML text of a robot file (no validation beyond the format).
     pub fn parse(text: &str) -> Result<Self, RobotFileError> {
-        toml::from_str(text).map_err(|e| RobotFileError::Parse {
-            path: None,
-            position: e.span().map(|s| line_col(text, s.start)),
-            message: one_line(e.message()),
+        toml::from_str(text).map_err(|e| {
+            let start = e.span().map(|s| s.start);
+            let message = one_line(e.message());
+            RobotFileError::Parse {
+                path: None,
+                position: start.map(|s| line_col(text, s)),
+                // A wrong value (`elements = -4`) is named by its key, which the TOML
+                // parser's message leaves out.
+                message: match start.and_then(|s| key_at(text, s)) {
+                    Some(key) if !message.contains(&key) => format!("{key}: {message}"),
+                    _ => message,
+                },
+            }
         })
     }
 
@@ -271,7 +310,11 @@ impl RobotFile {
         for (i, s) in self.sections.iter().enumerate() {
             let given = s.chamber_coefficients_m3.len();
             if given > MAX_CHAMBERS {
-                return Err(RobotFileError::TooManyChambers { section: i, given });
+                return Err(RobotFileError::TooManyChambers {
+                    path: None,
+                    section: i,
+                    given,
+                });
             }
             let mut coefficients = [0.0; MAX_CHAMBERS];
             coefficients[..given].copy_from_slice(&s.chamber_coefficients_m3);
@@ -489,6 +532,13 @@ pub fn load(path: &Path) -> Result<Robot<f64>, RobotFileError> {
             path: Some(path.to_owned()),
             source,
         },
+        RobotFileError::TooManyChambers { section, given, .. } => {
+            RobotFileError::TooManyChambers {
+                path: Some(path.to_owned()),
+                section,
+                given,
+            }
+        }
         other => other,
     };
     parse_robot(&text).map_err(with_path)
@@ -526,6 +576,8 @@ const DEFAULT_HEADER: &str = "\
 # Change it per section below if you know better.
 #
 # Units are in the key names. Use this file with `ancf forward --robot FILE`.
+# gravity_m_s2 and the [base] table may be left out: they then default to
+# 9.81 m/s² and angle_deg = -90 (hanging down), offset_m = 0.
 
 ";
 
@@ -565,6 +617,16 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let line = before.matches('\n').count() + 1;
     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, col)
+}
+
+/// The key of the `key = value` line that holds byte `offset`, when the offset is in its
+/// value.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let before = text.get(..offset.min(text.len()))?;
+    let start = before.rfind('\n').map_or(0, |i| i + 1);
+    let (key, _) = before[start..].split_once('=')?;
+    let key = key.trim().trim_matches('"');
+    (!key.is_empty() && !key.starts_with('#')).then(|| key.to_string())
 }
 
 fn one_line(s: &str) -> String {

@@ -21,6 +21,12 @@ pub const SUSPECT_PA_ABOVE_KPA: f64 = 2000.0;
 /// anything either.
 pub const SUSPECT_RAD_BELOW_DEG: f64 = core::f64::consts::PI;
 
+/// When every pressure of a bending data set is at most this many "kPa" while the section
+/// bends by more than [`SUSPECT_RAD_BELOW_DEG`] degrees, the column is taken for megapascals
+/// (or bar): soft pneumatic chambers bend by degrees only at tens of kPa (the paper's: about
+/// 0.3°/kPa), and 2 MPa is already the top of [`SUSPECT_PA_ABOVE_KPA`]'s range.
+pub const SUSPECT_MPA_BELOW_KPA: f64 = 2.0;
+
 /// One horizontal bending test: a pressure in one chamber and the total bending angle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BendingTest {
@@ -190,6 +196,20 @@ pub fn fit_chambers_curve(
     tests: &[BendingTest],
     degree: usize,
 ) -> Result<ChamberFits, IdentifyError> {
+    fit_chambers_curve_with(ei_n_m2, length_m, tests, degree, false)
+}
+
+/// [`fit_chambers_curve`], with `units_checked` skipping the unit heuristics (suspected
+/// pascals, megapascals and radians: [`SUSPECT_PA_ABOVE_KPA`], [`SUSPECT_MPA_BELOW_KPA`],
+/// [`SUSPECT_RAD_BELOW_DEG`]) for data the user has checked, such as real small-bend tests
+/// of 1–3° at 5–15 kPa. Every other check stays.
+pub fn fit_chambers_curve_with(
+    ei_n_m2: f64,
+    length_m: f64,
+    tests: &[BendingTest],
+    degree: usize,
+    units_checked: bool,
+) -> Result<ChamberFits, IdentifyError> {
     if !(1..=3).contains(&degree) {
         return Err(IdentifyError::InvalidParameter {
             field: "degree",
@@ -208,7 +228,7 @@ pub fn fit_chambers_curve(
             reason: "must be a positive, finite length",
         });
     }
-    let mut largest_angle = 0.0f64;
+    let (mut largest_angle, mut largest_pressure) = (0.0f64, 0.0f64);
     for (i, t) in tests.iter().enumerate() {
         if !(t.chamber == 1 || t.chamber == 2) {
             return Err(IdentifyError::UnknownChamber {
@@ -236,7 +256,7 @@ pub fn fit_chambers_curve(
                 reason: "is negative: give the chamber's gauge pressure (not signed); the chamber column says which way it bends",
             });
         }
-        if t.pressure_kpa > SUSPECT_PA_ABOVE_KPA {
+        if !units_checked && t.pressure_kpa > SUSPECT_PA_ABOVE_KPA {
             return Err(IdentifyError::SuspectedUnits {
                 index: Some(i),
                 field: "pressure_kpa",
@@ -246,19 +266,33 @@ pub fn fit_chambers_curve(
             });
         }
         largest_angle = largest_angle.max(t.angle_deg.abs());
+        largest_pressure = largest_pressure.max(t.pressure_kpa);
     }
     if !tests.is_empty() && largest_angle == 0.0 {
         return Err(IdentifyError::NoSignal {
             reason: "every bending angle is zero",
         });
     }
-    if largest_angle > 0.0 && largest_angle <= SUSPECT_RAD_BELOW_DEG {
+    if !units_checked && largest_angle > 0.0 && largest_angle <= SUSPECT_RAD_BELOW_DEG {
         return Err(IdentifyError::SuspectedUnits {
             index: None,
             field: "angle_deg",
             value: largest_angle,
             suspected: "radians",
             reason: "no bend exceeds π (3.1416); bending tests in degrees bend by tens of degrees; give degrees",
+        });
+    }
+    if !units_checked
+        && largest_pressure > 0.0
+        && largest_pressure <= SUSPECT_MPA_BELOW_KPA
+        && largest_angle > SUSPECT_RAD_BELOW_DEG
+    {
+        return Err(IdentifyError::SuspectedUnits {
+            index: None,
+            field: "pressure_kpa",
+            value: largest_pressure,
+            suspected: "megapascals or bar",
+            reason: "no pressure exceeds 2 kPa, yet the section bends by more than π degrees; soft pneumatic chambers need tens of kPa for that; give kilopascals (1 MPa = 1000 kPa, 1 bar = 100 kPa)",
         });
     }
     let ei_over_l = ei_n_m2 / length_m;
@@ -481,6 +515,24 @@ pub fn fit_chambers_model_curve<const N: usize>(
     scratch: &mut [BendingTest],
     degree: usize,
 ) -> Result<ChamberFits, IdentifyError> {
+    fit_chambers_model_curve_with::<N>(
+        ei_n_m2, length_m, elements, ea_n, tests, scratch, degree, false,
+    )
+}
+
+/// [`fit_chambers_model_curve`], with `units_checked` skipping the unit heuristics as in
+/// [`fit_chambers_curve_with`].
+#[allow(clippy::too_many_arguments)]
+pub fn fit_chambers_model_curve_with<const N: usize>(
+    ei_n_m2: f64,
+    length_m: f64,
+    elements: usize,
+    ea_n: Option<f64>,
+    tests: &[BendingTest],
+    scratch: &mut [BendingTest],
+    degree: usize,
+    units_checked: bool,
+) -> Result<ChamberFits, IdentifyError> {
     if scratch.len() < tests.len() {
         return Err(IdentifyError::InvalidParameter {
             field: "scratch",
@@ -488,7 +540,7 @@ pub fn fit_chambers_model_curve<const N: usize>(
         });
     }
     // Checks the data (units, chambers, signs) on the measured angles first.
-    fit_chambers_curve(ei_n_m2, length_m, tests, degree)?;
+    fit_chambers_curve_with(ei_n_m2, length_m, tests, degree, units_checked)?;
     for (out, t) in scratch.iter_mut().zip(tests) {
         let m = model_torque_for_angle::<N>(
             length_m,
@@ -503,5 +555,11 @@ pub fn fit_chambers_model_curve<const N: usize>(
             ..*t
         };
     }
-    fit_chambers_curve(ei_n_m2, length_m, &scratch[..tests.len()], degree)
+    fit_chambers_curve_with(
+        ei_n_m2,
+        length_m,
+        &scratch[..tests.len()],
+        degree,
+        units_checked,
+    )
 }

@@ -16,6 +16,12 @@ pub const STANDARD_GRAVITY_M_S2: f64 = 9.81;
 /// Relative width of the `EI` bracket at which the single-test root find stops.
 pub const ROOT_TOLERANCE: f64 = 1e-12;
 
+/// A tip mass of at least 1 "kg" and more than this many times the section's own mass
+/// (`ρ L`) is taken for grams: identification tests load a soft section with tens of grams
+/// (the paper: 30 and 50 g on sections of about 76 g), and at twenty times its own weight
+/// the tip hangs almost straight down, where the deflection says little about `EI`.
+pub const SUSPECT_GRAMS_ABOVE_SECTION_MASSES: f64 = 20.0;
+
 /// One static loading test: a tip mass and the measured vertical tip deflection.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoadingTest {
@@ -75,6 +81,9 @@ pub struct Cantilever {
     pub ea_n: Option<f64>,
     /// Gravity, m/s².
     pub gravity_m_s2: f64,
+    /// The tests' units have been checked: skips the unit heuristics (deflections in
+    /// millimetres, tip masses in grams), keeping every other check.
+    pub units_checked: bool,
 }
 
 impl Cantilever {
@@ -87,7 +96,14 @@ impl Cantilever {
             elements: 4,
             ea_n: None,
             gravity_m_s2: STANDARD_GRAVITY_M_S2,
+            units_checked: false,
         }
+    }
+
+    /// The same rig with the unit heuristics skipped (`true`) or applied.
+    pub fn with_units_checked(mut self, units_checked: bool) -> Self {
+        self.units_checked = units_checked;
+        self
     }
 
     /// The same rig with another element count.
@@ -219,7 +235,20 @@ impl Cantilever {
         // Millimetres: beyond the length, at least 1 (a real deflection in mm; below 1 m a
         // value beyond the length is more likely a wrong reading in metres), and a plausible
         // deflection once divided by 1000.
-        if y.abs() >= l && y.abs() >= 1.0 && y.abs() * 1e-3 < l {
+        let section_kg = self.linear_density_kg_m * l;
+        if !self.units_checked
+            && t.tip_mass_kg >= 1.0
+            && t.tip_mass_kg > SUSPECT_GRAMS_ABOVE_SECTION_MASSES * section_kg
+        {
+            return Err(IdentifyError::SuspectedUnits {
+                index: Some(index),
+                field: "tip_mass_kg",
+                value: t.tip_mass_kg,
+                suspected: "grams",
+                reason: "it is at least 1 and over 20 times the section's own mass (linear density × length); give kilograms",
+            });
+        }
+        if !self.units_checked && y.abs() >= l && y.abs() >= 1.0 && y.abs() * 1e-3 < l {
             return Err(IdentifyError::SuspectedUnits {
                 index: Some(index),
                 field: "deflection_m",

@@ -66,10 +66,14 @@ mod flexural;
 mod stats;
 
 pub use chambers::{
-    fit_chambers, fit_chambers_curve, fit_chambers_model, fit_chambers_model_curve,
-    model_torque_for_angle, BendingTest, ChamberFit, ChamberFits, SUSPECT_PA_ABOVE_KPA,
+    fit_chambers, fit_chambers_curve, fit_chambers_curve_with, fit_chambers_model,
+    fit_chambers_model_curve, fit_chambers_model_curve_with, model_torque_for_angle,
+    BendingTest, ChamberFit, ChamberFits, SUSPECT_MPA_BELOW_KPA, SUSPECT_PA_ABOVE_KPA,
     SUSPECT_RAD_BELOW_DEG,
 };
 pub use error::IdentifyError;
-pub use flexural::{Cantilever, FlexuralFit, LoadingTest, ROOT_TOLERANCE, STANDARD_GRAVITY_M_S2};
+pub use flexural::{
+    Cantilever, FlexuralFit, LoadingTest, ROOT_TOLERANCE, STANDARD_GRAVITY_M_S2,
+    SUSPECT_GRAMS_ABOVE_SECTION_MASSES,
+};
 pub use stats::{student_t_975, InterceptFit};

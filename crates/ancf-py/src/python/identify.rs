@@ -170,12 +170,13 @@ impl PyFlexuralResult {
 /// over all, with a standard error and a 95 % interval. The model is the robot's own ANCF
 /// statics with `elements` elements (use the robot file's count) and axial rigidity `ea_n`
 /// (N; None: the default rule). Raises ValueError for bad data (no tests, a deflection no EI
-/// gives, suspected millimetres, deflections not growing with the mass) with the Rust
-/// message; the GIL is released.
+/// gives, suspected millimetres or grams, deflections not growing with the mass) with the
+/// Rust message; ``units_checked=True`` skips the unit heuristics (millimetres, grams) for
+/// data whose units are right (the CLI's ``--units-checked``). The GIL is released.
 #[pyfunction]
 #[pyo3(
-    signature = (length_m, linear_density_kg_m, tip_mass_kg, deflection_m, elements=4, ea_n=None, *, gravity_m_s2=STANDARD_GRAVITY_M_S2),
-    text_signature = "(length_m, linear_density_kg_m, tip_mass_kg, deflection_m, elements=4, ea_n=None, *, gravity_m_s2=9.81)"
+    signature = (length_m, linear_density_kg_m, tip_mass_kg, deflection_m, elements=4, ea_n=None, *, gravity_m_s2=STANDARD_GRAVITY_M_S2, units_checked=false),
+    text_signature = "(length_m, linear_density_kg_m, tip_mass_kg, deflection_m, elements=4, ea_n=None, *, gravity_m_s2=9.81, units_checked=False)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn identify_flexural(
@@ -187,13 +188,15 @@ pub(super) fn identify_flexural(
     elements: i64,
     ea_n: Option<f64>,
     gravity_m_s2: f64,
+    units_checked: bool,
 ) -> PyResult<PyFlexuralResult> {
     let (masses, _) = number_or_floats(tip_mass_kg, "tip_mass_kg")?;
     let (deflections, _) = number_or_floats(deflection_m, "deflection_m")?;
     let tests = loading_tests(&masses, &deflections).map_err(py_err)?;
     // A negative count becomes 0, which the core refuses ("elements must be at least 1").
     let mut rig = Cantilever::new(length_m, linear_density_kg_m)
-        .with_elements(usize::try_from(elements).unwrap_or(0));
+        .with_elements(usize::try_from(elements).unwrap_or(0))
+        .with_units_checked(units_checked);
     rig.ea_n = ea_n;
     rig.gravity_m_s2 = gravity_m_s2;
     let out = py
@@ -202,6 +205,7 @@ pub(super) fn identify_flexural(
                 rig,
                 tests,
                 source: None,
+                names: Names::Keys,
             })
         })
         .map_err(py_err)?;
@@ -232,6 +236,26 @@ impl PyChambersResult {
     #[getter]
     fn chamber_coefficients_m3<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.per_fit(py, |f| f.coefficient_m3)
+    }
+
+    /// Q_j, m³/kPa, shape (k,): a robot file's `chamber_quadratic_m3_per_kpa` (0 below
+    /// ``degree=2``).
+    #[getter]
+    fn chamber_quadratic_m3_per_kpa<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.per_fit(py, |f| f.quadratic_m3_per_kpa)
+    }
+
+    /// C_j, m³/kPa², shape (k,): a robot file's `chamber_cubic_m3_per_kpa2` (0 below
+    /// ``degree=3``).
+    #[getter]
+    fn chamber_cubic_m3_per_kpa2<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.per_fit(py, |f| f.cubic_m3_per_kpa2)
+    }
+
+    /// Degree of the fitted chamber curves (1: S alone).
+    #[getter]
+    fn degree(&self) -> usize {
+        self.out.fits.degree()
     }
 
     /// The chambers fitted, int64, shape (k,): [1] or [1, 2].
@@ -433,8 +457,10 @@ impl PyChambersResult {
 /// (gauge pressure, kPa, not signed) and `angle_deg` (total bending angle, degrees,
 /// counter-clockwise positive) are equal-length sequences, one entry per test. Chamber 1
 /// needs at least 2 tests; chamber 2 is optional (0 or at least 2). Raises ValueError for
-/// bad data (too few tests, a coefficient of the wrong sign, suspected pascals or radians)
-/// with the Rust message. ``torque_from="model"`` takes each torque from the forward model
+/// bad data (too few tests, a coefficient of the wrong sign, suspected pascals, megapascals
+/// or radians) with the Rust message; ``units_checked=True`` skips the unit heuristics for
+/// data whose units are right, such as real small-bend tests of 1–3° at 5–15 kPa (the CLI's
+/// ``--units-checked``). ``torque_from="model"`` takes each torque from the forward model
 /// of the section (``elements``, ``ea_n`` in N) instead of M = EI θ / L, so that S suits
 /// that model exactly (the CLI's ``--torque-from model``). ``degree`` 2 or 3 fits the
 /// curve M = 1000·p·(S + Q·p + C·p²) (p in kPa; the CLI's ``--degree``): ``to_dict()`` then
@@ -442,8 +468,8 @@ impl PyChambersResult {
 /// standard errors and 95 % intervals.
 #[pyfunction]
 #[pyo3(
-    signature = (ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from="arc", elements=4, ea_n=None, degree=1),
-    text_signature = "(ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from='arc', elements=4, ea_n=None, degree=1)"
+    signature = (ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from="arc", elements=4, ea_n=None, degree=1, units_checked=false),
+    text_signature = "(ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from='arc', elements=4, ea_n=None, degree=1, units_checked=False)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn identify_chambers(
@@ -456,6 +482,7 @@ pub(super) fn identify_chambers(
     elements: usize,
     ea_n: Option<f64>,
     degree: usize,
+    units_checked: bool,
 ) -> PyResult<PyChambersResult> {
     let c = floats(chamber, "chamber")?;
     let p = floats(pressure_kpa, "pressure_kpa")?;
@@ -470,6 +497,8 @@ pub(super) fn identify_chambers(
         torque_from,
         source: None,
         degree,
+        units_checked,
+        names: Names::Keys,
     })
     .map_err(py_err)?;
     Ok(PyChambersResult { out })

@@ -5,11 +5,13 @@
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-use ancf_core::identify::{fit_chambers_curve, fit_chambers_model_curve, BendingTest, ChamberFits};
+use ancf_core::identify::{
+    fit_chambers_curve_with, fit_chambers_model_curve_with, BendingTest, ChamberFits,
+};
 use serde::Serialize;
 
 use super::{
-    join_num, locate, num, TestSource, DEFAULT_DENSITY_KG_M, DEFAULT_ELEMENTS,
+    check_ea, check_elements, check_snippet, join_num, locate_units, num, row_key, TestSource, DEFAULT_DENSITY_KG_M, DEFAULT_ELEMENTS,
     DEFAULT_MAX_PRESSURE_KPA,
 };
 use crate::error::{Error, Result};
@@ -104,6 +106,11 @@ pub struct ChambersRequest {
     pub source: Option<TestSource>,
     /// Degree of the chamber curve `M = 1000·p·(S + Q·p + C·p²)`: 1 (S alone), 2 or 3.
     pub degree: usize,
+    /// The columns' units have been checked: skips the unit heuristics (suspected pascals,
+    /// megapascals, radians), for real small-bend tests such as 1–3° at 5–15 kPa.
+    pub units_checked: bool,
+    /// How messages name the inputs (flags or keys).
+    pub names: Names,
 }
 
 /// A chamber identification and its data.
@@ -125,19 +132,25 @@ pub struct Chambers {
 pub fn identify_chambers(req: &ChambersRequest) -> Result<Chambers> {
     let t0 = Instant::now();
     let tests = &req.tests;
-    super::within("ei_n_m2", req.ei_n_m2, 1e-9, 1e9, "N·m²")?;
-    super::within("length_m", req.length_m, 1e-4, 100.0, "m")?;
+    let names = req.names;
+    super::within(&names.of("ei_n_m2"), req.ei_n_m2, 1e-9, 1e9, "N·m²")?;
+    super::within(&names.of("length_m"), req.length_m, 1e-4, 100.0, "m")?;
+    let source = req.source.as_ref();
     for (i, t) in tests.iter().enumerate() {
-        let row = |key: &str| format!("row {}: {key}", i + 1);
+        let row = |key: &str| row_key(source, i, key);
         super::within(&row("pressure_kpa"), t.pressure_kpa, -1e5, 1e5, "kPa")?;
         // An arc of constant curvature turns at most half a turn either way; beyond it
         // the test is in radians ×57 or a typo.
         super::within(&row("angle_deg"), t.angle_deg, -180.0, 180.0, "degrees")?;
     }
+    if let TorqueFrom::Model { elements, ea_n } = req.torque_from {
+        check_elements(elements, names)?;
+        check_ea(ea_n, req.length_m, elements, req.ei_n_m2, names)?;
+    }
     let fits = match req.torque_from {
         TorqueFrom::Model { elements, ea_n } => {
             let mut scratch = tests.clone();
-            fit_chambers_model_curve::<N>(
+            fit_chambers_model_curve_with::<N>(
                 req.ei_n_m2,
                 req.length_m,
                 elements,
@@ -145,11 +158,18 @@ pub fn identify_chambers(req: &ChambersRequest) -> Result<Chambers> {
                 tests,
                 &mut scratch,
                 req.degree,
+                req.units_checked,
             )
         }
-        TorqueFrom::Arc => fit_chambers_curve(req.ei_n_m2, req.length_m, tests, req.degree),
+        TorqueFrom::Arc => fit_chambers_curve_with(
+            req.ei_n_m2,
+            req.length_m,
+            tests,
+            req.degree,
+            req.units_checked,
+        ),
     }
-    .map_err(|e| locate(e, req.source.as_ref()))?;
+    .map_err(|e| locate_units(e, source, req.names))?;
     for f in fits.fits() {
         let (a, b) = f.ci95_m3();
         if ![f.coefficient_m3, f.std_error_m3, a, b]
@@ -159,6 +179,16 @@ pub fn identify_chambers(req: &ChambersRequest) -> Result<Chambers> {
             return Err(Error::invalid(format!(
                 "chamber {}: the fit is not finite (S = {} m³): the tests and EI, L are outside what a linear fit can take",
                 f.chamber, f.coefficient_m3
+            )));
+        }
+        let max_s = ancf_robot_file::MAX_CHAMBER_COEFFICIENT_M3;
+        if f.coefficient_m3.abs() > max_s {
+            return Err(Error::invalid(format!(
+                "chamber {}: the fitted S = {} m³ is beyond what a robot file takes (|S| up to {} m³): check the pressure unit (kPa), the angles and {}",
+                f.chamber,
+                crate::input::num(f.coefficient_m3),
+                crate::input::num(max_s),
+                names.of("ei_n_m2")
             )));
         }
     }
@@ -288,12 +318,31 @@ impl Chambers {
                 names.of("elements")
             )));
         }
+        check_elements(elements, names)?;
         if !(max_pressure_kpa.is_finite() && max_pressure_kpa > 0.0) {
             return Err(Error::invalid(format!(
                 "{} must be positive and finite (got {max_pressure_kpa})",
                 names.of("max_pressure_kpa")
             )));
         }
+        let (lo, hi) = ancf_robot_file::MAX_PRESSURE_KPA_RANGE;
+        super::within(&names.of("max_pressure_kpa"), max_pressure_kpa, lo, hi, "kPa")?;
+        if let Some(rho) = density {
+            let (lo, hi) = ancf_robot_file::LINEAR_DENSITY_KG_M_RANGE;
+            super::within(&names.of("linear_density_kg_m"), rho, lo, hi, "kg/m")?;
+        }
+        let o = self.write_toml_section(density, elements, max_pressure_kpa);
+        check_snippet(&o)?;
+        Ok(o)
+    }
+
+    /// The snippet's text, unchecked.
+    fn write_toml_section(
+        &self,
+        density: Option<f64>,
+        elements: usize,
+        max_pressure_kpa: f64,
+    ) -> String {
         let mut o = String::new();
         let _ = (|| -> std::fmt::Result {
             writeln!(
@@ -332,20 +381,15 @@ impl Chambers {
             }
             Ok(())
         })();
-        Ok(o)
+        o
     }
 
     /// The snippet with the defaults (the built-in density, [`DEFAULT_ELEMENTS`], the
-    /// paper's pressure limit), as a report without options carries it.
+    /// paper's pressure limit), as a report without options carries it (not checked against
+    /// the robot-file rules, which a curve fitted below the default limit may not meet there:
+    /// [`Chambers::toml_section`] with the real limit is).
     pub fn default_toml_section(&self) -> String {
-        // The defaults pass every check.
-        self.toml_section(
-            None,
-            DEFAULT_ELEMENTS,
-            DEFAULT_MAX_PRESSURE_KPA,
-            Names::Keys,
-        )
-        .unwrap_or_default()
+        self.write_toml_section(None, DEFAULT_ELEMENTS, DEFAULT_MAX_PRESSURE_KPA)
     }
 }
 
@@ -471,6 +515,8 @@ mod tests {
             torque_from,
             source: None,
             degree: 1,
+            units_checked: false,
+            names: Names::Keys,
         };
         let out = identify_chambers(&req(TorqueFrom::Arc)).unwrap();
         let s = out.fits.coefficients_m3();
@@ -536,6 +582,8 @@ mod tests {
             torque_from: TorqueFrom::parse("model", 8, None, Names::Keys).unwrap(),
             source: None,
             degree,
+            units_checked: false,
+            names: Names::Keys,
         };
         let out = identify_chambers(&req(3)).unwrap();
         let r = out.report(out.default_toml_section());

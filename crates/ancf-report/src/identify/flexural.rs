@@ -8,7 +8,7 @@ use ancf_core::identify::{Cantilever, FlexuralFit, LoadingTest};
 use serde::Serialize;
 
 use super::{
-    join_num, locate, num, TestSource, DEFAULT_MAX_PRESSURE_KPA, PLACEHOLDER_COEFFICIENTS_M3,
+    check_ea, check_elements, check_snippet, join_num, locate_units, num, row_key, TestSource, DEFAULT_MAX_PRESSURE_KPA, PLACEHOLDER_COEFFICIENTS_M3,
 };
 use crate::error::{Error, Result};
 use crate::input::Names;
@@ -42,6 +42,8 @@ pub struct FlexuralRequest {
     pub tests: Vec<LoadingTest>,
     /// Their file, for messages.
     pub source: Option<TestSource>,
+    /// How messages name the inputs (flags or keys).
+    pub names: Names,
 }
 
 /// A flexural identification and what it is based on.
@@ -64,20 +66,35 @@ pub struct Flexural {
 pub fn identify_flexural(req: &FlexuralRequest) -> Result<Flexural> {
     let t0 = Instant::now();
     let rig = &req.rig;
-    super::within("length_m", rig.length_m, 1e-4, 100.0, "m")?;
+    let names = req.names;
+    super::within(&names.of("length_m"), rig.length_m, 1e-4, 100.0, "m")?;
     super::within(
-        "linear_density_kg_m",
+        &names.of("linear_density_kg_m"),
         rig.linear_density_kg_m,
         0.0,
         1e3,
         "kg/m",
     )?;
+    check_elements(rig.elements, names)?;
+    // The fit tries EIs up to the range of a robot file's: an EA that is absurd at both ends
+    // of it is refused before the search, a sound one checked again at the answer.
+    if let Some(ea) = rig.ea_n {
+        let small = ancf_robot_file::default_ea_n(rig.length_m, rig.elements, 1e-9);
+        let (lo, hi) = ancf_robot_file::EA_FACTOR_RANGE;
+        super::within(
+            &names.of("ea_n"),
+            ea,
+            small * lo,
+            small * 1e18 * hi,
+            "N; 1e-3 to 1e4 times the default 700 EI / l² for EI within 1e-9 to 1e9 N·m²",
+        )?;
+    }
     for (i, t) in req.tests.iter().enumerate() {
         // (A deflection beyond the length is the core's to refuse: it says why.)
-        let key = format!("row {}: tip_mass_kg", i + 1);
+        let key = row_key(req.source.as_ref(), i, "tip_mass_kg");
         super::within(&key, t.tip_mass_kg, 0.0, 100.0, "kg")?;
     }
-    let at = |e| locate(e, req.source.as_ref());
+    let at = |e| locate_units(e, req.source.as_ref(), req.names);
     let fit = rig.fit_ei::<N>(&req.tests).map_err(at)?;
     let ci = fit.ci95_n_m2().map_or([0.0; 2], |(a, b)| [a, b]);
     let numbers = [fit.ei_n_m2, fit.std_error_n_m2.unwrap_or(0.0), ci[0], ci[1]];
@@ -87,6 +104,13 @@ pub fn identify_flexural(req: &FlexuralRequest) -> Result<Flexural> {
             fit.ei_n_m2
         )));
     }
+    if !(1e-9..=1e9).contains(&fit.ei_n_m2) {
+        return Err(Error::invalid(format!(
+            "the fitted EI = {} N·m² is outside 1e-9 to 1e9 N·m² (what a robot file takes): check the deflections (m, negative downwards) and the tip masses (kg)",
+            crate::input::num(fit.ei_n_m2)
+        )));
+    }
+    check_ea(rig.ea_n, rig.length_m, rig.elements, fit.ei_n_m2, names)?;
     let model_m = req
         .tests
         .iter()
@@ -199,6 +223,14 @@ impl Flexural {
             writeln!(o, "max_pressure_kpa = {}", num(DEFAULT_MAX_PRESSURE_KPA))?;
             Ok(())
         })();
+        check_snippet(&o).map_err(|e| match coefficients {
+            Some(_) => Error::invalid(format!(
+                "{} (check {})",
+                e.message,
+                names.of("chamber_coefficients_m3")
+            )),
+            None => e,
+        })?;
         Ok(o)
     }
 }
@@ -281,6 +313,7 @@ mod tests {
             rig,
             tests: loading_tests(&masses[..n], &ys[..n]).unwrap(),
             source: None,
+            names: Names::Keys,
         };
         let one = identify_flexural(&req(1)).unwrap();
         assert!(
@@ -311,6 +344,7 @@ mod tests {
                 label: "t.csv".into(),
                 lines: vec![3],
             }),
+            names: Names::Keys,
         };
         let e = identify_flexural(&bad).unwrap_err();
         assert_eq!(e.kind, ErrorKind::InvalidInput);

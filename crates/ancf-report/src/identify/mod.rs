@@ -9,6 +9,7 @@
 use ancf_core::identify::IdentifyError;
 
 use crate::error::{Error, Result};
+use crate::input::Names;
 
 mod chambers;
 mod flexural;
@@ -66,6 +67,100 @@ fn locate(e: IdentifyError, source: Option<&TestSource>) -> Error {
     }
 }
 
+/// [`locate`], and a suspected-units refusal also says how to overrule it when the units
+/// are right after all (`--units-checked`, Python `units_checked=True`).
+fn locate_units(e: IdentifyError, source: Option<&TestSource>, names: Names) -> Error {
+    let suspected = matches!(e, IdentifyError::SuspectedUnits { .. });
+    let mut error = locate(e, source);
+    if suspected {
+        let how = match names {
+            Names::Flags => names.of("units_checked"),
+            Names::Keys => "units_checked=True".to_string(),
+        };
+        error.message = format!("{} (if the units are right, pass {how})", error.message);
+    }
+    error
+}
+
+/// The name of column `key` of test `index` (0-based) in a message: `file:line: row N: key`
+/// with a file, else `row N: key`, as the fits' own messages are located.
+fn row_key(source: Option<&TestSource>, index: usize, key: &str) -> String {
+    let row = format!("row {}: {key}", index + 1);
+    match source.and_then(|s| s.lines.get(index).map(|l| (s, l))) {
+        Some((s, l)) => format!("{}:{l}: {row}", s.label),
+        None => match source {
+            Some(s) => format!("{}: {row}", s.label),
+            None => row,
+        },
+    }
+}
+
+/// Elements of a one-section identification model (and of its snippet): at least 1 and at
+/// most the solver's node capacity allows, checked before any solve.
+fn check_elements(elements: usize, names: Names) -> Result<()> {
+    let max = ancf_robot_file::MAX_NODES - 1;
+    if elements > max {
+        return Err(Error::invalid(format!(
+            "{} = {elements} is outside 1 to {max}: the solver has room for {} nodes",
+            names.of("elements"),
+            ancf_robot_file::MAX_NODES
+        )));
+    }
+    Ok(())
+}
+
+/// An explicit axial rigidity within the robot file's range around the default rule
+/// `700 EI / l²` at `ei_n_m2` (N), so that a snippet with it loads; a non-finite or
+/// non-positive one is left to the core's message.
+fn check_ea(
+    ea_n: Option<f64>,
+    length_m: f64,
+    elements: usize,
+    ei_n_m2: f64,
+    names: Names,
+) -> Result<()> {
+    let Some(ea) = ea_n else { return Ok(()) };
+    if !(ea.is_finite() && ea > 0.0) {
+        return Err(Error::invalid(format!(
+            "{} must be positive and finite (got {})",
+            names.of("ea_n"),
+            crate::input::num(ea)
+        )));
+    }
+    let default = ancf_robot_file::default_ea_n(length_m, elements, ei_n_m2);
+    let (lo, hi) = ancf_robot_file::EA_FACTOR_RANGE;
+    within(
+        &names.of("ea_n"),
+        ea,
+        default * lo,
+        default * hi,
+        &format!(
+            "N; 1e-3 to 1e4 times the default 700 EI / l² = {} N at EI = {} N·m²",
+            short(default),
+            short(ei_n_m2)
+        ),
+    )
+}
+
+/// A snippet is only handed out if it loads as a robot file (with the defaults of a file
+/// without `gravity_m_s2` and `[base]`).
+fn check_snippet(snippet: &str) -> Result<()> {
+    ancf_robot_file::parse_robot(snippet)
+        .map(|_| ())
+        .map_err(|e| {
+            let e = e.to_string();
+            Error::invalid(format!(
+                "the [[section]] snippet would not load as a robot file: {}",
+                e.strip_prefix("robot file: ").unwrap_or(&e)
+            ))
+        })
+}
+
+/// A computed bound for a message, to 4 significant digits.
+fn short(v: f64) -> String {
+    crate::input::num(format!("{v:.3e}").parse().unwrap_or(v))
+}
+
 /// Shortest round-trip float, valid TOML.
 fn num(v: f64) -> String {
     format!("{v:?}")
@@ -88,8 +183,8 @@ fn within(key: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
         Err(Error::invalid(format!(
             "{key} = {} is outside {} to {} ({unit})",
             crate::input::num(value),
-            crate::input::num(lo),
-            crate::input::num(hi)
+            short(lo),
+            short(hi)
         )))
     }
 }
