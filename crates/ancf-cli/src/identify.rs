@@ -138,7 +138,7 @@ pub struct ChambersArgs {
     /// Degree of the chamber curve M = 1000·p·(S + Q·p + C·p²), p in kPa: 1 fits S
     /// (chamber_coefficients_m3), 2 adds Q (chamber_quadratic_m3_per_kpa), 3 adds C
     /// (chamber_cubic_m3_per_kpa2).
-    #[arg(long, value_name = "D", default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=3))]
+    #[arg(long, value_name = "D", default_value_t = 1, allow_hyphen_values = true, value_parser = clap::value_parser!(u8).range(1..=3))]
     degree: u8,
     /// The units have been checked: skip the unit heuristics for all columns (suspected
     /// pressures in pascals or megapascals, angles in radians), e.g. for real small-bend tests.

@@ -46,6 +46,13 @@ pub fn robot_with_base(
             "{} must be finite (got {deg})",
             names.of("base_angle_deg")
         ))),
+        // The robot file's range: beyond a turn either way the angle is a typo or radians
+        // ×57 (and 1e308° has no meaningful sine).
+        Some(deg) if deg.abs() > 360.0 => Err(Error::invalid(format!(
+            "{} = {} is outside -360 to 360 (degrees, one turn either way)",
+            names.of("base_angle_deg"),
+            crate::input::num(deg)
+        ))),
         Some(deg) => Ok(robot.with_base_angle_rad(deg_to_rad(deg))?),
         None => Ok(*robot),
     }

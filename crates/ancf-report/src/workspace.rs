@@ -15,7 +15,7 @@ use ancf_workspace::{
 use serde::Serialize;
 
 use crate::error::{Error, ErrorKind, Result};
-use crate::input::{check_payload, Names};
+use crate::input::{check_payload, num, Names};
 use crate::model::Model;
 
 /// The estimator of a name: `cells` (the default, [`Estimator::PressureCells`]) or `points`.
@@ -215,6 +215,9 @@ pub struct WorkspaceReport {
 /// Most samples per payload: 10⁸ (about half an hour on two cores).
 pub const MAX_SAMPLES: usize = 100_000_000;
 
+/// Most worker threads: far beyond any host's cores (each thread holds a solver).
+pub const MAX_THREADS: usize = 1024;
+
 /// Refuses an empty or negative payload list, a sample count of zero and a bad cell size;
 /// the cell size, m.
 fn check(model: &Model, req: &WorkspaceRequest) -> Result<f64> {
@@ -248,10 +251,24 @@ fn check(model: &Model, req: &WorkspaceRequest) -> Result<f64> {
             names.of("samples")
         )));
     }
+    if let Some(t) = req.monte_carlo.threads {
+        if t.get() > MAX_THREADS {
+            return Err(Error::invalid(format!(
+                "{} must be at most {MAX_THREADS} (got {t})",
+                names.of("threads")
+            )));
+        }
+    }
     match req.cell_mm {
         Some(h) if !(h.is_finite() && h > 0.0) => Err(Error::invalid(format!(
             "{} must be a positive size (got {h})",
             names.of("cell_mm")
+        ))),
+        Some(h) if h * 1e-3 < 1e-4 * model.robot().length_m() => Err(Error::invalid(format!(
+            "{} = {} mm must be positive, finite and not below 1e-4 of the robot's length ({} mm)",
+            names.of("cell_mm"),
+            num(h),
+            num(1e-4 * model.robot().length_m() * 1e3)
         ))),
         Some(h) => {
             // The coarsest default (points at one sample): a coarser grid only measures
@@ -259,9 +276,10 @@ fn check(model: &Model, req: &WorkspaceRequest) -> Result<f64> {
             let max_m = Estimator::Points.default_cell_m(model.robot(), 1);
             if h * 1e-3 > max_m {
                 return Err(Error::invalid(format!(
-                    "{} must be at most {:.3} mm (a fifth of the robot's reach); {h} mm cells cannot resolve the workspace",
+                    "{} must be at most {:.3} mm (a fifth of the robot's reach); {} mm cells cannot resolve the workspace",
                     names.of("cell_mm"),
-                    max_m * 1e3
+                    max_m * 1e3,
+                    num(h)
                 )));
             }
             Ok(h * 1e-3)

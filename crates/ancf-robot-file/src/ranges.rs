@@ -82,17 +82,18 @@ impl RobotFile {
         )?;
         within("[base] offset_m", self.base.offset_m, 0.0, 100.0, "m")?;
         let nodes = 1 + self.sections.iter().map(|s| s.elements).sum::<usize>();
+        let mut so_far = 1;
         for (i, s) in self.sections.iter().enumerate() {
             let at = |key: &str| format!("section {}: {key}", i + 1);
-            // The real bound is the solver's node count (checked here, before any solve).
-            if s.elements == 0 || nodes > MAX_NODES {
+            so_far += s.elements;
+            // The real bound is the solver's node count (checked here, before any solve);
+            // the section that crosses it is named.
+            if s.elements == 0 || (nodes > MAX_NODES && so_far > MAX_NODES) {
                 return Err(format!(
-                    "{} = {} is outside 1 to {}: the solver has room for {MAX_NODES} nodes, {} elements in all sections together (this file has {} elements)",
+                    "{} = {}: the robot would have {nodes} nodes (1 + the elements of all sections) and the solver has room for {MAX_NODES}; use 1 to {} elements in all sections together",
                     at("elements"),
                     s.elements,
-                    MAX_NODES - self.sections.len(),
-                    MAX_NODES - 1,
-                    nodes - 1
+                    MAX_NODES - 1
                 ));
             }
             within(&at("length_m"), s.length_m, 1e-4, 100.0, "m")?;
