@@ -44,7 +44,12 @@ pub struct WorkspaceArgs {
     )]
     samples: usize,
     /// Seed of the pressure samples (the result is identical for a given seed on any machine).
-    #[arg(long, value_name = "S", default_value_t = 1, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 1,
+        allow_hyphen_values = true
+    )]
     seed: u64,
     /// Area estimator: `cells` marks the linearised tip image of each sample's pressure cell
     /// (converges at any grid size), `points` the grid cell of each tip (plain Monte Carlo).

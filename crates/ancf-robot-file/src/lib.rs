@@ -532,13 +532,11 @@ pub fn load(path: &Path) -> Result<Robot<f64>, RobotFileError> {
             path: Some(path.to_owned()),
             source,
         },
-        RobotFileError::TooManyChambers { section, given, .. } => {
-            RobotFileError::TooManyChambers {
-                path: Some(path.to_owned()),
-                section,
-                given,
-            }
-        }
+        RobotFileError::TooManyChambers { section, given, .. } => RobotFileError::TooManyChambers {
+            path: Some(path.to_owned()),
+            section,
+            given,
+        },
         other => other,
     };
     parse_robot(&text).map_err(with_path)

@@ -99,7 +99,13 @@ impl RobotFile {
             within(&at("length_m"), s.length_m, 1e-4, 100.0, "m")?;
             within(&at("ei_n_m2"), s.ei_n_m2, 1e-9, 1e9, "N·m²")?;
             let (lo, hi) = LINEAR_DENSITY_KG_M_RANGE;
-            within(&at("linear_density_kg_m"), s.linear_density_kg_m, lo, hi, "kg/m")?;
+            within(
+                &at("linear_density_kg_m"),
+                s.linear_density_kg_m,
+                lo,
+                hi,
+                "kg/m",
+            )?;
             let (lo, hi) = MAX_PRESSURE_KPA_RANGE;
             within(&at("max_pressure_kpa"), s.max_pressure_kpa, lo, hi, "kPa")?;
             if let Some(ea) = s.ea_n {

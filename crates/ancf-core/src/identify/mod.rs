@@ -67,9 +67,8 @@ mod stats;
 
 pub use chambers::{
     fit_chambers, fit_chambers_curve, fit_chambers_curve_with, fit_chambers_model,
-    fit_chambers_model_curve, fit_chambers_model_curve_with, model_torque_for_angle,
-    BendingTest, ChamberFit, ChamberFits, SUSPECT_MPA_BELOW_KPA, SUSPECT_PA_ABOVE_KPA,
-    SUSPECT_RAD_BELOW_DEG,
+    fit_chambers_model_curve, fit_chambers_model_curve_with, model_torque_for_angle, BendingTest,
+    ChamberFit, ChamberFits, SUSPECT_MPA_BELOW_KPA, SUSPECT_PA_ABOVE_KPA, SUSPECT_RAD_BELOW_DEG,
 };
 pub use error::IdentifyError;
 pub use flexural::{

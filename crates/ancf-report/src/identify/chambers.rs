@@ -11,8 +11,8 @@ use ancf_core::identify::{
 use serde::Serialize;
 
 use super::{
-    check_ea, check_elements, check_snippet, join_num, locate_units, num, row_key, TestSource, DEFAULT_DENSITY_KG_M, DEFAULT_ELEMENTS,
-    DEFAULT_MAX_PRESSURE_KPA,
+    check_ea, check_elements, check_snippet, join_num, locate_units, num, row_key, TestSource,
+    DEFAULT_DENSITY_KG_M, DEFAULT_ELEMENTS, DEFAULT_MAX_PRESSURE_KPA,
 };
 use crate::error::{Error, Result};
 use crate::input::Names;
@@ -326,7 +326,13 @@ impl Chambers {
             )));
         }
         let (lo, hi) = ancf_robot_file::MAX_PRESSURE_KPA_RANGE;
-        super::within(&names.of("max_pressure_kpa"), max_pressure_kpa, lo, hi, "kPa")?;
+        super::within(
+            &names.of("max_pressure_kpa"),
+            max_pressure_kpa,
+            lo,
+            hi,
+            "kPa",
+        )?;
         if let Some(rho) = density {
             let (lo, hi) = ancf_robot_file::LINEAR_DENSITY_KG_M_RANGE;
             super::within(&names.of("linear_density_kg_m"), rho, lo, hi, "kg/m")?;

@@ -8,7 +8,8 @@ use ancf_core::identify::{Cantilever, FlexuralFit, LoadingTest};
 use serde::Serialize;
 
 use super::{
-    check_ea, check_elements, check_snippet, join_num, locate_units, num, row_key, TestSource, DEFAULT_MAX_PRESSURE_KPA, PLACEHOLDER_COEFFICIENTS_M3,
+    check_ea, check_elements, check_snippet, join_num, locate_units, num, row_key, TestSource,
+    DEFAULT_MAX_PRESSURE_KPA, PLACEHOLDER_COEFFICIENTS_M3,
 };
 use crate::error::{Error, Result};
 use crate::input::Names;
