@@ -52,7 +52,7 @@ fn arc_deg(s_m3: f64, p_kpa: f64) -> f64 {
     (s_m3 * p_kpa * 1e3 * 0.1528 / 0.0231).to_degrees()
 }
 
-fn chambers<'a>(data: &'a PathBuf, extra: &[&'a str]) -> Vec<&'a str> {
+fn chambers<'a>(data: &'a std::path::Path, extra: &[&'a str]) -> Vec<&'a str> {
     let mut v = vec![
         "identify",
         "chambers",
