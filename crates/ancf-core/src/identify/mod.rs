@@ -47,7 +47,11 @@
 //!
 //! Bench data come in the units of their CSV columns (`pressure_kpa`, `angle_deg`), so these
 //! functions take them so and check for the classic mix-ups (see
-//! [`IdentifyError::SuspectedUnits`]); the fits themselves are computed in SI.
+//! [`IdentifyError::SuspectedUnits`]: pascals, megapascals or bar, radians; millimetres and
+//! grams for loading tests); the fits themselves are computed in SI. The mix-ups are rules
+//! of thumb that real data can trip (a small-bend test of 1–3°), so
+//! [`fit_chambers_curve_with`], [`fit_chambers_model_curve_with`] and
+//! [`Cantilever::units_checked`] skip them for data whose units the user has checked.
 //!
 //! ```
 //! use ancf_core::identify::{Cantilever, LoadingTest};

@@ -519,6 +519,15 @@ class ChambersResult:
     def chamber_coefficients_m3(self) -> _F64:
         """S_j through the origin, m³, shape (k,)."""
     @property
+    def chamber_quadratic_m3_per_kpa(self) -> _F64:
+        """Q_j, m³/kPa, shape (k,) (0 below degree 2): the robot-file key."""
+    @property
+    def chamber_cubic_m3_per_kpa2(self) -> _F64:
+        """C_j, m³/kPa², shape (k,) (0 below degree 3): the robot-file key."""
+    @property
+    def degree(self) -> int:
+        """Degree of the fitted chamber curves (1: S alone)."""
+    @property
     def chambers(self) -> _I64:
         """The chambers fitted, shape (k,)."""
     @property
@@ -587,11 +596,13 @@ def identify_flexural(
     ea_n: Optional[float] = None,
     *,
     gravity_m_s2: float = 9.81,
+    units_checked: bool = False,
 ) -> FlexuralResult:
     """EI (N·m²) of a section clamped horizontally, from its own weight (kg/m), tip masses
     (kg) and measured vertical tip deflections (m, negative downwards): one test (numbers)
     or least squares over several (equal-length sequences), with the robot's ANCF model of
-    ``elements`` elements (as ``ancf identify flexural``). ValueError for bad data."""
+    ``elements`` elements (as ``ancf identify flexural``). ValueError for bad data;
+    ``units_checked=True`` skips the unit heuristics (millimetres, grams)."""
 
 def identify_chambers(
     ei_n_m2: float,
@@ -604,13 +615,15 @@ def identify_chambers(
     elements: int = 4,
     ea_n: float | None = None,
     degree: int = 1,
+    units_checked: bool = False,
 ) -> ChambersResult:
     """Chamber coefficients S_j (m³) from horizontal bending tests of a section of known EI
     (N·m²) and length (m): per test the chamber (1 or 2), gauge pressure (kPa) and total
     bending angle (degrees, counter-clockwise positive); M = EI θ / L fitted as S_j P
     through the origin (as ``ancf identify chambers``); ``degree`` 2 or 3 fits
     M = 1000·p·(S + Q·p + C·p²) (keys chamber_quadratic_m3_per_kpa,
-    chamber_cubic_m3_per_kpa2). ValueError for bad data."""
+    chamber_cubic_m3_per_kpa2). ValueError for bad data; ``units_checked=True`` skips the
+    unit heuristics (pascals, megapascals, radians), e.g. for real 1–3° bends."""
 
 @final
 class CalibrationResult:
