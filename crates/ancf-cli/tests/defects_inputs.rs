@@ -301,6 +301,14 @@ fn flexural_units_and_flags() {
     let mut long = flexural(&["--tip-mass-kg", "0.05", "--deflection-m", "-0.04"]);
     long[3] = "1e308".into();
     assert_fails(&refs(&long), &["--length-m = 1e308", "outside"]);
+    // A huge deflection is named in a short line (not 309 digits), with and without the
+    // heuristics.
+    for extra in [&[][..], &["--units-checked"]] {
+        let mut a = flexural(&["--tip-mass-kg", "0.05", "--deflection-m", "-1e308"]);
+        a.extend(extra.iter().map(|s| s.to_string()));
+        let e = assert_fails(&refs(&a), &["deflection_m = -1e308"]);
+        assert!(e.len() < 250, "{e}");
+    }
     // A deflection too small to measure: the EI it implies is named, not a snippet error.
     assert_fails(
         &refs(&flexural(&[

@@ -132,3 +132,15 @@ def test_chambers_result_has_the_curve_terms_under_the_robot_file_keys():
     lin = ancf.identify_chambers(EI, L, c, p, a)
     assert lin.degree == 1 and list(lin.chamber_quadratic_m3_per_kpa) == [0.0, 0.0]
     assert list(lin.chamber_cubic_m3_per_kpa2) == [0.0, 0.0]
+
+
+def test_robot_description_errors_name_the_key_in_plain_words():
+    d = ancf.Robot.paper().to_dict()
+    d["section"][1]["length_m"] = "long"
+    with pytest.raises(ValueError, match=r"section 2: length_m: invalid type.*expected a number") as e:
+        ancf.Robot.from_dict(d)
+    assert "f64" not in str(e.value)
+    d = ancf.Robot.paper().to_dict()
+    d["section"][0]["elements"] = 1000
+    with pytest.raises(ValueError, match=r"section 1: elements = 1000: .*room for 65"):
+        ancf.Robot.from_dict(d)

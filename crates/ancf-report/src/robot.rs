@@ -61,8 +61,18 @@ pub fn robot_with_base(
 /// A robot described by the robot file's keys (the TOML file as a JSON-like value), with
 /// unknown keys refused exactly as in a file.
 pub fn robot_from_value(value: serde_json::Value) -> Result<Robot<f64>> {
-    let file: RobotFile = serde_json::from_value(value)
-        .map_err(|e| Error::invalid(format!("robot description: {e}")))?;
+    let file: RobotFile = match serde_json::from_value(value.clone()) {
+        Ok(file) => file,
+        // serde_json names no key: the same value read as a file's text does.
+        Err(e) => {
+            let message = match RobotFile::from_serializable(&value) {
+                Some(Err(named)) => named.to_string(),
+                _ => e.to_string(),
+            };
+            let message = message.strip_prefix("robot file: ").unwrap_or(&message);
+            return Err(Error::invalid(format!("robot description: {message}")));
+        }
+    };
     Ok(file.to_robot()?)
 }
 

@@ -265,7 +265,7 @@ fn check(model: &Model, req: &WorkspaceRequest) -> Result<f64> {
             names.of("cell_mm")
         ))),
         Some(h) if h * 1e-3 < 1e-4 * model.robot().length_m() => Err(Error::invalid(format!(
-            "{} = {} mm must be positive, finite and not below 1e-4 of the robot's length ({} mm)",
+            "{}: the cell size {} mm must be positive, finite and not below 1e-4 of the robot's length ({} mm)",
             names.of("cell_mm"),
             num(h),
             num(1e-4 * model.robot().length_m() * 1e3)

@@ -251,7 +251,7 @@ impl RobotFile {
     pub fn parse(text: &str) -> Result<Self, RobotFileError> {
         toml::from_str(text).map_err(|e| {
             let start = e.span().map(|s| s.start);
-            let message = one_line(e.message());
+            let message = plain(e.message());
             RobotFileError::Parse {
                 path: None,
                 position: start.map(|s| line_col(text, s)),
@@ -618,13 +618,60 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
 }
 
 /// The key of the `key = value` line that holds byte `offset`, when the offset is in its
-/// value.
+/// value, as the range checks name it: `section 2: length_m`, `[base] angle_deg`,
+/// `gravity_m_s2`.
 fn key_at(text: &str, offset: usize) -> Option<String> {
     let before = text.get(..offset.min(text.len()))?;
     let start = before.rfind('\n').map_or(0, |i| i + 1);
     let (key, _) = before[start..].split_once('=')?;
     let key = key.trim().trim_matches('"');
-    (!key.is_empty() && !key.starts_with('#')).then(|| key.to_string())
+    if key.is_empty() || key.starts_with('#') {
+        return None;
+    }
+    // The table the line is in: the last header above it.
+    let header = before[..start]
+        .lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with('['))
+        .last();
+    Some(match header {
+        Some("[[section]]") => {
+            let n = before[..start]
+                .lines()
+                .filter(|l| l.trim() == "[[section]]")
+                .count();
+            format!("section {n}: {key}")
+        }
+        Some(h) => format!("{h} {key}"),
+        None => key.to_string(),
+    })
+}
+
+/// The parser's message in the file's words: no Rust type names.
+fn plain(message: &str) -> String {
+    one_line(message)
+        .replace("expected f64", "expected a number")
+        .replace("expected usize", "expected a whole number, not negative")
+        .replace("expected a sequence", "expected a list")
+}
+
+impl RobotFile {
+    /// A robot description given as another serde value (a Python dict as JSON), with the
+    /// errors of a file: the wrong value named by its key (`section 2: length_m: invalid
+    /// type: …`), which the value's own deserialiser does not do. `None` when the value has
+    /// no TOML form (a null).
+    pub fn from_serializable<T: Serialize>(value: &T) -> Option<Result<Self, RobotFileError>> {
+        let text = toml::to_string(value).ok()?;
+        Some(Self::parse(&text).map_err(|e| match e {
+            // Lines of a text the user never saw mean nothing.
+            RobotFileError::Parse { path, message, .. } => RobotFileError::Parse {
+                path,
+                position: None,
+                message,
+            },
+            other => other,
+        }))
+    }
 }
 
 fn one_line(s: &str) -> String {

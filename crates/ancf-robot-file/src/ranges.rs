@@ -90,7 +90,7 @@ impl RobotFile {
             // the section that crosses it is named.
             if s.elements == 0 || (nodes > MAX_NODES && so_far > MAX_NODES) {
                 return Err(format!(
-                    "{} = {}: the robot would have {nodes} nodes (1 + the elements of all sections) and the solver has room for {MAX_NODES}; use 1 to {} elements in all sections together",
+                    "{} = {}: the robot needs {nodes} nodes but the solver has room for {MAX_NODES} (1 + the elements of all sections); use 1 to {} elements in all sections together",
                     at("elements"),
                     s.elements,
                     MAX_NODES - 1

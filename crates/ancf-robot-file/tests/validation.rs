@@ -234,3 +234,31 @@ fn missing_gravity_and_base_take_the_documented_defaults() {
         "{printed}"
     );
 }
+
+/// A description given as another serde value (Python's `Robot.from_dict`) names the key of
+/// a wrong value, with its section, and speaks of numbers rather than Rust types.
+#[test]
+fn a_serialised_description_names_the_key_of_a_wrong_value() {
+    let mut v: toml::Value = toml::from_str(&default_robot_toml()).unwrap();
+    v["section"][1]["length_m"] = toml::Value::String("long".into());
+    let e = RobotFile::from_serializable(&v)
+        .expect("has a TOML form")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("section 2: length_m: invalid type") && e.contains("expected a number"),
+        "{e}"
+    );
+    assert!(!e.contains("f64") && !e.contains(":1:"), "{e}");
+    let mut v: toml::Value = toml::from_str(&default_robot_toml()).unwrap();
+    v["base"]["angle_deg"] = toml::Value::Boolean(true);
+    let e = RobotFile::from_serializable(&v)
+        .unwrap()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("[base] angle_deg: invalid type"), "{e}");
+    // A valid one reads back as the file does.
+    let v: toml::Value = toml::from_str(&default_robot_toml()).unwrap();
+    let f = RobotFile::from_serializable(&v).unwrap().unwrap();
+    assert_eq!(f, RobotFile::parse(&default_robot_toml()).unwrap());
+}

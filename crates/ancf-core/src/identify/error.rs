@@ -106,6 +106,21 @@ pub enum IdentifyError {
     },
 }
 
+/// A value for a message: as given in the usual range, with an exponent when very large or
+/// small (a deflection of 1e308 is not 309 digits).
+struct Num(f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = self.0.abs();
+        if a != 0.0 && a.is_finite() && !(1e-4..1e7).contains(&a) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
 impl fmt::Display for IdentifyError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
@@ -132,7 +147,7 @@ impl fmt::Display for IdentifyError {
                 field,
                 value,
                 reason,
-            } => write!(f, "row {}: {field} = {value} {reason}", index + 1),
+            } => write!(f, "row {}: {field} = {} {reason}", index + 1, Num(value)),
             IdentifyError::ImpossibleDeflection {
                 index,
                 deflection_m,
@@ -140,8 +155,10 @@ impl fmt::Display for IdentifyError {
                 reason,
             } => write!(
                 f,
-                "row {}: deflection_m = {deflection_m} is impossible for any positive EI: {reason} ({bound_m} m)",
-                index + 1
+                "row {}: deflection_m = {} is impossible for any positive EI: {reason} ({} m)",
+                index + 1,
+                Num(deflection_m),
+                Num(bound_m)
             ),
             IdentifyError::NonMonotone { lighter, heavier } => write!(
                 f,
@@ -171,8 +188,8 @@ impl fmt::Display for IdentifyError {
                 reason,
             } => {
                 match index {
-                    Some(i) => write!(f, "row {}: {field} = {value} ", i + 1)?,
-                    None => write!(f, "{field} (largest magnitude {value}) ")?,
+                    Some(i) => write!(f, "row {}: {field} = {} ", i + 1, Num(value))?,
+                    None => write!(f, "{field} (largest magnitude {}) ", Num(value))?,
                 }
                 write!(f, "looks like {suspected}, not the column's unit: {reason}")
             }
