@@ -632,8 +632,7 @@ fn key_at(text: &str, offset: usize) -> Option<String> {
     let header = before[..start]
         .lines()
         .map(str::trim)
-        .filter(|l| l.starts_with('['))
-        .last();
+        .rfind(|l| l.starts_with('['));
     Some(match header {
         Some("[[section]]") => {
             let n = before[..start]
