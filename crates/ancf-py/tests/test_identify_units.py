@@ -86,6 +86,8 @@ def test_flexural_grams_and_millimetres():
         (dict(elements=1000), r"elements = 1000 is outside 1 to 64: the solver has room for 65 nodes"),
         (dict(ea_n=1e308), r"ea_n = 1e308 is outside"),
         (dict(ea_n=1e-300), r"ea_n = 1e-300 is outside"),
+        (dict(gravity_m_s2=1e308), r"gravity_m_s2 = 1e308 is outside 0 to 100"),
+        (dict(gravity_m_s2=1e-300), r"the fitted EI = .* is outside 1e-9 to 1e9"),
     ],
 )
 def test_flexural_parameters_are_range_checked(kwargs, match):

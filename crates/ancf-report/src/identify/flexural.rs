@@ -76,6 +76,14 @@ pub fn identify_flexural(req: &FlexuralRequest) -> Result<Flexural> {
         1e3,
         "kg/m",
     )?;
+    // The robot file's range (only Python sets it; the CLI's bench is on Earth).
+    super::within(
+        &names.of("gravity_m_s2"),
+        rig.gravity_m_s2,
+        0.0,
+        100.0,
+        "m/s², 9.81 on Earth",
+    )?;
     check_elements(rig.elements, names)?;
     // The fit tries EIs up to the range of a robot file's: an EA that is absurd at both ends
     // of it is refused before the search, a sound one checked again at the answer.
