@@ -99,6 +99,28 @@ fn small_bends_need_units_checked_and_then_fit_exactly() {
     }
 }
 
+/// With the heuristics skipped, numbers that underflow the fit (angles of 1e-300°) are still
+/// an error, never NaN or `null` in the JSON.
+#[test]
+fn units_checked_never_lets_a_non_finite_number_out() {
+    let data = bending(
+        "underflow.csv",
+        &[
+            (1, 50.0, 1e-300),
+            (1, 100.0, 2e-300),
+            (2, 50.0, -1e-300),
+            (2, 100.0, -2e-300),
+        ],
+    );
+    for out in ["--json", "--toml"] {
+        let e = assert_fails(
+            &chambers(&data, &["--units-checked", out]),
+            &["chamber 1", "nothing that bends a section"],
+        );
+        assert!(!e.contains("NaN") && !e.contains("inf"), "{e}");
+    }
+}
+
 /// Pressures in MPa (0.05 for 50 kPa) with bends of tens of degrees are refused naming the
 /// likely unit; `--units-checked` accepts them.
 #[test]

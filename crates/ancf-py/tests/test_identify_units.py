@@ -42,6 +42,12 @@ def test_small_bends_are_refused_as_radians_unless_units_checked():
         assert all(math.isfinite(v) for v in np.ravel(fit.ci95_m3))
 
 
+def test_units_checked_never_returns_a_fit_that_bends_nothing():
+    with pytest.raises(ValueError, match="chamber 1: .*nothing that bends a section"):
+        ancf.identify_chambers(EI, L, [1, 1, 2, 2], [50, 100, 50, 100],
+                               [1e-300, 2e-300, -1e-300, -2e-300], units_checked=True)
+
+
 def test_megapascal_pressures_are_refused_naming_the_unit():
     c, p, a = [], [], []
     for mpa in (0.05, 0.1, 0.15):

@@ -181,6 +181,43 @@ pub fn identify_chambers(req: &ChambersRequest) -> Result<Chambers> {
                 f.chamber, f.coefficient_m3
             )));
         }
+        // Every other number of the report, so that none reaches an output as NaN or inf
+        // (angles of 1e-300° with --units-checked underflow the torques to 0/0).
+        let [(ql, qh), (cl, ch)] = f.ci95_curve();
+        let mut rest = vec![
+            f.r_squared,
+            f.rms_residual_n_m,
+            f.rms_residual_deg,
+            f.max_residual_deg,
+            f.quadratic_m3_per_kpa,
+            f.quadratic_std_error_m3_per_kpa,
+            f.cubic_m3_per_kpa2,
+            f.cubic_std_error_m3_per_kpa2,
+            ql,
+            qh,
+            cl,
+            ch,
+        ];
+        if let Some(i) = f.with_intercept {
+            rest.extend([i.intercept_n_m, i.r_squared, i.slope_m3]);
+            rest.extend(i.slope_std_error_m3);
+            rest.extend(i.intercept_std_error_n_m);
+        }
+        if !rest.iter().all(|v| v.is_finite()) {
+            return Err(Error::invalid(format!(
+                "chamber {}: the fit statistics are not finite (the torques underflow or overflow): the angles, pressures and EI, L are outside what a fit can take",
+                f.chamber
+            )));
+        }
+        let torque = f.coefficient_m3.abs() * f.max_pressure_kpa * 1e3;
+        if torque < 1e-9 {
+            return Err(Error::invalid(format!(
+                "chamber {}: the fitted S = {} m³ gives {} N·m of torque at the largest pressure tested, nothing that bends a section (and below what a robot file takes): check the angle unit (degrees) and the pressures",
+                f.chamber,
+                crate::input::num(f.coefficient_m3),
+                crate::input::num(torque)
+            )));
+        }
         let max_s = ancf_robot_file::MAX_CHAMBER_COEFFICIENT_M3;
         if f.coefficient_m3.abs() > max_s {
             return Err(Error::invalid(format!(
