@@ -47,7 +47,11 @@
 //!
 //! Bench data come in the units of their CSV columns (`pressure_kpa`, `angle_deg`), so these
 //! functions take them so and check for the classic mix-ups (see
-//! [`IdentifyError::SuspectedUnits`]); the fits themselves are computed in SI.
+//! [`IdentifyError::SuspectedUnits`]: pascals, megapascals or bar, radians; millimetres and
+//! grams for loading tests); the fits themselves are computed in SI. The mix-ups are rules
+//! of thumb that real data can trip (a small-bend test of 1–3°), so
+//! [`fit_chambers_curve_with`], [`fit_chambers_model_curve_with`] and
+//! [`Cantilever::units_checked`] skip them for data whose units the user has checked.
 //!
 //! ```
 //! use ancf_core::identify::{Cantilever, LoadingTest};
@@ -66,10 +70,13 @@ mod flexural;
 mod stats;
 
 pub use chambers::{
-    fit_chambers, fit_chambers_curve, fit_chambers_model, fit_chambers_model_curve,
-    model_torque_for_angle, BendingTest, ChamberFit, ChamberFits, SUSPECT_PA_ABOVE_KPA,
-    SUSPECT_RAD_BELOW_DEG,
+    fit_chambers, fit_chambers_curve, fit_chambers_curve_with, fit_chambers_model,
+    fit_chambers_model_curve, fit_chambers_model_curve_with, model_torque_for_angle, BendingTest,
+    ChamberFit, ChamberFits, SUSPECT_MPA_BELOW_KPA, SUSPECT_PA_ABOVE_KPA, SUSPECT_RAD_BELOW_DEG,
 };
 pub use error::IdentifyError;
-pub use flexural::{Cantilever, FlexuralFit, LoadingTest, ROOT_TOLERANCE, STANDARD_GRAVITY_M_S2};
+pub use flexural::{
+    Cantilever, FlexuralFit, LoadingTest, ROOT_TOLERANCE, STANDARD_GRAVITY_M_S2,
+    SUSPECT_GRAMS_ABOVE_SECTION_MASSES,
+};
 pub use stats::{student_t_975, InterceptFit};
