@@ -15,7 +15,7 @@
 use nalgebra::SVector;
 use nalgebra::{RealField, SMatrix, Vector2, Vector4};
 
-use crate::element_accurate::AccurateTables;
+use crate::element_accurate::{AccurateTables, Reference};
 use crate::formulation::Formulation;
 use crate::scalar::c;
 
@@ -129,8 +129,25 @@ impl<T: RealField + Copy> ElementTables<T> {
         }
     }
 
+    /// The accurate formulation's tables, if the element is of it.
+    pub(crate) fn accurate(&self) -> Option<&AccurateTables<T>> {
+        self.accurate.as_ref()
+    }
+
     /// Element energy, J (`gravity_scale` multiplies the weight; 1 for the real robot).
     pub fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>, gravity_scale: T) -> T {
+        self.energy_about(qa, qb, gravity_scale, &Reference::straight())
+    }
+
+    /// Element energy, J, an accurate element's measured from the reference `r` (which the
+    /// paper's element ignores).
+    pub(crate) fn energy_about(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        gravity_scale: T,
+        r: &Reference<T>,
+    ) -> T {
         let d = split(qa, qb);
         let half: T = c(0.5);
         let mut e = T::zero();
@@ -138,7 +155,7 @@ impl<T: RealField + Copy> ElementTables<T> {
             for i in 0..4 {
                 e += gravity_scale * self.gravity[i] * d[i].y;
             }
-            return e + a.energy(qa, qb);
+            return e + a.energy(qa, qb, r);
         }
         for i in 0..4 {
             for j in 0..4 {
@@ -180,8 +197,26 @@ impl<T: RealField + Copy> ElementTables<T> {
         hab: &mut SMatrix<T, 4, 4>,
         hbb: &mut SMatrix<T, 4, 4>,
     ) {
+        self.accumulate_elastic_about(qa, qb, ga, gb, haa, hab, hbb, &Reference::straight())
+    }
+
+    /// [`ElementTables::accumulate_elastic`] with an accurate element's energy measured from
+    /// the reference `r` (which the paper's element ignores).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub(crate) fn accumulate_elastic_about(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+        haa: &mut SMatrix<T, 4, 4>,
+        hab: &mut SMatrix<T, 4, 4>,
+        hbb: &mut SMatrix<T, 4, 4>,
+        r: &Reference<T>,
+    ) {
         if let Some(a) = &self.accurate {
-            return a.accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb);
+            return a.accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb, r);
         }
         let e = [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]];
         let half: T = c(0.5);
@@ -255,8 +290,22 @@ impl<T: RealField + Copy> ElementTables<T> {
         ga: &mut Vector4<T>,
         gb: &mut Vector4<T>,
     ) {
+        self.accumulate_gradient_about(qa, qb, ga, gb, &Reference::straight())
+    }
+
+    /// [`ElementTables::accumulate_gradient`] with an accurate element's energy measured from
+    /// the reference `r` (which the paper's element ignores).
+    #[inline]
+    pub(crate) fn accumulate_gradient_about(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+        r: &Reference<T>,
+    ) {
         if let Some(a) = &self.accurate {
-            return a.accumulate_gradient(qa, qb, ga, gb);
+            return a.accumulate_gradient(qa, qb, ga, gb, r);
         }
         let e = [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]];
         let half: T = c(0.5);

@@ -57,13 +57,14 @@ impl<T: RealField + Copy> AccurateTables<T> {
     }
 
     #[inline(always)]
-    fn expand(&self) -> Expanded<T> {
-        Expanded::new(self.length, self.ei, self.ea)
+    fn expand(&self, r: &Reference<T>) -> Expanded<T> {
+        Expanded::new(self.length, r.ei.unwrap_or(self.ei), self.ea, r)
     }
 
-    /// Elastic energy, J.
-    pub fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>) -> T {
-        self.expand().energy(qa, qb)
+    /// Elastic energy, J, about the reference `r` ([`Reference::straight`] for the
+    /// unactuated rod).
+    pub fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>, r: &Reference<T>) -> T {
+        self.expand(r).energy(qa, qb)
     }
 
     /// Gradient and Hessian of the elastic energy, added into `ga`, `gb` and the node blocks
@@ -79,8 +80,9 @@ impl<T: RealField + Copy> AccurateTables<T> {
         haa: &mut SMatrix<T, 4, 4>,
         hab: &mut SMatrix<T, 4, 4>,
         hbb: &mut SMatrix<T, 4, 4>,
+        r: &Reference<T>,
     ) {
-        self.expand()
+        self.expand(r)
             .accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb)
     }
 
@@ -92,10 +94,216 @@ impl<T: RealField + Copy> AccurateTables<T> {
         qb: &Vector4<T>,
         ga: &mut Vector4<T>,
         gb: &mut Vector4<T>,
+        r: &Reference<T>,
     ) {
-        self.expand().accumulate_gradient(qa, qb, ga, gb)
+        self.expand(r).accumulate_gradient(qa, qb, ga, gb)
+    }
+
+    /// Adds `Σ_g (a_g κ_g + b_g) ∇κ_g + Σ_k c_k ∇|r'_k|` into `ga`, `gb`: the derivative of
+    /// the elastic gradient along a change of the reference (see
+    /// [`SectionReference::derivative`]), with `a`, `b` per Gauss point and `c` per Lobatto
+    /// point.
+    pub fn accumulate_reference_derivative(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        d: &ReferenceDerivative<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+    ) {
+        let t = self.expand(&Reference::straight());
+        let e = coords(qa, qb);
+        let two: T = c(2.0);
+        let mut g = [Vector2::zeros(); 4];
+        for gp in 0..NB {
+            let (n, m) = (&t.bend_n[gp], &t.bend_m[gp]);
+            let u = combine(n, &e);
+            let v = combine(m, &e);
+            let s = u.norm_squared();
+            let cr = cross(&u, &v);
+            let k = cr / s;
+            let f = d.a[gp] * k + d.b[gp];
+            let gu = (Vector2::new(v.y, -v.x) / s - u * (two * cr / (s * s))) * f;
+            let gv = Vector2::new(-u.y, u.x) * (f / s);
+            for j in 0..4 {
+                g[j] += gu * n[j] + gv * m[j];
+            }
+        }
+        for gp in 0..3 {
+            let na = &t.axial_n[gp];
+            let ua = combine(na, &e);
+            let ag = ua * (d.c[gp] / ua.norm());
+            for j in 0..4 {
+                g[j] += ag * na[j];
+            }
+        }
+        for a in 0..2 {
+            ga[2 * a] += g[a].x;
+            ga[2 * a + 1] += g[a].y;
+            gb[2 * a] += g[a + 2].x;
+            gb[2 * a + 1] += g[a + 2].y;
+        }
     }
 }
+
+/// The stress-free state of an accurate element: the curvature `κ_ref` at each Gauss point
+/// and the stretch `|r'|_ref` at each Lobatto point its energy is measured from, and the
+/// flexural rigidity (when the pressure changes it).
+///
+/// An actuated section's reference is the element's own cubic Hermite interpolant of the arc
+/// of curvature `κ0 = M/EI` (nodes on the arc, unit tangents as slopes), so a pure section
+/// torque leaves every element stress-free on the exact arc, at any element count (see the
+/// [model page](crate::model#the-accurate-formulation)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference<T> {
+    /// Flexural rigidity in place of the element's own, N·m² (`None`: the element's).
+    pub ei: Option<T>,
+    /// `κ_ref` at the 3 Gauss points, 1/m (0 when straight).
+    pub curvature: [T; NB],
+    /// `|r'|_ref` at the 3 Lobatto points (`None`: 1, the straight rod's).
+    pub stretch: Option<[T; 3]>,
+}
+
+impl<T: RealField + Copy> Reference<T> {
+    /// The straight, unactuated reference (the energy of [`AccurateTables`] without load).
+    pub fn straight() -> Self {
+        Reference {
+            ei: None,
+            curvature: [T::zero(); NB],
+            stretch: None,
+        }
+    }
+}
+
+/// A section's reference under a torque, with its rate of change in the arc angle per
+/// element `φ = κ0 l`, computed once per section per assembly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SectionReference<T> {
+    /// The reference of each of the section's elements.
+    pub reference: Reference<T>,
+    /// `dκ_ref/dφ` per Gauss point, 1/m.
+    dcurvature: [T; NB],
+    /// `d|r'|_ref/dφ` per Lobatto point.
+    dstretch: [T; 3],
+    /// Torque, N·m.
+    m: T,
+    /// Flexural rigidity in effect, N·m².
+    ei: T,
+    /// Element length, m.
+    l: T,
+    /// Axial rigidity, N.
+    ea: T,
+}
+
+impl<T: RealField + Copy> SectionReference<T> {
+    /// The reference of elements `t` under the section torque `m` (N·m) with flexural
+    /// rigidity `ei` (N·m²; `stiffened` when it differs from the element's own).
+    pub fn new(t: &AccurateTables<T>, m: T, ei: T, stiffened: bool) -> Self {
+        let l = t.length;
+        let phi = m * l / ei;
+        let (k, s, dk, ds) = interpolant(phi);
+        let mut r = Reference::straight();
+        if stiffened {
+            r.ei = Some(ei);
+        }
+        if m != T::zero() {
+            r.curvature = [k[0] / l, k[1] / l, k[2] / l];
+            r.stretch = Some(s);
+        }
+        SectionReference {
+            reference: r,
+            dcurvature: [dk[0] / l, dk[1] / l, dk[2] / l],
+            dstretch: ds,
+            m,
+            ei,
+            l,
+            ea: t.ea,
+        }
+    }
+
+    /// The coefficients of the gradient's change when the torque changes by `dm` and the
+    /// flexural rigidity by `dei` (`φ = M l / EI`, so `δφ = l (δM EI − M δEI) / EI²`).
+    pub fn derivative(&self, dm: T, dei: T) -> ReferenceDerivative<T> {
+        let dphi = self.l * (dm * self.ei - self.m * dei) / (self.ei * self.ei);
+        let mut d = ReferenceDerivative {
+            a: [T::zero(); NB],
+            b: [T::zero(); NB],
+            c: [T::zero(); 3],
+        };
+        for g in 0..NB {
+            let wl = c::<T>(GAUSS_W[g]) * self.l;
+            d.a[g] = dei * wl;
+            d.b[g] = -(dei * self.reference.curvature[g] + self.ei * self.dcurvature[g] * dphi)
+                * wl;
+        }
+        for k in 0..3 {
+            d.c[k] = -self.ea * c::<T>(LOBATTO3_W[k]) * self.l * self.dstretch[k] * dphi;
+        }
+        d
+    }
+}
+
+/// The cubic Hermite interpolant of a unit-length arc turning by `φ` (nodes on the arc, unit
+/// tangents as slopes): its curvature at the Gauss points, `|r'|` at the Lobatto points, and
+/// their derivatives in `φ`. Scaled to an element of length `l`, the curvatures divide by `l`.
+#[allow(clippy::type_complexity)]
+fn interpolant<T: RealField + Copy>(phi: T) -> ([T; NB], [T; 3], [T; NB], [T; 3]) {
+    let (sn, cs) = phi.sin_cos();
+    let h = phi * c(0.5);
+    let p2 = phi * phi;
+    // Chord components sin φ / φ, (1 − cos φ)/φ and their φ-derivatives, by series near 0.
+    let (sx, sy, dsx, dsy) = if phi.abs() < c(1e-3) {
+        (
+            T::one() - p2 / c(6.0) + p2 * p2 / c(120.0),
+            phi * (c::<T>(0.5) - p2 / c(24.0)),
+            phi * (-T::one() / c(3.0) + p2 / c(30.0)),
+            c::<T>(0.5) - p2 / c(8.0) + p2 * p2 / c(144.0),
+        )
+    } else {
+        let sx = sn / phi;
+        let sy = h.sin() * h.sin() * c(2.0) / phi;
+        (sx, sy, (cs - sx) / phi, (sn - sy) / phi)
+    };
+    let one = T::one();
+    // Unit-length element: r_a = 0, r'_a = (1, 0), r_b = (sx, sy), r'_b = (cos φ, sin φ).
+    let ta = Vector2::new(one, T::zero());
+    let rb = Vector2::new(sx, sy);
+    let tb = Vector2::new(cs, sn);
+    let drb = Vector2::new(dsx, dsy);
+    let dtb = Vector2::new(-sn, cs);
+    let at = |s: &[T; 4]| ta * s[1] + rb * s[2] + tb * s[3];
+    let dat = |s: &[T; 4]| drb * s[2] + dtb * s[3];
+    let (mut k, mut dk) = ([T::zero(); NB], [T::zero(); NB]);
+    for g in 0..NB {
+        let x: T = c(GAUSS_X[g]);
+        let (n, m) = (n_at(x, one), m_at(x, one));
+        let (u, v, du, dv) = (at(&n), at(&m), dat(&n), dat(&m));
+        let s = u.norm_squared();
+        k[g] = cross(&u, &v) / s;
+        dk[g] = (cross(&du, &v) + cross(&u, &dv)) / s - k[g] * c(2.0) * u.dot(&du) / s;
+    }
+    let (mut st, mut dst) = ([T::zero(); 3], [T::zero(); 3]);
+    for g in 0..3 {
+        let n = n_at(c(LOBATTO3_X[g]), one);
+        let (u, du) = (at(&n), dat(&n));
+        st[g] = u.norm();
+        dst[g] = u.dot(&du) / st[g];
+    }
+    (k, st, dk, dst)
+}
+
+/// What a change of the reference does to the elastic gradient (the coefficients of
+/// [`AccurateTables::accumulate_reference_derivative`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceDerivative<T> {
+    /// Per Gauss point, the factor of `κ_g ∇κ_g` (`δEI · w_g l`).
+    pub a: [T; NB],
+    /// Per Gauss point, the factor of `∇κ_g` (`−δ(EI κ_ref,g) w_g l`).
+    pub b: [T; NB],
+    /// Per Lobatto point, the factor of `∇|r'_k|` (`−EA v_k l δ|r'|_ref,k`).
+    pub c: [T; 3],
+}
+
 
 /// The quadrature tables of an accurate element.
 struct Expanded<T> {
@@ -109,6 +317,10 @@ struct Expanded<T> {
     axial_n: [[T; 4]; 3],
     /// `EA · v_k · l` per Lobatto point.
     axial_w: [T; 3],
+    /// `κ_ref` per Gauss point.
+    kref: [T; NB],
+    /// `|r'|_ref` per Lobatto point.
+    sref: [T; 3],
 }
 
 /// `r'` shape derivatives at `x` (times `d_i`), element length `l`.
@@ -151,13 +363,15 @@ fn cross<T: RealField + Copy>(a: &Vector2<T>, b: &Vector2<T>) -> T {
 impl<T: RealField + Copy> Expanded<T> {
     /// Tables of an element of length `l`, flexural rigidity `ei` and axial rigidity `ea`.
     #[inline(always)]
-    fn new(l: T, ei: T, ea: T) -> Self {
+    fn new(l: T, ei: T, ea: T, r: &Reference<T>) -> Self {
         let mut t = Expanded {
             bend_n: [[T::zero(); 4]; NB],
             bend_m: [[T::zero(); 4]; NB],
             bend_w: [T::zero(); NB],
             axial_n: [[T::zero(); 4]; 3],
             axial_w: [T::zero(); 3],
+            kref: r.curvature,
+            sref: r.stretch.unwrap_or([T::one(); 3]),
         };
         for g in 0..NB {
             let x: T = c(GAUSS_X[g]);
@@ -180,22 +394,22 @@ impl<T: RealField + Copy> Expanded<T> {
         for g in 0..NB {
             let u = combine(&self.bend_n[g], &e);
             let v = combine(&self.bend_m[g], &e);
-            let k = cross(&u, &v) / u.norm_squared();
+            let k = cross(&u, &v) / u.norm_squared() - self.kref[g];
             out += half * self.bend_w[g] * k * k;
         }
         for g in 0..3 {
-            let eps = combine(&self.axial_n[g], &e).norm() - T::one();
+            let eps = combine(&self.axial_n[g], &e).norm() - self.sref[g];
             out += half * self.axial_w[g] * eps * eps;
         }
         out
     }
 
-    /// Local gradient and Hessian (in `u`) of `½ w (|u| − 1)²`.
+    /// Local gradient and Hessian (in `u`) of `½ w (|u| − s)²`.
     #[inline(always)]
-    fn axial(w: T, u: &Vector2<T>) -> (Vector2<T>, Matrix2<T>) {
+    fn axial(w: T, u: &Vector2<T>, s: T) -> (Vector2<T>, Matrix2<T>) {
         let len = u.norm();
         let t = u / len;
-        let eps = len - T::one();
+        let eps = len - s;
         let tt = t * t.transpose();
         (
             t * (w * eps),
@@ -225,11 +439,11 @@ impl<T: RealField + Copy> Expanded<T> {
             let (n, m) = (&self.bend_n[gp], &self.bend_m[gp]);
             let u = combine(n, &e);
             let v = combine(m, &e);
-            bend_point(self.bend_w[gp], &u, &v, n, m, &mut g, &mut h);
+            bend_point(self.bend_w[gp], self.kref[gp], &u, &v, n, m, &mut g, &mut h);
         }
         for gp in 0..3 {
             let na = &self.axial_n[gp];
-            let (ag, ah) = Self::axial(self.axial_w[gp], &combine(na, &e));
+            let (ag, ah) = Self::axial(self.axial_w[gp], &combine(na, &e), self.sref[gp]);
             for j in 0..4 {
                 if na[j] == T::zero() {
                     continue;
@@ -268,7 +482,7 @@ impl<T: RealField + Copy> Expanded<T> {
             let v = combine(m, &e);
             let s = u.norm_squared();
             let cr = cross(&u, &v);
-            let wk = self.bend_w[gp] * cr / s;
+            let wk = self.bend_w[gp] * (cr / s - self.kref[gp]);
             let gu = (Vector2::new(v.y, -v.x) / s - u * (two * cr / (s * s))) * wk;
             let gv = Vector2::new(-u.y, u.x) * (wk / s);
             for j in 0..4 {
@@ -279,7 +493,7 @@ impl<T: RealField + Copy> Expanded<T> {
             let na = &self.axial_n[gp];
             let ua = combine(na, &e);
             let len = ua.norm();
-            let ag = ua * (self.axial_w[gp] * (len - T::one()) / len);
+            let ag = ua * (self.axial_w[gp] * (len - self.sref[gp]) / len);
             for j in 0..4 {
                 g[j] += ag * na[j];
             }
@@ -295,9 +509,11 @@ impl<T: RealField + Copy> Expanded<T> {
 
 /// One bending Gauss point: its local gradient and Hessian mapped into `g`, `h` (kept out of
 /// line: inlining all three into one loop body makes much slower code).
+#[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn bend_point<T: RealField + Copy>(
     w: T,
+    kr: T,
     u: &Vector2<T>,
     v: &Vector2<T>,
     n: &[T; 4],
@@ -305,15 +521,16 @@ fn bend_point<T: RealField + Copy>(
     g: &mut [T; 8],
     h: &mut [[T; 8]; 8],
 ) {
-    let (lg, lh) = bending_local(w, u, v);
+    let (lg, lh) = bending_local(w, kr, u, v);
     add_local(&lg, &lh, n, m, g, h);
 }
 
-/// Local gradient and Hessian of `½ w κ²` in `(u, v) = (r', r'')` (indices 0–1 `u`, 2–3 `v`),
-/// written out in scalars: `w (∇κ ∇κᵀ + κ ∇²κ)` with `∂²κ/∂v² = 0`.
+/// Local gradient and Hessian of `½ w (κ − κ_r)²` in `(u, v) = (r', r'')` (indices 0–1 `u`,
+/// 2–3 `v`), written out in scalars: `w (∇κ ∇κᵀ + (κ − κ_r) ∇²κ)` with `∂²κ/∂v² = 0`.
 #[inline(always)]
 fn bending_local<T: RealField + Copy>(
     w: T,
+    kr: T,
     u: &Vector2<T>,
     v: &Vector2<T>,
 ) -> ([T; 4], [[T; 4]; 4]) {
@@ -330,7 +547,7 @@ fn bending_local<T: RealField + Copy>(
         cv[0] * inv,
         cv[1] * inv,
     ];
-    let wk = w * k;
+    let wk = w * (k - kr);
     let lg = [wk * grad[0], wk * grad[1], wk * grad[2], wk * grad[3]];
     let inv2 = inv * inv;
     let mut lh = [[T::zero(); 4]; 4];

@@ -377,7 +377,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             schur: Matrix3::identity(),
         };
         for i in 0..dims {
-            self.load_gradient(q, &self.torque_column(i, torques), 1, &mut b.x[i], None);
+            let at = self.retorque(&LoadState::unit_torque(0), *torques);
+            let column = self.torque_column(i, torques);
+            self.load_derivative(q, &at, &column, 1, &mut b.x[i]);
             w.solve(&mut b.x[i][..m]);
             let col = self.target_rows(q, &b.x[i], dims);
             for r in 0..dims {
@@ -531,7 +533,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 .bordered(&q, &mut w, dims, &torques)
                 .ok_or(SolveError::Singular)?;
             let mut rr = [Vector4::zeros(); N];
-            self.load_gradient(&q, &delta_load, 1, &mut rr, None);
+            self.load_derivative(&q, &st, &delta_load, 1, &mut rr);
             for r in rr.iter_mut().take(m) {
                 *r = -*r;
             }
@@ -747,7 +749,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         for i in 0..s {
             let col = &mut jac.columns[i];
             let column = self.torque_column(i, &torques);
-            self.load_gradient(&sol.config, &column, 1, col, None);
+            self.load_derivative(&sol.config, &st, &column, 1, col);
             w.solve(&mut col[..m]);
             for v in col.iter_mut().take(m) {
                 *v = -*v;

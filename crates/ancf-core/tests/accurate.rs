@@ -114,13 +114,13 @@ fn accurate_element_gradient_and_hessian_match_finite_differences() {
 type S = Solver<f64, 17>;
 
 /// A weightless accurate robot under section torques is a chain of circular arcs (closed
-/// form): its tip must be within the formulation's discretisation error of the exact one,
-/// and that error falls by at least 2^3.5 from 4 to 8 elements.
+/// form): the actuation is each element's reference (its Hermite interpolant of the arc), so
+/// the exact arcs are the equilibrium at any element count, to rounding.
 #[test]
 fn accurate_weightless_robot_is_a_chain_of_arcs() {
     let torques = [0.02, -0.015];
     let mut errors = Vec::new();
-    for n in [4, 8] {
+    for n in [1, 2, 4, 8] {
         let robot = Robot::<f64>::paper()
             .with_elements_per_section(n)
             .unwrap()
@@ -143,10 +143,9 @@ fn accurate_weightless_robot_is_a_chain_of_arcs() {
         }
         let tip = sol.tip();
         let e = (tip.x_m - x).hypot(tip.y_m - y);
-        assert!(sol.stable && e < 2e-5, "{n} el: tip error {e:e} m");
+        assert!(sol.stable && e < 1e-13, "{n} el: tip error {e:e} m");
         errors.push(e);
     }
-    assert!(errors[0] / errors[1] > 2f64.powf(3.5), "{errors:?}");
 }
 
 /// Forward then inverse with the accurate formulation: the pressures found, commanded from

@@ -45,7 +45,6 @@ use nalgebra::{Matrix4, RealField, Vector2, Vector4};
 use crate::config::Config;
 use crate::element::{ElementParams, ElementTables};
 use crate::error::SolveError;
-use crate::formulation::Formulation;
 use crate::load::Load;
 use crate::robot::{Robot, MAX_SECTIONS};
 use crate::scalar::c;
@@ -56,6 +55,7 @@ mod newton;
 mod options;
 mod path;
 mod plates;
+mod reference;
 mod stiffening;
 mod system;
 
@@ -131,19 +131,6 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let nodes = robot.node_count();
         if nodes > N {
             return Err(SolveError::TooManyNodes { nodes, capacity: N });
-        }
-        // EI(P) enters through the paper element's bending matrix (`stiffening.rs`), which the
-        // accurate element's nonlinear bending energy does not have.
-        if robot.formulation() != Formulation::Paper
-            && robot
-                .sections()
-                .iter()
-                .any(|s| s.ei_per_kpa_n_m2 != T::zero())
-        {
-            return Err(SolveError::InvalidLoad {
-                field: "ei_per_kpa_n_m2",
-                reason: "must be 0 with formulation = \"accurate\" (pressure-dependent EI is implemented for the paper formulation only)",
-            });
         }
         let g = robot.gravity_m_s2();
         let first = &robot.sections()[0];
@@ -443,6 +430,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     /// `atan2(y', x')` as they are, so compare energies only of nearby configurations.
     pub fn energy(&self, q: &Config<T, N>, load: &Load<T>) -> T {
         let st = self.state(load);
+        let refs = self.references(&st);
         let mut e = T::zero();
         for el in 0..self.nodes - 1 {
             let d = self.plate_before(el);
@@ -451,16 +439,21 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             } else {
                 q.q[el]
             };
-            e += self.tables[el].energy(&qa, &q.q[el + 1], st.gravity);
+            let r = self.reference_of(&refs, el);
+            e += self.tables[el].energy_about(&qa, &q.q[el + 1], st.gravity, &r);
         }
         if self.has_plates {
             e += self.plate_energy(q, &st);
         }
+        let tip = q.q[self.nodes - 1];
+        e -= st.force.x * tip[0] + st.force.y * tip[1];
+        if self.by_reference() {
+            // The torques and EI rises are in the elements' reference.
+            return e;
+        }
         if self.has_stiffening {
             e += self.stiffening_energy(q, &st);
         }
-        let tip = q.q[self.nodes - 1];
-        e -= st.force.x * tip[0] + st.force.y * tip[1];
         for i in 0..self.robot.sections().len() {
             let (a, b) = self.section_nodes[i];
             e -= st.torques[i] * (q.node_angle_rad(b) - q.node_angle_rad(a));
@@ -490,14 +483,17 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         for g in out.iter_mut().take(self.nodes) {
             *g = Vector4::zeros();
         }
+        let refs = self.references(&st);
         for el in 0..self.nodes - 1 {
             let (lo, hi) = out.split_at_mut(el + 1);
+            let r = self.reference_of(&refs, el);
             if self.plate_before(el) != T::zero() {
                 let hess = Some((&mut haa, &mut hab, &mut hbb));
-                self.mapped_elastic(el, &q.q[el], &q.q[el + 1], &mut lo[el], &mut hi[0], hess);
+                let (qa, qb) = (&q.q[el], &q.q[el + 1]);
+                self.mapped_elastic(el, qa, qb, &mut lo[el], &mut hi[0], hess, &r);
                 continue;
             }
-            self.tables[el].accumulate_elastic(
+            self.tables[el].accumulate_elastic_about(
                 &q.q[el],
                 &q.q[el + 1],
                 &mut lo[el],
@@ -505,6 +501,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 &mut haa,
                 &mut hab,
                 &mut hbb,
+                &r,
             );
         }
         self.load_gradient(q, &st, 0, out, None);

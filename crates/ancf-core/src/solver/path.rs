@@ -136,7 +136,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 for t in tangent.iter_mut().take(m) {
                     *t = Vector4::zeros();
                 }
-                self.load_gradient(q, &delta, 1, &mut tangent, None);
+                self.load_derivative(q, &from.lerp(to, lambda), &delta, 1, &mut tangent);
                 w.f.solve_in_place(&mut tangent[..m]);
                 rate = self.rotation_rate(q, &tangent[..m]);
                 have_tangent = true;

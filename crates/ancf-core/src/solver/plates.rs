@@ -7,6 +7,7 @@
 use nalgebra::{Matrix2, Matrix4, RealField, Vector2, Vector4};
 
 use crate::config::Config;
+use crate::element_accurate::Reference;
 use crate::scalar::c;
 use crate::tridiag::BlockTridiag;
 
@@ -87,6 +88,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         ga: &mut Vector4<T>,
         gb: &mut Vector4<T>,
         hess: Option<(&mut Matrix4<T>, &mut Matrix4<T>, &mut Matrix4<T>)>,
+        r: &Reference<T>,
     ) {
         let d = self.joint_plate[el];
         let qm = far_end(qa, d);
@@ -94,14 +96,15 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         match hess {
             Some((oaa, oab, obb)) => {
                 let (mut haa, mut hab) = (Matrix4::zeros(), Matrix4::zeros());
-                self.tables[el].accumulate_elastic(&qm, qb, &mut gm, gb, &mut haa, &mut hab, obb);
+                self.tables[el]
+                    .accumulate_elastic_about(&qm, qb, &mut gm, gb, &mut haa, &mut hab, obb, r);
                 let (g, aa, ab) = pull_back(qa, d, &gm, &haa, &hab);
                 *ga += g;
                 *oaa += aa;
                 *oab += ab;
             }
             None => {
-                self.tables[el].accumulate_gradient(&qm, qb, &mut gm, gb);
+                self.tables[el].accumulate_gradient_about(&qm, qb, &mut gm, gb, r);
                 let (_, a, _) = tangent_terms(Vector2::new(qa[2], qa[3]), Vector2::zeros());
                 let gs = a * Vector2::new(gm[0], gm[1]) * d;
                 *ga += Vector4::new(gm[0], gm[1], gm[2] + gs.x, gm[3] + gs.y);

@@ -198,16 +198,24 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             *r = Vector4::zeros();
         }
         let mut g0 = Vector4::zeros();
+        let refs = self.references(st);
         for el in 0..m {
             let (qa, qb) = (&q.q[el], &q.q[el + 1]);
+            let r = self.reference_of(&refs, el);
             if el == 0 {
-                self.tables[0].accumulate_gradient(qa, qb, &mut g0, &mut w.r[0]);
+                self.tables[0].accumulate_gradient_about(qa, qb, &mut g0, &mut w.r[0], &r);
             } else if self.has_plates && self.plate_before(el) != T::zero() {
                 let (rlo, rhi) = w.r.split_at_mut(el);
-                self.mapped_elastic(el, qa, qb, &mut rlo[el - 1], &mut rhi[0], None);
+                self.mapped_elastic(el, qa, qb, &mut rlo[el - 1], &mut rhi[0], None, &r);
             } else {
                 let (rlo, rhi) = w.r.split_at_mut(el);
-                self.tables[el].accumulate_gradient(qa, qb, &mut rlo[el - 1], &mut rhi[0]);
+                self.tables[el].accumulate_gradient_about(
+                    qa,
+                    qb,
+                    &mut rlo[el - 1],
+                    &mut rhi[0],
+                    &r,
+                );
             }
         }
         self.load_gradient(q, st, 1, &mut w.r, None);
@@ -263,6 +271,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         if self.has_plates {
             self.plate_load_gradient(q, st, first, out, hess.as_deref_mut());
         }
+        // The accurate formulation's torques and EI rises act through the elements'
+        // reference instead (`reference.rs`).
+        if self.by_reference() {
+            return;
+        }
         if self.has_stiffening {
             self.stiffening_gradient(q, st, first, out, hess.as_deref_mut());
         }
@@ -299,10 +312,12 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             *r = Vector4::zeros();
         }
         let (mut g0, mut h0a, mut h0b) = (Vector4::zeros(), Matrix4::zeros(), Matrix4::zeros());
+        let refs = self.references(st);
         for el in 0..m {
             let (qa, qb) = (&q.q[el], &q.q[el + 1]);
+            let r = self.reference_of(&refs, el);
             if el == 0 {
-                self.tables[0].accumulate_elastic(
+                self.tables[0].accumulate_elastic_about(
                     qa,
                     qb,
                     &mut g0,
@@ -310,6 +325,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     &mut h0a,
                     &mut h0b,
                     &mut w.k.diag[0],
+                    &r,
                 );
             } else if self.has_plates && self.plate_before(el) != T::zero() {
                 let (dlo, dhi) = w.k.diag.split_at_mut(el);
@@ -321,11 +337,12 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     &mut rlo[el - 1],
                     &mut rhi[0],
                     Some((&mut dlo[el - 1], &mut w.k.upper[el - 1], &mut dhi[0])),
+                    &r,
                 );
             } else {
                 let (dlo, dhi) = w.k.diag.split_at_mut(el);
                 let (rlo, rhi) = w.r.split_at_mut(el);
-                self.tables[el].accumulate_elastic(
+                self.tables[el].accumulate_elastic_about(
                     qa,
                     qb,
                     &mut rlo[el - 1],
@@ -333,6 +350,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     &mut dlo[el - 1],
                     &mut w.k.upper[el - 1],
                     &mut dhi[0],
+                    &r,
                 );
             }
         }

@@ -1,0 +1,124 @@
+//! The actuation of the accurate formulation as a reference configuration
+//! ([model page](crate::model#the-accurate-formulation)): a section torque `M` makes each of
+//! the section's elements stress-free on its own cubic Hermite interpolant of the arc of
+//! curvature `κ0 = M/EI` (instead of the torque pairs `M (θ_end − θ_start)` the paper
+//! formulation's load applies), and a pressure-dependent EI is the elements' EI itself.
+//! The residual is then nonlinear in the torques, so a load change enters the predictors
+//! and the actuation columns through [`Solver::load_derivative`].
+
+use nalgebra::{RealField, Vector2, Vector4};
+
+use crate::config::Config;
+use crate::element_accurate::{Reference, SectionReference};
+use crate::formulation::Formulation;
+use crate::robot::MAX_SECTIONS;
+
+use super::plates::{far_end, tangent_terms};
+use super::system::{LoadState, Solver};
+
+/// Per section, the reference of its elements (accurate formulation only).
+pub(crate) type References<T> = Option<[SectionReference<T>; MAX_SECTIONS]>;
+
+impl<T: RealField + Copy, const N: usize> Solver<T, N> {
+    /// Whether the elements are the accurate formulation's (actuated by their reference).
+    #[inline]
+    pub(crate) fn by_reference(&self) -> bool {
+        self.robot.formulation() == Formulation::Accurate
+    }
+
+    /// The section of element `el`.
+    #[inline]
+    pub(crate) fn section_of(&self, el: usize) -> usize {
+        let n = self.robot.sections().len();
+        (0..n).find(|&i| el < self.section_nodes[i].1).unwrap_or(n - 1)
+    }
+
+    /// The references of the sections under the torques and EI rises of `st` (once per
+    /// assembly: a few sines per section), `None` for the paper formulation.
+    pub(crate) fn references(&self, st: &LoadState<T>) -> References<T> {
+        if !self.by_reference() {
+            return None;
+        }
+        let sections = self.robot.sections();
+        let make = |i: usize| {
+            let (a, _) = self.section_nodes[i];
+            let t = self.tables[a].accurate()?;
+            let dei = st.stiffening[i];
+            Some(SectionReference::new(
+                t,
+                st.torques[i],
+                sections[i].ei_n_m2 + dei,
+                dei != T::zero(),
+            ))
+        };
+        let first = make(0)?;
+        let mut out = [first; MAX_SECTIONS];
+        for (i, r) in out.iter_mut().enumerate().take(sections.len()).skip(1) {
+            *r = make(i)?;
+        }
+        Some(out)
+    }
+
+    /// The reference element `el` is measured from.
+    #[inline]
+    pub(crate) fn reference_of(&self, refs: &References<T>, el: usize) -> Reference<T> {
+        match refs {
+            Some(r) => r[self.section_of(el)].reference,
+            None => Reference::straight(),
+        }
+    }
+
+    /// The derivative of the residual along a change `delta` of the loads at the loads `at`,
+    /// added into `out` (entry 0 is node `first`): the load gradient of `delta` (the residual
+    /// is affine in the weight, the tip force and, with the paper formulation, the torques),
+    /// plus with the accurate formulation the change of every element's reference.
+    pub(crate) fn load_derivative(
+        &self,
+        q: &Config<T, N>,
+        at: &LoadState<T>,
+        delta: &LoadState<T>,
+        first: usize,
+        out: &mut [Vector4<T>],
+    ) {
+        self.load_gradient(q, delta, first, out, None);
+        let Some(refs) = self.references(at) else {
+            return;
+        };
+        for (i, r) in refs.iter().enumerate().take(self.robot.sections().len()) {
+            let (dm, dei) = (delta.torques[i], delta.stiffening[i]);
+            if dm == T::zero() && dei == T::zero() {
+                continue;
+            }
+            let d = r.derivative(dm, dei);
+            let (a, b) = self.section_nodes[i];
+            for el in a..b {
+                let Some(t) = self.tables[el].accurate() else {
+                    continue;
+                };
+                let qa = &q.q[el];
+                let plate = self.plate_before(el);
+                let qm = if plate != T::zero() {
+                    far_end(qa, plate)
+                } else {
+                    *qa
+                };
+                let (mut gm, mut gb) = (Vector4::zeros(), Vector4::zeros());
+                t.accumulate_reference_derivative(&qm, &q.q[el + 1], &d, &mut gm, &mut gb);
+                let ga = if plate != T::zero() {
+                    // Through the plate map [r + d·t, r'] (as `mapped_elastic`).
+                    let (_, jac, _) = tangent_terms(Vector2::new(qa[2], qa[3]), Vector2::zeros());
+                    let gs = jac * Vector2::new(gm[0], gm[1]) * plate;
+                    Vector4::new(gm[0], gm[1], gm[2] + gs.x, gm[3] + gs.y)
+                } else {
+                    gm
+                };
+                if let Some(j) = el.checked_sub(first) {
+                    out[j] += ga;
+                }
+                if let Some(j) = (el + 1).checked_sub(first) {
+                    out[j] += gb;
+                }
+            }
+        }
+    }
+}
