@@ -1,0 +1,228 @@
+//! The accurate formulation's actuation as each element's reference configuration (its cubic
+//! Hermite interpolant of the arc `κ0 = M / EI`), with nonlinear chambers, pressure-dependent
+//! EI and rigid plates: gradient and tangent against central differences of the energy, the
+//! actuation Jacobian against central differences of forward solves (off P = 0), weightless
+//! arcs with EI(P) exact to rounding (closed form), and inverse round trips.
+//!
+//! Run with `cargo test --release -p ancf-core --test accurate_reference`.
+
+// The FD loops index node and coordinate as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
+mod common;
+
+use std::f64::consts::FRAC_PI_2;
+
+use ancf_core::{Atlas, Base, Config, Formulation, Load, Robot, Section, Solver, Target};
+use nalgebra::DMatrix;
+
+use common::{dense, gradient_of, with_coord, Rng};
+
+const N: usize = 17;
+
+/// The paper robot, accurate, with softening chambers, EI rising by 30 % at 200 kPa (when
+/// `stiffening`) and 2 cm / 10 g plates (when `plates`).
+fn robot(angle_rad: f64, stiffening: bool, plates: bool) -> Robot<f64> {
+    let p = Robot::<f64>::paper();
+    let s: Vec<Section<f64>> = p
+        .sections()
+        .iter()
+        .map(|s| {
+            let [s1, s2] = s.chamber_coefficients_m3;
+            let mut s = s
+                .with_chamber_curve(&[-s1 / 1e3, -s2 / 1e3], &[-s1 / 1e6, -s2 / 1e6])
+                .with_ei_per_kpa_n_m2(if stiffening {
+                    0.3 * s.ei_n_m2 / 200.0
+                } else {
+                    0.0
+                });
+            if plates {
+                s = s.with_plate(0.02, 0.01);
+            }
+            s
+        })
+        .collect();
+    Robot::new(
+        &s,
+        Base {
+            angle_rad,
+            offset_m: 0.0,
+        },
+        9.81,
+    )
+    .unwrap()
+    .with_formulation(Formulation::Accurate)
+}
+
+/// The analytic gradient (the reference energy's) and tangent against central differences
+/// of the energy, on perturbed actuated configurations, with every feature on and off.
+#[test]
+fn gradient_and_tangent_match_finite_differences() {
+    let mut rng = Rng::new(17);
+    for (stiffening, plates) in [(false, false), (true, false), (false, true), (true, true)] {
+        let robot = robot(-1.2, stiffening, plates);
+        let solver = Solver::<f64, N>::new(&robot).unwrap();
+        let load = robot
+            .load_from_pressures_pa(&[150e3, -120e3])
+            .unwrap()
+            .with_payload_kg(0.02);
+        let n = solver.node_count();
+        let mut nodes = solver.arcs(load.torques_n_m()).nodes().to_vec();
+        for v in nodes.iter_mut().skip(1) {
+            v[0] += rng.range(-2e-3, 2e-3);
+            v[1] += rng.range(-2e-3, 2e-3);
+            v[2] = v[2] * rng.range(0.9, 1.1) + rng.range(-0.1, 0.1);
+            v[3] = v[3] * rng.range(0.9, 1.1) + rng.range(-0.1, 0.1);
+        }
+        let q = Config::<f64, N>::from_nodes(&nodes).unwrap();
+        let scale = |i: usize| if i < 2 { 0.04 } else { 1.0 };
+        let g = gradient_of(&solver, &q, &load);
+        let (mut gerr, mut gs) = (0.0f64, 0.0f64);
+        for k in 0..n {
+            for i in 0..4 {
+                let h = 1e-6 * scale(i);
+                let fd = (solver.energy(&with_coord(&q, k, i, h), &load)
+                    - solver.energy(&with_coord(&q, k, i, -h), &load))
+                    / (2.0 * h);
+                gerr = gerr.max((fd - g[k][i]).abs());
+                gs = gs.max(g[k][i].abs());
+            }
+        }
+        assert!(
+            gerr <= 1e-6 * gs,
+            "{stiffening} {plates}: gradient {gerr:e} of {gs:e}"
+        );
+        let kd = dense(&solver.tangent(&q, &load));
+        let mut fd = DMatrix::zeros(4 * (n - 1), 4 * (n - 1));
+        for j in 1..n {
+            for i in 0..4 {
+                let h = 1e-6 * scale(i);
+                let gp = gradient_of(&solver, &with_coord(&q, j, i, h), &load);
+                let gm = gradient_of(&solver, &with_coord(&q, j, i, -h), &load);
+                for r in 1..n {
+                    for c in 0..4 {
+                        fd[(4 * (r - 1) + c, 4 * (j - 1) + i)] = (gp[r][c] - gm[r][c]) / (2.0 * h);
+                    }
+                }
+            }
+        }
+        let (kerr, ks) = ((&kd - &fd).amax(), kd.amax());
+        assert!(
+            kerr <= 1e-6 * ks,
+            "{stiffening} {plates}: tangent {kerr:e} of {ks:e}"
+        );
+    }
+}
+
+/// The actuation Jacobian (per N·m through `dκ_ref/dφ` and `d|r'|_ref/dφ`, and per Pa
+/// through the curve's slope) against central differences of forward solves, hanging and
+/// horizontal, away from P = 0 (the kink of the chamber selection and of |P|).
+#[test]
+fn actuation_jacobian_matches_finite_differences_of_forward_solves() {
+    for (stiffening, plates) in [(false, false), (true, false), (true, true)] {
+        for angle in [-FRAC_PI_2, 0.0] {
+            let robot = robot(angle, stiffening, plates);
+            let solver = Solver::<f64, N>::new(&robot).unwrap();
+            let p = [130e3, -70e3];
+            let load = robot
+                .load_from_pressures_pa(&p)
+                .unwrap()
+                .with_payload_kg(0.03);
+            let sol = solver.solve(&load).unwrap();
+            let jac = solver.actuation_jacobian(&sol).unwrap();
+            for i in 0..2 {
+                let h = 50.0; // Pa
+                let tip = |d: f64| {
+                    let mut pp = p;
+                    pp[i] += d;
+                    let l = robot
+                        .load_from_pressures_pa(&pp)
+                        .unwrap()
+                        .with_payload_kg(0.03);
+                    solver.solve_from(&sol, &l).unwrap().tip()
+                };
+                let (a, b) = (tip(h), tip(-h));
+                let slope = robot.sections()[i].torque_slope_n_m_per_pa(p[i]);
+                let fd = [(a.x_m - b.x_m) / (2.0 * h), (a.y_m - b.y_m) / (2.0 * h)];
+                for r in 0..2 {
+                    let an = jac.tip[r][i] * slope;
+                    assert!(
+                        (an - fd[r]).abs() < 1e-5 * an.abs().max(1e-9),
+                        "{stiffening} {plates} angle {angle}, section {i}, row {r}: {an:e} vs {fd:e}",
+                        fd = fd[r]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Weightless, the equilibrium under pressures is the chain of arcs of curvature
+/// `M(P) / EI(P)` (closed form) to rounding, at any element count, with EI(P) and plates.
+#[test]
+fn weightless_arcs_with_ei_of_p_are_exact() {
+    for n in [1, 2, 4] {
+        let r = robot(-FRAC_PI_2, true, true);
+        let secs: Vec<Section<f64>> = r.sections().to_vec();
+        let r = Robot::new(&secs, r.base(), 0.0)
+            .unwrap()
+            .with_formulation(Formulation::Accurate)
+            .with_elements_per_section(n)
+            .unwrap();
+        let solver = Solver::<f64, N>::new(&r).unwrap();
+        let p = [160e3, -110e3];
+        let load = r.load_from_pressures_pa(&p).unwrap();
+        let sol = solver.solve(&load).unwrap();
+        let (mut theta, mut x, mut y) = (-FRAC_PI_2, 0.0f64, 0.0f64);
+        for (i, s) in r.sections().iter().enumerate() {
+            let ei = s.ei_n_m2 + s.ei_per_kpa_n_m2 * p[i].abs() / 1e3;
+            let k = load.torques_n_m()[i] / ei;
+            let t1 = theta + k * s.length_m;
+            x += (t1.sin() - theta.sin()) / k;
+            y -= (t1.cos() - theta.cos()) / k;
+            theta = t1;
+            x += s.plate_length_m * theta.cos();
+            y += s.plate_length_m * theta.sin();
+        }
+        let tip = sol.tip();
+        let e = (tip.x_m - x).hypot(tip.y_m - y);
+        assert!(sol.stable && e < 1e-12, "{n} el: tip error {e:e} m");
+    }
+}
+
+/// Inverse round trips with the softening chambers, EI(P) and plates: forward at known
+/// pressures, the inverse of that tip has those pressures among its solutions.
+#[test]
+fn inverse_round_trip_with_curves_ei_of_p_and_plates() {
+    for (angle, plates) in [(-FRAC_PI_2, false), (0.0, false), (-FRAC_PI_2, true)] {
+        let robot = robot(angle, true, plates);
+        let solver = Solver::<f64, N>::new(&robot).unwrap();
+        let atlas = Atlas::<f64, 512>::build(&solver, &Load::from_torques(&[0.0, 0.0]).unwrap(), 9)
+            .unwrap();
+        for p in [[100e3, 100e3], [180e3, -60e3], [-90e3, 170e3]] {
+            let tip = solver
+                .solve(&robot.load_from_pressures_pa(&p).unwrap())
+                .unwrap()
+                .tip();
+            let t = Target::position(tip.x_m, tip.y_m);
+            let first = solver.inverse(&atlas, &t).unwrap();
+            let mut out = [first; ancf_core::INVERSE_SEEDS];
+            let k = solver.inverse_all(&atlas, &t, &mut out).unwrap();
+            let best = out[..k]
+                .iter()
+                .map(|s| {
+                    let g = s.solution.tip();
+                    assert!((g.x_m - tip.x_m).abs() < 1e-9 && (g.y_m - tip.y_m).abs() < 1e-9);
+                    s.pressures_pa()
+                        .iter()
+                        .zip(&p)
+                        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                best < 1e-3,
+                "angle {angle}, plates {plates}, {p:?}: nearest {best} Pa away"
+            );
+        }
+    }
+}
