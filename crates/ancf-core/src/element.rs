@@ -135,6 +135,7 @@ impl<T: RealField + Copy> ElementTables<T> {
     }
 
     /// Element energy, J (`gravity_scale` multiplies the weight; 1 for the real robot).
+    #[cfg(feature = "kernels")]
     pub fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>, gravity_scale: T) -> T {
         self.energy_about(qa, qb, gravity_scale, &Reference::straight())
     }
@@ -185,6 +186,7 @@ impl<T: RealField + Copy> ElementTables<T> {
 
     /// Gradient of the elastic energy with respect to `[qa, qb]`, added into `ga`, `gb`, and
     /// its Hessian, added into the node blocks `haa`, `hab`, `hbb` (`hba = habᵀ`).
+    #[cfg(feature = "kernels")]
     #[allow(clippy::too_many_arguments)]
     #[inline]
     pub fn accumulate_elastic(
@@ -282,6 +284,7 @@ impl<T: RealField + Copy> ElementTables<T> {
     }
 
     /// Gradient of the elastic energy alone (no Hessian), added into `ga`, `gb`.
+    #[cfg(feature = "kernels")]
     #[inline]
     pub fn accumulate_gradient(
         &self,
