@@ -15,7 +15,7 @@
 use nalgebra::SVector;
 use nalgebra::{RealField, SMatrix, Vector2, Vector4};
 
-use crate::element_accurate::{AccurateTables, Reference};
+use crate::element_accurate::{AccurateTables, Expanded, Reference};
 use crate::formulation::Formulation;
 use crate::scalar::c;
 
@@ -137,17 +137,17 @@ impl<T: RealField + Copy> ElementTables<T> {
     /// Element energy, J (`gravity_scale` multiplies the weight; 1 for the real robot).
     #[cfg(feature = "kernels")]
     pub fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>, gravity_scale: T) -> T {
-        self.energy_about(qa, qb, gravity_scale, &Reference::straight())
+        self.energy_about(qa, qb, gravity_scale, None)
     }
 
-    /// Element energy, J, an accurate element's measured from the reference `r` (which the
-    /// paper's element ignores).
+    /// Element energy, J, an accurate element's with the section's kernel `k` (its
+    /// reference; `None`: straight), which the paper's element ignores.
     pub(crate) fn energy_about(
         &self,
         qa: &Vector4<T>,
         qb: &Vector4<T>,
         gravity_scale: T,
-        r: &Reference<T>,
+        k: Option<&Expanded<T>>,
     ) -> T {
         let d = split(qa, qb);
         let half: T = c(0.5);
@@ -156,7 +156,10 @@ impl<T: RealField + Copy> ElementTables<T> {
             for i in 0..4 {
                 e += gravity_scale * self.gravity[i] * d[i].y;
             }
-            return e + a.energy(qa, qb, r);
+            return e + match k {
+                Some(k) => k.energy(qa, qb),
+                None => a.energy(qa, qb, &Reference::straight()),
+            };
         }
         for i in 0..4 {
             for j in 0..4 {
@@ -199,11 +202,11 @@ impl<T: RealField + Copy> ElementTables<T> {
         hab: &mut SMatrix<T, 4, 4>,
         hbb: &mut SMatrix<T, 4, 4>,
     ) {
-        self.accumulate_elastic_about(qa, qb, ga, gb, haa, hab, hbb, &Reference::straight())
+        self.accumulate_elastic_about(qa, qb, ga, gb, haa, hab, hbb, None)
     }
 
-    /// [`ElementTables::accumulate_elastic`] with an accurate element's energy measured from
-    /// the reference `r` (which the paper's element ignores).
+    /// [`ElementTables::accumulate_elastic`] with an accurate element's section kernel `k`
+    /// (its reference; `None`: straight), which the paper's element ignores.
     #[allow(clippy::too_many_arguments)]
     #[inline]
     pub(crate) fn accumulate_elastic_about(
@@ -215,10 +218,13 @@ impl<T: RealField + Copy> ElementTables<T> {
         haa: &mut SMatrix<T, 4, 4>,
         hab: &mut SMatrix<T, 4, 4>,
         hbb: &mut SMatrix<T, 4, 4>,
-        r: &Reference<T>,
+        k: Option<&Expanded<T>>,
     ) {
         if let Some(a) = &self.accurate {
-            return a.accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb, r);
+            return match k {
+                Some(k) => k.accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb),
+                None => a.accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb, &Reference::straight()),
+            };
         }
         let e = [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]];
         let half: T = c(0.5);
@@ -293,11 +299,11 @@ impl<T: RealField + Copy> ElementTables<T> {
         ga: &mut Vector4<T>,
         gb: &mut Vector4<T>,
     ) {
-        self.accumulate_gradient_about(qa, qb, ga, gb, &Reference::straight())
+        self.accumulate_gradient_about(qa, qb, ga, gb, None)
     }
 
-    /// [`ElementTables::accumulate_gradient`] with an accurate element's energy measured from
-    /// the reference `r` (which the paper's element ignores).
+    /// [`ElementTables::accumulate_gradient`] with an accurate element's section kernel `k`
+    /// (its reference; `None`: straight), which the paper's element ignores.
     #[inline]
     pub(crate) fn accumulate_gradient_about(
         &self,
@@ -305,10 +311,13 @@ impl<T: RealField + Copy> ElementTables<T> {
         qb: &Vector4<T>,
         ga: &mut Vector4<T>,
         gb: &mut Vector4<T>,
-        r: &Reference<T>,
+        k: Option<&Expanded<T>>,
     ) {
         if let Some(a) = &self.accurate {
-            return a.accumulate_gradient(qa, qb, ga, gb, r);
+            return match k {
+                Some(k) => k.accumulate_gradient(qa, qb, ga, gb),
+                None => a.accumulate_gradient(qa, qb, ga, gb, &Reference::straight()),
+            };
         }
         let e = [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]];
         let half: T = c(0.5);

@@ -61,6 +61,14 @@ impl<T: RealField + Copy> AccurateTables<T> {
         Expanded::new(self.length, r.ei.unwrap_or(self.ei), self.ea, r)
     }
 
+    /// The quadrature tables of these elements about the reference `r`: built once per
+    /// section per assembly (the solver keeps one at a time, so its stack does not grow
+    /// with the section count), then shared by the section's elements.
+    #[inline]
+    pub(crate) fn kernel(&self, r: &Reference<T>) -> Expanded<T> {
+        self.expand(r)
+    }
+
     /// Elastic energy, J, about the reference `r` ([`Reference::straight`] for the
     /// unactuated rod).
     pub fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>, r: &Reference<T>) -> T {
@@ -306,7 +314,7 @@ pub struct ReferenceDerivative<T> {
 
 
 /// The quadrature tables of an accurate element.
-struct Expanded<T> {
+pub(crate) struct Expanded<T> {
     /// `∂r'/∂d_i` at the Gauss points.
     bend_n: [[T; 4]; NB],
     /// `∂r''/∂d_i` at the Gauss points.
@@ -387,7 +395,7 @@ impl<T: RealField + Copy> Expanded<T> {
     }
 
     /// Elastic energy, J.
-    fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>) -> T {
+    pub(crate) fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>) -> T {
         let e = coords(qa, qb);
         let half: T = c(0.5);
         let mut out = T::zero();
@@ -421,7 +429,7 @@ impl<T: RealField + Copy> Expanded<T> {
     /// `haa`, `hab`, `hbb` (as [`crate::element::ElementTables::accumulate_elastic`]).
     #[allow(clippy::too_many_arguments)]
     #[inline]
-    fn accumulate_elastic(
+    pub(crate) fn accumulate_elastic(
         &self,
         qa: &Vector4<T>,
         qb: &Vector4<T>,
@@ -466,7 +474,7 @@ impl<T: RealField + Copy> Expanded<T> {
 
     /// Gradient of the elastic energy alone, added into `ga`, `gb`.
     #[inline]
-    fn accumulate_gradient(
+    pub(crate) fn accumulate_gradient(
         &self,
         qa: &Vector4<T>,
         qb: &Vector4<T>,

@@ -430,7 +430,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     /// `atan2(y', x')` as they are, so compare energies only of nearby configurations.
     pub fn energy(&self, q: &Config<T, N>, load: &Load<T>) -> T {
         let st = self.state(load);
-        let refs = self.references(&st);
+        let mut kernels = self.kernels(&st);
         let mut e = T::zero();
         for el in 0..self.nodes - 1 {
             let d = self.plate_before(el);
@@ -439,8 +439,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             } else {
                 q.q[el]
             };
-            let r = self.reference_of(&refs, el);
-            e += self.tables[el].energy_about(&qa, &q.q[el + 1], st.gravity, &r);
+            let r = kernels.at(el);
+            e += self.tables[el].energy_about(&qa, &q.q[el + 1], st.gravity, r);
         }
         if self.has_plates {
             e += self.plate_energy(q, &st);
@@ -483,14 +483,14 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         for g in out.iter_mut().take(self.nodes) {
             *g = Vector4::zeros();
         }
-        let refs = self.references(&st);
+        let mut kernels = self.kernels(&st);
         for el in 0..self.nodes - 1 {
             let (lo, hi) = out.split_at_mut(el + 1);
-            let r = self.reference_of(&refs, el);
+            let r = kernels.at(el);
             if self.plate_before(el) != T::zero() {
                 let hess = Some((&mut haa, &mut hab, &mut hbb));
                 let (qa, qb) = (&q.q[el], &q.q[el + 1]);
-                self.mapped_elastic(el, qa, qb, &mut lo[el], &mut hi[0], hess, &r);
+                self.mapped_elastic(el, qa, qb, &mut lo[el], &mut hi[0], hess, r);
                 continue;
             }
             self.tables[el].accumulate_elastic_about(
@@ -501,7 +501,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 &mut haa,
                 &mut hab,
                 &mut hbb,
-                &r,
+                r,
             );
         }
         self.load_gradient(q, &st, 0, out, None);

@@ -7,7 +7,7 @@
 use nalgebra::{Matrix2, Matrix4, RealField, Vector2, Vector4};
 
 use crate::config::Config;
-use crate::element_accurate::Reference;
+use crate::element_accurate::Expanded;
 use crate::scalar::c;
 use crate::tridiag::BlockTridiag;
 
@@ -88,7 +88,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         ga: &mut Vector4<T>,
         gb: &mut Vector4<T>,
         hess: Option<(&mut Matrix4<T>, &mut Matrix4<T>, &mut Matrix4<T>)>,
-        r: &Reference<T>,
+        r: Option<&Expanded<T>>,
     ) {
         let d = self.joint_plate[el];
         let qm = far_end(qa, d);

@@ -9,15 +9,42 @@
 use nalgebra::{RealField, Vector2, Vector4};
 
 use crate::config::Config;
-use crate::element_accurate::{Reference, SectionReference};
+use crate::element_accurate::{Expanded, SectionReference};
 use crate::formulation::Formulation;
-use crate::robot::MAX_SECTIONS;
 
 use super::plates::{far_end, tangent_terms};
 use super::system::{LoadState, Solver};
 
-/// Per section, the reference of its elements (accurate formulation only).
-pub(crate) type References<T> = Option<[SectionReference<T>; MAX_SECTIONS]>;
+/// The section kernels along an assembly's element loop, built when the loop enters a
+/// section (one at a time, so the stack does not grow with the section count); always
+/// `None` for the paper formulation.
+pub(crate) struct Kernels<'a, T, const N: usize> {
+    solver: &'a Solver<T, N>,
+    st: &'a LoadState<T>,
+    /// Elements `start..end` share `kernel`.
+    start: usize,
+    end: usize,
+    kernel: Option<Expanded<T>>,
+}
+
+impl<T: RealField + Copy, const N: usize> Kernels<'_, T, N> {
+    /// The kernel of element `el`.
+    #[inline]
+    pub(crate) fn at(&mut self, el: usize) -> Option<&Expanded<T>> {
+        if !self.solver.by_reference() {
+            return None;
+        }
+        if el < self.start || el >= self.end {
+            let i = self.solver.section_of(el);
+            (self.start, self.end) = self.solver.section_nodes[i];
+            self.kernel = self.solver.section_reference(self.st, i).and_then(|r| {
+                let t = self.solver.tables[self.start].accurate()?;
+                Some(t.kernel(&r.reference))
+            });
+        }
+        self.kernel.as_ref()
+    }
+}
 
 impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     /// Whether the elements are the accurate formulation's (actuated by their reference).
@@ -33,38 +60,34 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         (0..n).find(|&i| el < self.section_nodes[i].1).unwrap_or(n - 1)
     }
 
-    /// The references of the sections under the torques and EI rises of `st` (once per
-    /// assembly: a few sines per section), `None` for the paper formulation.
-    pub(crate) fn references(&self, st: &LoadState<T>) -> References<T> {
+    /// Section `i`'s reference under the torques and EI rises of `st` (a few sines), `None`
+    /// for the paper formulation.
+    pub(crate) fn section_reference(
+        &self,
+        st: &LoadState<T>,
+        i: usize,
+    ) -> Option<SectionReference<T>> {
         if !self.by_reference() {
             return None;
         }
-        let sections = self.robot.sections();
-        let make = |i: usize| {
-            let (a, _) = self.section_nodes[i];
-            let t = self.tables[a].accurate()?;
-            let dei = st.stiffening[i];
-            Some(SectionReference::new(
-                t,
-                st.torques[i],
-                sections[i].ei_n_m2 + dei,
-                dei != T::zero(),
-            ))
-        };
-        let first = make(0)?;
-        let mut out = [first; MAX_SECTIONS];
-        for (i, r) in out.iter_mut().enumerate().take(sections.len()).skip(1) {
-            *r = make(i)?;
-        }
-        Some(out)
+        let t = self.tables[self.section_nodes[i].0].accurate()?;
+        let dei = st.stiffening[i];
+        Some(SectionReference::new(
+            t,
+            st.torques[i],
+            self.robot.sections()[i].ei_n_m2 + dei,
+            dei != T::zero(),
+        ))
     }
 
-    /// The reference element `el` is measured from.
-    #[inline]
-    pub(crate) fn reference_of(&self, refs: &References<T>, el: usize) -> Reference<T> {
-        match refs {
-            Some(r) => r[self.section_of(el)].reference,
-            None => Reference::straight(),
+    /// The section kernels under `st`, for one loop over the elements.
+    pub(crate) fn kernels<'a>(&'a self, st: &'a LoadState<T>) -> Kernels<'a, T, N> {
+        Kernels {
+            solver: self,
+            st,
+            start: 0,
+            end: 0,
+            kernel: None,
         }
     }
 
@@ -81,14 +104,14 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         out: &mut [Vector4<T>],
     ) {
         self.load_gradient(q, delta, first, out, None);
-        let Some(refs) = self.references(at) else {
-            return;
-        };
-        for (i, r) in refs.iter().enumerate().take(self.robot.sections().len()) {
+        for i in 0..self.robot.sections().len() {
             let (dm, dei) = (delta.torques[i], delta.stiffening[i]);
             if dm == T::zero() && dei == T::zero() {
                 continue;
             }
+            let Some(r) = self.section_reference(at, i) else {
+                return;
+            };
             let d = r.derivative(dm, dei);
             let (a, b) = self.section_nodes[i];
             for el in a..b {

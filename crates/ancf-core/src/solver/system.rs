@@ -198,15 +198,15 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             *r = Vector4::zeros();
         }
         let mut g0 = Vector4::zeros();
-        let refs = self.references(st);
+        let mut kernels = self.kernels(st);
         for el in 0..m {
             let (qa, qb) = (&q.q[el], &q.q[el + 1]);
-            let r = self.reference_of(&refs, el);
+            let r = kernels.at(el);
             if el == 0 {
-                self.tables[0].accumulate_gradient_about(qa, qb, &mut g0, &mut w.r[0], &r);
+                self.tables[0].accumulate_gradient_about(qa, qb, &mut g0, &mut w.r[0], r);
             } else if self.has_plates && self.plate_before(el) != T::zero() {
                 let (rlo, rhi) = w.r.split_at_mut(el);
-                self.mapped_elastic(el, qa, qb, &mut rlo[el - 1], &mut rhi[0], None, &r);
+                self.mapped_elastic(el, qa, qb, &mut rlo[el - 1], &mut rhi[0], None, r);
             } else {
                 let (rlo, rhi) = w.r.split_at_mut(el);
                 self.tables[el].accumulate_gradient_about(
@@ -214,7 +214,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     qb,
                     &mut rlo[el - 1],
                     &mut rhi[0],
-                    &r,
+                    r,
                 );
             }
         }
@@ -312,10 +312,10 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             *r = Vector4::zeros();
         }
         let (mut g0, mut h0a, mut h0b) = (Vector4::zeros(), Matrix4::zeros(), Matrix4::zeros());
-        let refs = self.references(st);
+        let mut kernels = self.kernels(st);
         for el in 0..m {
             let (qa, qb) = (&q.q[el], &q.q[el + 1]);
-            let r = self.reference_of(&refs, el);
+            let r = kernels.at(el);
             if el == 0 {
                 self.tables[0].accumulate_elastic_about(
                     qa,
@@ -325,7 +325,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     &mut h0a,
                     &mut h0b,
                     &mut w.k.diag[0],
-                    &r,
+                    r,
                 );
             } else if self.has_plates && self.plate_before(el) != T::zero() {
                 let (dlo, dhi) = w.k.diag.split_at_mut(el);
@@ -337,7 +337,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     &mut rlo[el - 1],
                     &mut rhi[0],
                     Some((&mut dlo[el - 1], &mut w.k.upper[el - 1], &mut dhi[0])),
-                    &r,
+                    r,
                 );
             } else {
                 let (dlo, dhi) = w.k.diag.split_at_mut(el);
@@ -350,7 +350,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     &mut dlo[el - 1],
                     &mut w.k.upper[el - 1],
                     &mut dhi[0],
-                    &r,
+                    r,
                 );
             }
         }
