@@ -515,8 +515,12 @@ impl<T: RealField + Copy> Expanded<T> {
     }
 }
 
-/// One bending Gauss point: its local gradient and Hessian mapped into `g`, `h` (kept out of
-/// line: inlining all three into one loop body makes much slower code).
+/// One bending Gauss point: the gradient and Hessian of `½ w (κ − κ_r)²` added into the
+/// element's `g`, `h` (upper triangle). With `p = Bᵀ∇κ` (`B` the map `e ↦ (r', r'')`), the
+/// Hessian is `w p pᵀ + w (κ − κ_r) Bᵀ∇²κ B`, and `∇²κ` has no `v v` block, so each entry is
+/// `w p_r p_c + n_i c_n + m_i c_m` with two column factors: a third fewer products than
+/// mapping the full 4×4 local Hessian (kept out of line: inlining it into the element loop
+/// makes much slower code).
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn bend_point<T: RealField + Copy>(
@@ -529,93 +533,58 @@ fn bend_point<T: RealField + Copy>(
     g: &mut [T; 8],
     h: &mut [[T; 8]; 8],
 ) {
-    let (lg, lh) = bending_local(w, kr, u, v);
-    add_local(&lg, &lh, n, m, g, h);
-}
-
-/// Local gradient and Hessian of `½ w (κ − κ_r)²` in `(u, v) = (r', r'')` (indices 0–1 `u`,
-/// 2–3 `v`), written out in scalars: `w (∇κ ∇κᵀ + (κ − κ_r) ∇²κ)` with `∂²κ/∂v² = 0`.
-#[inline(always)]
-fn bending_local<T: RealField + Copy>(
-    w: T,
-    kr: T,
-    u: &Vector2<T>,
-    v: &Vector2<T>,
-) -> ([T; 4], [[T; 4]; 4]) {
     let two: T = c(2.0);
     let inv = T::one() / u.norm_squared();
     let k = cross(u, v) * inv;
-    let cu = [v.y, -v.x];
-    let cv = [-u.y, u.x];
-    let uu = [u.x, u.y];
-    // ∇κ = (cu/s − 2κ u/s, cv/s).
-    let grad = [
-        (cu[0] - two * k * uu[0]) * inv,
-        (cu[1] - two * k * uu[1]) * inv,
-        cv[0] * inv,
-        cv[1] * inv,
-    ];
+    // ∇κ = (cu/s − 2κ u/s, cv/s), cu = (v_y, −v_x), cv = (−u_y, u_x).
+    let (cu0, cu1) = (v.y, -v.x);
+    let (cv0, cv1) = (-u.y, u.x);
+    let gu = [(cu0 - two * k * u.x) * inv, (cu1 - two * k * u.y) * inv];
+    let gv = [cv0 * inv, cv1 * inv];
     let wk = w * (k - kr);
-    let lg = [wk * grad[0], wk * grad[1], wk * grad[2], wk * grad[3]];
     let inv2 = inv * inv;
-    let mut lh = [[T::zero(); 4]; 4];
-    for a in 0..4 {
-        for b in a..4 {
-            lh[a][b] = w * grad[a] * grad[b];
-        }
+    // wk κ_uu = wk (−2/s² (cu uᵀ + u cuᵀ) − 2κ/s I + 8κ/s² u uᵀ), symmetric.
+    let (a8, a2) = (c::<T>(8.0) * k * inv2, two * inv2);
+    let uu00 = wk * (-a2 * (two * cu0 * u.x) + a8 * u.x * u.x - two * k * inv);
+    let uu01 = wk * (-a2 * (cu0 * u.y + u.x * cu1) + a8 * u.x * u.y);
+    let uu11 = wk * (-a2 * (two * cu1 * u.y) + a8 * u.y * u.y - two * k * inv);
+    let luu = [[uu00, uu01], [uu01, uu11]];
+    // wk κ_uv = wk (A/s − 2/s² u cvᵀ), A = [[0, 1], [−1, 0]].
+    let luv = [
+        [
+            wk * (-a2 * u.x * cv0),
+            wk * (inv - a2 * u.x * cv1),
+        ],
+        [
+            wk * (-inv - a2 * u.y * cv0),
+            wk * (-a2 * u.y * cv1),
+        ],
+    ];
+    let mut p = [T::zero(); 8];
+    for j in 0..4 {
+        p[2 * j] = n[j] * gu[0] + m[j] * gv[0];
+        p[2 * j + 1] = n[j] * gu[1] + m[j] * gv[1];
     }
-    // κ_uu = −2/s² (cu uᵀ + u cuᵀ) − 2κ/s I + 8κ/s² u uᵀ.
-    for a in 0..2 {
-        for b in a..2 {
-            let mut kuu = -two * inv2 * (cu[a] * uu[b] + uu[a] * cu[b])
-                + c::<T>(8.0) * k * inv2 * uu[a] * uu[b];
-            if a == b {
-                kuu -= two * k * inv;
-            }
-            lh[a][b] += wk * kuu;
-        }
+    for (gc, pc) in g.iter_mut().zip(p.iter()) {
+        *gc += wk * *pc;
     }
-    // κ_uv = A/s − 2/s² u cvᵀ, A = [[0, 1], [−1, 0]].
-    let amat = [[T::zero(), T::one()], [-T::one(), T::zero()]];
-    for a in 0..2 {
-        for b in 0..2 {
-            lh[a][2 + b] += wk * (amat[a][b] * inv - two * inv2 * uu[a] * cv[b]);
-        }
-    }
-    for a in 0..4 {
-        for b in 0..a {
-            lh[a][b] = lh[b][a];
-        }
-    }
-    (lg, lh)
-}
-
-/// Maps a local gradient `lg` and Hessian `lh` in `(u, v) = (r', r'')` (indices 0–1 `u`,
-/// 2–3 `v`) to the element's coordinates `2 i + a` (shape `i`, component `a`):
-/// `H[2i+a][2j+b] = n_i n_j L[a][b] + n_i m_j L[a][2+b] + m_i n_j L[2+a][b] + m_i m_j L[2+a][2+b]`,
-/// upper triangle only.
-#[inline(always)]
-fn add_local<T: RealField + Copy>(
-    lg: &[T; 4],
-    lh: &[[T; 4]; 4],
-    n: &[T; 4],
-    m: &[T; 4],
-    g: &mut [T; 8],
-    h: &mut [[T; 8]; 8],
-) {
     for j in 0..4 {
         for b in 0..2 {
             let col = 2 * j + b;
-            g[col] += n[j] * lg[b] + m[j] * lg[2 + b];
-            let mut cc = [T::zero(); 4];
-            for (al, x) in cc.iter_mut().enumerate() {
-                *x = n[j] * lh[al][b] + m[j] * lh[al][2 + b];
+            let wp = w * p[col];
+            // Entry (2i + a, col) = wp p_{2i+a} + n_i cn[a] + m_i cm[a].
+            let cn = [
+                n[j] * luu[0][b] + m[j] * luv[0][b],
+                n[j] * luu[1][b] + m[j] * luv[1][b],
+            ];
+            let cm = [n[j] * luv[b][0], n[j] * luv[b][1]];
+            for i in 0..j {
+                h[2 * i][col] += wp * p[2 * i] + n[i] * cn[0] + m[i] * cm[0];
+                h[2 * i + 1][col] += wp * p[2 * i + 1] + n[i] * cn[1] + m[i] * cm[1];
             }
-            for i in 0..=j {
-                h[2 * i][col] += n[i] * cc[0] + m[i] * cc[2];
-                if 2 * i < col {
-                    h[2 * i + 1][col] += n[i] * cc[1] + m[i] * cc[3];
-                }
+            h[2 * j][col] += wp * p[2 * j] + n[j] * cn[0] + m[j] * cm[0];
+            if b == 1 {
+                h[2 * j + 1][col] += wp * p[2 * j + 1] + n[j] * cn[1] + m[j] * cm[1];
             }
         }
     }
