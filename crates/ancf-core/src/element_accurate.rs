@@ -449,23 +449,31 @@ impl<T: RealField + Copy> Expanded<T> {
             let v = combine(m, &e);
             bend_point(self.bend_w[gp], self.kref[gp], &u, &v, n, m, &mut g, &mut h);
         }
-        for gp in 0..3 {
-            let na = &self.axial_n[gp];
-            let (ag, ah) = Self::axial(self.axial_w[gp], &combine(na, &e), self.sref[gp]);
-            for j in 0..4 {
-                if na[j] == T::zero() {
-                    continue;
+        // The end Lobatto points see one nodal slope each (`r'(0) = r'_a`, `r'(1) = r'_b`):
+        // a 2×2 block on its diagonal.
+        for (gp, o) in [(0, 2), (2, 6)] {
+            let u = Vector2::new(e[o], e[o + 1]);
+            let (ag, ah) = Self::axial(self.axial_w[gp], &u, self.sref[gp]);
+            g[o] += ag[0];
+            g[o + 1] += ag[1];
+            h[o][o] += ah[(0, 0)];
+            h[o][o + 1] += ah[(0, 1)];
+            h[o + 1][o + 1] += ah[(1, 1)];
+        }
+        let na = &self.axial_n[1];
+        let (ag, ah) = Self::axial(self.axial_w[1], &combine(na, &e), self.sref[1]);
+        for j in 0..4 {
+            for b in 0..2 {
+                let col = 2 * j + b;
+                g[col] += ag[b] * na[j];
+                let (c0, c1) = (ah[(0, b)] * na[j], ah[(1, b)] * na[j]);
+                for i in 0..j {
+                    h[2 * i][col] += c0 * na[i];
+                    h[2 * i + 1][col] += c1 * na[i];
                 }
-                for b in 0..2 {
-                    let col = 2 * j + b;
-                    g[col] += ag[b] * na[j];
-                    let (c0, c1) = (ah[(0, b)] * na[j], ah[(1, b)] * na[j]);
-                    for i in 0..=j {
-                        h[2 * i][col] += c0 * na[i];
-                        if 2 * i < col {
-                            h[2 * i + 1][col] += c1 * na[i];
-                        }
-                    }
+                h[2 * j][col] += c0 * na[j];
+                if b == 1 {
+                    h[2 * j + 1][col] += c1 * na[j];
                 }
             }
         }
@@ -610,10 +618,16 @@ fn scatter<T: RealField + Copy>(
         ga[r] += g[r];
         gb[r] += g[r + 4];
         for c in 0..4 {
-            let (lo, hi) = (r.min(c), r.max(c));
-            haa[(r, c)] += h[lo][hi];
-            hbb[(r, c)] += h[lo + 4][hi + 4];
             hab[(r, c)] += h[r][c + 4];
+        }
+        haa[(r, r)] += h[r][r];
+        hbb[(r, r)] += h[r + 4][r + 4];
+        for c in r + 1..4 {
+            let (a, b) = (h[r][c], h[r + 4][c + 4]);
+            haa[(r, c)] += a;
+            haa[(c, r)] += a;
+            hbb[(r, c)] += b;
+            hbb[(c, r)] += b;
         }
     }
 }
