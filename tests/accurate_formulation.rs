@@ -15,7 +15,10 @@ use ancf_suite::study::{
 /// (`examples/formulations.rs`). The arcs are exact to rounding: a pure section torque is
 /// each element's reference configuration.
 const MEASURED: [(Group, [f64; 4]); 4] = [
-    (Group::EndMoment, [2.072e-15, 2.052e-15, 2.012e-15, 2.031e-15]),
+    (
+        Group::EndMoment,
+        [2.072e-15, 2.052e-15, 2.012e-15, 2.031e-15],
+    ),
     (Group::TipLoad, [4.382e-3, 6.831e-4, 7.384e-5, 1.237e-5]),
     (Group::OwnWeight, [4.066e-5, 3.426e-6, 2.960e-7, 5.125e-8]),
     (Group::PaperRobot, [1.073e-3, 7.511e-5, 4.332e-6, 6.467e-7]),

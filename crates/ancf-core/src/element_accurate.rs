@@ -241,8 +241,8 @@ impl<T: RealField + Copy> SectionReference<T> {
         for g in 0..NB {
             let wl = c::<T>(GAUSS_W[g]) * self.l;
             d.a[g] = dei * wl;
-            d.b[g] = -(dei * self.reference.curvature[g] + self.ei * self.dcurvature[g] * dphi)
-                * wl;
+            d.b[g] =
+                -(dei * self.reference.curvature[g] + self.ei * self.dcurvature[g] * dphi) * wl;
         }
         for k in 0..3 {
             d.c[k] = -self.ea * c::<T>(LOBATTO3_W[k]) * self.l * self.dstretch[k] * dphi;
@@ -311,7 +311,6 @@ pub struct ReferenceDerivative<T> {
     /// Per Lobatto point, the factor of `∇|r'_k|` (`−EA v_k l δ|r'|_ref,k`).
     pub c: [T; 3],
 }
-
 
 /// The quadrature tables of an accurate element.
 pub(crate) struct Expanded<T> {
@@ -559,14 +558,8 @@ fn bend_point<T: RealField + Copy>(
     let luu = [[uu00, uu01], [uu01, uu11]];
     // wk κ_uv = wk (A/s − 2/s² u cvᵀ), A = [[0, 1], [−1, 0]].
     let luv = [
-        [
-            wk * (-a2 * u.x * cv0),
-            wk * (inv - a2 * u.x * cv1),
-        ],
-        [
-            wk * (-inv - a2 * u.y * cv0),
-            wk * (-a2 * u.y * cv1),
-        ],
+        [wk * (-a2 * u.x * cv0), wk * (inv - a2 * u.x * cv1)],
+        [wk * (-inv - a2 * u.y * cv0), wk * (-a2 * u.y * cv1)],
     ];
     let mut p = [T::zero(); 8];
     for j in 0..4 {

@@ -57,7 +57,9 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
     #[inline]
     pub(crate) fn section_of(&self, el: usize) -> usize {
         let n = self.robot.sections().len();
-        (0..n).find(|&i| el < self.section_nodes[i].1).unwrap_or(n - 1)
+        (0..n)
+            .find(|&i| el < self.section_nodes[i].1)
+            .unwrap_or(n - 1)
     }
 
     /// Section `i`'s reference under the torques and EI rises of `st` (a few sines), `None`

@@ -209,13 +209,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 self.mapped_elastic(el, qa, qb, &mut rlo[el - 1], &mut rhi[0], None, r);
             } else {
                 let (rlo, rhi) = w.r.split_at_mut(el);
-                self.tables[el].accumulate_gradient_about(
-                    qa,
-                    qb,
-                    &mut rlo[el - 1],
-                    &mut rhi[0],
-                    r,
-                );
+                self.tables[el].accumulate_gradient_about(qa, qb, &mut rlo[el - 1], &mut rhi[0], r);
             }
         }
         self.load_gradient(q, st, 1, &mut w.r, None);
