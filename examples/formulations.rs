@@ -239,7 +239,8 @@ fn main() {
     println!(
         "Worst |tip − exact| per group (exact: `ancf_suite::kirchhoff`, ~1e-13 m); ours is the \
          paper formulation with the default EA = 700 EI/l² and the accurate one (exact curvature, \
-         Lobatto axial strain, EA = 3000 EI/l²); order = log₂(e_n / e_2n).\n"
+         Lobatto axial strain, EA = 3000 EI/l², the actuation as each element's reference \
+         arc); order = log₂(e_n / e_2n).\n"
     );
     for g in Group::ALL {
         print_group(&study, g, peer.as_ref(), repeats);

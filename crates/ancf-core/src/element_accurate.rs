@@ -106,52 +106,6 @@ impl<T: RealField + Copy> AccurateTables<T> {
     ) {
         self.expand(r).accumulate_gradient(qa, qb, ga, gb)
     }
-
-    /// Adds `Σ_g (a_g κ_g + b_g) ∇κ_g + Σ_k c_k ∇|r'_k|` into `ga`, `gb`: the derivative of
-    /// the elastic gradient along a change of the reference (see
-    /// [`SectionReference::derivative`]), with `a`, `b` per Gauss point and `c` per Lobatto
-    /// point.
-    pub fn accumulate_reference_derivative(
-        &self,
-        qa: &Vector4<T>,
-        qb: &Vector4<T>,
-        d: &ReferenceDerivative<T>,
-        ga: &mut Vector4<T>,
-        gb: &mut Vector4<T>,
-    ) {
-        let t = self.expand(&Reference::straight());
-        let e = coords(qa, qb);
-        let two: T = c(2.0);
-        let mut g = [Vector2::zeros(); 4];
-        for gp in 0..NB {
-            let (n, m) = (&t.bend_n[gp], &t.bend_m[gp]);
-            let u = combine(n, &e);
-            let v = combine(m, &e);
-            let s = u.norm_squared();
-            let cr = cross(&u, &v);
-            let k = cr / s;
-            let f = d.a[gp] * k + d.b[gp];
-            let gu = (Vector2::new(v.y, -v.x) / s - u * (two * cr / (s * s))) * f;
-            let gv = Vector2::new(-u.y, u.x) * (f / s);
-            for j in 0..4 {
-                g[j] += gu * n[j] + gv * m[j];
-            }
-        }
-        for gp in 0..3 {
-            let na = &t.axial_n[gp];
-            let ua = combine(na, &e);
-            let ag = ua * (d.c[gp] / ua.norm());
-            for j in 0..4 {
-                g[j] += ag * na[j];
-            }
-        }
-        for a in 0..2 {
-            ga[2 * a] += g[a].x;
-            ga[2 * a + 1] += g[a].y;
-            gb[2 * a] += g[a + 2].x;
-            gb[2 * a + 1] += g[a + 2].y;
-        }
-    }
 }
 
 /// The stress-free state of an accurate element: the curvature `κ_ref` at each Gauss point
@@ -391,6 +345,53 @@ impl<T: RealField + Copy> Expanded<T> {
             t.axial_w[g] = ea * c::<T>(LOBATTO3_W[g]) * l;
         }
         t
+    }
+
+    /// Adds `Σ_g (a_g κ_g + b_g) ∇κ_g + Σ_k c_k ∇|r'_k|` into `ga`, `gb`: the derivative of
+    /// the elastic gradient along a change of the reference (see
+    /// [`SectionReference::derivative`]; any kernel of the section will do, only its shape
+    /// derivatives are read), with `a`, `b` per Gauss point and `c` per Lobatto
+    /// point.
+    pub(crate) fn accumulate_reference_derivative(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        d: &ReferenceDerivative<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+    ) {
+        let t = self;
+        let e = coords(qa, qb);
+        let two: T = c(2.0);
+        let mut g = [Vector2::zeros(); 4];
+        for gp in 0..NB {
+            let (n, m) = (&t.bend_n[gp], &t.bend_m[gp]);
+            let u = combine(n, &e);
+            let v = combine(m, &e);
+            let s = u.norm_squared();
+            let cr = cross(&u, &v);
+            let k = cr / s;
+            let f = d.a[gp] * k + d.b[gp];
+            let gu = (Vector2::new(v.y, -v.x) / s - u * (two * cr / (s * s))) * f;
+            let gv = Vector2::new(-u.y, u.x) * (f / s);
+            for j in 0..4 {
+                g[j] += gu * n[j] + gv * m[j];
+            }
+        }
+        for gp in 0..3 {
+            let na = &t.axial_n[gp];
+            let ua = combine(na, &e);
+            let ag = ua * (d.c[gp] / ua.norm());
+            for j in 0..4 {
+                g[j] += ag * na[j];
+            }
+        }
+        for a in 0..2 {
+            ga[2 * a] += g[a].x;
+            ga[2 * a + 1] += g[a].y;
+            gb[2 * a] += g[a + 2].x;
+            gb[2 * a + 1] += g[a + 2].y;
+        }
     }
 
     /// Elastic energy, J.

@@ -19,9 +19,12 @@ pub enum Formulation {
     /// (5-point Gauss) integration, `EA = DEFAULT_EA_FACTOR · EI / l²`.
     #[default]
     Paper,
-    /// Exact curvature `κ = (r' × r'') / |r'|²` (3-point Gauss) and the axial strain
-    /// `|r'| − 1` at the 3 Lobatto points, `EA = ACCURATE_EA_FACTOR · EI / l²`. Validated
-    /// in `f64` only (in `f32` the stiff axial term meets the float's rounding).
+    /// Exact curvature `κ = (r' × r'') / |r'|²` (3-point Gauss) and the stretch `|r'|` at
+    /// the 3 Lobatto points, `EA = ACCURATE_EA_FACTOR · EI / l²`, both measured from each
+    /// element's reference: its cubic Hermite interpolant of the arc `κ0 = M / EI` of its
+    /// section's torque (so a pure torque gives the exact arc at any element count).
+    /// Validated in `f64` only (in `f32` the stiff axial term meets the float's rounding:
+    /// many cold solves of the paper robot do not converge).
     Accurate,
 }
 

@@ -16,6 +16,10 @@
 //! `EA = 700 · EI / l²` so does the axial one; a given `EA` does not depend on `EI`), in the
 //! linear density (the weight term) and in the chamber coefficients (the torques `S · P`), so
 //! a difference quotient of `R` in any of them is exact up to rounding, whatever the step.
+//! That holds for the paper formulation; the accurate one's reference curvature is a
+//! nonlinear function of `M / EI` (its torques act through each element's reference), so
+//! there a difference quotient in `EI` or in a chamber coefficient is exact only to first
+//! order in the step.
 
 use nalgebra::{RealField, Vector4};
 

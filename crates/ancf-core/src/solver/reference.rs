@@ -116,10 +116,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             };
             let d = r.derivative(dm, dei);
             let (a, b) = self.section_nodes[i];
+            let Some(t) = self.tables[a].accurate() else {
+                return;
+            };
+            let kernel = t.kernel(&r.reference);
             for el in a..b {
-                let Some(t) = self.tables[el].accurate() else {
-                    continue;
-                };
                 let qa = &q.q[el];
                 let plate = self.plate_before(el);
                 let qm = if plate != T::zero() {
@@ -128,7 +129,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                     *qa
                 };
                 let (mut gm, mut gb) = (Vector4::zeros(), Vector4::zeros());
-                t.accumulate_reference_derivative(&qm, &q.q[el + 1], &d, &mut gm, &mut gb);
+                kernel.accumulate_reference_derivative(&qm, &q.q[el + 1], &d, &mut gm, &mut gb);
                 let ga = if plate != T::zero() {
                     // Through the plate map [r + d·t, r'] (as `mapped_elastic`).
                     let (_, jac, _) = tangent_terms(Vector2::new(qa[2], qa[3]), Vector2::zeros());
