@@ -1,16 +1,18 @@
 //! The accurate element energy ([model page](crate::model#the-accurate-formulation)): exact
-//! curvature and a reduced-integration axial strain, with analytic gradient and Hessian.
+//! curvature and a reduced-integration axial strain, both measured from a reference
+//! configuration, with analytic gradient and Hessian.
 //!
 //! Same cubic Hermite element as [`crate::element`] (coordinates `e = [r_a, r'_a, r_b, r'_b]`);
 //! its elastic energy is
 //!
-//! `Π_e = ½ EI Σ_g w_g l κ(ξ_g)² + ½ EA Σ_k v_k l (|r'(ξ_k)| − 1)²`,
+//! `Π_e = ½ EI Σ_g w_g l (κ(ξ_g) − κ_ref,g)² + ½ EA Σ_k v_k l (|r'(ξ_k)| − s_ref,k)²`,
 //!
-//! `κ = (r' × r'') / |r'|²` (which is exactly `dθ/dX`, so the section torque pairs
-//! `M (θ_end − θ_start)` of the load are `M ∫κ dX`: the actuation acts as a reference
-//! curvature `M / EI`), `g` over 3 Gauss points and `k` over the 3 Lobatto points
-//! `ξ = 0, ½, 1` (weights 1/6, 4/6, 1/6). Two axial constraints per element (the end points are
-//! shared) leave the cubic free to bend inextensibly, so a stiff `EA` does not lock.
+//! `κ = (r' × r'') / |r'|²` (exactly `dθ/dX`), `g` over 3 Gauss points and `k` over the 3
+//! Lobatto points `ξ = 0, ½, 1` (weights 1/6, 4/6, 1/6). Two axial constraints per element
+//! (the end points are shared) leave the cubic free to bend inextensibly, so a stiff `EA`
+//! does not lock. The reference ([`Reference`]) is the actuation: the element's own cubic
+//! Hermite interpolant of the arc `κ0 = M / EI` of its section's torque
+//! ([`SectionReference`]), straight (`κ_ref = 0`, `s_ref = 1`) without one.
 //!
 //! Per quadrature point the energy depends on `(u, v) = (r', r'')` only, through a local
 //! gradient and 4×4 Hessian; the shape-function derivatives `r' = Σ n_i d_i`,
@@ -20,8 +22,9 @@ use nalgebra::{Matrix2, RealField, SMatrix, Vector2, Vector4};
 
 use crate::scalar::c;
 
-/// Gauss points of the bending energy (5 lower the worst arc error at 4 elements by 19 %
-/// and the other groups' by less, at two thirds more bending work).
+/// Gauss points of the bending energy (with 2, a third less bending work, the elastica at
+/// 4 elements per section rises from 6.8e-4 to 2.5e-3 m, behind Exudyn's 2.2e-3; measured
+/// with the reference actuation, whose arcs are exact with any rule).
 const NB: usize = 3;
 /// Gauss–Legendre abscissae on `[0, 1]`.
 const GAUSS_X: [f64; NB] = [0.112_701_665_379_258_3, 0.5, 0.887_298_334_620_741_7];
@@ -37,9 +40,9 @@ const LOBATTO3_X: [f64; 3] = [0.0, 0.5, 1.0];
 const LOBATTO3_W: [f64; 3] = [1.0 / 6.0, 4.0 / 6.0, 1.0 / 6.0];
 
 /// What an accurate element keeps: its length and rigidities only. The quadrature tables
-/// ([`Expanded`]) are rebuilt on the stack per call (about a tenth of the kernel's work):
-/// stored per element they would grow every solver by 170 B per element, which the f32
-/// Cortex-M4F build's stack budget does not allow.
+/// ([`Expanded`]) are built per section per assembly, with the section's reference (the
+/// solver's `Kernels`): stored per element they would grow every solver by 170 B per
+/// element, which the f32 Cortex-M4F build's stack budget does not allow.
 #[derive(Clone, Copy, Debug)]
 pub struct AccurateTables<T> {
     /// Element length `l`, m.
