@@ -2,7 +2,8 @@
 //! Hermite interpolant of the arc `κ0 = M / EI`), with nonlinear chambers, pressure-dependent
 //! EI and rigid plates: gradient and tangent against central differences of the energy, the
 //! actuation Jacobian against central differences of forward solves (off P = 0), weightless
-//! arcs with EI(P) exact to rounding (closed form), and inverse round trips.
+//! arcs with EI(P) exact to rounding (closed form), inverse round trips, and a tracked
+//! trajectory whose pressures cross zero.
 //!
 //! Run with `cargo test --release -p ancf-core --test accurate_reference`.
 
@@ -13,7 +14,9 @@ mod common;
 
 use std::f64::consts::FRAC_PI_2;
 
-use ancf_core::{Atlas, Base, Config, Formulation, Load, Robot, Section, Solver, Target};
+use ancf_core::{
+    Atlas, Base, Config, Formulation, Load, PointStatus, Robot, Section, Solver, Target, Tracker,
+};
 use nalgebra::DMatrix;
 
 use common::{dense, gradient_of, with_coord, Rng};
@@ -223,6 +226,54 @@ fn inverse_round_trip_with_curves_ei_of_p_and_plates() {
                 best < 1e-3,
                 "angle {angle}, plates {plates}, {p:?}: nearest {best} Pa away"
             );
+        }
+    }
+}
+
+/// A tracked trajectory whose section-1 pressure crosses zero (the kink of the chamber
+/// selection and of EI(P)), with curves, EI(P) and plates: the tips of forward solves along
+/// the sweep, tracked point by point, give back the sweep's pressures.
+#[test]
+fn tracking_through_zero_pressure_with_ei_of_p() {
+    for angle in [-FRAC_PI_2, 0.0] {
+        let robot = robot(angle, true, true);
+        let solver = Solver::<f64, N>::new(&robot).unwrap();
+        let atlas =
+            Atlas::<f64, 81>::build(&solver, &Load::from_torques(&[0.0, 0.0]).unwrap(), 9).unwrap();
+        for p2 in [150e3, -80e3] {
+            let sweep = |s: f64| [120e3 - 240e3 * s, p2];
+            let tip_at = |p: [f64; 2]| {
+                let t = solver
+                    .solve(&robot.load_from_pressures_pa(&p).unwrap())
+                    .unwrap()
+                    .tip();
+                Target::position(t.x_m, t.y_m)
+            };
+            let t = tip_at(sweep(0.0));
+            let first = solver.inverse(&atlas, &t).unwrap();
+            let mut out = [first; ancf_core::INVERSE_SEEDS];
+            let n = solver.inverse_all(&atlas, &t, &mut out).unwrap();
+            let start = out[..n]
+                .iter()
+                .find(|s| (s.pressures_pa()[0] - sweep(0.0)[0]).abs() < 1.0)
+                .expect("the sweep's own solution is found");
+            let mut tracker = Tracker::<f64, N, 81>::new();
+            tracker.continue_from(*start);
+            let steps = 25;
+            for k in 1..=steps {
+                let p = sweep(k as f64 / steps as f64);
+                let pt = tracker.step(&solver, &tip_at(p), 0.0);
+                let at = format!("angle {angle}, p2 {p2}, point {k}");
+                assert!(
+                    matches!(pt.status, PointStatus::Ok),
+                    "{at}: {:?}",
+                    pt.status
+                );
+                let got = pt.solution.unwrap();
+                for (a, b) in got.pressures_pa().iter().zip(&p) {
+                    assert!((a - b).abs() < 1e-2, "{at}: {a} vs {b}");
+                }
+            }
         }
     }
 }
