@@ -8,8 +8,12 @@
 /// inextensibly, so a stiff penalty no longer locks; what is left of the axial term is the
 /// shortening `ε ≈ tension / EA`. Measured on the formulation study
 /// (`examples/formulations.rs` in the repository): 1e3 leaves the elastica at 1.6e-4 L with 8 elements (the
-/// shortening), 3e3 halves that, and from 1e4 the solver's load path fails on a few robot
-/// cases (the axial valley gets too narrow for its continuation): 3000 is the robust choice.
+/// shortening), 3e3 halves that, and with the torque-pair actuation 1e4 made the solver's
+/// load path fail on a few robot cases (the axial valley too narrow for its continuation).
+/// With the reference actuation 1e4 solves every study case, lowers the elastica and the
+/// weight group at 8–16 elements (4.7e-5 and 2.3e-7 m at 8) but raises the robot group by
+/// 3–11 % at 4–8 elements (7.7e-5, 4.8e-6 m), and 1.5e3 stalls the 8 → 16 order below 2.5:
+/// 3000 is kept.
 pub const ACCURATE_EA_FACTOR: f64 = 3000.0;
 
 /// The element energy of a robot.
