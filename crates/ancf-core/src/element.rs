@@ -15,7 +15,7 @@
 use nalgebra::SVector;
 use nalgebra::{RealField, SMatrix, Vector2, Vector4};
 
-use crate::element_accurate::AccurateTables;
+use crate::element_accurate::{AccurateTables, Expanded, Reference};
 use crate::formulation::Formulation;
 use crate::scalar::c;
 
@@ -129,8 +129,26 @@ impl<T: RealField + Copy> ElementTables<T> {
         }
     }
 
+    /// The accurate formulation's tables, if the element is of it.
+    pub(crate) fn accurate(&self) -> Option<&AccurateTables<T>> {
+        self.accurate.as_ref()
+    }
+
     /// Element energy, J (`gravity_scale` multiplies the weight; 1 for the real robot).
+    #[cfg(feature = "kernels")]
     pub fn energy(&self, qa: &Vector4<T>, qb: &Vector4<T>, gravity_scale: T) -> T {
+        self.energy_about(qa, qb, gravity_scale, None)
+    }
+
+    /// Element energy, J, an accurate element's with the section's kernel `k` (its
+    /// reference; `None`: straight), which the paper's element ignores.
+    pub(crate) fn energy_about(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        gravity_scale: T,
+        k: Option<&Expanded<T>>,
+    ) -> T {
         let d = split(qa, qb);
         let half: T = c(0.5);
         let mut e = T::zero();
@@ -138,7 +156,10 @@ impl<T: RealField + Copy> ElementTables<T> {
             for i in 0..4 {
                 e += gravity_scale * self.gravity[i] * d[i].y;
             }
-            return e + a.energy(qa, qb);
+            return e + match k {
+                Some(k) => k.energy(qa, qb),
+                None => a.energy(qa, qb, &Reference::straight()),
+            };
         }
         for i in 0..4 {
             for j in 0..4 {
@@ -168,6 +189,7 @@ impl<T: RealField + Copy> ElementTables<T> {
 
     /// Gradient of the elastic energy with respect to `[qa, qb]`, added into `ga`, `gb`, and
     /// its Hessian, added into the node blocks `haa`, `hab`, `hbb` (`hba = habᵀ`).
+    #[cfg(feature = "kernels")]
     #[allow(clippy::too_many_arguments)]
     #[inline]
     pub fn accumulate_elastic(
@@ -180,8 +202,29 @@ impl<T: RealField + Copy> ElementTables<T> {
         hab: &mut SMatrix<T, 4, 4>,
         hbb: &mut SMatrix<T, 4, 4>,
     ) {
+        self.accumulate_elastic_about(qa, qb, ga, gb, haa, hab, hbb, None)
+    }
+
+    /// [`ElementTables::accumulate_elastic`] with an accurate element's section kernel `k`
+    /// (its reference; `None`: straight), which the paper's element ignores.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub(crate) fn accumulate_elastic_about(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+        haa: &mut SMatrix<T, 4, 4>,
+        hab: &mut SMatrix<T, 4, 4>,
+        hbb: &mut SMatrix<T, 4, 4>,
+        k: Option<&Expanded<T>>,
+    ) {
         if let Some(a) = &self.accurate {
-            return a.accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb);
+            return match k {
+                Some(k) => k.accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb),
+                None => a.accumulate_elastic(qa, qb, ga, gb, haa, hab, hbb, &Reference::straight()),
+            };
         }
         let e = [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]];
         let half: T = c(0.5);
@@ -247,6 +290,7 @@ impl<T: RealField + Copy> ElementTables<T> {
     }
 
     /// Gradient of the elastic energy alone (no Hessian), added into `ga`, `gb`.
+    #[cfg(feature = "kernels")]
     #[inline]
     pub fn accumulate_gradient(
         &self,
@@ -255,8 +299,25 @@ impl<T: RealField + Copy> ElementTables<T> {
         ga: &mut Vector4<T>,
         gb: &mut Vector4<T>,
     ) {
+        self.accumulate_gradient_about(qa, qb, ga, gb, None)
+    }
+
+    /// [`ElementTables::accumulate_gradient`] with an accurate element's section kernel `k`
+    /// (its reference; `None`: straight), which the paper's element ignores.
+    #[inline]
+    pub(crate) fn accumulate_gradient_about(
+        &self,
+        qa: &Vector4<T>,
+        qb: &Vector4<T>,
+        ga: &mut Vector4<T>,
+        gb: &mut Vector4<T>,
+        k: Option<&Expanded<T>>,
+    ) {
         if let Some(a) = &self.accurate {
-            return a.accumulate_gradient(qa, qb, ga, gb);
+            return match k {
+                Some(k) => k.accumulate_gradient(qa, qb, ga, gb),
+                None => a.accumulate_gradient(qa, qb, ga, gb, &Reference::straight()),
+            };
         }
         let e = [qa[0], qa[1], qa[2], qa[3], qb[0], qb[1], qb[2], qb[3]];
         let half: T = c(0.5);

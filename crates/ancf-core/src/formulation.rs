@@ -8,8 +8,12 @@
 /// inextensibly, so a stiff penalty no longer locks; what is left of the axial term is the
 /// shortening `ε ≈ tension / EA`. Measured on the formulation study
 /// (`examples/formulations.rs` in the repository): 1e3 leaves the elastica at 1.6e-4 L with 8 elements (the
-/// shortening), 3e3 halves that, and from 1e4 the solver's load path fails on a few robot
-/// cases (the axial valley gets too narrow for its continuation): 3000 is the robust choice.
+/// shortening), 3e3 halves that, and with the torque-pair actuation 1e4 made the solver's
+/// load path fail on a few robot cases (the axial valley too narrow for its continuation).
+/// With the reference actuation 1e4 solves every study case, lowers the elastica and the
+/// weight group at 8–16 elements (4.7e-5 and 2.3e-7 m at 8) but raises the robot group by
+/// 3–11 % at 4–8 elements (7.7e-5, 4.8e-6 m), and 1.5e3 stalls the 8 → 16 order below 2.5:
+/// 3000 is kept.
 pub const ACCURATE_EA_FACTOR: f64 = 3000.0;
 
 /// The element energy of a robot.
@@ -19,9 +23,12 @@ pub enum Formulation {
     /// (5-point Gauss) integration, `EA = DEFAULT_EA_FACTOR · EI / l²`.
     #[default]
     Paper,
-    /// Exact curvature `κ = (r' × r'') / |r'|²` (3-point Gauss) and the axial strain
-    /// `|r'| − 1` at the 3 Lobatto points, `EA = ACCURATE_EA_FACTOR · EI / l²`. Validated
-    /// in `f64` only (in `f32` the stiff axial term meets the float's rounding).
+    /// Exact curvature `κ = (r' × r'') / |r'|²` (3-point Gauss) and the stretch `|r'|` at
+    /// the 3 Lobatto points, `EA = ACCURATE_EA_FACTOR · EI / l²`, both measured from each
+    /// element's reference: its cubic Hermite interpolant of the arc `κ0 = M / EI` of its
+    /// section's torque (so a pure torque gives the exact arc at any element count).
+    /// Validated in `f64` only (in `f32` the stiff axial term meets the float's rounding:
+    /// many cold solves of the paper robot do not converge).
     Accurate,
 }
 
