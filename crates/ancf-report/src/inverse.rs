@@ -85,6 +85,23 @@ fn inverse_failure(e: InverseError) -> Error {
     }
 }
 
+/// Two inverse solutions of one robot are the same when no node is farther apart than this
+/// fraction of the robot's length (30 µm on the paper robot): far below any physical
+/// difference between branches (centimetres), far above the solver's spread at a singular
+/// tip Jacobian (about 1 µm).
+pub const SAME_SHAPE_REL: f64 = 1e-4;
+
+/// The largest distance between corresponding nodes of two solutions, m.
+fn shape_distance_m(a: &InvSol, b: &InvSol) -> f64 {
+    a.solution
+        .config
+        .nodes()
+        .iter()
+        .zip(b.solution.config.nodes())
+        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+        .fold(0.0, f64::max)
+}
+
 impl Model {
     /// Inverse statics: cold (the atlas seeds) or warm (from the request's start).
     pub fn inverse(self: &Arc<Self>, req: &InverseRequest<'_>) -> Result<Inverse> {
@@ -114,6 +131,12 @@ impl Model {
 
     /// Every distinct stable, forward-consistent solution the atlas seeds find, smallest
     /// largest relative pressure first (the request's start is not used).
+    ///
+    /// Distinct means distinct shapes: solutions whose every node lies within
+    /// [`SAME_SHAPE_REL`] × the robot's length of an earlier one's are the same solution
+    /// (the earlier, lower-pressure one is kept). The core compares torques, which at a
+    /// singular tip Jacobian (the rest tip) differ between seeds by a few Pa of pressure
+    /// while the shapes agree to a micrometre.
     pub fn inverse_all(self: &Arc<Self>, req: &InverseRequest<'_>) -> Result<Vec<Inverse>> {
         // The core fills a caller's buffer of solutions, and a solution can only be made by
         // the solver: the best one (a cold inverse) serves as the buffer's filler.
@@ -128,8 +151,15 @@ impl Model {
             .inverse_all(self.solver(), &req.target, &mut out)
             .map_err(inverse_failure)?;
         let solve_time = t0.elapsed();
-        Ok(out[..found]
-            .iter()
+        let tol_m = SAME_SHAPE_REL * self.robot().length_m();
+        let mut kept: Vec<&InvSol> = Vec::with_capacity(found);
+        for sol in &out[..found] {
+            if !kept.iter().any(|k| shape_distance_m(k, sol) <= tol_m) {
+                kept.push(sol);
+            }
+        }
+        Ok(kept
+            .into_iter()
             .map(|sol| Inverse {
                 model: Arc::clone(self),
                 solution: *sol,
@@ -182,5 +212,58 @@ mod tests {
         let one = m.inverse(&req).unwrap();
         let all = m.inverse_all(&req).unwrap();
         assert_eq!(all[0].solution.pressures_pa(), one.solution.pressures_pa());
+    }
+
+    #[test]
+    fn the_rest_tip_has_one_solution_not_six_near_copies() {
+        let m = Model::new(Robot::paper()).unwrap();
+        let rest = m
+            .solver()
+            .solve(&Load::from_torques(&[0.0, 0.0]).unwrap())
+            .unwrap();
+        let t = rest.tip();
+        let req = InverseRequest {
+            target: Target::position(t.x_m, t.y_m),
+            payload_kg: 0.0,
+            start: None,
+            names: Names::Keys,
+        };
+        let all = m.inverse_all(&req).unwrap();
+        assert_eq!(
+            all.len(),
+            1,
+            "{:?}",
+            all.iter()
+                .map(|a| a.solution.pressures_pa().to_vec())
+                .collect::<Vec<_>>()
+        );
+        // The one kept is the rest shape (within the tolerance) at near-zero pressure.
+        assert!(all[0]
+            .solution
+            .pressures_pa()
+            .iter()
+            .all(|p| p.abs() < 100.0));
+        for (p, q) in all[0]
+            .solution
+            .solution
+            .config
+            .nodes()
+            .iter()
+            .zip(rest.config.nodes())
+        {
+            assert!((p[0] - q[0]).hypot(p[1] - q[1]) < SAME_SHAPE_REL * m.robot().length_m());
+        }
+        // Away from the singularity distinct branches stay distinct: the paper robot has
+        // two shapes (S and C) for a target beside the rest tip.
+        let req = InverseRequest {
+            target: Target::position(0.05, -0.28),
+            ..req
+        };
+        let all = m.inverse_all(&req).unwrap();
+        for (i, a) in all.iter().enumerate() {
+            for b in &all[..i] {
+                assert!(shape_distance_m(&a.solution, &b.solution) > 1e-3);
+            }
+        }
     }
 }
