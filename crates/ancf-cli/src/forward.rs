@@ -166,6 +166,21 @@ pub fn to_text(f: &Forward, robot_label: &str) -> String {
             tip.angle_rad,
             tip.angle_rad.to_degrees()
         )?;
+        // End plates, only for robots that have them (the others' output is unchanged).
+        if robot.sections().iter().any(|sec| sec.plate_length_m > 0.0) {
+            for (i, [a, b]) in f.plates_m().iter().enumerate() {
+                writeln!(
+                    o,
+                    "{:<11}section {}: ({:+.3}, {:+.3}) mm → ({:+.3}, {:+.3}) mm",
+                    if i == 0 { "plates" } else { "" },
+                    i + 1,
+                    a[0] * 1e3,
+                    a[1] * 1e3,
+                    b[0] * 1e3,
+                    b[1] * 1e3
+                )?;
+            }
+        }
         writeln!(
             o,
             "solve      {} Newton iterations, residual {:.2e}, {}",

@@ -164,12 +164,7 @@ impl Forward {
                 y_m: tip.y_m,
                 angle_rad: tip.angle_rad,
             },
-            nodes: s
-                .config
-                .nodes()
-                .iter()
-                .map(|q| [q[0], q[1], q[2], q[3]])
-                .collect(),
+            nodes: report_nodes(&self.model, s),
             plates_m: self.plates_m(),
             torques_n_m: s.torques_n_m().to_vec(),
             pressures_kpa: self.pressures_kpa().map(<[f64]>::to_vec),
@@ -182,6 +177,44 @@ impl Forward {
             max_stretch: self.max_stretch(),
         }
     }
+}
+
+/// The exact base node `[x, y, x', y']` of a model: the clamped node sits at
+/// `offset · (cos α, sin α)` with tangent `(cos α, sin α)`. For base angles that are whole
+/// multiples of 90° the cosine and sine are written exactly (the solver's `cos(−π/2)` is
+/// 6.1e-17), and no coordinate is a negative zero.
+pub fn base_node(model: &Model) -> [f64; 4] {
+    let deg = model.base_angle_deg();
+    let quarter = deg / 90.0;
+    let (sa, ca) = if quarter == quarter.round() && quarter.abs() < 1e15 {
+        // rem_euclid of an integer-valued float is exact.
+        match quarter.rem_euclid(4.0) as u8 {
+            0 => (0.0, 1.0),
+            1 => (1.0, 0.0),
+            2 => (0.0, -1.0),
+            _ => (-1.0, 0.0),
+        }
+    } else {
+        model.robot().base().angle_rad.sin_cos()
+    };
+    let r = model.robot().base().offset_m;
+    // `+ 0.0` turns -0.0 into 0.0.
+    [r * ca + 0.0, r * sa + 0.0, ca + 0.0, sa + 0.0]
+}
+
+/// The nodes of a solution as reports give them: base first, the base node exact
+/// ([`base_node`]), the others as solved.
+pub fn report_nodes(model: &Model, sol: &Sol) -> Vec<[f64; 4]> {
+    let mut nodes: Vec<[f64; 4]> = sol
+        .config
+        .nodes()
+        .iter()
+        .map(|q| [q[0], q[1], q[2], q[3]])
+        .collect();
+    if let Some(first) = nodes.first_mut() {
+        *first = base_node(model);
+    }
+    nodes
 }
 
 /// Tip pose in a report.
@@ -259,6 +292,49 @@ mod tests {
         assert_eq!(a.solution.tip(), b.solution.tip());
         assert_eq!(a.report().pressures_kpa, Some(p.to_vec()));
         assert_eq!(b.report().pressures_kpa, None);
+    }
+
+    #[test]
+    fn the_base_node_is_written_exactly() {
+        let m = paper();
+        let f = m
+            .forward(&ForwardRequest::new(
+                Actuation::PressuresKpa(&[120.0, -80.0]),
+                Names::Keys,
+            ))
+            .unwrap();
+        let n = f.report().nodes;
+        // Hanging down from the origin: (0, 0) pointing along −y, with no -0.0 and no
+        // 6.1e-17 (the solver's cos(−π/2)).
+        assert_eq!(n[0], [0.0, 0.0, 0.0, -1.0]);
+        assert!(n[0].iter().all(|v| !(v.is_sign_negative() && *v == 0.0)));
+        let solved = f.solution.config.nodes()[0];
+        for k in 0..4 {
+            assert!((n[0][k] - solved[k]).abs() < 1e-15);
+        }
+        // Other angles and an offset: the closed form.
+        for (deg, offset) in [
+            (0.0, 0.02),
+            (90.0, 0.01),
+            (180.0, 0.0),
+            (-270.0, 0.03),
+            (30.0, 0.02),
+        ] {
+            let paper = Robot::paper();
+            let base = ancf_core::Base {
+                angle_rad: f64::to_radians(deg),
+                offset_m: offset,
+            };
+            let robot = Robot::new(paper.sections(), base, paper.gravity_m_s2()).unwrap();
+            let m = Model::new(robot).unwrap();
+            let b = base_node(&m);
+            let a = f64::to_radians(deg);
+            let want = [offset * a.cos(), offset * a.sin(), a.cos(), a.sin()];
+            for k in 0..4 {
+                assert!((b[k] - want[k]).abs() < 1e-15, "{deg}°: {b:?} vs {want:?}");
+                assert!(!(b[k] == 0.0 && b[k].is_sign_negative()));
+            }
+        }
     }
 
     #[test]

@@ -213,11 +213,11 @@ fn cached<'py, T>(
     cell.get_or_init(py, || make().unbind()).bind(py).clone()
 }
 
-fn nodes_flat(sol: &Sol) -> Vec<f64> {
-    sol.config
-        .nodes()
-        .iter()
-        .flat_map(|q| [q[0], q[1], q[2], q[3]])
+/// The nodes as `to_dict()` gives them (the base node exact), flattened row by row.
+fn nodes_flat(model: &ancf_report::Model, sol: &Sol) -> Vec<f64> {
+    ancf_report::forward::report_nodes(model, sol)
+        .into_iter()
+        .flatten()
         .collect()
 }
 

@@ -84,7 +84,7 @@ impl PyForwardResult {
     #[getter]
     fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         cached(py, &self.nodes, || {
-            let flat = nodes_flat(&self.out.solution);
+            let flat = nodes_flat(&self.out.model, &self.out.solution);
             array(py, [flat.len() / 4, 4], &flat)
         })
     }
@@ -231,7 +231,7 @@ impl PyInverseResult {
     #[getter]
     fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         cached(py, &self.nodes, || {
-            let flat = nodes_flat(&self.out.solution.solution);
+            let flat = nodes_flat(&self.out.model, &self.out.solution.solution);
             array(py, [flat.len() / 4, 4], &flat)
         })
     }
