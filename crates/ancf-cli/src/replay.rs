@@ -7,10 +7,10 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use ancf_report::csv::{csv_field, Table};
-use ancf_report::input::check_payload;
+use ancf_report::csv::csv_field;
+use ancf_report::input::{check_payload, num};
 use ancf_report::provenance::{self, Provenance};
-use ancf_report::replay::{pressure_rows, replay, ReplayRequest, ReplayRow, ReplaySummary};
+use ancf_report::replay::{replay_file, PressureFile, ReplayRow, ReplaySummary};
 use ancf_report::{Names, PointStatus};
 use anyhow::{bail, Result};
 
@@ -110,6 +110,9 @@ fn csv_row(p: &ReplayRow, targets: bool) -> String {
 fn note(label: &str, p: &ReplayRow) -> Option<String> {
     let what = match &p.status {
         PointStatus::Ok => return None,
+        PointStatus::SnapThrough(n) if p.from_rest => format!(
+            "snap-through: on the way from rest to these pressures the robot snaps ({n}×) onto another equilibrium branch"
+        ),
         PointStatus::SnapThrough(n) => format!(
             "snap-through: from the previous row's equilibrium the robot snaps ({n}×) to another one, so the tip jumps"
         ),
@@ -158,26 +161,28 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let mut files = Files::new([Some(args.pressures.as_path()), args.robot.robot.as_deref()]);
     let what = if args.json { "JSON report" } else { "CSV" };
     let sink = Sink::new(files.output_or_stdout(args.output.as_deref(), what)?);
-    let table = Table::read(&args.pressures)?;
     check_payload(args.payload_kg, Names::Flags)?;
     if let Some(x) = args.max_error_mm {
         if !(x.is_finite() && x >= 0.0) {
-            bail!("--max-error-mm must be a finite, non-negative distance (got {x})");
+            bail!(
+                "--max-error-mm must be a finite, non-negative distance (got {})",
+                num(x)
+            );
         }
     }
     let model = args.robot.model(&robot)?;
     let ours = Provenance::of(&robot.label, model.robot(), args.payload_kg);
-    let origin = provenance::check(&table, &ours, args.allow_mismatch, "--allow-mismatch")?;
-    let rows = pressure_rows(&table, model.sections())?;
-    let req = ReplayRequest {
-        model,
-        robot_label: robot.label,
-        label: table.label.clone(),
-        rows,
-        payload_kg: args.payload_kg,
-        names: Names::Flags,
-    };
-    let targets = req.has_targets();
+    let mut origin = None;
+    // Checked row by row, not held: the file is read again for the replay.
+    let file = PressureFile::open(&args.pressures, &model, |t| {
+        origin = provenance::check(t, &ours, args.allow_mismatch, "--allow-mismatch")?;
+        Ok(())
+    })?;
+    for w in &file.warnings {
+        eprintln!("{w}");
+    }
+    let label = file.label().to_string();
+    let targets = file.has_targets;
     let (mut csv, mut json) = if args.json {
         (None, Some(JsonRows::start(sink, "points")?))
     } else {
@@ -186,31 +191,41 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     // Rows beyond --max-error-mm: how many, and the first.
     let mut beyond: (usize, Option<(usize, f64)>) = (0, None);
     let mut notes = Notes::default();
-    let bar = progress(req.rows.len() as u64, "replay", "rows", args.quiet);
-    let summary = replay::<anyhow::Error>(&req, |row| {
-        if let Some(b) = &bar {
-            b.inc(1);
-        }
-        if let Some(n) = note(&req.label, row) {
-            notes.add(&n);
-        }
-        if let (Some(max), Some(e)) = (args.max_error_mm, row.error_m()) {
-            if e * 1e3 > max {
-                beyond.0 += 1;
-                beyond.1.get_or_insert((row.line, e * 1e3));
+    let bar = progress(file.rows as u64, "replay", "rows", args.quiet);
+    let summary = replay_file::<anyhow::Error>(
+        &file,
+        &model,
+        &robot.label,
+        args.payload_kg,
+        Names::Flags,
+        |row| {
+            if let Some(b) = &bar {
+                b.inc(1);
             }
-        }
-        match (csv.as_mut(), json.as_mut()) {
-            (Some(c), _) => c.write(&csv_row(row, targets)),
-            (None, Some(j)) => j.row(&row.report()),
-            (None, None) => Ok(()),
-        }
-    })?;
+            if let Some(n) = note(&label, row) {
+                notes.add(&n);
+            }
+            if let (Some(max), Some(e)) = (args.max_error_mm, row.error_m()) {
+                if e * 1e3 > max {
+                    beyond.0 += 1;
+                    beyond.1.get_or_insert((row.line, e * 1e3));
+                }
+            }
+            match (csv.as_mut(), json.as_mut()) {
+                (Some(c), _) => c.write(&csv_row(row, targets)),
+                (None, Some(j)) => j.row(&row.report()),
+                (None, None) => Ok(()),
+            }
+        },
+    )?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     if let Some(rest) = notes.rest("rows skipped, failed or snapped") {
         eprintln!("{rest}");
+    }
+    if let Some(w) = summary.stretch_warning() {
+        eprintln!("{w}");
     }
     // Said once the file was replayed (an error stays one line).
     if let Some(origin) = origin {
@@ -230,9 +245,9 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     }
     if let (Some(max), (n, Some((line, e)))) = (args.max_error_mm, beyond) {
         bail!(
-            "{}: {} beyond --max-error-mm {max} (first: line {line}, {e:.3e} mm)",
-            req.label,
-            count(n, "row")
+            "{label}: {} beyond --max-error-mm {} (first: line {line}, {e:.3e} mm)",
+            count(n, "row"),
+            num(max)
         );
     }
     Ok(())

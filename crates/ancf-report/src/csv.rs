@@ -151,23 +151,50 @@ impl Table {
         text: &str,
         label: &str,
         example: &str,
+        on_row: impl FnMut(&Table, &Row) -> Result<()>,
+    ) -> Result<Self> {
+        Table::visit_lines(text.lines().map(Ok), label, example, on_row)
+    }
+
+    /// [`Table::visit`] on a reader, line by line: memory stays that of one line, not of the
+    /// file (`ancf replay` on a million rows).
+    pub fn visit_reader(
+        reader: impl std::io::BufRead,
+        label: &str,
+        example: &str,
+        on_row: impl FnMut(&Table, &Row) -> Result<()>,
+    ) -> Result<Self> {
+        let lines = reader
+            .lines()
+            .map(|l| l.map_err(|e| Error::new(ErrorKind::Io, format!("cannot read {label}: {e}"))));
+        Table::visit_lines(lines, label, example, on_row)
+    }
+
+    fn visit_lines<S: AsRef<str>>(
+        lines: impl Iterator<Item = Result<S>>,
+        label: &str,
+        example: &str,
         mut on_row: impl FnMut(&Table, &Row) -> Result<()>,
     ) -> Result<Self> {
-        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let first_comment = text
-            .lines()
-            .next()
-            .map(str::trim)
-            .filter(|l| l.starts_with('#'))
-            .map(str::to_string);
+        let mut first_comment = None;
         let mut table: Option<Table> = None;
         let mut row = Row {
             line: 0,
             fields: Vec::new(),
         };
-        for (i, raw) in text.lines().enumerate() {
+        for (i, raw) in lines.enumerate() {
+            let raw = raw?;
             let line = i + 1;
+            let raw = raw.as_ref();
+            let raw = if i == 0 {
+                raw.strip_prefix('\u{feff}').unwrap_or(raw)
+            } else {
+                raw
+            };
             let trimmed = raw.trim();
+            if i == 0 && trimmed.starts_with('#') {
+                first_comment = Some(trimmed.to_string());
+            }
             if trimmed.is_empty() || trimmed.starts_with('#') {
                 continue;
             }
@@ -258,8 +285,10 @@ impl Table {
             Err(_) => "is not a number",
         };
         Err(Error::invalid(format!(
-            "{}:{}: {name}: {text:?} {why}",
-            self.label, row.line
+            "{}:{}: {name}: {} {why}",
+            self.label,
+            row.line,
+            compact_text(text)
         )))
     }
 
@@ -270,12 +299,27 @@ impl Table {
         if let Some(m) = payload_kg {
             if m < 0.0 {
                 return Err(Error::invalid(format!(
-                    "{}:{}: payload_kg: {m} is negative (a mass hangs at the tip)",
-                    self.label, row.line
+                    "{}:{}: payload_kg: {} is negative (a mass hangs at the tip)",
+                    self.label,
+                    row.line,
+                    crate::input::num(m)
                 )));
             }
         }
         Ok(payload_kg)
+    }
+}
+
+/// A field for a message, quoted: in full up to 32 characters, else its start, an ellipsis
+/// and its length (a 309-digit or 5000-character field is not echoed whole).
+pub fn compact_text(text: &str) -> String {
+    const MAX: usize = 32;
+    let n = text.chars().count();
+    if n <= MAX {
+        format!("{text:?}")
+    } else {
+        let head: String = text.chars().take(24).collect();
+        format!("{:?} ({n} characters)", format!("{head}…"))
     }
 }
 
