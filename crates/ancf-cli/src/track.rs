@@ -221,7 +221,16 @@ pub fn run(args: TrackArgs) -> Result<()> {
             None,
         ),
     };
-    let mut sketch = args.svg.as_ref().map(|_| Sketch::default());
+    let mut sketch = match &args.svg {
+        Some(_) => Some(Sketch::new(
+            &req.model,
+            &label,
+            args.payload_kg,
+            req.trajectory.points.iter().map(|p| (p.x_m, p.y_m)),
+            SVG_SHAPES,
+        )?),
+        None => None,
+    };
     let mut notes = Notes::default();
     let bar = progress(
         req.trajectory.points.len() as u64,
@@ -243,7 +252,7 @@ pub fn run(args: TrackArgs) -> Result<()> {
             j.row(&row.report())?;
         }
         if let Some(s) = sketch.as_mut() {
-            s.add(row.x_m, row.y_m, &row.step.status, pressure_row(row));
+            s.add(row.x_m, row.y_m, &row.step.status, &pressure_row(row))?;
         }
         Ok(())
     })?;
@@ -268,13 +277,7 @@ pub fn run(args: TrackArgs) -> Result<()> {
     };
     let svg_out = match (svg_out, sketch) {
         (Some(mut out), Some(sketch)) => {
-            let svg = sketch.svg(
-                &req.model,
-                &label,
-                summary.payload_kg,
-                SVG_SHAPES,
-                &svg_title(summary),
-            )?;
+            let svg = sketch.svg(&svg_title(summary))?;
             out.write_str(&svg)?;
             Some(out)
         }

@@ -3,9 +3,7 @@
 //! tip path the model predicts for the computed pressures. Same style as the backbone plot:
 //! equal axes in metres, supersampled, a legend in the emptiest corner.
 
-use std::sync::Arc;
-
-use ancf_report::replay::{replay, PressureRow, ReplayRequest};
+use ancf_report::replay::{PressureRow, Replayer};
 use ancf_report::{Model, Names, PointStatus};
 use anyhow::{anyhow, Result};
 use nalgebra::Vector4;
@@ -476,96 +474,101 @@ pub fn trajectory_svg(plot: &TrajectoryPlot<'_>) -> Result<String> {
     Ok(display_size(svg, width, height))
 }
 
-/// What `ancf track --svg` keeps of a trajectory as it is tracked: the 2-D points it draws
-/// and each row's pressures, which are replayed at the end for the predicted tip path and
-/// the backbone shapes (not a solution per point).
-#[derive(Debug, Default)]
-pub struct Sketch {
-    targets: Vec<(f64, f64)>,
-    unreachable: Vec<(f64, f64)>,
-    branch_jumps: Vec<(f64, f64)>,
-    rows: Vec<PressureRow>,
+/// What `ancf track --svg` keeps of a trajectory as it is tracked: the points it will draw,
+/// already thinned, and the predicted tip path, replayed row by row as the pressures come
+/// (warm-started along the sequence, as the robot would move). Nothing is kept per point:
+/// memory does not grow with the trajectory.
+#[derive(Debug)]
+pub struct Sketch<'a> {
+    model: &'a Model,
+    replayer: Replayer<'a>,
+    targets: PathThinner,
+    predicted: PathThinner,
+    unreachable: Markers,
+    branch_jumps: Markers,
+    /// Row indices whose equilibrium (or the next solved one) is drawn as a shape.
+    picks: Vec<usize>,
+    index: usize,
+    want_shape: bool,
+    shape_nodes: Vec<Vec<Vector4<f64>>>,
 }
 
-impl Sketch {
-    /// One more point: its target, what happened, and the pressures it gives the robot.
-    pub fn add(&mut self, x_m: f64, y_m: f64, status: &PointStatus, row: PressureRow) {
-        self.targets.push((x_m, y_m));
+impl<'a> Sketch<'a> {
+    /// A sketch of a trajectory of `targets` (all its points, for the scale and the number
+    /// of rows) on `model`, with `shapes` backbone shapes evenly spaced over the rows.
+    pub fn new(
+        model: &'a Model,
+        label: &'a str,
+        payload_kg: f64,
+        targets: impl ExactSizeIterator<Item = (f64, f64)>,
+        shapes: usize,
+    ) -> Result<Self> {
+        let n = targets.len();
+        // What a picture can show: steps under 1/1000 of the drawing's extent merge, at
+        // most MAX_PATH points per path and MAX_MARKERS markers per kind (a 200 k-point
+        // track made a 60 MB SVG).
+        let step = extent(targets) / 1000.0;
+        let k = shapes.min(n);
+        let mut picks: Vec<usize> = (0..k)
+            .map(|j| if k == 1 { 0 } else { j * (n - 1) / (k - 1) })
+            .collect();
+        picks.dedup();
+        Ok(Sketch {
+            model,
+            replayer: Replayer::new(model, label, payload_kg, Names::Flags)?,
+            targets: PathThinner::new(step),
+            predicted: PathThinner::new(step),
+            unreachable: Markers::default(),
+            branch_jumps: Markers::default(),
+            picks,
+            index: 0,
+            want_shape: false,
+            shape_nodes: Vec::new(),
+        })
+    }
+
+    /// One more point: its target, what happened, and the pressures it gives the robot
+    /// (replayed now for the predicted path).
+    pub fn add(
+        &mut self,
+        x_m: f64,
+        y_m: f64,
+        status: &PointStatus,
+        row: &PressureRow,
+    ) -> Result<()> {
+        self.targets.push(Some((x_m, y_m)));
         match status {
             PointStatus::Unreachable(_) => self.unreachable.push((x_m, y_m)),
             PointStatus::BranchJump(_) => self.branch_jumps.push((x_m, y_m)),
             _ => {}
         }
-        self.rows.push(row);
-    }
-
-    /// The drawing: targets, the model-predicted tip path (a replay of the pressures,
-    /// warm-started along the sequence, as the robot would move) and `shapes` backbone
-    /// shapes evenly spaced over the solved rows of that replay.
-    pub fn svg(
-        self,
-        model: &Arc<Model>,
-        label: &str,
-        payload_kg: f64,
-        shapes: usize,
-        title: &str,
-    ) -> Result<String> {
-        let req = ReplayRequest {
-            model: Arc::clone(model),
-            robot_label: String::new(),
-            label: label.to_string(),
-            rows: self.rows,
-            payload_kg,
-            names: Names::Flags,
-        };
-        let mut predicted = Vec::with_capacity(req.rows.len());
-        replay::<anyhow::Error>(&req, |r| {
-            predicted.push(r.solution.map(|s| (s.tip().x_m, s.tip().y_m)));
-            Ok(())
-        })?;
-        // Shapes at evenly spaced solved rows; a second replay (the same numbers) keeps
-        // only their nodes.
-        let solved = predicted.iter().flatten().count();
-        let mut picked: Vec<usize> = Vec::new();
-        if solved > 0 && shapes > 0 {
-            let k = shapes.min(solved);
-            for j in 0..k {
-                let i = if k == 1 {
-                    0
-                } else {
-                    j * (solved - 1) / (k - 1)
-                };
-                if !picked.contains(&i) {
-                    picked.push(i);
+        let r = self.replayer.step(row)?;
+        self.want_shape |= self.picks.binary_search(&self.index).is_ok();
+        self.index += 1;
+        match &r.solution {
+            Some(s) => {
+                self.predicted.push(Some((s.tip().x_m, s.tip().y_m)));
+                if self.want_shape {
+                    self.shape_nodes.push(s.config.nodes().to_vec());
+                    self.want_shape = false;
                 }
             }
+            None => self.predicted.push(None),
         }
-        let mut shape_nodes = Vec::with_capacity(picked.len());
-        if !picked.is_empty() {
-            let mut i = 0;
-            replay::<anyhow::Error>(&req, |r| {
-                if let Some(s) = &r.solution {
-                    if picked.contains(&i) {
-                        shape_nodes.push(s.config.nodes().to_vec());
-                    }
-                    i += 1;
-                }
-                Ok(())
-            })?;
-        }
-        // What a picture can show: steps under 1/1000 of the drawing's extent merge, at
-        // most MAX_PATH points per path and MAX_MARKERS markers per kind (a 200 k-point
-        // track made a 60 MB SVG).
-        let step = extent(&self.targets) / 1000.0;
-        let targets = decimate(&self.targets, step);
-        let predicted = decimate_broken(&predicted, step);
+        Ok(())
+    }
+
+    /// The drawing: targets, the model-predicted tip path and the backbone shapes.
+    pub fn svg(self, title: &str) -> Result<String> {
+        let targets: Vec<(f64, f64)> = self.targets.finish().into_iter().flatten().collect();
+        let predicted = self.predicted.finish();
         trajectory_svg(&TrajectoryPlot {
-            robot: model.robot(),
+            robot: self.model.robot(),
             targets: &targets,
             predicted: &predicted,
-            unreachable: &thin(&self.unreachable),
-            branch_jumps: &thin(&self.branch_jumps),
-            shapes: &shape_nodes,
+            unreachable: &self.unreachable.points,
+            branch_jumps: &self.branch_jumps.points,
+            shapes: &self.shape_nodes,
             title,
         })
     }
@@ -575,87 +578,163 @@ impl Sketch {
 const MAX_MARKERS: usize = 2000;
 
 /// The larger side of the points' bounding box, m (0 for none).
-fn extent(points: &[(f64, f64)]) -> f64 {
+fn extent(points: impl Iterator<Item = (f64, f64)>) -> f64 {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in points {
+    let mut any = false;
+    for (x, y) in points {
+        any = true;
         x0 = x0.min(x);
         x1 = x1.max(x);
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
-    if points.is_empty() {
-        0.0
-    } else {
+    if any {
         (x1 - x0).max(y1 - y0)
+    } else {
+        0.0
     }
 }
 
 /// Most points of one drawn path (a path that goes round many times keeps every k-th).
 const MAX_PATH: usize = 5_000;
 
-/// A polyline without the points closer than `step` to the last one kept (the last point
-/// is always kept), then every k-th point if more than [`MAX_PATH`] remain.
-fn decimate(points: &[(f64, f64)], step: f64) -> Vec<(f64, f64)> {
-    let close = merge_close(points, step);
-    let k = close.len().div_ceil(MAX_PATH).max(1);
-    if k == 1 {
-        return close;
-    }
-    let mut out: Vec<(f64, f64)> = close.iter().step_by(k).copied().collect();
-    if let (Some(&last), Some(&kept)) = (close.last(), out.last()) {
-        if last != kept {
-            out.push(last);
-        }
-    }
-    out
+/// A polyline with gaps (`None`), thinned as it streams in: points closer than `step` to
+/// the last one kept merge (the last point of each run is always kept), and when more than
+/// [`MAX_PATH`] remain every other one goes and from then on only every k-th is kept
+/// (k doubling each time). Memory stays under [`MAX_PATH`] points.
+#[derive(Debug)]
+struct PathThinner {
+    step: f64,
+    out: Vec<Option<(f64, f64)>>,
+    points: usize,
+    last_kept: Option<(f64, f64)>,
+    /// The latest point not written (written if its run ends with it).
+    pending: Option<(f64, f64)>,
+    stride: usize,
+    merged: usize,
 }
 
-/// The points at least `step` from the last one kept, and the last.
-fn merge_close(points: &[(f64, f64)], step: f64) -> Vec<(f64, f64)> {
-    let mut out: Vec<(f64, f64)> = Vec::new();
-    for (i, &p) in points.iter().enumerate() {
-        let far = out
-            .last()
-            .is_none_or(|&(x, y)| (p.0 - x).hypot(p.1 - y) >= step);
-        if far || i + 1 == points.len() {
-            out.push(p);
+impl PathThinner {
+    fn new(step: f64) -> Self {
+        PathThinner {
+            step,
+            out: Vec::new(),
+            points: 0,
+            last_kept: None,
+            pending: None,
+            stride: 1,
+            merged: 0,
         }
     }
-    out
-}
 
-/// [`decimate`] for a path with gaps (`None`), which are kept.
-fn decimate_broken(points: &[Option<(f64, f64)>], step: f64) -> Vec<Option<(f64, f64)>> {
-    let mut out = Vec::new();
-    let mut run: Vec<(f64, f64)> = Vec::new();
-    for p in points {
+    fn push(&mut self, p: Option<(f64, f64)>) {
         match p {
-            Some(p) => run.push(*p),
+            Some(p) => {
+                let far = self
+                    .last_kept
+                    .is_none_or(|(x, y)| (p.0 - x).hypot(p.1 - y) >= self.step);
+                if !far {
+                    self.pending = Some(p);
+                    return;
+                }
+                self.last_kept = Some(p);
+                self.merged += 1;
+                if self.merged % self.stride == 0 {
+                    self.pending = None;
+                    self.out.push(Some(p));
+                    self.points += 1;
+                    if self.points > MAX_PATH {
+                        self.halve();
+                    }
+                } else {
+                    self.pending = Some(p);
+                }
+            }
             None => {
-                out.extend(decimate(&run, step).into_iter().map(Some));
-                run.clear();
-                out.push(None);
+                self.flush();
+                self.out.push(None);
+                self.last_kept = None;
             }
         }
     }
-    out.extend(decimate(&run, step).into_iter().map(Some));
-    out
+
+    /// Every other point of each run goes (a run's first and last stay).
+    fn halve(&mut self) {
+        let old = std::mem::take(&mut self.out);
+        let mut k = 0;
+        for (i, p) in old.iter().enumerate() {
+            let run_end = old.get(i + 1).is_none_or(Option::is_none);
+            match p {
+                None => {
+                    self.out.push(None);
+                    k = 0;
+                }
+                Some(_) => {
+                    if k % 2 == 0 || run_end {
+                        self.out.push(*p);
+                    }
+                    k += 1;
+                }
+            }
+        }
+        self.points = self.out.iter().flatten().count();
+        self.stride *= 2;
+    }
+
+    fn flush(&mut self) {
+        if let Some(p) = self.pending.take() {
+            self.out.push(Some(p));
+            self.points += 1;
+        }
+    }
+
+    fn finish(mut self) -> Vec<Option<(f64, f64)>> {
+        self.flush();
+        self.out
+    }
 }
 
-/// Every k-th marker, at most [`MAX_MARKERS`].
-fn thin(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let k = points.len().div_ceil(MAX_MARKERS).max(1);
-    points.iter().step_by(k).copied().collect()
+/// Markers of one kind, thinned as they stream in to at most [`MAX_MARKERS`] (every other
+/// one goes when full, then every k-th is kept).
+#[derive(Debug, Default)]
+struct Markers {
+    points: Vec<(f64, f64)>,
+    seen: usize,
+    stride: usize,
+}
+
+impl Markers {
+    fn push(&mut self, p: (f64, f64)) {
+        let stride = self.stride.max(1);
+        if self.seen % stride == 0 {
+            self.points.push(p);
+            if self.points.len() > MAX_MARKERS {
+                self.points = self.points.iter().step_by(2).copied().collect();
+                self.stride = stride * 2;
+            }
+        }
+        self.seen += 1;
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn thin_path(points: &[Option<(f64, f64)>], step: f64) -> Vec<Option<(f64, f64)>> {
+        let mut t = PathThinner::new(step);
+        for p in points {
+            t.push(*p);
+        }
+        t.finish()
+    }
+
     #[test]
     fn decimation_keeps_the_shape_and_the_gaps() {
-        let line: Vec<(f64, f64)> = (0..=1000).map(|i| (f64::from(i) * 1e-4, 0.0)).collect();
-        let d = decimate(&line, 1e-2);
+        let line: Vec<Option<(f64, f64)>> = (0..=1000)
+            .map(|i| Some((f64::from(i) * 1e-4, 0.0)))
+            .collect();
+        let d = thin_path(&line, 1e-2);
         // 0.1 m in 1 cm steps: 11 points, both ends kept.
         assert_eq!(d.len(), 11);
         assert_eq!(d.first(), line.first());
@@ -663,13 +742,38 @@ mod tests {
         let broken: Vec<Option<(f64, f64)>> = line
             .iter()
             .enumerate()
-            .map(|(i, &p)| (i != 500).then_some(p))
+            .map(|(i, &p)| if i == 500 { None } else { p })
             .collect();
-        let d = decimate_broken(&broken, 1e-2);
+        let d = thin_path(&broken, 1e-2);
         assert_eq!(d.iter().filter(|p| p.is_none()).count(), 1);
-        assert_eq!(thin(&line).len(), 1001);
-        let many: Vec<(f64, f64)> = (0..10_000).map(|i| (f64::from(i), 0.0)).collect();
-        assert!(thin(&many).len() <= MAX_MARKERS);
+        // Both runs keep their ends.
+        assert!(d.contains(&line[499]) && d.contains(&line[501]));
+        // A million points round a circle 20 times: bounded, ends kept, every kept point
+        // on the circle.
+        let n = 1_000_000;
+        let circle: Vec<Option<(f64, f64)>> = (0..n)
+            .map(|i| {
+                let a = f64::from(i) * 40.0 * std::f64::consts::PI / f64::from(n);
+                Some((0.02 * a.cos(), 0.02 * a.sin()))
+            })
+            .collect();
+        let d = thin_path(&circle, 0.04 / 1000.0);
+        assert!(
+            d.len() <= MAX_PATH + 1 && d.len() > MAX_PATH / 4,
+            "{}",
+            d.len()
+        );
+        assert_eq!(d.last(), circle.last());
+        assert_eq!(d.first(), circle.first());
+        let mut m = Markers::default();
+        for i in 0..1000 {
+            m.push((f64::from(i), 0.0));
+        }
+        assert_eq!(m.points.len(), 1000);
+        for i in 1000..10_000 {
+            m.push((f64::from(i), 0.0));
+        }
+        assert!(m.points.len() <= MAX_MARKERS && m.points.len() > MAX_MARKERS / 4);
     }
 
     #[test]
