@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use ancf_report::csv::csv_field;
+use ancf_report::input::num;
 use ancf_report::provenance::Provenance;
 use ancf_report::replay::PressureRow;
 use ancf_report::status::reason;
@@ -112,7 +113,12 @@ fn csv_row(row: &TrackRow, sections: usize, angle: Option<AngleUnit>) -> String 
 
 /// The stderr line of a point that is not `ok`.
 fn note(label: &str, row: &TrackRow) -> Option<String> {
-    let at = format!("{label}:{}: target ({}, {}) m", row.line, row.x_m, row.y_m);
+    let at = format!(
+        "{label}:{}: target ({}, {}) m",
+        row.line,
+        num(row.x_m),
+        num(row.y_m)
+    );
     match &row.step.status {
         PointStatus::BranchJump(why) => Some(format!(
             "warning: {at}: branch jump: from the previous point, {}; solved cold on another branch (pressures {} kPa), so the robot would jump here",
@@ -164,11 +170,11 @@ fn svg_title(s: &TrackSummary) -> String {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| s.trajectory.clone());
     format!(
-        "ancf track {name}: {}, payload {} kg, max |P| {:.0} kPa, {} branch jumps, {} unreachable",
+        "ancf track {name}: {}, payload {} kg, max |P| {:.0} kPa, {}, {} unreachable",
         count(s.points, "point"),
         s.payload_kg,
         s.max_abs_pressure_kpa.unwrap_or(0.0),
-        s.branch_jumps,
+        count(s.branch_jumps, "branch jump"),
         s.unreachable
     )
 }

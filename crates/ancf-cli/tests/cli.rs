@@ -257,7 +257,7 @@ fn bad_pressures_are_refused() {
     );
     assert_fails(
         &["forward", "--torques-n-m=0.1"],
-        &["1 torques", "2 sections"],
+        &["1 torque given", "2 sections"],
     );
     assert_fails(&["forward", "--torques-n-m=0.1,NaN"], &["finite"]);
 }

@@ -215,3 +215,26 @@ fn forward_prints_the_end_plates_of_a_robot_that_has_them() {
     let o = ancf(&["forward", "--pressures-kpa=120,-80"]);
     assert!(!stdout(&o).contains("plates"));
 }
+
+#[test]
+fn counts_are_singular_at_one_and_huge_targets_are_compact() {
+    let p = write_scratch("dr-far.csv", "x_m,y_m\n1e308,5\n");
+    let o = ancf(&["track", p.to_str().expect("UTF-8 path")]);
+    let err = stderr(&o);
+    assert!(!o.status.success());
+    assert!(err.contains("target (1e308, 5) m"), "{err}");
+    assert!(err.lines().all(|l| l.len() < 300), "{err}");
+    assert!(err.contains("1 of 1 point unreachable"), "{err}");
+    let o = ancf(&["forward", "--torques-n-m=0.1"]);
+    assert!(
+        stderr(&o).contains("1 torque given for a robot with 2 sections"),
+        "{}",
+        stderr(&o)
+    );
+    let (ok, err) = replay("dr-fields.csv", "p1_kpa,p2_kpa\n1\n", &[]);
+    assert!(!ok);
+    assert!(
+        err.contains("1 field, but the header has 2 columns"),
+        "{err}"
+    );
+}

@@ -255,7 +255,7 @@ fn malformed_trajectories_name_the_line() {
             "extra.csv",
             &[":2: 3 fields", "2 columns"],
         ),
-        ("x_m,y_m\n0.05\n", "short.csv", &[":2: 1 fields"]),
+        ("x_m,y_m\n0.05\n", "short.csv", &[":2: 1 field, but"]),
         (
             "# c\nx_m,y_m,payload_kg\n0.05,-0.27,-0.01\n",
             "neg.csv",

@@ -22,7 +22,7 @@ def test_exception_hierarchy():
         (dict(pressures_kpa=[250, 0]), r"section 1: \|250 kPa\| exceeds the section's limit of 200 kPa"),
         (dict(pressures_kpa=[0, -200.5]), "section 2: .*exceeds"),
         (dict(pressures_kpa=[np.nan, 0]), "section 1: the pressure is not a finite number"),
-        (dict(pressures_kpa=[1.0]), "1 values given for a robot with 2 sections"),
+        (dict(pressures_kpa=[1.0]), "1 value given for a robot with 2 sections"),
         (dict(pressures_kpa=[1.0, 2.0, 3.0]), "3 values given"),
         (dict(torques_n_m=[0.1, np.inf]), "torques_n_m: section 2: inf is not a finite number"),
         (dict(torques_n_m=[0.1]), "torques_n_m: 1 values"),

@@ -214,9 +214,9 @@ impl Table {
                 Some(t) => {
                     if fields.len() != t.columns.len() {
                         return Err(Error::invalid(format!(
-                            "{label}:{line}: {} fields, but the header has {} columns ({})",
-                            fields.len(),
-                            t.columns.len(),
+                            "{label}:{line}: {}, but the header has {} ({})",
+                            count(fields.len(), "field"),
+                            count(t.columns.len(), "column"),
                             t.columns.join(",")
                         )));
                     }
@@ -307,6 +307,16 @@ impl Table {
             }
         }
         Ok(payload_kg)
+    }
+}
+
+/// `n` and the noun, plural unless `n` is 1 ("1 point", "2 points", "0 rows"): the counts
+/// of the crate's messages.
+pub fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
     }
 }
 

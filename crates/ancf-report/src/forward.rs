@@ -107,8 +107,9 @@ impl Model {
                 check_finite("torques_n_m", m, req.names)?;
                 if m.len() != s {
                     return Err(Error::invalid(format!(
-                        "{} torques given for a robot with {s} sections",
-                        m.len()
+                        "{} given for a robot with {}",
+                        crate::csv::count(m.len(), "torque"),
+                        crate::csv::count(s, "section")
                     )));
                 }
                 (Load::from_torques(m)?, None)
@@ -359,7 +360,7 @@ mod tests {
         let e = kind(Actuation::PressuresKpa(&[1.0, 2.0, 3.0]), 0.0);
         assert_eq!(e.message, "3 pressures given for a robot with 2 sections");
         let e = kind(Actuation::TorquesNm(&[0.1]), 0.0);
-        assert_eq!(e.message, "1 torques given for a robot with 2 sections");
+        assert_eq!(e.message, "1 torque given for a robot with 2 sections");
         let e = kind(Actuation::TorquesNm(&[0.1, f64::NAN]), 0.0);
         assert_eq!(
             e.message,

@@ -57,8 +57,10 @@ fn pressure_columns(t: &Table, sections: usize) -> Result<Vec<usize>> {
             .is_some_and(|n| n == 0 || n > sections)
     }) {
         return Err(Error::invalid(format!(
-            "{}:{}: header: column {extra:?}, but the robot has {sections} sections (p1_kpa … p{sections}_kpa)",
-            t.label, t.header_line
+            "{}:{}: header: column {extra:?}, but the robot has {} (p1_kpa … p{sections}_kpa)",
+            t.label,
+            t.header_line,
+            crate::csv::count(sections, "section")
         )));
     }
     Ok(cols)
@@ -572,8 +574,9 @@ fn row_load(model: &Model, label: &str, line: usize, kpa: &[f64]) -> Result<Load
     let s = model.sections();
     if kpa.len() != s {
         return Err(Error::invalid(format!(
-            "{label}:{line}: {} pressures for a robot with {s} sections",
-            kpa.len()
+            "{label}:{line}: {} for a robot with {}",
+            crate::csv::count(kpa.len(), "pressure"),
+            crate::csv::count(s, "section")
         )));
     }
     crate::input::check_pressures_kpa(model.robot(), kpa)

@@ -53,10 +53,88 @@ pub fn robot_with_base(
 
 /// A robot described by the robot file's keys (the TOML file as a JSON-like value), with
 /// unknown keys refused exactly as in a file.
+///
+/// An error names the key it is about (`section[1].length_m`) and says what was expected in
+/// plain words (a number, a whole number, a list, a dict), not in Rust's type names.
 pub fn robot_from_value(value: serde_json::Value) -> Result<Robot<f64>> {
-    let file: RobotFile = serde_json::from_value(value)
-        .map_err(|e| Error::invalid(format!("robot description: {e}")))?;
+    // serde reads a list as a struct's fields in order (`base = [1, 2]` would be an angle
+    // and an offset): the tables of a description must be dicts.
+    let kind = |v: &serde_json::Value| match v {
+        serde_json::Value::Array(_) => "a list",
+        serde_json::Value::String(_) => "a string",
+        serde_json::Value::Number(_) => "a number",
+        serde_json::Value::Bool(_) => "a boolean",
+        serde_json::Value::Null => "None",
+        serde_json::Value::Object(_) => "a dict",
+    };
+    let not_dict = |at: String, v: &serde_json::Value| {
+        Error::invalid(format!(
+            "robot description: {at}: expected a dict, got {}",
+            kind(v)
+        ))
+    };
+    if !value.is_object() {
+        return Err(Error::invalid(format!(
+            "robot description: expected a dict, got {}",
+            kind(&value)
+        )));
+    }
+    if let Some(b) = value.get("base").filter(|b| !b.is_object()) {
+        return Err(not_dict("base".into(), b));
+    }
+    if let Some(serde_json::Value::Array(sections)) = value.get("section") {
+        if let Some((i, s)) = sections.iter().enumerate().find(|(_, s)| !s.is_object()) {
+            return Err(not_dict(format!("section[{i}]"), s));
+        }
+    }
+    let file: RobotFile = serde_path_to_error::deserialize(value).map_err(|e| {
+        let msg = plain_words(&e.inner().to_string());
+        let path = e.path().to_string();
+        Error::invalid(if path == "." || path.is_empty() {
+            format!("robot description: {msg}")
+        } else {
+            format!("robot description: {path}: {msg}")
+        })
+    })?;
     Ok(file.to_robot()?)
+}
+
+/// A serde message in the words of a robot description: keys rather than fields, lists and
+/// dicts rather than sequences, maps and structs, numbers rather than `f64`.
+fn plain_words(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    for (i, word) in msg.split(' ').enumerate() {
+        if i > 0 {
+            out.push(' ');
+        }
+        let (core, tail) = match word.find([',', ';']) {
+            Some(k) => word.split_at(k),
+            None => (word, ""),
+        };
+        let plain = match core {
+            "f64" | "f32" => "a number",
+            "usize" | "u8" | "u16" | "u32" | "u64" | "u128" => "a whole number (0 or more)",
+            "isize" | "i8" | "i16" | "i32" | "i64" | "i128" => "a whole number",
+            "field" => "key",
+            "fields" => "keys",
+            "sequence" => "list",
+            "map" => "dict",
+            "floating" => "floating-point",
+            other => other,
+        };
+        out.push_str(plain);
+        out.push_str(tail);
+    }
+    // `struct SectionFile` (a Rust type name) is a dict of the description.
+    let mut s = out.replace("floating-point point", "number");
+    while let Some(k) = s.find("struct ") {
+        let end = s[k + 7..]
+            .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .map_or(s.len(), |e| k + 7 + e);
+        s.replace_range(k..end, "dict");
+    }
+    s.replace("a dict", "a dict")
+        .replace("expected dict", "expected a dict")
 }
 
 /// The robot file's keys and values of a robot (kPa, degrees), as a JSON-like value.
@@ -85,6 +163,47 @@ mod tests {
             e.message.contains("section 2") && e.message.contains("ei_n_m2"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn description_errors_name_the_key_in_plain_words() {
+        let v = robot_to_value(&Robot::paper());
+        let e = |f: &dyn Fn(&mut serde_json::Value)| {
+            let mut bad = v.clone();
+            f(&mut bad);
+            robot_from_value(bad).unwrap_err().message
+        };
+        let m = e(&|b| b["section"][1]["length_m"] = "0.1".into());
+        assert!(
+            m.contains("section[1].length_m") && m.contains("expected a number"),
+            "{m}"
+        );
+        let m = e(&|b| b["section"][0]["elements"] = 2.5.into());
+        assert!(
+            m.contains("section[0].elements") && m.contains("a whole number"),
+            "{m}"
+        );
+        let m = e(&|b| {
+            b["section"][0].as_object_mut().unwrap().remove("elements");
+        });
+        assert!(
+            m.contains("section[0]") && m.contains("missing key `elements`"),
+            "{m}"
+        );
+        let m = e(&|b| b["section"] = serde_json::json!({"a": 1}));
+        assert!(m.contains("section") && m.contains("list"), "{m}");
+        let m = e(&|b| b["base"] = serde_json::json!([1, 2]));
+        assert!(m.contains("base") && m.contains("a dict"), "{m}");
+        for m in [
+            e(&|b| b["section"][1]["length_m"] = "0.1".into()),
+            e(&|b| b["section"][0]["elements"] = (-1).into()),
+            e(&|b| b["base"] = serde_json::json!([1, 2])),
+            e(&|b| b["gravity_m_s2"] = serde_json::json!({})),
+        ] {
+            for rust in ["f64", "usize", "u32", "struct", "sequence", "File", "field"] {
+                assert!(!m.contains(rust), "{m:?} says {rust:?}");
+            }
+        }
     }
 
     #[test]

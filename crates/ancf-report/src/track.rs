@@ -288,16 +288,18 @@ impl Tracked {
         let unreachable = &self.unreachable_lines;
         if !allow_unreachable && !unreachable.is_empty() {
             parts.push(format!(
-                "{} of {n} points unreachable ({}; --allow-unreachable accepts them)",
+                "{} of {} unreachable ({}; --allow-unreachable accepts them)",
                 unreachable.count,
+                crate::csv::count(n, "point"),
                 lines(unreachable)
             ));
         }
         let jumps = &self.branch_jump_lines;
         if !allow_branch_jumps && !jumps.is_empty() {
             parts.push(format!(
-                "{} of {n} points need a branch jump ({}; --allow-branch-jumps accepts them)",
+                "{} of {} need a branch jump ({}; --allow-branch-jumps accepts them)",
                 jumps.count,
+                crate::csv::count(n, "point"),
                 lines(jumps)
             ));
         }
@@ -431,8 +433,9 @@ impl Tracker {
         if let Some(a) = batch.target_angles_rad {
             if a.len() != m {
                 return Err(Error::invalid(format!(
-                    "target_angles_rad: {} angles for {m} targets",
-                    a.len()
+                    "target_angles_rad: {} for {}",
+                    crate::csv::count(a.len(), "angle"),
+                    crate::csv::count(m, "target")
                 )));
             }
         }
@@ -441,8 +444,9 @@ impl Tracker {
             Payloads::PerPoint(p) => {
                 if p.len() != m {
                     return Err(Error::invalid(format!(
-                        "payload_kg: {} payloads for {m} targets",
-                        p.len()
+                        "payload_kg: {} for {}",
+                        crate::csv::count(p.len(), "payload"),
+                        crate::csv::count(m, "target")
                     )));
                 }
                 for (i, v) in p.iter().enumerate() {

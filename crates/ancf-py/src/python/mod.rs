@@ -66,6 +66,88 @@ fn value_err(message: String) -> PyErr {
 // ---------------------------------------------------------------------------------------
 // Arguments
 
+/// The unit an argument's name ends in, for messages (`payload_kg` → "kg").
+fn unit_of(name: &str) -> &'static str {
+    [
+        ("_kpa", "kPa"),
+        ("_n_m", "N·m"),
+        ("_kg", "kg"),
+        ("_mm", "mm"),
+        ("_rad", "rad"),
+        ("_deg", "degrees"),
+        ("_m", "m"),
+        ("_s", "s"),
+    ]
+    .iter()
+    .find(|(suffix, _)| name.ends_with(suffix))
+    .map_or("", |(_, unit)| unit)
+}
+
+/// A value for a message: its type and its repr, shortened.
+fn describe(ob: &Bound<'_, PyAny>) -> String {
+    let ty = ob
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "object".into());
+    let repr = ob
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "?".into());
+    let repr = if repr.chars().count() > 40 {
+        format!("{}…", repr.chars().take(32).collect::<String>())
+    } else {
+        repr
+    };
+    format!("{ty} {repr}")
+}
+
+/// The ValueError of an argument of the wrong type.
+fn wrong_type(ob: &Bound<'_, PyAny>, key: &str, what: &str) -> PyErr {
+    value_err(format!("{key} must be {what}, not {}", describe(ob)))
+}
+
+/// Numeric arguments whose wrong type (`payload_kg="0.1"`) is a ValueError naming the
+/// argument and its unit, as documented: pyo3's own conversion raises TypeError.
+macro_rules! number_args {
+    ($($(#[$doc:meta])* $name:ident($ty:ty): $key:literal, $what:literal;)*) => {$(
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug)]
+        pub(super) struct $name(pub(super) $ty);
+
+        impl<'a, 'py> FromPyObject<'a, 'py> for $name {
+            type Error = PyErr;
+
+            fn extract(ob: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+                let ob = ob.to_owned();
+                if ob.cast::<PyString>().is_ok() {
+                    return Err(wrong_type(&ob, $key, $what));
+                }
+                ob.extract::<$ty>()
+                    .map($name)
+                    .map_err(|_| wrong_type(&ob, $key, $what))
+            }
+        }
+    )*};
+}
+
+number_args! {
+    /// `payload_kg`: one mass, kg.
+    PayloadKg(f64): "payload_kg", "a number (a mass in kg)";
+    /// `base_angle_deg`, degrees.
+    BaseAngleDeg(f64): "base_angle_deg", "a number (an angle in degrees)";
+    /// `target_angle_rad`, rad.
+    TargetAngleRad(f64): "target_angle_rad", "a number (an angle in rad)";
+    /// `cell_mm`, mm.
+    CellMm(f64): "cell_mm", "a number (a cell size in mm)";
+    /// `samples`, a count.
+    Samples(i64): "samples", "a whole number (of samples)";
+    /// `seed`.
+    Seed(i128): "seed", "a whole number";
+    /// `threads`, a count.
+    Threads(i64): "threads", "a whole number (of threads)";
+}
+
 /// A 1-D float64 sequence: a list or tuple of numbers, or any array-like numpy converts.
 fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     // Fast paths first: lists and tuples of numbers, float64 arrays.
@@ -90,10 +172,21 @@ fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
             return Ok(v);
         }
     }
+    let unit = match unit_of(name) {
+        "" => String::new(),
+        u => format!(" ({u})"),
+    };
+    // numpy would read a string as a number: refuse it as any other non-number.
+    if obj.cast::<PyString>().is_ok() {
+        return Err(value_err(format!(
+            "{name} must be a 1-D sequence of numbers{unit}, not {}",
+            describe(obj)
+        )));
+    }
     match obj.extract::<PyArrayLike1<'_, f64, AllowTypeChange>>() {
         Ok(a) => Ok(a.as_array().to_vec()),
         Err(e) => Err(value_err(format!(
-            "{name} must be a 1-D sequence of numbers: {}",
+            "{name} must be a 1-D sequence of numbers{unit}: {}",
             e.value(obj.py())
         ))),
     }
@@ -126,10 +219,18 @@ impl<'a, 'py> FromPyObject<'a, 'py> for PayloadArg {
     type Error = PyErr;
 
     fn extract(ob: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let ob = ob.to_owned();
+        if ob.cast::<PyString>().is_ok() {
+            return Err(wrong_type(
+                &ob,
+                "payload_kg",
+                "a number or a 1-D sequence of numbers (masses in kg)",
+            ));
+        }
         if let Ok(v) = ob.extract::<f64>() {
             return Ok(PayloadArg::All(v));
         }
-        Ok(PayloadArg::PerPoint(floats(&ob.to_owned(), "payload_kg")?))
+        Ok(PayloadArg::PerPoint(floats(&ob, "payload_kg")?))
     }
 }
 
@@ -150,8 +251,9 @@ fn actuation<'a>(
     };
     if values.len() != sections {
         return Err(value_err(format!(
-            "{what}: {} values given for a robot with {sections} sections",
-            values.len()
+            "{what}: {} given for a robot with {}",
+            ancf_report::csv::count(values.len(), "value"),
+            ancf_report::csv::count(sections, "section")
         )));
     }
     Ok(a)

@@ -370,6 +370,9 @@ impl PyJacobian {
     }
 
     fn __repr__(&self) -> String {
-        format!("<ancf.ActuationJacobian: {} sections>", self.out.sections)
+        format!(
+            "<ancf.ActuationJacobian: {}>",
+            ancf_report::csv::count(self.out.sections, "section")
+        )
     }
 }

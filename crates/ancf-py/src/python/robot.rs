@@ -19,7 +19,7 @@ use super::track::{PyTrackResult, PyTracker, TrackArgs};
 use super::workspace::sample_workspace;
 use super::{
     actuation, array, floats, number_or_floats, opt_floats, py_err, to_py, to_value, value_err,
-    PayloadArg,
+    BaseAngleDeg, CellMm, PayloadArg, PayloadKg, Samples, Seed, TargetAngleRad, Threads,
 };
 
 /// The arguments of a forward solve: pressures, torques, payload, base angle.
@@ -171,9 +171,9 @@ impl PyRobot {
     }
 
     /// The same robot with another base angle, degrees (its solver and caches are its own).
-    fn with_base_angle_deg(&self, base_angle_deg: f64) -> PyResult<Self> {
+    fn with_base_angle_deg(&self, base_angle_deg: BaseAngleDeg) -> PyResult<Self> {
         Ok(PyRobot {
-            model: self.model_for(Some(base_angle_deg))?,
+            model: self.model_for(Some(base_angle_deg.0))?,
         })
     }
 
@@ -184,17 +184,25 @@ impl PyRobot {
     /// along the load path from it. Raises ValueError for bad input (wrong count, NaN, a
     /// pressure above its limit, negative payload) and ConvergenceError if no equilibrium is
     /// found.
-    #[pyo3(signature = (pressures_kpa=None, torques_n_m=None, payload_kg=0.0, base_angle_deg=None, *, start=None))]
+    #[pyo3(
+        signature = (pressures_kpa=None, torques_n_m=None, payload_kg=PayloadKg(0.0), base_angle_deg=None, *, start=None),
+        text_signature = "($self, pressures_kpa=None, torques_n_m=None, payload_kg=0.0, base_angle_deg=None, *, start=None)"
+    )]
     fn forward(
         &self,
         py: Python<'_>,
         pressures_kpa: Option<&Bound<'_, PyAny>>,
         torques_n_m: Option<&Bound<'_, PyAny>>,
-        payload_kg: f64,
-        base_angle_deg: Option<f64>,
+        payload_kg: PayloadKg,
+        base_angle_deg: Option<BaseAngleDeg>,
         start: Option<Bound<'_, PyAny>>,
     ) -> PyResult<PyForwardResult> {
-        let args = (pressures_kpa, torques_n_m, payload_kg, base_angle_deg);
+        let args = (
+            pressures_kpa,
+            torques_n_m,
+            payload_kg.0,
+            base_angle_deg.map(|a| a.0),
+        );
         Ok(PyForwardResult::new(self.solve_forward(py, args, start)?))
     }
 
@@ -205,21 +213,24 @@ impl PyRobot {
     /// solutions, built once per payload and kept). With `start` (a result of this robot):
     /// the solution continuous with it. Raises UnreachableError when no solution within the
     /// limits exists (or the branch from `start` folds), ValueError for bad input.
-    #[pyo3(signature = (target_m, payload_kg=0.0, base_angle_deg=None, *, target_angle_rad=None, start=None))]
+    #[pyo3(
+        signature = (target_m, payload_kg=PayloadKg(0.0), base_angle_deg=None, *, target_angle_rad=None, start=None),
+        text_signature = "($self, target_m, payload_kg=0.0, base_angle_deg=None, *, target_angle_rad=None, start=None)"
+    )]
     fn inverse(
         &self,
         py: Python<'_>,
         target_m: &Bound<'_, PyAny>,
-        payload_kg: f64,
-        base_angle_deg: Option<f64>,
-        target_angle_rad: Option<f64>,
+        payload_kg: PayloadKg,
+        base_angle_deg: Option<BaseAngleDeg>,
+        target_angle_rad: Option<TargetAngleRad>,
         start: Option<Bound<'_, PyAny>>,
     ) -> PyResult<PyInverseResult> {
-        let model = self.model_for(base_angle_deg)?;
-        let target = one_target(&model, target_m, target_angle_rad)?;
+        let model = self.model_for(base_angle_deg.map(|a| a.0))?;
+        let target = one_target(&model, target_m, target_angle_rad.map(|a| a.0))?;
         let req = InverseRequest {
             target,
-            payload_kg,
+            payload_kg: payload_kg.0,
             start: start_solution(&start, &model)?,
             names: Names::Keys,
         };
@@ -229,20 +240,23 @@ impl PyRobot {
 
     /// Every distinct stable, forward-consistent inverse solution found for the target
     /// (a list, smallest largest relative pressure first; the first is `inverse`'s answer).
-    #[pyo3(signature = (target_m, payload_kg=0.0, base_angle_deg=None, *, target_angle_rad=None))]
+    #[pyo3(
+        signature = (target_m, payload_kg=PayloadKg(0.0), base_angle_deg=None, *, target_angle_rad=None),
+        text_signature = "($self, target_m, payload_kg=0.0, base_angle_deg=None, *, target_angle_rad=None)"
+    )]
     fn inverse_all(
         &self,
         py: Python<'_>,
         target_m: &Bound<'_, PyAny>,
-        payload_kg: f64,
-        base_angle_deg: Option<f64>,
-        target_angle_rad: Option<f64>,
+        payload_kg: PayloadKg,
+        base_angle_deg: Option<BaseAngleDeg>,
+        target_angle_rad: Option<TargetAngleRad>,
     ) -> PyResult<Vec<PyInverseResult>> {
-        let model = self.model_for(base_angle_deg)?;
-        let target = one_target(&model, target_m, target_angle_rad)?;
+        let model = self.model_for(base_angle_deg.map(|a| a.0))?;
+        let target = one_target(&model, target_m, target_angle_rad.map(|a| a.0))?;
         let req = InverseRequest {
             target,
-            payload_kg,
+            payload_kg: payload_kg.0,
             start: None,
             names: Names::Keys,
         };
@@ -267,10 +281,10 @@ impl PyRobot {
         py: Python<'_>,
         targets_m: &Bound<'_, PyAny>,
         payload_kg: PayloadArg,
-        base_angle_deg: Option<f64>,
+        base_angle_deg: Option<BaseAngleDeg>,
         target_angles_rad: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PyTrackResult> {
-        let model = self.model_for(base_angle_deg)?;
+        let model = self.model_for(base_angle_deg.map(|a| a.0))?;
         let args = TrackArgs::new(targets_m, payload_kg, target_angles_rad)?;
         let out = py
             .detach(|| Tracker::new(model)?.track_batch(&args.batch()))
@@ -281,8 +295,8 @@ impl PyRobot {
     /// A Tracker: `track` that continues from the last point of its previous batch (and
     /// keeps its atlas), for streaming a trajectory in pieces.
     #[pyo3(signature = (base_angle_deg=None))]
-    fn tracker(&self, base_angle_deg: Option<f64>) -> PyResult<PyTracker> {
-        let model = self.model_for(base_angle_deg)?;
+    fn tracker(&self, base_angle_deg: Option<BaseAngleDeg>) -> PyResult<PyTracker> {
+        let model = self.model_for(base_angle_deg.map(|a| a.0))?;
         let tracker = Tracker::new(Arc::clone(&model)).map_err(py_err)?;
         Ok(PyTracker {
             model,
@@ -292,16 +306,24 @@ impl PyRobot {
 
     /// The actuation Jacobian (paper eq. 33) at the forward equilibrium of these pressures
     /// (kPa) or torques (N·m): `robot.forward(...).actuation_jacobian()`.
-    #[pyo3(signature = (pressures_kpa=None, torques_n_m=None, payload_kg=0.0, base_angle_deg=None))]
+    #[pyo3(
+        signature = (pressures_kpa=None, torques_n_m=None, payload_kg=PayloadKg(0.0), base_angle_deg=None),
+        text_signature = "($self, pressures_kpa=None, torques_n_m=None, payload_kg=0.0, base_angle_deg=None)"
+    )]
     fn actuation_jacobian(
         &self,
         py: Python<'_>,
         pressures_kpa: Option<&Bound<'_, PyAny>>,
         torques_n_m: Option<&Bound<'_, PyAny>>,
-        payload_kg: f64,
-        base_angle_deg: Option<f64>,
+        payload_kg: PayloadKg,
+        base_angle_deg: Option<BaseAngleDeg>,
     ) -> PyResult<PyJacobian> {
-        let args = (pressures_kpa, torques_n_m, payload_kg, base_angle_deg);
+        let args = (
+            pressures_kpa,
+            torques_n_m,
+            payload_kg.0,
+            base_angle_deg.map(|a| a.0),
+        );
         let f = self.solve_forward(py, args, None)?;
         let out = py
             .detach(|| f.model.actuation_jacobian(&f.solution))
@@ -322,7 +344,7 @@ impl PyRobot {
     /// pressures (n, S) (memory: 8 (2 + S) bytes per sample). Runs on all cores with the GIL
     /// released; Ctrl-C stops it (KeyboardInterrupt). Raises ValueError for bad input.
     #[pyo3(
-        signature = (payload_kg=None, base_angle_deg=None, samples=20_000, seed=1, estimator="cells", cell_mm=None, threads=None, *, warm_start=false, return_samples=false),
+        signature = (payload_kg=None, base_angle_deg=None, samples=Samples(20_000), seed=Seed(1), estimator="cells", cell_mm=None, threads=None, *, warm_start=false, return_samples=false),
         text_signature = "($self, payload_kg=0.0, base_angle_deg=None, samples=20000, seed=1, estimator='cells', cell_mm=None, threads=None, *, warm_start=False, return_samples=False)"
     )]
     #[allow(clippy::too_many_arguments)]
@@ -330,15 +352,17 @@ impl PyRobot {
         &self,
         py: Python<'py>,
         payload_kg: Option<&Bound<'py, PyAny>>,
-        base_angle_deg: Option<f64>,
-        samples: i64,
-        seed: i128,
+        base_angle_deg: Option<BaseAngleDeg>,
+        samples: Samples,
+        seed: Seed,
         estimator: &str,
-        cell_mm: Option<f64>,
-        threads: Option<i64>,
+        cell_mm: Option<CellMm>,
+        threads: Option<Threads>,
         warm_start: bool,
         return_samples: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let (base_angle_deg, samples, seed) = (base_angle_deg.map(|a| a.0), samples.0, seed.0);
+        let (cell_mm, threads) = (cell_mm.map(|c| c.0), threads.map(|t| t.0));
         let (payloads_kg, one) = match payload_kg.filter(|o| !o.is_none()) {
             Some(o) => number_or_floats(o, "payload_kg")?,
             None => (vec![0.0], true),
@@ -417,8 +441,8 @@ impl PyRobot {
     fn __repr__(&self) -> String {
         let r = self.model.robot();
         format!(
-            "<ancf.Robot: {} sections, {} nodes, {:.4} m, base {}°>",
-            r.sections().len(),
+            "<ancf.Robot: {}, {} nodes, {:.4} m, base {}°>",
+            ancf_report::csv::count(r.sections().len(), "section"),
             r.node_count(),
             r.length_m(),
             self.model.base_angle_deg()

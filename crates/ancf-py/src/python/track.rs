@@ -267,8 +267,8 @@ impl PyTrackResult {
             .filter(|r| r.step.status == PointStatus::Ok)
             .count();
         format!(
-            "<ancf.TrackResult: {} points, {ok} ok, {:.3} ms>",
-            self.len(),
+            "<ancf.TrackResult: {}, {ok} ok, {:.3} ms>",
+            ancf_report::csv::count(self.len(), "point"),
             self.out.time.as_secs_f64() * 1e3
         )
     }

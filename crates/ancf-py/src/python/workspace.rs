@@ -260,10 +260,10 @@ impl PyWorkspaceResult {
     fn __repr__(&self) -> String {
         let w = &self.out.workspace;
         format!(
-            "<ancf.WorkspaceResult: {} kg, {:.2} cm², {} samples, {} failed>",
+            "<ancf.WorkspaceResult: {} kg, {:.2} cm², {}, {} failed>",
             w.payload_kg,
             w.area.area_m2 * 1e4,
-            w.stats.samples,
+            ancf_report::csv::count(w.stats.samples, "sample"),
             w.stats.failed
         )
     }
