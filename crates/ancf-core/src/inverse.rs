@@ -100,6 +100,19 @@ pub struct InverseSolution<T, const N: usize> {
 }
 
 impl<T: RealField + Copy, const N: usize> InverseSolution<T, N> {
+    /// A solution from its parts, as an earlier one gave them (a saved result restored):
+    /// the equilibrium and its signed pressures, Pa, one per section.
+    pub fn from_parts(solution: Solution<T, N>, pressures_pa: &[T]) -> Self {
+        let mut p = [T::zero(); MAX_SECTIONS];
+        for (d, s) in p.iter_mut().zip(pressures_pa) {
+            *d = *s;
+        }
+        InverseSolution {
+            solution,
+            pressures_pa: p,
+        }
+    }
+
     /// Signed pressures per section, Pa ([signed pressures](crate::model#signed-pressures)).
     pub fn pressures_pa(&self) -> &[T] {
         &self.pressures_pa[..self.solution.load.torques_n_m().len()]

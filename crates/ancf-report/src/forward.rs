@@ -134,6 +134,31 @@ impl Model {
 }
 
 impl Forward {
+    /// A result from its parts, as an earlier one gave them (a pickled Python
+    /// `ForwardResult` restored).
+    pub fn from_parts(
+        model: Arc<Model>,
+        solution: Sol,
+        pressures_kpa: Option<&[f64]>,
+        payload_kg: f64,
+        solve_time: Duration,
+    ) -> Self {
+        let pressures_kpa = pressures_kpa.map(|p| {
+            let mut a = [0.0; MAX_SECTIONS];
+            for (d, s) in a.iter_mut().zip(p) {
+                *d = *s;
+            }
+            a
+        });
+        Forward {
+            model,
+            solution,
+            pressures_kpa,
+            payload_kg,
+            solve_time,
+        }
+    }
+
     /// The signed pressures, kPa, if the request gave pressures.
     pub fn pressures_kpa(&self) -> Option<&[f64]> {
         let s = self.model.sections();

@@ -14,6 +14,134 @@ use ancf_report::Model;
 
 use super::{array, cached, nodes_flat, py_err, to_py, value_err};
 
+/// Pickling of the results: the state is JSON text with every float as its bit pattern, so
+/// a round trip gives the same values bit for bit (and the same robot, through its robot
+/// file, which `Robot.from_toml_str` reads back exactly).
+mod state {
+    use std::sync::Arc;
+    use std::time::Duration;
+
+    use ancf_core::nalgebra::Vector4;
+    use ancf_core::{Config, Load, Solution};
+    use ancf_report::model::Sol;
+    use ancf_report::Model;
+    use ancf_robot_file::{self as robot_file, RobotFile};
+    use pyo3::PyResult;
+    use serde_json::{json, Value};
+
+    use super::super::{py_err, value_err};
+
+    fn bad(what: &str) -> pyo3::PyErr {
+        value_err(format!("cannot restore a pickled ancf result: {what}"))
+    }
+
+    pub(super) fn bits(v: &[f64]) -> Value {
+        v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>().into()
+    }
+
+    pub(super) fn floats(v: &Value, key: &str) -> PyResult<Vec<f64>> {
+        v.get(key)
+            .and_then(Value::as_array)
+            .ok_or_else(|| bad(key))?
+            .iter()
+            .map(|x| x.as_u64().map(f64::from_bits).ok_or_else(|| bad(key)))
+            .collect()
+    }
+
+    pub(super) fn float(v: &Value, key: &str) -> PyResult<f64> {
+        v.get(key)
+            .and_then(Value::as_u64)
+            .map(f64::from_bits)
+            .ok_or_else(|| bad(key))
+    }
+
+    pub(super) fn count(v: &Value, key: &str) -> PyResult<usize> {
+        v.get(key)
+            .and_then(Value::as_u64)
+            .and_then(|n| usize::try_from(n).ok())
+            .ok_or_else(|| bad(key))
+    }
+
+    pub(super) fn duration(d: Duration) -> Value {
+        json!([d.as_secs(), d.subsec_nanos()])
+    }
+
+    pub(super) fn duration_of(v: &Value, key: &str) -> PyResult<Duration> {
+        let a = v
+            .get(key)
+            .and_then(Value::as_array)
+            .ok_or_else(|| bad(key))?;
+        match (
+            a.first().and_then(Value::as_u64),
+            a.get(1).and_then(Value::as_u64),
+        ) {
+            (Some(s), Some(n)) if n < 1_000_000_000 => Ok(Duration::new(s, n as u32)),
+            _ => Err(bad(key)),
+        }
+    }
+
+    /// The model (its robot file) and an equilibrium of it.
+    pub(super) fn solution(model: &Model, sol: &Sol) -> Value {
+        let nodes: Vec<f64> = sol
+            .config
+            .nodes()
+            .iter()
+            .flat_map(|q| [q[0], q[1], q[2], q[3]])
+            .collect();
+        json!({
+            "robot": RobotFile::from_robot(model.robot()).to_toml_string(),
+            "nodes": bits(&nodes),
+            "torques_n_m": bits(sol.load.torques_n_m()),
+            "payload_kg": sol.load.payload_kg.to_bits(),
+            "tip_force_n": bits(&[sol.load.tip_force_n.x, sol.load.tip_force_n.y]),
+            "iterations": sol.iterations,
+            "residual": sol.residual.to_bits(),
+            "stable": sol.stable,
+            "snap_throughs": sol.snap_throughs,
+        })
+    }
+
+    pub(super) fn parse(text: &str) -> PyResult<Value> {
+        serde_json::from_str(text).map_err(|e| bad(&e.to_string()))
+    }
+
+    /// The model and equilibrium of [`solution`].
+    pub(super) fn solution_of(v: &Value) -> PyResult<(Arc<Model>, Sol)> {
+        let toml = v
+            .get("robot")
+            .and_then(Value::as_str)
+            .ok_or_else(|| bad("robot"))?;
+        let robot = robot_file::parse_robot(toml).map_err(|e| py_err(e.into()))?;
+        let model = Model::new(robot).map_err(py_err)?;
+        let flat = floats(v, "nodes")?;
+        let nodes: Vec<Vector4<f64>> = flat
+            .chunks_exact(4)
+            .map(|c| Vector4::new(c[0], c[1], c[2], c[3]))
+            .collect();
+        let config = Config::from_nodes(&nodes).ok_or_else(|| bad("nodes"))?;
+        let force = floats(v, "tip_force_n")?;
+        let [fx, fy] = force[..] else {
+            return Err(bad("tip_force_n"));
+        };
+        let load = Load::from_torques(&floats(v, "torques_n_m")?)
+            .map_err(|_| bad("torques_n_m"))?
+            .with_payload_kg(float(v, "payload_kg")?)
+            .with_tip_force_n(fx, fy);
+        let sol = Solution {
+            config,
+            load,
+            iterations: count(v, "iterations")?,
+            residual: float(v, "residual")?,
+            stable: v
+                .get("stable")
+                .and_then(Value::as_bool)
+                .ok_or_else(|| bad("stable"))?,
+            snap_throughs: count(v, "snap_throughs")?,
+        };
+        Ok((model, sol))
+    }
+}
+
 /// The solution of a `start=` argument, which must come from the same robot.
 pub(super) fn start_solution<'a>(
     start: &'a Option<Bound<'_, PyAny>>,
@@ -170,6 +298,47 @@ impl PyForwardResult {
         Ok(PyJacobian::new(out))
     }
 
+    /// Pickling: the state (robot, equilibrium, pressures, payload, time), exact.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let mut v = state::solution(&self.out.model, &self.out.solution);
+        v["pressures_kpa"] = self
+            .out
+            .pressures_kpa()
+            .map_or(serde_json::Value::Null, state::bits);
+        v["result_payload_kg"] = self.out.payload_kg.to_bits().into();
+        v["solve_time"] = state::duration(self.out.solve_time);
+        let f = py.get_type::<PyForwardResult>().getattr("_from_state")?;
+        Ok((f, (v.to_string(),)))
+    }
+
+    /// The result of a pickled state (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(text: &str) -> PyResult<Self> {
+        let v = state::parse(text)?;
+        let (model, sol) = state::solution_of(&v)?;
+        let pressures = match v.get("pressures_kpa") {
+            Some(serde_json::Value::Null) | None => None,
+            Some(_) => Some(state::floats(&v, "pressures_kpa")?),
+        };
+        Ok(PyForwardResult::new(Forward::from_parts(
+            model,
+            sol,
+            pressures.as_deref(),
+            state::float(&v, "result_payload_kg")?,
+            state::duration_of(&v, "solve_time")?,
+        )))
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyForwardResult>().is_ok_and(|o| {
+            let o = &o.get().out;
+            o.model.robot() == self.out.model.robot()
+                && o.solution == self.out.solution
+                && o.pressures_kpa() == self.out.pressures_kpa()
+                && o.payload_kg.to_bits() == self.out.payload_kg.to_bits()
+        })
+    }
+
     fn __repr__(&self) -> String {
         let t = self.out.solution.tip();
         format!(
@@ -299,6 +468,40 @@ impl PyInverseResult {
         Ok(PyJacobian::new(out))
     }
 
+    /// Pickling: the state (robot, equilibrium, pressures, payload, time), exact.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let s = &self.out.solution;
+        let mut v = state::solution(&self.out.model, &s.solution);
+        v["pressures_pa"] = state::bits(s.pressures_pa());
+        v["result_payload_kg"] = self.out.payload_kg.to_bits().into();
+        v["solve_time"] = state::duration(self.out.solve_time);
+        let f = py.get_type::<PyInverseResult>().getattr("_from_state")?;
+        Ok((f, (v.to_string(),)))
+    }
+
+    /// The result of a pickled state (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(text: &str) -> PyResult<Self> {
+        let v = state::parse(text)?;
+        let (model, sol) = state::solution_of(&v)?;
+        let pressures = state::floats(&v, "pressures_pa")?;
+        Ok(PyInverseResult::new(Inverse {
+            model,
+            solution: ancf_core::InverseSolution::from_parts(sol, &pressures),
+            payload_kg: state::float(&v, "result_payload_kg")?,
+            solve_time: state::duration_of(&v, "solve_time")?,
+        }))
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyInverseResult>().is_ok_and(|o| {
+            let o = &o.get().out;
+            o.model.robot() == self.out.model.robot()
+                && o.solution == self.out.solution
+                && o.payload_kg.to_bits() == self.out.payload_kg.to_bits()
+        })
+    }
+
     fn __repr__(&self) -> String {
         let p: Vec<String> = self
             .out
@@ -367,6 +570,43 @@ impl PyJacobian {
                 &self.out.nodes_per_n_m,
             )
         })
+    }
+
+    /// Pickling: the state (sizes and the three arrays), exact.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let j = &self.out;
+        let v = serde_json::json!({
+            "sections": j.sections,
+            "nodes": j.nodes,
+            "tip_per_n_m": state::bits(&j.tip_per_n_m),
+            "tip_per_kpa": state::bits(&j.tip_per_kpa),
+            "nodes_per_n_m": state::bits(&j.nodes_per_n_m),
+        });
+        let f = py.get_type::<PyJacobian>().getattr("_from_state")?;
+        Ok((f, (v.to_string(),)))
+    }
+
+    /// The Jacobian of a pickled state (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(text: &str) -> PyResult<Self> {
+        let v = state::parse(text)?;
+        let (sections, nodes) = (state::count(&v, "sections")?, state::count(&v, "nodes")?);
+        let j = Jacobian {
+            sections,
+            nodes,
+            tip_per_n_m: state::floats(&v, "tip_per_n_m")?,
+            tip_per_kpa: state::floats(&v, "tip_per_kpa")?,
+            nodes_per_n_m: state::floats(&v, "nodes_per_n_m")?,
+        };
+        if j.tip_per_n_m.len() != 3 * sections
+            || j.tip_per_kpa.len() != 3 * sections
+            || j.nodes_per_n_m.len() != 4 * nodes * sections
+        {
+            return Err(value_err(
+                "cannot restore a pickled ActuationJacobian: array sizes do not match".into(),
+            ));
+        }
+        Ok(PyJacobian::new(j))
     }
 
     fn __repr__(&self) -> String {
