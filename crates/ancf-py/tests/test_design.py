@@ -201,7 +201,8 @@ def test_workspace_bad_input_is_a_value_error(robot, kwargs, match):
 
 
 def test_workspace_argument_types(robot):
-    with pytest.raises(TypeError):
+    # A wrong-typed number is bad input (ValueError, naming the argument), as documented.
+    with pytest.raises(ValueError, match="samples"):
         robot.workspace(samples="many")
     with pytest.raises(TypeError):
         robot.workspace(0.0, None, 200, 1, "cells", None, None, False)  # keyword-only flags

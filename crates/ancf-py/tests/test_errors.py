@@ -25,7 +25,7 @@ def test_exception_hierarchy():
         (dict(pressures_kpa=[1.0]), "1 value given for a robot with 2 sections"),
         (dict(pressures_kpa=[1.0, 2.0, 3.0]), "3 values given"),
         (dict(torques_n_m=[0.1, np.inf]), "torques_n_m: section 2: inf is not a finite number"),
-        (dict(torques_n_m=[0.1]), "torques_n_m: 1 values"),
+        (dict(torques_n_m=[0.1]), "torques_n_m: 1 value given"),
         (dict(), "exactly one of pressures_kpa and torques_n_m"),
         (dict(pressures_kpa=[1, 1], torques_n_m=[1, 1]), "exactly one"),
         (dict(pressures_kpa=[1, 1], payload_kg=-0.1), "payload_kg must be a finite mass"),
@@ -41,8 +41,9 @@ def test_forward_bad_input_is_a_value_error(robot, kwargs, match):
         robot.forward(**kwargs)
 
 
-def test_wrong_argument_types_are_type_errors(robot):
-    with pytest.raises(TypeError):
+def test_wrong_argument_types_are_value_errors(robot):
+    # Documented as ValueError (bad input), naming the argument and its unit.
+    with pytest.raises(ValueError, match="payload_kg .*kg"):
         robot.forward(pressures_kpa=[1, 1], payload_kg="heavy")
 
 
@@ -90,11 +91,11 @@ def test_convergence_errors_carry_the_solver_message():
 @pytest.mark.parametrize(
     "change, match",
     [
-        (lambda d: d["section"][0].update(lenght_m=0.1), "unknown field `lenght_m`"),
-        (lambda d: d.update(gravity=9.81), "unknown field `gravity`"),
-        (lambda d: d["base"].update(angle_rad=0.0), "unknown field `angle_rad`"),
+        (lambda d: d["section"][0].update(lenght_m=0.1), "unknown key `lenght_m`"),
+        (lambda d: d.update(gravity=9.81), "unknown key `gravity`"),
+        (lambda d: d["base"].update(angle_rad=0.0), "unknown key `angle_rad`"),
         (lambda d: d["section"][1].update(ei_n_m2=-1.0), "section 2: ei_n_m2"),
-        (lambda d: d["section"][0].pop("elements"), "missing field `elements`"),
+        (lambda d: d["section"][0].pop("elements"), "missing key `elements`"),
         (lambda d: d["section"][0].update(elements=0), "elements"),
         (lambda d: d["section"][0].update(elements=100), "nodes but the solver has room for 65"),
         (lambda d: d["section"][0].update(chamber_coefficients_m3=[1e-6, 1e-6]), "chamber 2 must have a negative"),
