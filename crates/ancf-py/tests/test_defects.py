@@ -155,3 +155,21 @@ def test_from_dict_errors_name_the_key_without_rust_names(change, key):
 def test_reprs_count_in_the_singular_at_one(robot):
     assert "1 point," in repr(robot.track(circle()[:1]))
     assert "2 sections" in repr(robot)
+
+
+def test_workspace_results_pickle_exactly(robot):
+    for kw in (dict(samples=300), dict(samples=300, estimator="points", return_samples=True)):
+        w = robot.workspace(**kw)
+        v = pickle.loads(pickle.dumps(w))
+        assert type(v) is ancf.WorkspaceResult
+        assert v.to_dict() == w.to_dict()
+        assert repr(v) == repr(w)
+        assert np.array_equal(v.boundary_m, w.boundary_m)
+        for attr in ("payload_kg", "area_m2", "reduction_pct", "samples", "failed"):
+            assert getattr(v, attr) == getattr(w, attr), attr
+        if kw.get("return_samples"):
+            assert np.array_equal(v.tips_m, w.tips_m, equal_nan=True)
+            assert np.array_equal(v.pressures_kpa, w.pressures_kpa)
+    # A list of results (several payloads) pickles as a list.
+    ws = robot.workspace(payload_kg=[0.0, 0.03], samples=300)
+    assert [x.to_dict() for x in pickle.loads(pickle.dumps(ws))] == [x.to_dict() for x in ws]

@@ -133,8 +133,7 @@ fn plain_words(msg: &str) -> String {
             .map_or(s.len(), |e| k + 7 + e);
         s.replace_range(k..end, "dict");
     }
-    s.replace("a dict", "a dict")
-        .replace("expected dict", "expected a dict")
+    s.replace("expected dict", "expected a dict")
 }
 
 /// The robot file's keys and values of a robot (kPa, degrees), as a JSON-like value.

@@ -17,7 +17,7 @@ use super::{array, cached, nodes_flat, py_err, to_py, value_err};
 /// Pickling of the results: the state is JSON text with every float as its bit pattern, so
 /// a round trip gives the same values bit for bit (and the same robot, through its robot
 /// file, which `Robot.from_toml_str` reads back exactly).
-mod state {
+pub(super) mod state {
     use std::sync::Arc;
     use std::time::Duration;
 
@@ -35,11 +35,11 @@ mod state {
         value_err(format!("cannot restore a pickled ancf result: {what}"))
     }
 
-    pub(super) fn bits(v: &[f64]) -> Value {
+    pub(in super::super) fn bits(v: &[f64]) -> Value {
         v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>().into()
     }
 
-    pub(super) fn floats(v: &Value, key: &str) -> PyResult<Vec<f64>> {
+    pub(in super::super) fn floats(v: &Value, key: &str) -> PyResult<Vec<f64>> {
         v.get(key)
             .and_then(Value::as_array)
             .ok_or_else(|| bad(key))?
@@ -48,25 +48,25 @@ mod state {
             .collect()
     }
 
-    pub(super) fn float(v: &Value, key: &str) -> PyResult<f64> {
+    pub(in super::super) fn float(v: &Value, key: &str) -> PyResult<f64> {
         v.get(key)
             .and_then(Value::as_u64)
             .map(f64::from_bits)
             .ok_or_else(|| bad(key))
     }
 
-    pub(super) fn count(v: &Value, key: &str) -> PyResult<usize> {
+    pub(in super::super) fn count(v: &Value, key: &str) -> PyResult<usize> {
         v.get(key)
             .and_then(Value::as_u64)
             .and_then(|n| usize::try_from(n).ok())
             .ok_or_else(|| bad(key))
     }
 
-    pub(super) fn duration(d: Duration) -> Value {
+    pub(in super::super) fn duration(d: Duration) -> Value {
         json!([d.as_secs(), d.subsec_nanos()])
     }
 
-    pub(super) fn duration_of(v: &Value, key: &str) -> PyResult<Duration> {
+    pub(in super::super) fn duration_of(v: &Value, key: &str) -> PyResult<Duration> {
         let a = v
             .get(key)
             .and_then(Value::as_array)
@@ -101,7 +101,7 @@ mod state {
         })
     }
 
-    pub(super) fn parse(text: &str) -> PyResult<Value> {
+    pub(in super::super) fn parse(text: &str) -> PyResult<Value> {
         serde_json::from_str(text).map_err(|e| bad(&e.to_string()))
     }
 

@@ -10,9 +10,11 @@ use pyo3::sync::PyOnceLock;
 
 use ancf_report::workspace::{PayloadWorkspace, WorkspaceInfo, WorkspaceRequest};
 use ancf_report::Model;
+use ancf_workspace::Estimator;
 
+use super::results::state;
 use super::robot::PyRobot;
-use super::{array, cached, py_err, to_py};
+use super::{array, cached, py_err, to_py, value_err};
 
 /// Samples between two questions to Python whether to stop (Ctrl-C).
 const INTERRUPT_EVERY: usize = 1024;
@@ -255,6 +257,161 @@ impl PyWorkspaceResult {
     /// `{"results": [r.to_dict() for r in results], "estimator": results[0].estimator}`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &self.out.report(self.info.model.sections()))
+    }
+
+    /// Pickling: the state (robot, sampling, estimate, samples if kept), exact.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        use serde_json::json;
+        let (info, w) = (&self.info, &self.out.workspace);
+        let estimator = |e: &Estimator| match e {
+            Estimator::PressureCells { inflation } => json!({"cells": inflation.to_bits()}),
+            Estimator::Points => json!("points"),
+        };
+        let mc = &info.monte_carlo;
+        let s = &w.stats;
+        let a = &w.area;
+        let boundary: Vec<f64> = a.boundary_m.iter().flatten().copied().collect();
+        let v = json!({
+            "robot": ancf_robot_file::RobotFile::from_robot(info.model.robot()).to_toml_string(),
+            "monte_carlo": [mc.samples, mc.seed, mc.threads.map(|t| t.get()), mc.warm_start],
+            "info_estimator": estimator(&info.estimator),
+            "info_cell_m": info.cell_m.to_bits(),
+            "payload_kg": w.payload_kg.to_bits(),
+            "stats": [s.samples, s.reached, s.failed, s.unstable, s.snapped, s.iterations, s.threads],
+            "area_m2": a.area_m2.to_bits(),
+            "boundary_m": state::bits(&boundary),
+            "cells": [a.occupied_cells, a.filled_cells, a.patches],
+            "cell_m": a.cell_m.to_bits(),
+            "estimator": estimator(&w.estimator),
+            "off_grid": w.off_grid,
+            "reduction_pct": self.out.reduction_pct.to_bits(),
+            "time": state::duration(self.out.time),
+            "samples": self.samples.as_ref().map(|x| json!({
+                "tips_m": state::bits(&x.tips_m),
+                "pressures_kpa": state::bits(&x.pressures_kpa),
+            })),
+        });
+        let f = py.get_type::<PyWorkspaceResult>().getattr("_from_state")?;
+        Ok((f, (v.to_string(),)))
+    }
+
+    /// The result of a pickled state (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(text: &str) -> PyResult<Self> {
+        use serde_json::Value;
+        let bad =
+            |what: &str| value_err(format!("cannot restore a pickled WorkspaceResult: {what}"));
+        let v = state::parse(text)?;
+        let toml = v
+            .get("robot")
+            .and_then(Value::as_str)
+            .ok_or_else(|| bad("robot"))?;
+        let robot = ancf_robot_file::parse_robot(toml).map_err(|e| py_err(e.into()))?;
+        let model = Model::new(robot).map_err(py_err)?;
+        let uints = |key: &str, n: usize| -> PyResult<Vec<u64>> {
+            let a = v
+                .get(key)
+                .and_then(Value::as_array)
+                .ok_or_else(|| bad(key))?;
+            let u: Option<Vec<u64>> = a.iter().take(n).map(Value::as_u64).collect();
+            u.filter(|u| u.len() == n).ok_or_else(|| bad(key))
+        };
+        let size = |x: u64| usize::try_from(x).map_err(|_| bad("a count"));
+        let estimator = |key: &str| -> PyResult<Estimator> {
+            match v.get(key) {
+                Some(Value::String(s)) if s == "points" => Ok(Estimator::Points),
+                Some(Value::Object(o)) => o
+                    .get("cells")
+                    .and_then(Value::as_u64)
+                    .map(|b| Estimator::PressureCells {
+                        inflation: f64::from_bits(b),
+                    })
+                    .ok_or_else(|| bad(key)),
+                _ => Err(bad(key)),
+            }
+        };
+        let mc = v
+            .get("monte_carlo")
+            .and_then(Value::as_array)
+            .ok_or_else(|| bad("monte_carlo"))?;
+        let monte_carlo = ancf_workspace::MonteCarlo {
+            samples: size(
+                mc.first()
+                    .and_then(Value::as_u64)
+                    .ok_or_else(|| bad("samples"))?,
+            )?,
+            seed: mc
+                .get(1)
+                .and_then(Value::as_u64)
+                .ok_or_else(|| bad("seed"))?,
+            threads: match mc.get(2) {
+                Some(Value::Null) => None,
+                Some(t) => Some(
+                    t.as_u64()
+                        .and_then(|t| usize::try_from(t).ok())
+                        .and_then(std::num::NonZeroUsize::new)
+                        .ok_or_else(|| bad("threads"))?,
+                ),
+                None => return Err(bad("threads")),
+            },
+            warm_start: mc
+                .get(3)
+                .and_then(Value::as_bool)
+                .ok_or_else(|| bad("warm_start"))?,
+        };
+        let info = WorkspaceInfo {
+            model,
+            monte_carlo,
+            estimator: estimator("info_estimator")?,
+            cell_m: state::float(&v, "info_cell_m")?,
+        };
+        let st = uints("stats", 7)?;
+        let cells = uints("cells", 3)?;
+        let boundary = state::floats(&v, "boundary_m")?;
+        if boundary.len() % 2 != 0 {
+            return Err(bad("boundary_m"));
+        }
+        let workspace = ancf_workspace::Workspace {
+            payload_kg: state::float(&v, "payload_kg")?,
+            stats: ancf_workspace::RunStats {
+                samples: size(st[0])?,
+                reached: size(st[1])?,
+                failed: size(st[2])?,
+                unstable: size(st[3])?,
+                snapped: size(st[4])?,
+                iterations: st[5],
+                threads: size(st[6])?,
+            },
+            area: ancf_workspace::AreaEstimate {
+                area_m2: state::float(&v, "area_m2")?,
+                boundary_m: boundary.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
+                occupied_cells: size(cells[0])?,
+                filled_cells: size(cells[1])?,
+                patches: size(cells[2])?,
+                cell_m: state::float(&v, "cell_m")?,
+            },
+            estimator: estimator("estimator")?,
+            off_grid: state::count(&v, "off_grid")?,
+        };
+        let samples = match v.get("samples") {
+            Some(Value::Null) | None => None,
+            Some(s) => Some(Samples {
+                tips_m: state::floats(s, "tips_m")?,
+                pressures_kpa: state::floats(s, "pressures_kpa")?,
+            }),
+        };
+        Ok(PyWorkspaceResult {
+            info: Arc::new(info),
+            out: PayloadWorkspace {
+                workspace,
+                reduction_pct: state::float(&v, "reduction_pct")?,
+                time: state::duration_of(&v, "time")?,
+            },
+            samples,
+            boundary: PyOnceLock::new(),
+            tips: PyOnceLock::new(),
+            pressures: PyOnceLock::new(),
+        })
     }
 
     fn __repr__(&self) -> String {
