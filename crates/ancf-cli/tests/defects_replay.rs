@@ -238,3 +238,16 @@ fn counts_are_singular_at_one_and_huge_targets_are_compact() {
         "{err}"
     );
 }
+
+#[test]
+fn a_huge_cell_size_is_not_echoed_in_309_digits() {
+    for v in ["1e308", "-1e308"] {
+        let o = ancf(&["workspace", "--samples", "10", &format!("--cell-mm={v}")]);
+        assert!(!o.status.success());
+        let err = stderr(&o);
+        assert!(
+            err.contains(v) && err.lines().all(|l| l.len() < 200),
+            "{err}"
+        );
+    }
+}

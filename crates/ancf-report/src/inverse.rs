@@ -20,7 +20,9 @@ pub fn target_for(
 ) -> Result<Target<f64>> {
     if !(x_m.is_finite() && y_m.is_finite()) {
         return Err(Error::invalid(format!(
-            "target_m: ({x_m}, {y_m}) is not a finite position"
+            "target_m: ({}, {}) is not a finite position",
+            crate::input::num(x_m),
+            crate::input::num(y_m)
         )));
     }
     match (sections, angle_rad) {

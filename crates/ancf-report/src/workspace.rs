@@ -250,8 +250,9 @@ fn check(model: &Model, req: &WorkspaceRequest) -> Result<f64> {
     }
     match req.cell_mm {
         Some(h) if !(h.is_finite() && h > 0.0) => Err(Error::invalid(format!(
-            "{} must be a positive size (got {h})",
-            names.of("cell_mm")
+            "{} must be a positive size (got {})",
+            names.of("cell_mm"),
+            crate::input::num(h)
         ))),
         Some(h) => {
             // The coarsest default (points at one sample): a coarser grid only measures
@@ -259,9 +260,10 @@ fn check(model: &Model, req: &WorkspaceRequest) -> Result<f64> {
             let max_m = Estimator::Points.default_cell_m(model.robot(), 1);
             if h * 1e-3 > max_m {
                 return Err(Error::invalid(format!(
-                    "{} must be at most {:.3} mm (a fifth of the robot's reach); {h} mm cells cannot resolve the workspace",
+                    "{} must be at most {:.3} mm (a fifth of the robot's reach); {} mm cells cannot resolve the workspace",
                     names.of("cell_mm"),
-                    max_m * 1e3
+                    max_m * 1e3,
+                    crate::input::num(h)
                 )));
             }
             Ok(h * 1e-3)
