@@ -173,3 +173,22 @@ def test_workspace_results_pickle_exactly(robot):
     # A list of results (several payloads) pickles as a list.
     ws = robot.workspace(payload_kg=[0.0, 0.03], samples=300)
     assert [x.to_dict() for x in pickle.loads(pickle.dumps(ws))] == [x.to_dict() for x in ws]
+
+
+def test_track_results_pickle_exactly(robot):
+    targets = np.vstack([circle()[:10], [[0.5, 0.5]], circle()[10:20]])
+    for t in (robot.track(targets, payload_kg=0.03), robot.tracker().track(circle()[:5])):
+        u = pickle.loads(pickle.dumps(t))
+        assert type(u) is ancf.TrackResult
+        assert len(u) == len(t) and repr(u) == repr(t)
+        assert u.status == t.status and u.summary() == t.summary()
+        for attr in ("pressures_kpa", "torques_n_m", "tip_m", "targets_m", "payload_kg",
+                     "iterations", "reachable", "solve_times_s"):
+            assert np.array_equal(getattr(u, attr), getattr(t, attr), equal_nan=True), attr
+        assert u.solve_time_s == t.solve_time_s
+        for i in range(len(t)):
+            a, b = t.solution(i), u.solution(i)
+            assert (a is None) == (b is None)
+            if a is not None:
+                assert a == b
+    assert any(s.startswith("unreachable") for s in robot.track(targets).status)

@@ -82,6 +82,13 @@ pub(super) mod state {
 
     /// The model (its robot file) and an equilibrium of it.
     pub(super) fn solution(model: &Model, sol: &Sol) -> Value {
+        let mut v = equilibrium(sol);
+        v["robot"] = RobotFile::from_robot(model.robot()).to_toml_string().into();
+        v
+    }
+
+    /// An equilibrium alone.
+    pub(in super::super) fn equilibrium(sol: &Sol) -> Value {
         let nodes: Vec<f64> = sol
             .config
             .nodes()
@@ -89,7 +96,6 @@ pub(super) mod state {
             .flat_map(|q| [q[0], q[1], q[2], q[3]])
             .collect();
         json!({
-            "robot": RobotFile::from_robot(model.robot()).to_toml_string(),
             "nodes": bits(&nodes),
             "torques_n_m": bits(sol.load.torques_n_m()),
             "payload_kg": sol.load.payload_kg.to_bits(),
@@ -107,12 +113,21 @@ pub(super) mod state {
 
     /// The model and equilibrium of [`solution`].
     pub(super) fn solution_of(v: &Value) -> PyResult<(Arc<Model>, Sol)> {
+        Ok((model_of(v)?, equilibrium_of(v)?))
+    }
+
+    /// The model of the robot file under `robot`.
+    pub(in super::super) fn model_of(v: &Value) -> PyResult<Arc<Model>> {
         let toml = v
             .get("robot")
             .and_then(Value::as_str)
             .ok_or_else(|| bad("robot"))?;
         let robot = robot_file::parse_robot(toml).map_err(|e| py_err(e.into()))?;
-        let model = Model::new(robot).map_err(py_err)?;
+        Model::new(robot).map_err(py_err)
+    }
+
+    /// The equilibrium of [`equilibrium`].
+    pub(in super::super) fn equilibrium_of(v: &Value) -> PyResult<Sol> {
         let flat = floats(v, "nodes")?;
         let nodes: Vec<Vector4<f64>> = flat
             .chunks_exact(4)
@@ -138,7 +153,166 @@ pub(super) mod state {
                 .ok_or_else(|| bad("stable"))?,
             snap_throughs: count(v, "snap_throughs")?,
         };
-        Ok((model, sol))
+        Ok(sol)
+    }
+
+    /// A text of the core's errors (a stage or field name) as the `&'static str` they hold:
+    /// each distinct text is allocated once and kept (the core has a handful).
+    fn intern(s: &str) -> &'static str {
+        static SEEN: std::sync::Mutex<Vec<&'static str>> = std::sync::Mutex::new(Vec::new());
+        let mut seen = SEEN.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(k) = seen.iter().find(|k| **k == s) {
+            return k;
+        }
+        let k: &'static str = Box::leak(s.to_owned().into_boxed_str());
+        seen.push(k);
+        k
+    }
+
+    fn text<'a>(v: &'a Value, key: &str) -> PyResult<&'a str> {
+        v.get(key).and_then(Value::as_str).ok_or_else(|| bad(key))
+    }
+
+    /// A solver error.
+    pub(in super::super) fn solve_error(e: &ancf_core::SolveError) -> PyResult<Value> {
+        use ancf_core::SolveError as E;
+        Ok(match *e {
+            E::TooManyNodes { nodes, capacity } => {
+                json!({"kind": "too-many-nodes", "a": nodes, "b": capacity})
+            }
+            E::WrongTorqueCount { given, sections } => {
+                json!({"kind": "wrong-torque-count", "a": given, "b": sections})
+            }
+            E::InvalidLoad { field, reason } => {
+                json!({"kind": "invalid-load", "field": field, "reason": reason})
+            }
+            E::StartMismatch { given, nodes } => {
+                json!({"kind": "start-mismatch", "a": given, "b": nodes})
+            }
+            E::Singular => json!({"kind": "singular"}),
+            E::NotConverged {
+                iterations,
+                residual,
+            } => json!({"kind": "not-converged", "a": iterations, "x": residual.to_bits()}),
+            E::LimitPoint {
+                load_fraction,
+                stage,
+            } => json!({"kind": "limit-point", "x": load_fraction.to_bits(), "stage": stage}),
+            _ => return Err(bad("a solver error this version cannot save")),
+        })
+    }
+
+    /// The solver error of [`solve_error`].
+    pub(in super::super) fn solve_error_of(v: &Value) -> PyResult<ancf_core::SolveError> {
+        use ancf_core::SolveError as E;
+        let (a, b) = (|| count(v, "a"), || count(v, "b"));
+        Ok(match text(v, "kind")? {
+            "too-many-nodes" => E::TooManyNodes {
+                nodes: a()?,
+                capacity: b()?,
+            },
+            "wrong-torque-count" => E::WrongTorqueCount {
+                given: a()?,
+                sections: b()?,
+            },
+            "invalid-load" => E::InvalidLoad {
+                field: intern(text(v, "field")?),
+                reason: intern(text(v, "reason")?),
+            },
+            "start-mismatch" => E::StartMismatch {
+                given: a()?,
+                nodes: b()?,
+            },
+            "singular" => E::Singular,
+            "not-converged" => E::NotConverged {
+                iterations: a()?,
+                residual: float(v, "x")?,
+            },
+            "limit-point" => E::LimitPoint {
+                load_fraction: float(v, "x")?,
+                stage: intern(text(v, "stage")?),
+            },
+            _ => return Err(bad("kind")),
+        })
+    }
+
+    /// An inverse error.
+    pub(in super::super) fn inverse_error(e: &ancf_core::InverseError) -> PyResult<Value> {
+        use ancf_core::InverseError as E;
+        Ok(match e {
+            E::Unsupported {
+                sections,
+                target_dims,
+            } => json!({"kind": "unsupported", "a": sections, "b": target_dims}),
+            E::InvalidTarget => json!({"kind": "invalid-target"}),
+            E::Solve(s) => json!({"kind": "solve", "error": solve_error(s)?}),
+            E::Fold { target_fraction } => {
+                json!({"kind": "fold", "x": target_fraction.to_bits()})
+            }
+            E::Unreachable {
+                section,
+                pressure_pa,
+                limit_pa,
+            } => json!({
+                "kind": "unreachable",
+                "a": section,
+                "x": pressure_pa.to_bits(),
+                "y": limit_pa.to_bits()
+            }),
+            E::NoSolution => json!({"kind": "no-solution"}),
+            _ => return Err(bad("an inverse error this version cannot save")),
+        })
+    }
+
+    /// The inverse error of [`inverse_error`].
+    pub(in super::super) fn inverse_error_of(v: &Value) -> PyResult<ancf_core::InverseError> {
+        use ancf_core::InverseError as E;
+        Ok(match text(v, "kind")? {
+            "unsupported" => E::Unsupported {
+                sections: count(v, "a")?,
+                target_dims: count(v, "b")?,
+            },
+            "invalid-target" => E::InvalidTarget,
+            "solve" => E::Solve(solve_error_of(v.get("error").ok_or_else(|| bad("error"))?)?),
+            "fold" => E::Fold {
+                target_fraction: float(v, "x")?,
+            },
+            "unreachable" => E::Unreachable {
+                section: count(v, "a")?,
+                pressure_pa: float(v, "x")?,
+                limit_pa: float(v, "y")?,
+            },
+            "no-solution" => E::NoSolution,
+            _ => return Err(bad("kind")),
+        })
+    }
+
+    /// A point's status.
+    pub(in super::super) fn status(s: &ancf_report::PointStatus) -> PyResult<Value> {
+        use ancf_report::PointStatus as P;
+        Ok(match s {
+            P::Ok => json!({"kind": "ok"}),
+            P::BranchJump(e) => json!({"kind": "branch-jump", "error": inverse_error(e)?}),
+            P::Unreachable(e) => json!({"kind": "unreachable", "error": inverse_error(e)?}),
+            P::SnapThrough(n) => json!({"kind": "snap-through", "a": n}),
+            P::Skipped(why) => json!({"kind": "skipped", "why": why}),
+            P::Failed(e) => json!({"kind": "failed", "error": solve_error(e)?}),
+        })
+    }
+
+    /// The status of [`status`].
+    pub(in super::super) fn status_of(v: &Value) -> PyResult<ancf_report::PointStatus> {
+        use ancf_report::PointStatus as P;
+        let error = || v.get("error").ok_or_else(|| bad("error"));
+        Ok(match text(v, "kind")? {
+            "ok" => P::Ok,
+            "branch-jump" => P::BranchJump(inverse_error_of(error()?)?),
+            "unreachable" => P::Unreachable(inverse_error_of(error()?)?),
+            "snap-through" => P::SnapThrough(count(v, "a")?),
+            "skipped" => P::Skipped(text(v, "why")?.to_string()),
+            "failed" => P::Failed(solve_error_of(error()?)?),
+            _ => return Err(bad("kind")),
+        })
     }
 }
 

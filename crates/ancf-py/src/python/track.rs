@@ -12,9 +12,10 @@ use pyo3::types::PyDict;
 use ancf_report::inverse::Inverse;
 use ancf_report::model::InvSol;
 use ancf_report::track::{Payloads, TrackBatch, TrackBatchOut, TrackRow, TrackTally};
+use ancf_report::tracker::TrackStep;
 use ancf_report::{Model, PointStatus, Tracker};
 
-use super::results::PyInverseResult;
+use super::results::{state, PyInverseResult};
 use super::robot::PyRobot;
 use super::{array, cached, opt_floats, points, py_err, PayloadArg};
 
@@ -257,6 +258,98 @@ impl PyTrackResult {
 
     fn __len__(&self) -> usize {
         self.len()
+    }
+
+    /// Pickling: the state (robot, every row with its status and solution, times), exact.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        use serde_json::json;
+        let rows = self
+            .out
+            .rows
+            .iter()
+            .map(|r| {
+                let sol = match &r.step.solution {
+                    Some(s) => {
+                        let mut v = state::equilibrium(&s.solution);
+                        v["pressures_pa"] = state::bits(s.pressures_pa());
+                        v
+                    }
+                    None => serde_json::Value::Null,
+                };
+                Ok(json!({
+                    "line": r.line,
+                    "x_m": r.x_m.to_bits(),
+                    "y_m": r.y_m.to_bits(),
+                    "angle_rad": r.angle_rad.map(f64::to_bits),
+                    "payload_kg": r.payload_kg.to_bits(),
+                    "status": state::status(&r.step.status)?,
+                    "solution": sol,
+                    "solve_time": state::duration(r.step.solve_time),
+                    "atlas_time": state::duration(r.step.atlas_time),
+                }))
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let v = json!({
+            "robot": ancf_robot_file::RobotFile::from_robot(self.out.model.robot()).to_toml_string(),
+            "rows": rows,
+            "with_angles": self.out.with_angles,
+            "time": state::duration(self.out.time),
+        });
+        let f = py.get_type::<PyTrackResult>().getattr("_from_state")?;
+        Ok((f, (v.to_string(),)))
+    }
+
+    /// The result of a pickled state (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(text: &str) -> PyResult<Self> {
+        use serde_json::Value;
+        let bad =
+            |what: &str| super::value_err(format!("cannot restore a pickled TrackResult: {what}"));
+        let v = state::parse(text)?;
+        let model = state::model_of(&v)?;
+        let rows = v
+            .get("rows")
+            .and_then(Value::as_array)
+            .ok_or_else(|| bad("rows"))?
+            .iter()
+            .map(|r| {
+                let solution = match r.get("solution") {
+                    Some(Value::Null) | None => None,
+                    Some(s) => Some(ancf_core::InverseSolution::from_parts(
+                        state::equilibrium_of(s)?,
+                        &state::floats(s, "pressures_pa")?,
+                    )),
+                };
+                let angle_rad = match r.get("angle_rad") {
+                    Some(Value::Null) | None => None,
+                    Some(_) => Some(state::float(r, "angle_rad")?),
+                };
+                let status = r.get("status").ok_or_else(|| bad("status"))?;
+                Ok(TrackRow {
+                    line: state::count(r, "line")?,
+                    x_m: state::float(r, "x_m")?,
+                    y_m: state::float(r, "y_m")?,
+                    angle_rad,
+                    payload_kg: state::float(r, "payload_kg")?,
+                    step: TrackStep {
+                        status: state::status_of(status)?,
+                        solution,
+                        solve_time: state::duration_of(r, "solve_time")?,
+                        atlas_time: state::duration_of(r, "atlas_time")?,
+                    },
+                })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let with_angles = v
+            .get("with_angles")
+            .and_then(Value::as_bool)
+            .ok_or_else(|| bad("with_angles"))?;
+        Ok(PyTrackResult::new(TrackBatchOut {
+            model,
+            rows,
+            with_angles,
+            time: state::duration_of(&v, "time")?,
+        }))
     }
 
     fn __repr__(&self) -> String {
