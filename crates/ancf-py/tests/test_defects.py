@@ -43,13 +43,6 @@ def test_wrong_typed_numbers_are_value_errors_naming_argument_and_unit(robot, ca
     assert len(msg) < 300, msg
 
 
-def test_the_right_types_still_work(robot):
-    # ints, numpy scalars and floats are numbers.
-    a = robot.forward(pressures_kpa=[100, -50], payload_kg=np.float64(0.03), base_angle_deg=-90)
-    b = robot.forward(pressures_kpa=[100.0, -50.0], payload_kg=0.03)
-    assert np.array_equal(a.nodes, b.nodes)
-
-
 def _forward_results(robot):
     cold = robot.forward(pressures_kpa=[120, -80], payload_kg=0.03)
     warm = robot.forward(pressures_kpa=[130, -80], payload_kg=0.03, start=cold)
@@ -58,6 +51,11 @@ def _forward_results(robot):
 
 
 def test_forward_results_pickle_exactly(robot):
+    # (ints, numpy scalars and floats stay numbers for the typed arguments)
+    a = robot.forward(pressures_kpa=[100, -50], payload_kg=np.float64(0.03), base_angle_deg=-90)
+    b = robot.forward(pressures_kpa=[100.0, -50.0], payload_kg=0.03)
+    assert np.array_equal(a.nodes, b.nodes)
+    assert pickle.loads(pickle.dumps(a)) == b
     for f in _forward_results(robot):
         g = pickle.loads(pickle.dumps(f))
         assert type(g) is ancf.ForwardResult
