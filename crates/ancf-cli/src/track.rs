@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use ancf_report::csv::csv_field;
+use ancf_report::input::num;
 use ancf_report::provenance::Provenance;
 use ancf_report::replay::PressureRow;
 use ancf_report::status::reason;
@@ -112,7 +113,12 @@ fn csv_row(row: &TrackRow, sections: usize, angle: Option<AngleUnit>) -> String 
 
 /// The stderr line of a point that is not `ok`.
 fn note(label: &str, row: &TrackRow) -> Option<String> {
-    let at = format!("{label}:{}: target ({}, {}) m", row.line, row.x_m, row.y_m);
+    let at = format!(
+        "{label}:{}: target ({}, {}) m",
+        row.line,
+        num(row.x_m),
+        num(row.y_m)
+    );
     match &row.step.status {
         PointStatus::BranchJump(why) => Some(format!(
             "warning: {at}: branch jump: from the previous point, {}; solved cold on another branch (pressures {} kPa), so the robot would jump here",
@@ -164,11 +170,11 @@ fn svg_title(s: &TrackSummary) -> String {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| s.trajectory.clone());
     format!(
-        "ancf track {name}: {}, payload {} kg, max |P| {:.0} kPa, {} branch jumps, {} unreachable",
+        "ancf track {name}: {}, payload {} kg, max |P| {:.0} kPa, {}, {} unreachable",
         count(s.points, "point"),
         s.payload_kg,
         s.max_abs_pressure_kpa.unwrap_or(0.0),
-        s.branch_jumps,
+        count(s.branch_jumps, "branch jump"),
         s.unreachable
     )
 }
@@ -221,7 +227,16 @@ pub fn run(args: TrackArgs) -> Result<()> {
             None,
         ),
     };
-    let mut sketch = args.svg.as_ref().map(|_| Sketch::default());
+    let mut sketch = match &args.svg {
+        Some(_) => Some(Sketch::new(
+            &req.model,
+            &label,
+            args.payload_kg,
+            req.trajectory.points.iter().map(|p| (p.x_m, p.y_m)),
+            SVG_SHAPES,
+        )?),
+        None => None,
+    };
     let mut notes = Notes::default();
     let bar = progress(
         req.trajectory.points.len() as u64,
@@ -243,7 +258,7 @@ pub fn run(args: TrackArgs) -> Result<()> {
             j.row(&row.report())?;
         }
         if let Some(s) = sketch.as_mut() {
-            s.add(row.x_m, row.y_m, &row.step.status, pressure_row(row));
+            s.add(row.x_m, row.y_m, &row.step.status, &pressure_row(row))?;
         }
         Ok(())
     })?;
@@ -268,13 +283,7 @@ pub fn run(args: TrackArgs) -> Result<()> {
     };
     let svg_out = match (svg_out, sketch) {
         (Some(mut out), Some(sketch)) => {
-            let svg = sketch.svg(
-                &req.model,
-                &label,
-                summary.payload_kg,
-                SVG_SHAPES,
-                &svg_title(summary),
-            )?;
+            let svg = sketch.svg(&svg_title(summary))?;
             out.write_str(&svg)?;
             Some(out)
         }

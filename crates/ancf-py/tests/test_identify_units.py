@@ -145,7 +145,7 @@ def test_chambers_result_has_the_curve_terms_under_the_robot_file_keys():
 def test_robot_description_errors_name_the_key_in_plain_words():
     d = ancf.Robot.paper().to_dict()
     d["section"][1]["length_m"] = "long"
-    with pytest.raises(ValueError, match=r"section 2: length_m: invalid type.*expected a number") as e:
+    with pytest.raises(ValueError, match=r"section\[1\]\.length_m: invalid type.*expected a number") as e:
         ancf.Robot.from_dict(d)
     assert "f64" not in str(e.value)
     d = ancf.Robot.paper().to_dict()

@@ -261,8 +261,9 @@ fn check(model: &Model, req: &WorkspaceRequest) -> Result<f64> {
     }
     match req.cell_mm {
         Some(h) if !(h.is_finite() && h > 0.0) => Err(Error::invalid(format!(
-            "{} must be a positive size (got {h})",
-            names.of("cell_mm")
+            "{} must be a positive size (got {})",
+            names.of("cell_mm"),
+            num(h)
         ))),
         Some(h) if h * 1e-3 < 1e-4 * model.robot().length_m() => Err(Error::invalid(format!(
             "{}: the cell size {} mm must be positive, finite and not below 1e-4 of the robot's length ({} mm)",

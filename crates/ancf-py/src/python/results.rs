@@ -14,6 +14,308 @@ use ancf_report::Model;
 
 use super::{array, cached, nodes_flat, py_err, to_py, value_err};
 
+/// Pickling of the results: the state is JSON text with every float as its bit pattern, so
+/// a round trip gives the same values bit for bit (and the same robot, through its robot
+/// file, which `Robot.from_toml_str` reads back exactly).
+pub(super) mod state {
+    use std::sync::Arc;
+    use std::time::Duration;
+
+    use ancf_core::nalgebra::Vector4;
+    use ancf_core::{Config, Load, Solution};
+    use ancf_report::model::Sol;
+    use ancf_report::Model;
+    use ancf_robot_file::{self as robot_file, RobotFile};
+    use pyo3::PyResult;
+    use serde_json::{json, Value};
+
+    use super::super::{py_err, value_err};
+
+    fn bad(what: &str) -> pyo3::PyErr {
+        value_err(format!("cannot restore a pickled ancf result: {what}"))
+    }
+
+    pub(in super::super) fn bits(v: &[f64]) -> Value {
+        v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>().into()
+    }
+
+    pub(in super::super) fn floats(v: &Value, key: &str) -> PyResult<Vec<f64>> {
+        v.get(key)
+            .and_then(Value::as_array)
+            .ok_or_else(|| bad(key))?
+            .iter()
+            .map(|x| x.as_u64().map(f64::from_bits).ok_or_else(|| bad(key)))
+            .collect()
+    }
+
+    pub(in super::super) fn float(v: &Value, key: &str) -> PyResult<f64> {
+        v.get(key)
+            .and_then(Value::as_u64)
+            .map(f64::from_bits)
+            .ok_or_else(|| bad(key))
+    }
+
+    pub(in super::super) fn count(v: &Value, key: &str) -> PyResult<usize> {
+        v.get(key)
+            .and_then(Value::as_u64)
+            .and_then(|n| usize::try_from(n).ok())
+            .ok_or_else(|| bad(key))
+    }
+
+    pub(in super::super) fn duration(d: Duration) -> Value {
+        json!([d.as_secs(), d.subsec_nanos()])
+    }
+
+    pub(in super::super) fn duration_of(v: &Value, key: &str) -> PyResult<Duration> {
+        let a = v
+            .get(key)
+            .and_then(Value::as_array)
+            .ok_or_else(|| bad(key))?;
+        match (
+            a.first().and_then(Value::as_u64),
+            a.get(1).and_then(Value::as_u64),
+        ) {
+            (Some(s), Some(n)) if n < 1_000_000_000 => Ok(Duration::new(s, n as u32)),
+            _ => Err(bad(key)),
+        }
+    }
+
+    /// The model (its robot file) and an equilibrium of it.
+    pub(super) fn solution(model: &Model, sol: &Sol) -> Value {
+        let mut v = equilibrium(sol);
+        v["robot"] = RobotFile::from_robot(model.robot()).to_toml_string().into();
+        v
+    }
+
+    /// An equilibrium alone.
+    pub(in super::super) fn equilibrium(sol: &Sol) -> Value {
+        let nodes: Vec<f64> = sol
+            .config
+            .nodes()
+            .iter()
+            .flat_map(|q| [q[0], q[1], q[2], q[3]])
+            .collect();
+        json!({
+            "nodes": bits(&nodes),
+            "torques_n_m": bits(sol.load.torques_n_m()),
+            "payload_kg": sol.load.payload_kg.to_bits(),
+            "tip_force_n": bits(&[sol.load.tip_force_n.x, sol.load.tip_force_n.y]),
+            "iterations": sol.iterations,
+            "residual": sol.residual.to_bits(),
+            "stable": sol.stable,
+            "snap_throughs": sol.snap_throughs,
+        })
+    }
+
+    pub(in super::super) fn parse(text: &str) -> PyResult<Value> {
+        serde_json::from_str(text).map_err(|e| bad(&e.to_string()))
+    }
+
+    /// The model and equilibrium of [`solution`].
+    pub(super) fn solution_of(v: &Value) -> PyResult<(Arc<Model>, Sol)> {
+        Ok((model_of(v)?, equilibrium_of(v)?))
+    }
+
+    /// The model of the robot file under `robot`.
+    pub(in super::super) fn model_of(v: &Value) -> PyResult<Arc<Model>> {
+        let toml = v
+            .get("robot")
+            .and_then(Value::as_str)
+            .ok_or_else(|| bad("robot"))?;
+        let robot = robot_file::parse_robot(toml).map_err(|e| py_err(e.into()))?;
+        Model::new(robot).map_err(py_err)
+    }
+
+    /// The equilibrium of [`equilibrium`].
+    pub(in super::super) fn equilibrium_of(v: &Value) -> PyResult<Sol> {
+        let flat = floats(v, "nodes")?;
+        let nodes: Vec<Vector4<f64>> = flat
+            .chunks_exact(4)
+            .map(|c| Vector4::new(c[0], c[1], c[2], c[3]))
+            .collect();
+        let config = Config::from_nodes(&nodes).ok_or_else(|| bad("nodes"))?;
+        let force = floats(v, "tip_force_n")?;
+        let [fx, fy] = force[..] else {
+            return Err(bad("tip_force_n"));
+        };
+        let load = Load::from_torques(&floats(v, "torques_n_m")?)
+            .map_err(|_| bad("torques_n_m"))?
+            .with_payload_kg(float(v, "payload_kg")?)
+            .with_tip_force_n(fx, fy);
+        let sol = Solution {
+            config,
+            load,
+            iterations: count(v, "iterations")?,
+            residual: float(v, "residual")?,
+            stable: v
+                .get("stable")
+                .and_then(Value::as_bool)
+                .ok_or_else(|| bad("stable"))?,
+            snap_throughs: count(v, "snap_throughs")?,
+        };
+        Ok(sol)
+    }
+
+    /// A text of the core's errors (a stage or field name) as the `&'static str` they hold:
+    /// each distinct text is allocated once and kept (the core has a handful).
+    fn intern(s: &str) -> &'static str {
+        static SEEN: std::sync::Mutex<Vec<&'static str>> = std::sync::Mutex::new(Vec::new());
+        let mut seen = SEEN.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(k) = seen.iter().find(|k| **k == s) {
+            return k;
+        }
+        let k: &'static str = Box::leak(s.to_owned().into_boxed_str());
+        seen.push(k);
+        k
+    }
+
+    fn text<'a>(v: &'a Value, key: &str) -> PyResult<&'a str> {
+        v.get(key).and_then(Value::as_str).ok_or_else(|| bad(key))
+    }
+
+    /// A solver error.
+    pub(in super::super) fn solve_error(e: &ancf_core::SolveError) -> PyResult<Value> {
+        use ancf_core::SolveError as E;
+        Ok(match *e {
+            E::TooManyNodes { nodes, capacity } => {
+                json!({"kind": "too-many-nodes", "a": nodes, "b": capacity})
+            }
+            E::WrongTorqueCount { given, sections } => {
+                json!({"kind": "wrong-torque-count", "a": given, "b": sections})
+            }
+            E::InvalidLoad { field, reason } => {
+                json!({"kind": "invalid-load", "field": field, "reason": reason})
+            }
+            E::StartMismatch { given, nodes } => {
+                json!({"kind": "start-mismatch", "a": given, "b": nodes})
+            }
+            E::Singular => json!({"kind": "singular"}),
+            E::NotConverged {
+                iterations,
+                residual,
+            } => json!({"kind": "not-converged", "a": iterations, "x": residual.to_bits()}),
+            E::LimitPoint {
+                load_fraction,
+                stage,
+            } => json!({"kind": "limit-point", "x": load_fraction.to_bits(), "stage": stage}),
+            _ => return Err(bad("a solver error this version cannot save")),
+        })
+    }
+
+    /// The solver error of [`solve_error`].
+    pub(in super::super) fn solve_error_of(v: &Value) -> PyResult<ancf_core::SolveError> {
+        use ancf_core::SolveError as E;
+        let (a, b) = (|| count(v, "a"), || count(v, "b"));
+        Ok(match text(v, "kind")? {
+            "too-many-nodes" => E::TooManyNodes {
+                nodes: a()?,
+                capacity: b()?,
+            },
+            "wrong-torque-count" => E::WrongTorqueCount {
+                given: a()?,
+                sections: b()?,
+            },
+            "invalid-load" => E::InvalidLoad {
+                field: intern(text(v, "field")?),
+                reason: intern(text(v, "reason")?),
+            },
+            "start-mismatch" => E::StartMismatch {
+                given: a()?,
+                nodes: b()?,
+            },
+            "singular" => E::Singular,
+            "not-converged" => E::NotConverged {
+                iterations: a()?,
+                residual: float(v, "x")?,
+            },
+            "limit-point" => E::LimitPoint {
+                load_fraction: float(v, "x")?,
+                stage: intern(text(v, "stage")?),
+            },
+            _ => return Err(bad("kind")),
+        })
+    }
+
+    /// An inverse error.
+    pub(in super::super) fn inverse_error(e: &ancf_core::InverseError) -> PyResult<Value> {
+        use ancf_core::InverseError as E;
+        Ok(match e {
+            E::Unsupported {
+                sections,
+                target_dims,
+            } => json!({"kind": "unsupported", "a": sections, "b": target_dims}),
+            E::InvalidTarget => json!({"kind": "invalid-target"}),
+            E::Solve(s) => json!({"kind": "solve", "error": solve_error(s)?}),
+            E::Fold { target_fraction } => {
+                json!({"kind": "fold", "x": target_fraction.to_bits()})
+            }
+            E::Unreachable {
+                section,
+                pressure_pa,
+                limit_pa,
+            } => json!({
+                "kind": "unreachable",
+                "a": section,
+                "x": pressure_pa.to_bits(),
+                "y": limit_pa.to_bits()
+            }),
+            E::NoSolution => json!({"kind": "no-solution"}),
+            _ => return Err(bad("an inverse error this version cannot save")),
+        })
+    }
+
+    /// The inverse error of [`inverse_error`].
+    pub(in super::super) fn inverse_error_of(v: &Value) -> PyResult<ancf_core::InverseError> {
+        use ancf_core::InverseError as E;
+        Ok(match text(v, "kind")? {
+            "unsupported" => E::Unsupported {
+                sections: count(v, "a")?,
+                target_dims: count(v, "b")?,
+            },
+            "invalid-target" => E::InvalidTarget,
+            "solve" => E::Solve(solve_error_of(v.get("error").ok_or_else(|| bad("error"))?)?),
+            "fold" => E::Fold {
+                target_fraction: float(v, "x")?,
+            },
+            "unreachable" => E::Unreachable {
+                section: count(v, "a")?,
+                pressure_pa: float(v, "x")?,
+                limit_pa: float(v, "y")?,
+            },
+            "no-solution" => E::NoSolution,
+            _ => return Err(bad("kind")),
+        })
+    }
+
+    /// A point's status.
+    pub(in super::super) fn status(s: &ancf_report::PointStatus) -> PyResult<Value> {
+        use ancf_report::PointStatus as P;
+        Ok(match s {
+            P::Ok => json!({"kind": "ok"}),
+            P::BranchJump(e) => json!({"kind": "branch-jump", "error": inverse_error(e)?}),
+            P::Unreachable(e) => json!({"kind": "unreachable", "error": inverse_error(e)?}),
+            P::SnapThrough(n) => json!({"kind": "snap-through", "a": n}),
+            P::Skipped(why) => json!({"kind": "skipped", "why": why}),
+            P::Failed(e) => json!({"kind": "failed", "error": solve_error(e)?}),
+        })
+    }
+
+    /// The status of [`status`].
+    pub(in super::super) fn status_of(v: &Value) -> PyResult<ancf_report::PointStatus> {
+        use ancf_report::PointStatus as P;
+        let error = || v.get("error").ok_or_else(|| bad("error"));
+        Ok(match text(v, "kind")? {
+            "ok" => P::Ok,
+            "branch-jump" => P::BranchJump(inverse_error_of(error()?)?),
+            "unreachable" => P::Unreachable(inverse_error_of(error()?)?),
+            "snap-through" => P::SnapThrough(count(v, "a")?),
+            "skipped" => P::Skipped(text(v, "why")?.to_string()),
+            "failed" => P::Failed(solve_error_of(error()?)?),
+            _ => return Err(bad("kind")),
+        })
+    }
+}
+
 /// The solution of a `start=` argument, which must come from the same robot.
 pub(super) fn start_solution<'a>(
     start: &'a Option<Bound<'_, PyAny>>,
@@ -84,7 +386,7 @@ impl PyForwardResult {
     #[getter]
     fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         cached(py, &self.nodes, || {
-            let flat = nodes_flat(&self.out.solution);
+            let flat = nodes_flat(&self.out.model, &self.out.solution);
             array(py, [flat.len() / 4, 4], &flat)
         })
     }
@@ -170,6 +472,47 @@ impl PyForwardResult {
         Ok(PyJacobian::new(out))
     }
 
+    /// Pickling: the state (robot, equilibrium, pressures, payload, time), exact.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let mut v = state::solution(&self.out.model, &self.out.solution);
+        v["pressures_kpa"] = self
+            .out
+            .pressures_kpa()
+            .map_or(serde_json::Value::Null, state::bits);
+        v["result_payload_kg"] = self.out.payload_kg.to_bits().into();
+        v["solve_time"] = state::duration(self.out.solve_time);
+        let f = py.get_type::<PyForwardResult>().getattr("_from_state")?;
+        Ok((f, (v.to_string(),)))
+    }
+
+    /// The result of a pickled state (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(text: &str) -> PyResult<Self> {
+        let v = state::parse(text)?;
+        let (model, sol) = state::solution_of(&v)?;
+        let pressures = match v.get("pressures_kpa") {
+            Some(serde_json::Value::Null) | None => None,
+            Some(_) => Some(state::floats(&v, "pressures_kpa")?),
+        };
+        Ok(PyForwardResult::new(Forward::from_parts(
+            model,
+            sol,
+            pressures.as_deref(),
+            state::float(&v, "result_payload_kg")?,
+            state::duration_of(&v, "solve_time")?,
+        )))
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyForwardResult>().is_ok_and(|o| {
+            let o = &o.get().out;
+            o.model.robot() == self.out.model.robot()
+                && o.solution == self.out.solution
+                && o.pressures_kpa() == self.out.pressures_kpa()
+                && o.payload_kg.to_bits() == self.out.payload_kg.to_bits()
+        })
+    }
+
     fn __repr__(&self) -> String {
         let t = self.out.solution.tip();
         format!(
@@ -231,7 +574,7 @@ impl PyInverseResult {
     #[getter]
     fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         cached(py, &self.nodes, || {
-            let flat = nodes_flat(&self.out.solution.solution);
+            let flat = nodes_flat(&self.out.model, &self.out.solution.solution);
             array(py, [flat.len() / 4, 4], &flat)
         })
     }
@@ -297,6 +640,40 @@ impl PyInverseResult {
             })
             .map_err(py_err)?;
         Ok(PyJacobian::new(out))
+    }
+
+    /// Pickling: the state (robot, equilibrium, pressures, payload, time), exact.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let s = &self.out.solution;
+        let mut v = state::solution(&self.out.model, &s.solution);
+        v["pressures_pa"] = state::bits(s.pressures_pa());
+        v["result_payload_kg"] = self.out.payload_kg.to_bits().into();
+        v["solve_time"] = state::duration(self.out.solve_time);
+        let f = py.get_type::<PyInverseResult>().getattr("_from_state")?;
+        Ok((f, (v.to_string(),)))
+    }
+
+    /// The result of a pickled state (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(text: &str) -> PyResult<Self> {
+        let v = state::parse(text)?;
+        let (model, sol) = state::solution_of(&v)?;
+        let pressures = state::floats(&v, "pressures_pa")?;
+        Ok(PyInverseResult::new(Inverse {
+            model,
+            solution: ancf_core::InverseSolution::from_parts(sol, &pressures),
+            payload_kg: state::float(&v, "result_payload_kg")?,
+            solve_time: state::duration_of(&v, "solve_time")?,
+        }))
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<PyInverseResult>().is_ok_and(|o| {
+            let o = &o.get().out;
+            o.model.robot() == self.out.model.robot()
+                && o.solution == self.out.solution
+                && o.payload_kg.to_bits() == self.out.payload_kg.to_bits()
+        })
     }
 
     fn __repr__(&self) -> String {
@@ -369,7 +746,47 @@ impl PyJacobian {
         })
     }
 
+    /// Pickling: the state (sizes and the three arrays), exact.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let j = &self.out;
+        let v = serde_json::json!({
+            "sections": j.sections,
+            "nodes": j.nodes,
+            "tip_per_n_m": state::bits(&j.tip_per_n_m),
+            "tip_per_kpa": state::bits(&j.tip_per_kpa),
+            "nodes_per_n_m": state::bits(&j.nodes_per_n_m),
+        });
+        let f = py.get_type::<PyJacobian>().getattr("_from_state")?;
+        Ok((f, (v.to_string(),)))
+    }
+
+    /// The Jacobian of a pickled state (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(text: &str) -> PyResult<Self> {
+        let v = state::parse(text)?;
+        let (sections, nodes) = (state::count(&v, "sections")?, state::count(&v, "nodes")?);
+        let j = Jacobian {
+            sections,
+            nodes,
+            tip_per_n_m: state::floats(&v, "tip_per_n_m")?,
+            tip_per_kpa: state::floats(&v, "tip_per_kpa")?,
+            nodes_per_n_m: state::floats(&v, "nodes_per_n_m")?,
+        };
+        if j.tip_per_n_m.len() != 3 * sections
+            || j.tip_per_kpa.len() != 3 * sections
+            || j.nodes_per_n_m.len() != 4 * nodes * sections
+        {
+            return Err(value_err(
+                "cannot restore a pickled ActuationJacobian: array sizes do not match".into(),
+            ));
+        }
+        Ok(PyJacobian::new(j))
+    }
+
     fn __repr__(&self) -> String {
-        format!("<ancf.ActuationJacobian: {} sections>", self.out.sections)
+        format!(
+            "<ancf.ActuationJacobian: {}>",
+            ancf_report::csv::count(self.out.sections, "section")
+        )
     }
 }
