@@ -157,7 +157,12 @@ fn mm(v: f64) -> String {
 }
 
 fn residual_lines(o: &mut String, head: &str, r: &Residuals, start: Option<&Residuals>) {
-    let _ = write!(o, "{head:<11}{} poses: RMS {} mm", r.poses, mm(r.rms_m));
+    let _ = write!(
+        o,
+        "{head:<11}{}: RMS {} mm",
+        ancf_report::csv::count(r.poses, "pose"),
+        mm(r.rms_m)
+    );
     if let Some(s) = start {
         let _ = write!(o, " (start {} mm)", mm(s.rms_m));
     }
@@ -198,16 +203,16 @@ pub fn text(r: &CalibrationReport) -> String {
     let s = &r.solver;
     let _ = writeln!(
         o,
-        "solver     fit {} ({} parameters), loss {}: {} LM steps ({} kept, {} rejected for a failing pose), {}; {} ms on {} thread(s)",
+        "solver     fit {} ({}), loss {}: {} LM steps ({} kept, {} rejected for a failing pose), {}; {} ms on {}",
         r.fit.join(","),
-        r.parameters.len(),
+        ancf_report::csv::count(r.parameters.len(), "parameter"),
         if matches!(r.loss, Loss::Huber) { "huber" } else { "l2" },
         s.iterations,
         s.accepted,
         s.failed_steps,
         if s.converged { "converged" } else { "NOT converged (iteration cap)" },
         trim(s.time_ms, 1),
-        s.threads
+        ancf_report::csv::count(s.threads, "thread")
     );
     let _ = writeln!(
         o,

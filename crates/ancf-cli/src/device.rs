@@ -30,7 +30,7 @@ use ancf_hw::transport::Transport;
 use ancf_hw::{Pressures, Status};
 use ancf_report::csv::Table;
 use ancf_report::provenance::{self, Provenance};
-use ancf_report::replay::{pressure_rows, PressureRow};
+use ancf_report::replay::{pressure_header, pressure_rows, PressureRow};
 use ancf_report::robot::{load_robot, robot_with_base};
 use ancf_report::Names;
 use anyhow::{anyhow, bail, Context, Result};
@@ -439,7 +439,14 @@ pub fn run_send(args: SendArgs) -> Result<()> {
     }
     check_link(&args.link)?;
     let robot = RobotLimits::load(&args.link)?;
-    let table = Table::read(&args.pressures)?;
+    // A file without a header is asked for the pressure columns, as replay asks.
+    let table = Table::read_expecting(
+        &args.pressures,
+        &pressure_header(robot.robot.sections().len()),
+    )?;
+    if table.rows.is_empty() {
+        bail!("{}: no rows (only a header): nothing to send", table.label);
+    }
     let rig = robot_with_base(&robot.robot, args.base_angle_deg, Names::Flags)?;
     let ours = Provenance::of(&robot.label, &rig, 0.0);
     // Said once the file is known to be sendable (an error stays one line).

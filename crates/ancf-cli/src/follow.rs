@@ -426,13 +426,13 @@ fn drive<T: Transport + Send + 'static>(
         let rec = h.recorder();
         let zero = (0..req.model.sections()).all(|i| h.target_hpa(i) == 0);
         format!(
-            "mock board: {} after the run, {} safety violation(s), highest setpoint {:.1} kPa",
+            "mock board: {} after the run, {}, highest setpoint {:.1} kPa",
             if zero {
                 "every setpoint 0"
             } else {
                 "NOT vented"
             },
-            rec.violations.len(),
+            ancf_report::csv::count(rec.violations.len(), "safety violation"),
             f64::from(rec.max_output_hpa) / 10.0
         )
     });

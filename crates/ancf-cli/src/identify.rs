@@ -13,7 +13,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use ancf_core::identify::{student_t_975, Cantilever, LoadingTest};
-use ancf_report::csv::Table;
+use ancf_report::csv::{count, Table};
 use ancf_report::identify::{
     identify_chambers, identify_flexural, read_bending_tests, read_loading_tests, Chambers,
     ChambersRequest, Flexural, FlexuralRequest, TorqueFrom, DEFAULT_ELEMENTS,
@@ -23,7 +23,7 @@ use ancf_report::Names;
 use anyhow::{bail, Result};
 use clap::{ArgGroup, Args, Subcommand};
 
-use crate::common::{emit, json_line};
+use crate::common::{emit, json_line, trim};
 
 /// `ancf identify`.
 #[derive(Args, Debug)]
@@ -234,10 +234,10 @@ fn flexural_text(fit: &Flexural) -> String {
     let _ = (|| -> std::fmt::Result {
         writeln!(
             o,
-            "rig        cantilever clamped horizontally: L = {} m, {} kg/m, {} elements, EA {}",
-            r.length_m,
+            "rig        cantilever clamped horizontally: L = {} mm, {} kg/m, {}, EA {}",
+            trim(r.length_m * 1e3, 3),
             r.linear_density_kg_m,
-            r.elements,
+            count(r.elements, "element"),
             match r.ea_n {
                 Some(ea) => format!("{ea} N"),
                 None => "700 EI/l² (default rule)".into(),
@@ -248,7 +248,7 @@ fn flexural_text(fit: &Flexural) -> String {
         } else {
             "least squares over the tests (Gauss-Newton in ln EI)"
         };
-        writeln!(o, "method     {how}, {} forward solves", f.solves)?;
+        writeln!(o, "method     {how}, {}", count(f.solves, "forward solve"))?;
         writeln!(o, "EI         {:.6e} N·m²", f.ei_n_m2)?;
         let per_mm = fit.ei_per_mm_n_m2();
         match (f.std_error_n_m2, f.ci95_n_m2()) {
@@ -269,8 +269,9 @@ fn flexural_text(fit: &Flexural) -> String {
         }
         writeln!(
             o,
-            "residual   RMS {:.3e} m, largest {:.3e} m (model - measured)",
-            f.rms_residual_m, f.max_residual_m
+            "residual   RMS {:.3e} mm, largest {:.3e} mm (model - measured)",
+            f.rms_residual_m * 1e3,
+            f.max_residual_m * 1e3
         )?;
         writeln!(
             o,

@@ -157,8 +157,12 @@ fn to_text(s: &TrackSummary) -> String {
     }
     let _ = writeln!(
         o,
-        "time       mean {:.1} µs, max {:.1} µs per point; total {:.1} ms incl. {} atlas build(s) ({:.1} ms)",
-        s.mean_solve_us, s.max_solve_us, s.total_ms, s.atlas_builds, s.atlas_ms
+        "time       mean {:.1} µs, max {:.1} µs per point; total {:.1} ms incl. {} ({:.1} ms)",
+        s.mean_solve_us,
+        s.max_solve_us,
+        s.total_ms,
+        count(s.atlas_builds, "atlas build"),
+        s.atlas_ms
     );
     o
 }

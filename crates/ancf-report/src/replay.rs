@@ -193,8 +193,9 @@ impl PressureColumns {
     }
 }
 
-/// The header a pressure file starts with, for the message of a file without one.
-fn pressure_header(sections: usize) -> String {
+/// The header a pressure file starts with, for the message of a file without one (`replay`
+/// and `send` word it alike).
+pub fn pressure_header(sections: usize) -> String {
     (1..=sections.max(1))
         .map(|i| format!("p{i}_kpa"))
         .collect::<Vec<_>>()

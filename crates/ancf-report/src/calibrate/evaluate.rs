@@ -5,7 +5,7 @@
 //! A pose's derivative column for a robot parameter θ is `∂marker/∂q · dq/dθ + ∂marker/∂θ`
 //! with `dq/dθ = −K⁻¹ ∂R/∂θ` ([`ancf_core::EquilibriumTangent`]); `∂R/∂θ` is a difference
 //! quotient of the residual at the equilibrium's free nodes between robots that differ in θ
-//! only ([`Solver::residual`]). It is exact up to rounding for the parameters the residual
+//! only ([`ancf_core::Solver::residual`]). It is exact up to rounding for the parameters the residual
 //! is affine in (EI, density, chamber coefficients and curve terms, plate masses, EI(P); a
 //! step of 1 % of the value) and second-order for the base angle (1e-5 rad) and the plate
 //! lengths (1e-6 of the section's length; error ~1e-8 relative). Where the step would leave

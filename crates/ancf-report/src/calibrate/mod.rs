@@ -317,8 +317,10 @@ fn enough_rows(label: &str, train: &[&Pose], evals: &[PoseEval], p: usize) -> Re
     let rows: usize = evals.iter().map(|e| e.rows.len()).sum();
     if rows <= p {
         return Err(Error::invalid(format!(
-            "{label}: too few rows: {} pose(s) to fit give {rows} residual(s) for {p} parameter(s); at least {} are needed",
-            train.len(),
+            "{label}: too few rows: {} to fit give {} for {}; at least {} are needed",
+            crate::csv::count(train.len(), "pose"),
+            crate::csv::count(rows, "residual"),
+            crate::csv::count(p, "parameter"),
             p + 1
         )));
     }

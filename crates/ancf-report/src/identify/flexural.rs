@@ -197,9 +197,9 @@ impl Flexural {
         let _ = (|| -> std::fmt::Result {
             writeln!(
                 o,
-                "# From `ancf identify flexural`: {} loading test(s), {} elements, EI = {:.6e} N·m²{}.",
-                f.tests,
-                self.rig.elements,
+                "# From `ancf identify flexural`: {}, {}, EI = {:.6e} N·m²{}.",
+                crate::csv::count(f.tests, "loading test"),
+                crate::csv::count(self.rig.elements, "element"),
                 f.ei_n_m2,
                 match f.std_error_n_m2 {
                     Some(se) => format!(" ± {se:.2e} (standard error)"),
