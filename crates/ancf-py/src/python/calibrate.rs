@@ -14,8 +14,9 @@ use ancf_report::csv::{Row, Table};
 use ancf_report::Model;
 use ancf_robot_file::RobotFile;
 
+use super::results::state;
 use super::robot::PyRobot;
-use super::{array, floats, py_err, to_py, value_err};
+use super::{array, floats, py_err, to_py, value_err, Holdout, Seed, Threads};
 
 /// The result of `ancf.calibrate`: every field of `ancf calibrate --json` as an attribute
 /// (`parameters`, `frame`, `correlation`, `condition_number`, `warnings`, `residuals`,
@@ -175,6 +176,37 @@ impl PyCalibrationResult {
         to_py(py, &self.out.report)
     }
 
+    /// Pickling: the fitted robot (its robot file, exact), the frame, the predictions and
+    /// the whole report, every float as its bit pattern.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let f = py
+            .get_type::<PyCalibrationResult>()
+            .getattr("_from_state")?;
+        Ok((f, (pickle::calibration(&self.out).to_string(),)))
+    }
+
+    /// The result of a pickled state (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(text: &str) -> PyResult<Self> {
+        let out = pickle::calibration_of(&state::parse(text)?)?;
+        let value = serde_json::to_value(&out.report)
+            .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+        Ok(PyCalibrationResult { out, value })
+    }
+
+    /// Equal when the fitted robot, frame, predictions and report are, bit for bit (the
+    /// report's wall time aside).
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        let key = |c: &Calibration| {
+            let mut v = pickle::calibration(c);
+            v["report"]["solver"]["time_ms"] = serde_json::Value::Null;
+            v
+        };
+        other
+            .cast::<PyCalibrationResult>()
+            .is_ok_and(|o| key(&o.get().out) == key(&self.out))
+    }
+
     fn __repr__(&self) -> String {
         let r = &self.out.report;
         format!(
@@ -292,7 +324,7 @@ fn marker_offsets(markers: Option<&Bound<'_, PyAny>>) -> PyResult<MarkerOffsets>
 /// when no fit can be run.
 #[pyfunction]
 #[pyo3(
-    signature = (robot, data, fit, *, markers=None, holdout=None, seed=1, loss="l2", units_checked=false, threads=None),
+    signature = (robot, data, fit, *, markers=None, holdout=None, seed=Seed(1), loss="l2", units_checked=false, threads=None),
     text_signature = "(robot, data, fit, *, markers=None, holdout=None, seed=1, loss='l2', units_checked=False, threads=None)"
 )]
 #[allow(clippy::too_many_arguments)]
@@ -302,12 +334,20 @@ pub(super) fn calibrate(
     data: &Bound<'_, PyAny>,
     fit: &Bound<'_, PyAny>,
     markers: Option<&Bound<'_, PyAny>>,
-    holdout: Option<f64>,
-    seed: u64,
+    holdout: Option<Holdout>,
+    seed: Seed,
     loss: &str,
     units_checked: bool,
-    threads: Option<usize>,
+    threads: Option<Threads>,
 ) -> PyResult<PyCalibrationResult> {
+    let holdout = holdout.map(|h| h.0);
+    let seed = u64::try_from(seed.0)
+        .map_err(|_| value_err(format!("seed must be in 0..=2^64 - 1 (got {})", seed.0)))?;
+    let threads = match threads {
+        None => None,
+        Some(Threads(n)) if n >= 1 => Some(usize::try_from(n).unwrap_or(usize::MAX)),
+        Some(Threads(n)) => return Err(value_err(format!("threads must be at least 1 (got {n})"))),
+    };
     let table = if let Ok(d) = data.cast::<PyDict>() {
         dict_table(d)?
     } else {
@@ -335,9 +375,6 @@ pub(super) fn calibrate(
             )))
         }
     };
-    if threads == Some(0) {
-        return Err(value_err("threads must be at least 1".into()));
-    }
     let mut request = CalibrateRequest::new(*robot.model.robot(), "Robot", &table, &[]);
     request.fit = fit;
     request.markers = marker_offsets(markers)?;
@@ -350,4 +387,323 @@ pub(super) fn calibrate(
     let value = serde_json::to_value(&out.report)
         .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     Ok(PyCalibrationResult { out, value })
+}
+
+/// The pickled state of a calibration: JSON with every float as its bit pattern.
+mod pickle {
+    use ancf_report::calibrate::params::Frame;
+    use ancf_report::calibrate::report::{
+        CalibrationReport, HoldoutReport, LeftOut, MarkerResiduals, ParameterReport, Residuals,
+        SolverReport, WorstRow,
+    };
+    use ancf_report::calibrate::{Calibration, Loss, PosePrediction};
+    use ancf_robot_file::{self as robot_file, RobotFile};
+    use pyo3::PyResult;
+    use serde_json::{json, Value};
+
+    use super::super::py_err;
+    use super::state::{
+        bad_state, bits, count, flag, float, floats, opt_bits, opt_float, static_text, string,
+    };
+
+    /// A pose's observation: marker index, measured, predicted (m).
+    type Observation = (usize, [f64; 2], [f64; 2]);
+
+    fn list<'a>(v: &'a Value, key: &str) -> PyResult<&'a Vec<Value>> {
+        v.get(key)
+            .and_then(Value::as_array)
+            .ok_or_else(|| bad_state(key))
+    }
+
+    fn counts(v: &Value, key: &str) -> PyResult<Vec<usize>> {
+        list(v, key)?
+            .iter()
+            .map(|x| {
+                x.as_u64()
+                    .and_then(|n| usize::try_from(n).ok())
+                    .ok_or_else(|| bad_state(key))
+            })
+            .collect()
+    }
+
+    fn strings(v: &Value, key: &str) -> PyResult<Vec<String>> {
+        list(v, key)?
+            .iter()
+            .map(|x| x.as_str().map(str::to_owned).ok_or_else(|| bad_state(key)))
+            .collect()
+    }
+
+    fn pair(v: &Value, key: &str) -> PyResult<[f64; 2]> {
+        match floats(v, key)?[..] {
+            [a, b] => Ok([a, b]),
+            _ => Err(bad_state(key)),
+        }
+    }
+
+    fn frame(f: &Frame) -> Value {
+        bits(&[f.x_m, f.y_m, f.angle_deg])
+    }
+
+    fn frame_of(v: &Value, key: &str) -> PyResult<Frame> {
+        match floats(v, key)?[..] {
+            [x_m, y_m, angle_deg] => Ok(Frame {
+                x_m,
+                y_m,
+                angle_deg,
+            }),
+            _ => Err(bad_state(key)),
+        }
+    }
+
+    fn residuals(r: &Residuals) -> Value {
+        let markers: Vec<Value> = r
+            .markers
+            .iter()
+            .map(|m| {
+                json!({
+                    "marker": m.marker,
+                    "count": m.count,
+                    "rms_m": m.rms_m.to_bits(),
+                    "max_m": m.max_m.to_bits(),
+                    "worst_lines": m.worst.iter().map(|w| w.line).collect::<Vec<_>>(),
+                    "worst_m": bits(&m.worst.iter().map(|w| w.residual_m).collect::<Vec<_>>()),
+                })
+            })
+            .collect();
+        json!({
+            "poses": r.poses,
+            "rms_m": r.rms_m.to_bits(),
+            "max_m": r.max_m.to_bits(),
+            "markers": markers,
+        })
+    }
+
+    fn residuals_of(v: &Value, key: &str) -> PyResult<Residuals> {
+        let v = v.get(key).ok_or_else(|| bad_state(key))?;
+        let markers = list(v, "markers")?
+            .iter()
+            .map(|m| {
+                let lines = counts(m, "worst_lines")?;
+                let worst = floats(m, "worst_m")?;
+                if lines.len() != worst.len() {
+                    return Err(bad_state("worst"));
+                }
+                Ok(MarkerResiduals {
+                    marker: string(m, "marker")?,
+                    count: count(m, "count")?,
+                    rms_m: float(m, "rms_m")?,
+                    max_m: float(m, "max_m")?,
+                    worst: lines
+                        .into_iter()
+                        .zip(worst)
+                        .map(|(line, residual_m)| WorstRow { line, residual_m })
+                        .collect(),
+                })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(Residuals {
+            poses: count(v, "poses")?,
+            rms_m: float(v, "rms_m")?,
+            max_m: float(v, "max_m")?,
+            markers,
+        })
+    }
+
+    fn report(r: &CalibrationReport) -> Value {
+        let parameters: Vec<Value> = r
+            .parameters
+            .iter()
+            .map(|p| {
+                json!({
+                    "name": p.name,
+                    "unit": p.unit,
+                    "start": p.start.to_bits(),
+                    "value": p.value.to_bits(),
+                    "std_error": opt_bits(p.std_error),
+                    "ci95": p.ci95.map_or(Value::Null, |c| bits(&c)),
+                })
+            })
+            .collect();
+        let s = &r.solver;
+        json!({
+            "data": r.data,
+            "robot": r.robot,
+            "fit": r.fit,
+            "loss": matches!(r.loss, Loss::Huber),
+            "rows": r.rows,
+            "fitted_poses": r.fitted_poses,
+            "parameters": parameters,
+            "frame": frame(&r.frame),
+            "correlation": r.correlation.iter().map(|row| bits(row)).collect::<Vec<_>>(),
+            "condition_number": r.condition_number.to_bits(),
+            "residual_std_m": r.residual_std_m.to_bits(),
+            "dof": r.dof,
+            "warnings": r.warnings,
+            "start_residuals": residuals(&r.start_residuals),
+            "residuals": residuals(&r.residuals),
+            "holdout": r.holdout.as_ref().map_or(Value::Null, |h| json!({
+                "lines": h.lines,
+                "fitted": residuals(&h.fitted),
+                "start": residuals(&h.start),
+            })),
+            "left_out_lines": r.left_out.iter().map(|l| l.line).collect::<Vec<_>>(),
+            "left_out_reasons": r.left_out.iter().map(|l| l.reason.as_str()).collect::<Vec<_>>(),
+            "unused_columns": r.unused_columns,
+            "solver": {
+                "iterations": s.iterations,
+                "accepted": s.accepted,
+                "failed_steps": s.failed_steps,
+                "converged": s.converged,
+                "cost_start_m2": s.cost_start_m2.to_bits(),
+                "cost_m2": s.cost_m2.to_bits(),
+                "huber_delta_m": opt_bits(s.huber_delta_m),
+                "threads": s.threads,
+                "time_ms": s.time_ms.to_bits(),
+            },
+        })
+    }
+
+    fn report_of(v: &Value) -> PyResult<CalibrationReport> {
+        let parameters = list(v, "parameters")?
+            .iter()
+            .map(|p| {
+                Ok(ParameterReport {
+                    name: string(p, "name")?,
+                    unit: static_text(&string(p, "unit")?),
+                    start: float(p, "start")?,
+                    value: float(p, "value")?,
+                    std_error: opt_float(p, "std_error")?,
+                    ci95: match p.get("ci95") {
+                        Some(Value::Null) => None,
+                        _ => Some(pair(p, "ci95")?),
+                    },
+                })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let correlation = list(v, "correlation")?
+            .iter()
+            .map(|row| floats(&json!({ "row": row }), "row"))
+            .collect::<PyResult<Vec<_>>>()?;
+        let holdout = match v.get("holdout") {
+            Some(Value::Null) => None,
+            Some(h) => Some(HoldoutReport {
+                lines: counts(h, "lines")?,
+                fitted: residuals_of(h, "fitted")?,
+                start: residuals_of(h, "start")?,
+            }),
+            None => return Err(bad_state("holdout")),
+        };
+        let lines = counts(v, "left_out_lines")?;
+        let reasons = strings(v, "left_out_reasons")?;
+        if lines.len() != reasons.len() {
+            return Err(bad_state("left_out"));
+        }
+        let s = v.get("solver").ok_or_else(|| bad_state("solver"))?;
+        Ok(CalibrationReport {
+            data: string(v, "data")?,
+            robot: string(v, "robot")?,
+            fit: strings(v, "fit")?,
+            loss: if flag(v, "loss")? {
+                Loss::Huber
+            } else {
+                Loss::L2
+            },
+            rows: count(v, "rows")?,
+            fitted_poses: count(v, "fitted_poses")?,
+            parameters,
+            frame: frame_of(v, "frame")?,
+            correlation,
+            condition_number: float(v, "condition_number")?,
+            residual_std_m: float(v, "residual_std_m")?,
+            dof: count(v, "dof")?,
+            warnings: strings(v, "warnings")?,
+            start_residuals: residuals_of(v, "start_residuals")?,
+            residuals: residuals_of(v, "residuals")?,
+            holdout,
+            left_out: lines
+                .into_iter()
+                .zip(reasons)
+                .map(|(line, reason)| LeftOut { line, reason })
+                .collect(),
+            unused_columns: strings(v, "unused_columns")?,
+            solver: SolverReport {
+                iterations: count(s, "iterations")?,
+                accepted: count(s, "accepted")?,
+                failed_steps: count(s, "failed_steps")?,
+                converged: flag(s, "converged")?,
+                cost_start_m2: float(s, "cost_start_m2")?,
+                cost_m2: float(s, "cost_m2")?,
+                huber_delta_m: opt_float(s, "huber_delta_m")?,
+                threads: count(s, "threads")?,
+                time_ms: float(s, "time_ms")?,
+            },
+        })
+    }
+
+    /// The state of a calibration.
+    pub(super) fn calibration(c: &Calibration) -> Value {
+        let poses: Vec<Value> = c
+            .poses
+            .iter()
+            .map(|p| {
+                let flat = |f: fn(&Observation) -> [f64; 2]| {
+                    bits(&p.markers.iter().flat_map(f).collect::<Vec<_>>())
+                };
+                json!({
+                    "line": p.line,
+                    "held_out": p.held_out,
+                    "markers": p.markers.iter().map(|m| m.0).collect::<Vec<_>>(),
+                    "measured": flat(|m| m.1),
+                    "predicted": flat(|m| m.2),
+                    "backbone_m": bits(&p.backbone_m.iter().flatten().copied().collect::<Vec<_>>()),
+                })
+            })
+            .collect();
+        json!({
+            "robot": RobotFile::from_robot(&c.robot).to_toml_string(),
+            "frame": frame(&c.frame),
+            "poses": poses,
+            "report": report(&c.report),
+        })
+    }
+
+    /// The calibration of [`calibration`].
+    pub(super) fn calibration_of(v: &Value) -> PyResult<Calibration> {
+        let toml = string(v, "robot")?;
+        let robot = robot_file::parse_robot(&toml).map_err(|e| py_err(e.into()))?;
+        let pairs = |p: &Value, key: &str| -> PyResult<Vec<[f64; 2]>> {
+            let f = floats(p, key)?;
+            if f.len() % 2 != 0 {
+                return Err(bad_state(key));
+            }
+            Ok(f.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
+        };
+        let poses = list(v, "poses")?
+            .iter()
+            .map(|p| {
+                let markers = counts(p, "markers")?;
+                let measured = pairs(p, "measured")?;
+                let predicted = pairs(p, "predicted")?;
+                if markers.len() != measured.len() || markers.len() != predicted.len() {
+                    return Err(bad_state("markers"));
+                }
+                Ok(PosePrediction {
+                    line: count(p, "line")?,
+                    held_out: flag(p, "held_out")?,
+                    markers: markers
+                        .into_iter()
+                        .zip(measured.into_iter().zip(predicted))
+                        .map(|(m, (a, b))| (m, a, b))
+                        .collect(),
+                    backbone_m: pairs(p, "backbone_m")?,
+                })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(Calibration {
+            report: report_of(v.get("report").ok_or_else(|| bad_state("report"))?)?,
+            robot,
+            frame: frame_of(v, "frame")?,
+            poses,
+        })
+    }
 }

@@ -12,8 +12,9 @@ use ancf_report::feedback::{Controller, Correction, DEFAULT_GAIN};
 use ancf_report::inverse::target_for;
 use ancf_report::{Error, Model, PointStatus};
 
+use super::results::state;
 use super::robot::PyRobot;
-use super::{points, py_err, value_err};
+use super::{points, py_err, value_err, Gain, PayloadKg, TargetAngleRad};
 
 /// The controller and what its last target did.
 struct State {
@@ -29,7 +30,8 @@ struct State {
 /// Jacobian), holding the command where the limits would be passed (anti-windup). The
 /// gain's stability margin and latency assumptions are in the README ("Live control").
 ///
-/// ``ancf.Controller(robot=None, gain=0.5)``; ``gain=None`` is feedforward only.
+/// ``ancf.Controller(robot=None, gain=0.5)``; ``gain=None`` is feedforward only. It does
+/// not pickle (TypeError): its offset and last equilibrium are live state of one loop.
 #[pyclass(name = "Controller", module = "ancf", frozen)]
 pub struct PyController {
     model: Arc<Model>,
@@ -70,8 +72,9 @@ fn point(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 2]> {
 #[pymethods]
 impl PyController {
     #[new]
-    #[pyo3(signature = (robot=None, gain=Some(DEFAULT_GAIN)))]
-    fn new(robot: Option<&PyRobot>, gain: Option<f64>) -> PyResult<Self> {
+    #[pyo3(signature = (robot=None, gain=Some(Gain(DEFAULT_GAIN))))]
+    fn new(robot: Option<&PyRobot>, gain: Option<Gain>) -> PyResult<Self> {
+        let gain = gain.map(|g| g.0);
         let model = match robot {
             Some(r) => Arc::clone(&r.model),
             None => Model::new(ancf_core::Robot::paper()).map_err(py_err)?,
@@ -91,14 +94,15 @@ impl PyController {
     /// current offset and returns the pressures to command, kPa (S,). An unreachable target
     /// holds the last pressures (`status` says so); with none to hold it raises
     /// UnreachableError.
-    #[pyo3(signature = (target_m, payload_kg=0.0, *, target_angle_rad=None))]
+    #[pyo3(signature = (target_m, payload_kg=PayloadKg(0.0), *, target_angle_rad=None))]
     fn target<'py>(
         &self,
         py: Python<'py>,
         target_m: &Bound<'py, PyAny>,
-        payload_kg: f64,
-        target_angle_rad: Option<f64>,
+        payload_kg: PayloadKg,
+        target_angle_rad: Option<TargetAngleRad>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (payload_kg, target_angle_rad) = (payload_kg.0, target_angle_rad.map(|a| a.0));
         let [x, y] = point(target_m, "target_m")?;
         ancf_report::input::check_payload(payload_kg, ancf_report::Names::Keys).map_err(py_err)?;
         let t: Target<f64> =
@@ -191,6 +195,15 @@ impl PyController {
         PyRobot {
             model: Arc::clone(&self.model),
         }
+    }
+
+    /// Refused: a controller is live state (see the class).
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(state::unpicklable(
+            "Controller",
+            "it is live state of one control loop (its offset and last equilibrium); make a \
+             new ancf.Controller(robot, gain)",
+        ))
     }
 
     fn __repr__(&self) -> String {

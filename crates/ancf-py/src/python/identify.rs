@@ -4,14 +4,21 @@
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
-use ancf_core::identify::{Cantilever, STANDARD_GRAVITY_M_S2};
+use ancf_core::identify::{Cantilever, FlexuralFit, LoadingTest, STANDARD_GRAVITY_M_S2};
+use ancf_report::csv::count;
 use ancf_report::identify::{
     bending_tests, loading_tests, Chambers, ChambersRequest, Flexural, FlexuralRequest, TorqueFrom,
     DEFAULT_MAX_PRESSURE_KPA,
 };
 use ancf_report::Names;
+use serde_json::{json, Value};
 
-use super::{array, floats, number_or_floats, opt_floats, py_err, to_py};
+use super::results::state;
+
+use super::{
+    array, floats, number_or_floats, opt_floats, py_err, to_py, Degree, EaN, EiNM2, Elements,
+    GravityMS2, LengthM, LinearDensityKgM, MaxPressureKpa,
+};
 
 /// EI from static loading tests (`ancf.identify_flexural`).
 #[pyclass(name = "FlexuralResult", module = "ancf", frozen)]
@@ -154,12 +161,106 @@ impl PyFlexuralResult {
             .map_err(py_err)
     }
 
+    /// Pickling: the rig, the tests, the model deflections, the fit and the time, every
+    /// float as its bit pattern (exact).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let mut v = flexural_state(&self.out);
+        v["time"] = state::duration(self.out.time);
+        let f = py.get_type::<PyFlexuralResult>().getattr("_from_state")?;
+        Ok((f, (v.to_string(),)))
+    }
+
+    /// The result of a pickled state (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(text: &str) -> PyResult<Self> {
+        let v = state::parse(text)?;
+        let rig = v.get("rig").ok_or_else(|| state::bad_state("rig"))?;
+        let mut cantilever = Cantilever::new(
+            state::float(rig, "length_m")?,
+            state::float(rig, "linear_density_kg_m")?,
+        )
+        .with_elements(state::count(rig, "elements")?)
+        .with_units_checked(state::flag(rig, "units_checked")?);
+        cantilever.ea_n = state::opt_float(rig, "ea_n")?;
+        cantilever.gravity_m_s2 = state::float(rig, "gravity_m_s2")?;
+        let masses = state::floats(&v, "tip_mass_kg")?;
+        let deflections = state::floats(&v, "deflection_m")?;
+        let model_m = state::floats(&v, "model_m")?;
+        if masses.len() != deflections.len() || masses.len() != model_m.len() {
+            return Err(state::bad_state("the test columns differ in length"));
+        }
+        let fit = v.get("fit").ok_or_else(|| state::bad_state("fit"))?;
+        let fit = FlexuralFit {
+            ei_n_m2: state::float(fit, "ei_n_m2")?,
+            rms_residual_m: state::float(fit, "rms_residual_m")?,
+            max_residual_m: state::float(fit, "max_residual_m")?,
+            std_error_n_m2: state::opt_float(fit, "std_error_n_m2")?,
+            ei_per_deflection_n_m2_per_m: state::float(fit, "ei_per_deflection_n_m2_per_m")?,
+            tests: state::count(fit, "tests")?,
+            solves: state::count(fit, "solves")?,
+        };
+        Ok(PyFlexuralResult {
+            out: Flexural {
+                rig: cantilever,
+                tests: masses
+                    .iter()
+                    .zip(&deflections)
+                    .map(|(&tip_mass_kg, &deflection_m)| LoadingTest {
+                        tip_mass_kg,
+                        deflection_m,
+                    })
+                    .collect(),
+                model_m,
+                fit,
+                time: state::duration_of(&v, "time")?,
+            },
+        })
+    }
+
+    /// Equal when the rig, the tests and the fit are, bit for bit (the time aside).
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyFlexuralResult>()
+            .is_ok_and(|o| flexural_state(&o.get().out) == flexural_state(&self.out))
+    }
+
     fn __repr__(&self) -> String {
         format!(
-            "<ancf.FlexuralResult: EI = {:.6e} N·m², {} test(s), residual {:.3e} m>",
-            self.out.fit.ei_n_m2, self.out.fit.tests, self.out.fit.rms_residual_m
+            "<ancf.FlexuralResult: EI = {:.6e} N·m², {}, residual {:.3e} m>",
+            self.out.fit.ei_n_m2,
+            count(self.out.fit.tests, "test"),
+            self.out.fit.rms_residual_m
         )
     }
+}
+
+/// The state of a flexural identification without its time, floats as bit patterns.
+fn flexural_state(out: &Flexural) -> Value {
+    let (r, f) = (&out.rig, &out.fit);
+    let masses: Vec<f64> = out.tests.iter().map(|t| t.tip_mass_kg).collect();
+    let deflections: Vec<f64> = out.tests.iter().map(|t| t.deflection_m).collect();
+    json!({
+        "rig": {
+            "length_m": r.length_m.to_bits(),
+            "linear_density_kg_m": r.linear_density_kg_m.to_bits(),
+            "elements": r.elements,
+            "ea_n": state::opt_bits(r.ea_n),
+            "gravity_m_s2": r.gravity_m_s2.to_bits(),
+            "units_checked": r.units_checked,
+        },
+        "tip_mass_kg": state::bits(&masses),
+        "deflection_m": state::bits(&deflections),
+        "model_m": state::bits(&out.model_m),
+        "fit": {
+            "ei_n_m2": f.ei_n_m2.to_bits(),
+            "rms_residual_m": f.rms_residual_m.to_bits(),
+            "max_residual_m": f.max_residual_m.to_bits(),
+            "std_error_n_m2": state::opt_bits(f.std_error_n_m2),
+            "ei_per_deflection_n_m2_per_m": f.ei_per_deflection_n_m2_per_m.to_bits(),
+            "tests": f.tests,
+            "solves": f.solves,
+        },
+    })
 }
 
 /// Flexural rigidity EI of a section from static loading tests (paper eq. 35), as
@@ -175,21 +276,23 @@ impl PyFlexuralResult {
 /// data whose units are right (the CLI's ``--units-checked``). The GIL is released.
 #[pyfunction]
 #[pyo3(
-    signature = (length_m, linear_density_kg_m, tip_mass_kg, deflection_m, elements=4, ea_n=None, *, gravity_m_s2=STANDARD_GRAVITY_M_S2, units_checked=false),
+    signature = (length_m, linear_density_kg_m, tip_mass_kg, deflection_m, elements=Elements(4), ea_n=None, *, gravity_m_s2=GravityMS2(STANDARD_GRAVITY_M_S2), units_checked=false),
     text_signature = "(length_m, linear_density_kg_m, tip_mass_kg, deflection_m, elements=4, ea_n=None, *, gravity_m_s2=9.81, units_checked=False)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn identify_flexural(
     py: Python<'_>,
-    length_m: f64,
-    linear_density_kg_m: f64,
+    length_m: LengthM,
+    linear_density_kg_m: LinearDensityKgM,
     tip_mass_kg: &Bound<'_, PyAny>,
     deflection_m: &Bound<'_, PyAny>,
-    elements: i64,
-    ea_n: Option<f64>,
-    gravity_m_s2: f64,
+    elements: Elements,
+    ea_n: Option<EaN>,
+    gravity_m_s2: GravityMS2,
     units_checked: bool,
 ) -> PyResult<PyFlexuralResult> {
+    let (length_m, linear_density_kg_m, elements) = (length_m.0, linear_density_kg_m.0, elements.0);
+    let (ea_n, gravity_m_s2) = (ea_n.map(|e| e.0), gravity_m_s2.0);
     let (masses, _) = number_or_floats(tip_mass_kg, "tip_mass_kg")?;
     let (deflections, _) = number_or_floats(deflection_m, "deflection_m")?;
     let tests = loading_tests(&masses, &deflections).map_err(py_err)?;
@@ -216,6 +319,10 @@ pub(super) fn identify_flexural(
 #[pyclass(name = "ChambersResult", module = "ancf", frozen)]
 pub struct PyChambersResult {
     out: Chambers,
+    /// What it was computed from: the fits are not constructible outside the core, so a
+    /// pickle holds the request and is restored by running it again (deterministic: the
+    /// same fits bit for bit), with the original time.
+    req: ChambersRequest,
 }
 
 impl PyChambersResult {
@@ -415,20 +522,20 @@ impl PyChambersResult {
     /// identify chambers --toml`): `linear_density_kg_m` (kg/m; None: the built-in 0.5,
     /// marked as assumed), `elements`, `max_pressure_kpa` (kPa).
     #[pyo3(
-        signature = (linear_density_kg_m=None, elements=4, max_pressure_kpa=DEFAULT_MAX_PRESSURE_KPA),
+        signature = (linear_density_kg_m=None, elements=Elements(4), max_pressure_kpa=MaxPressureKpa(DEFAULT_MAX_PRESSURE_KPA)),
         text_signature = "($self, linear_density_kg_m=None, elements=4, max_pressure_kpa=200.0)"
     )]
     fn toml_section(
         &self,
-        linear_density_kg_m: Option<f64>,
-        elements: i64,
-        max_pressure_kpa: f64,
+        linear_density_kg_m: Option<LinearDensityKgM>,
+        elements: Elements,
+        max_pressure_kpa: MaxPressureKpa,
     ) -> PyResult<String> {
         self.out
             .toml_section(
-                linear_density_kg_m,
-                usize::try_from(elements).unwrap_or(0),
-                max_pressure_kpa,
+                linear_density_kg_m.map(|d| d.0),
+                usize::try_from(elements.0).unwrap_or(0),
+                max_pressure_kpa.0,
                 Names::Keys,
             )
             .map_err(py_err)
@@ -443,11 +550,84 @@ impl PyChambersResult {
             .map(|f| format!("{:+.4e}", f.coefficient_m3))
             .collect();
         format!(
-            "<ancf.ChambersResult: S = [{}] m³, {} tests>",
+            "<ancf.ChambersResult: S = [{}] m³, {}>",
             s.join(", "),
-            self.out.tests.len()
+            count(self.out.tests.len(), "test")
         )
     }
+
+    /// Pickling: the request (EI, length, tests, torque rule, degree, units check) and the
+    /// time, every float as its bit pattern; restoring runs the fit again, which gives the
+    /// same result bit for bit.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let mut v = chambers_state(&self.req);
+        v["time"] = state::duration(self.out.time);
+        let f = py.get_type::<PyChambersResult>().getattr("_from_state")?;
+        Ok((f, (v.to_string(),)))
+    }
+
+    /// The result of a pickled state (`__reduce__`).
+    #[staticmethod]
+    fn _from_state(py: Python<'_>, text: &str) -> PyResult<Self> {
+        let v = state::parse(text)?;
+        let c = state::floats(&v, "chamber")?;
+        let p = state::floats(&v, "pressure_kpa")?;
+        let a = state::floats(&v, "angle_deg")?;
+        let tests = bending_tests(&c, &p, &a).map_err(py_err)?;
+        let torque_from = match v.get("torque_from") {
+            Some(Value::String(s)) if s == "arc" => TorqueFrom::Arc,
+            Some(m @ Value::Object(_)) => TorqueFrom::Model {
+                elements: state::count(m, "elements")?,
+                ea_n: state::opt_float(m, "ea_n")?,
+            },
+            _ => return Err(state::bad_state("torque_from")),
+        };
+        let req = ChambersRequest {
+            ei_n_m2: state::float(&v, "ei_n_m2")?,
+            length_m: state::float(&v, "length_m")?,
+            tests,
+            torque_from,
+            source: None,
+            degree: state::count(&v, "degree")?,
+            units_checked: state::flag(&v, "units_checked")?,
+            names: Names::Keys,
+        };
+        let mut out = py
+            .detach(|| ancf_report::identify::identify_chambers(&req))
+            .map_err(py_err)?;
+        out.time = state::duration_of(&v, "time")?;
+        Ok(PyChambersResult { out, req })
+    }
+
+    /// Equal when computed from the same request, bit for bit (the time aside): the fits
+    /// follow from it.
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyChambersResult>()
+            .is_ok_and(|o| chambers_state(&o.get().req) == chambers_state(&self.req))
+    }
+}
+
+/// The state of a chamber identification's request, floats as bit patterns.
+fn chambers_state(req: &ChambersRequest) -> Value {
+    let column = |f: fn(&ancf_core::identify::BendingTest) -> f64| {
+        state::bits(&req.tests.iter().map(f).collect::<Vec<f64>>())
+    };
+    json!({
+        "ei_n_m2": req.ei_n_m2.to_bits(),
+        "length_m": req.length_m.to_bits(),
+        "chamber": column(|t| f64::from(t.chamber)),
+        "pressure_kpa": column(|t| t.pressure_kpa),
+        "angle_deg": column(|t| t.angle_deg),
+        "torque_from": match req.torque_from {
+            TorqueFrom::Arc => json!("arc"),
+            TorqueFrom::Model { elements, ea_n } => {
+                json!({"elements": elements, "ea_n": state::opt_bits(ea_n)})
+            }
+        },
+        "degree": req.degree,
+        "units_checked": req.units_checked,
+    })
 }
 
 /// Chamber coefficients S_j from horizontal bending tests (paper eqs. 36–37), as
@@ -468,29 +648,33 @@ impl PyChambersResult {
 /// standard errors and 95 % intervals.
 #[pyfunction]
 #[pyo3(
-    signature = (ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from="arc", elements=4, ea_n=None, degree=1, units_checked=false),
+    signature = (ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from="arc", elements=Elements(4), ea_n=None, degree=Degree(1), units_checked=false),
     text_signature = "(ei_n_m2, length_m, chamber, pressure_kpa, angle_deg, *, torque_from='arc', elements=4, ea_n=None, degree=1, units_checked=False)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn identify_chambers(
-    ei_n_m2: f64,
-    length_m: f64,
+    ei_n_m2: EiNM2,
+    length_m: LengthM,
     chamber: &Bound<'_, PyAny>,
     pressure_kpa: &Bound<'_, PyAny>,
     angle_deg: &Bound<'_, PyAny>,
     torque_from: &str,
-    elements: usize,
-    ea_n: Option<f64>,
-    degree: usize,
+    elements: Elements,
+    ea_n: Option<EaN>,
+    degree: Degree,
     units_checked: bool,
 ) -> PyResult<PyChambersResult> {
+    let (ei_n_m2, length_m, ea_n) = (ei_n_m2.0, length_m.0, ea_n.map(|e| e.0));
+    // Negative counts become 0, which the report refuses with its own message.
+    let elements = usize::try_from(elements.0).unwrap_or(0);
+    let degree = usize::try_from(degree.0).unwrap_or(0);
     let c = floats(chamber, "chamber")?;
     let p = floats(pressure_kpa, "pressure_kpa")?;
     let a = floats(angle_deg, "angle_deg")?;
     let tests = bending_tests(&c, &p, &a).map_err(py_err)?;
     let torque_from =
         TorqueFrom::parse(torque_from, elements, ea_n, Names::Keys).map_err(py_err)?;
-    let out = ancf_report::identify::identify_chambers(&ChambersRequest {
+    let req = ChambersRequest {
         ei_n_m2,
         length_m,
         tests,
@@ -499,7 +683,7 @@ pub(super) fn identify_chambers(
         degree,
         units_checked,
         names: Names::Keys,
-    })
-    .map_err(py_err)?;
-    Ok(PyChambersResult { out })
+    };
+    let out = ancf_report::identify::identify_chambers(&req).map_err(py_err)?;
+    Ok(PyChambersResult { out, req })
 }

@@ -79,7 +79,8 @@ fn unit_of(name: &str) -> &'static str {
         ("_s", "s"),
     ]
     .iter()
-    .find(|(suffix, _)| name.ends_with(suffix))
+    // `kpa` itself (Rig.set_pressures) names its unit as `payload_kpa` does.
+    .find(|(suffix, _)| name.ends_with(suffix) || name == &suffix[1..])
     .map_or("", |(_, unit)| unit)
 }
 
@@ -146,6 +147,37 @@ number_args! {
     Seed(i128): "seed", "a whole number";
     /// `threads`, a count.
     Threads(i64): "threads", "a whole number (of threads)";
+}
+
+number_args! {
+    /// `length_m`, m (identify).
+    LengthM(f64): "length_m", "a number (a length in m)";
+    /// `linear_density_kg_m`, kg/m (identify).
+    LinearDensityKgM(f64): "linear_density_kg_m", "a number (a mass per length in kg/m)";
+    /// `ea_n`, N (identify).
+    EaN(f64): "ea_n", "a number (an axial rigidity in N)";
+    /// `ei_n_m2`, N·m² (identify).
+    EiNM2(f64): "ei_n_m2", "a number (a flexural rigidity in N·m²)";
+    /// `gravity_m_s2`, m/s² (identify).
+    GravityMS2(f64): "gravity_m_s2", "a number (an acceleration in m/s²)";
+    /// `max_pressure_kpa`, kPa (identify).
+    MaxPressureKpa(f64): "max_pressure_kpa", "a number (a pressure in kPa)";
+    /// `elements`, a count (identify).
+    Elements(i64): "elements", "a whole number (of elements)";
+    /// `degree` of a chamber curve (identify).
+    Degree(i64): "degree", "a whole number (a curve degree: 1, 2 or 3)";
+    /// `holdout`, a fraction of the rows (calibrate).
+    Holdout(f64): "holdout", "a number (a fraction of the rows, 0 to 1, no unit)";
+    /// `gain` of the feedback, per step (Controller).
+    Gain(f64): "gain", "a number (a feedback gain per step, no unit)";
+    /// `baud`, bit/s (Rig).
+    Baud(i64): "baud", "a whole number (a rate in bit/s)";
+    /// `watchdog_ms`, ms (Rig).
+    WatchdogMs(i64): "watchdog_ms", "a whole number (a time in ms)";
+    /// `boot_wait_ms`, ms (Rig).
+    BootWaitMs(i64): "boot_wait_ms", "a whole number (a time in ms)";
+    /// `reply_timeout_ms`, ms (Rig).
+    ReplyTimeoutMs(i64): "reply_timeout_ms", "a whole number (a time in ms)";
 }
 
 /// A 1-D float64 sequence: a list or tuple of numbers, or any array-like numpy converts.

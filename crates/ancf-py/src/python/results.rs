@@ -62,6 +62,44 @@ pub(super) mod state {
             .ok_or_else(|| bad(key))
     }
 
+    /// An optional float: its bit pattern, or null.
+    pub(in super::super) fn opt_bits(x: Option<f64>) -> Value {
+        x.map_or(Value::Null, |x| x.to_bits().into())
+    }
+
+    /// The optional float of [`opt_bits`] (a missing key is refused, as null is `None`).
+    pub(in super::super) fn opt_float(v: &Value, key: &str) -> PyResult<Option<f64>> {
+        match v.get(key) {
+            Some(Value::Null) => Ok(None),
+            Some(_) => float(v, key).map(Some),
+            None => Err(bad(key)),
+        }
+    }
+
+    /// A boolean.
+    pub(in super::super) fn flag(v: &Value, key: &str) -> PyResult<bool> {
+        v.get(key).and_then(Value::as_bool).ok_or_else(|| bad(key))
+    }
+
+    /// A text.
+    pub(in super::super) fn string(v: &Value, key: &str) -> PyResult<String> {
+        v.get(key)
+            .and_then(Value::as_str)
+            .map(str::to_owned)
+            .ok_or_else(|| bad(key))
+    }
+
+    /// The TypeError of pickling an object with live state (`class`, e.g. "Tracker"; `why`
+    /// it cannot be restored elsewhere, and what to pickle instead).
+    pub(in super::super) fn unpicklable(class: &str, why: &str) -> pyo3::PyErr {
+        pyo3::exceptions::PyTypeError::new_err(format!("cannot pickle ancf.{class}: {why}"))
+    }
+
+    /// The ValueError of a state that cannot be restored (`what`: the key or the reason).
+    pub(in super::super) fn bad_state(what: &str) -> pyo3::PyErr {
+        bad(what)
+    }
+
     pub(in super::super) fn duration(d: Duration) -> Value {
         json!([d.as_secs(), d.subsec_nanos()])
     }
@@ -154,6 +192,11 @@ pub(super) mod state {
             snap_throughs: count(v, "snap_throughs")?,
         };
         Ok(sol)
+    }
+
+    /// A text of a restored report that is a `&'static str` in Rust (a unit): [`intern`].
+    pub(in super::super) fn static_text(s: &str) -> &'static str {
+        intern(s)
     }
 
     /// A text of the core's errors (a stage or field name) as the `&'static str` they hold:

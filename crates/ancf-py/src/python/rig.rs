@@ -28,7 +28,7 @@ use ancf_hw::sim::{FaultPlan, SimClock, SimHandle, SimLink, SimOptions};
 use ancf_hw::transport::Transport;
 
 use super::robot::PyRobot;
-use super::AncfError;
+use super::{AncfError, Baud, BootWaitMs, ReplyTimeoutMs, WatchdogMs};
 use crate::robot_file;
 
 create_exception!(
@@ -285,22 +285,33 @@ impl PyRig {
     /// `robot` (an `ancf.Robot`; the built-in robot if None) gives the limits checked on
     /// the host and must have as many sections as the board.
     #[staticmethod]
-    #[pyo3(signature = (port, robot=None, baud=115_200, watchdog_ms=500, boot_wait_ms=2000, reply_timeout_ms=200))]
+    #[pyo3(signature = (port, robot=None, baud=Baud(115_200), watchdog_ms=WatchdogMs(500), boot_wait_ms=BootWaitMs(2000), reply_timeout_ms=ReplyTimeoutMs(200)))]
     fn open(
         py: Python<'_>,
         port: &str,
         robot: Option<&Bound<'_, PyAny>>,
-        baud: u32,
-        watchdog_ms: u16,
-        boot_wait_ms: u32,
-        reply_timeout_ms: u32,
+        baud: Baud,
+        watchdog_ms: WatchdogMs,
+        boot_wait_ms: BootWaitMs,
+        reply_timeout_ms: ReplyTimeoutMs,
     ) -> PyResult<PyRig> {
+        let (watchdog_ms, boot_wait_ms, reply_timeout_ms) =
+            (watchdog_ms.0, boot_wait_ms.0, reply_timeout_ms.0);
+        let baud = u32::try_from(baud.0)
+            .ok()
+            .filter(|&b| b > 0)
+            .ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "baud must be a positive rate in bit/s (got {})",
+                    baud.0
+                ))
+            })?;
         if watchdog_ms != 0 && !(50..=5000).contains(&watchdog_ms) {
             return Err(PyValueError::new_err(format!(
                 "watchdog_ms must be 0 or in 50..=5000 (got {watchdog_ms})"
             )));
         }
-        if boot_wait_ms > 60_000 {
+        if !(0..=60_000).contains(&boot_wait_ms) {
             return Err(PyValueError::new_err(format!(
                 "boot_wait_ms must be in 0..=60000 (got {boot_wait_ms})"
             )));
@@ -311,11 +322,17 @@ impl PyRig {
             )));
         }
         let (robot, label) = core_robot(robot)?;
-        let boot_wait = Duration::from_millis(boot_wait_ms.into());
+        // In range (checked above): the casts are exact.
+        let (watchdog_ms, boot_wait_ms, reply_timeout_ms) = (
+            watchdog_ms as u16,
+            boot_wait_ms as u64,
+            reply_timeout_ms as u64,
+        );
+        let boot_wait = Duration::from_millis(boot_wait_ms);
         let link = py
             .detach(|| SerialTransport::open(port, baud, boot_wait))
             .map_err(|e| RigError::new_err(e.to_string()))?;
-        let reply_timeout = Duration::from_millis(reply_timeout_ms.into());
+        let reply_timeout = Duration::from_millis(reply_timeout_ms);
         PyRig::start(
             py,
             Box::new(link),
@@ -411,8 +428,9 @@ impl PyRig {
     fn set_pressures<'py>(
         &self,
         py: Python<'py>,
-        kpa: Vec<f64>,
+        kpa: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let kpa = super::floats(kpa, "kpa")?;
         let pa: Vec<f64> = kpa.iter().map(|p| p * 1e3).collect();
         self.robot.load_from_pressures_pa(&pa).map_err(|e| {
             PyValueError::new_err(format!("{e} ({}); nothing was sent", self.label))
@@ -465,6 +483,15 @@ impl PyRig {
             closed?;
         }
         Ok(false)
+    }
+
+    /// Refused: a rig is an open session with a board.
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(super::results::state::unpicklable(
+            "Rig",
+            "it is an open session with a board (a link and its heartbeat thread); open a new \
+             one with Rig.open or Rig.mock",
+        ))
     }
 
     fn __repr__(&self) -> String {

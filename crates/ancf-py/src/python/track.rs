@@ -369,7 +369,9 @@ impl PyTrackResult {
 
 /// A trajectory tracker that keeps its state between batches: each `track` call continues
 /// from the last point of the previous one (on its branch) and reuses its atlas. Made by
-/// `Robot.tracker()`. Thread-safe (calls are serialised).
+/// `Robot.tracker()`. Thread-safe (calls are serialised). It does not pickle (TypeError):
+/// it is live state (the last equilibrium it warms from, the atlas it grew), which a copy
+/// could not share; pickle its `TrackResult`s and make a new tracker from the robot.
 #[pyclass(name = "Tracker", module = "ancf", frozen)]
 pub struct PyTracker {
     pub(super) model: Arc<Model>,
@@ -438,5 +440,14 @@ impl PyTracker {
         PyRobot {
             model: Arc::clone(&self.model),
         }
+    }
+
+    /// Refused: a tracker is live state (see the class).
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(state::unpicklable(
+            "Tracker",
+            "it is live state (the last equilibrium it warms from and its atlas); pickle its \
+             TrackResults, and make a new tracker with Robot.tracker()",
+        ))
     }
 }
