@@ -169,7 +169,8 @@ def test_bad_arguments():
         ancf.Rig.open("/dev/null", reply_timeout_ms=5)
     with pytest.raises(ValueError, match="boot_wait_ms"):
         ancf.Rig.open("/dev/null", boot_wait_ms=70_000)
-    with pytest.raises(OverflowError):
+    # A negative count is bad input like any other (it was pyo3's OverflowError).
+    with pytest.raises(ValueError, match="boot_wait_ms"):
         ancf.Rig.open("/dev/null", boot_wait_ms=-1)
     with pytest.raises(ancf.RigError, match="cannot open"):
         ancf.Rig.open("/nonexistent/tty")
