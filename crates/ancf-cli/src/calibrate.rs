@@ -133,9 +133,9 @@ pub fn run(args: CalibrateArgs) -> Result<()> {
 pub fn robot_file_text(c: &Calibration) -> String {
     let r = &c.report;
     let mut out = format!(
-        "# Calibrated by `ancf calibrate` from {} ({} poses fitted; fit {}),\n# starting from {}.\n",
+        "# Calibrated by `ancf calibrate` from {} ({} fitted; fit {}),\n# starting from {}.\n",
         r.data,
-        r.fitted_poses,
+        ancf_report::csv::count(r.fitted_poses, "pose"),
         r.fit.join(","),
         r.robot
     );
@@ -192,9 +192,9 @@ pub fn text(r: &CalibrationReport) -> String {
     let held = r.holdout.as_ref().map_or(0, |h| h.lines.len());
     let _ = writeln!(
         o,
-        "calibrate  {}: {} rows, {} fitted, {} held out, {} left out; robot {}",
+        "calibrate  {}: {}, {} fitted, {} held out, {} left out; robot {}",
         r.data,
-        r.rows,
+        ancf_report::csv::count(r.rows, "row"),
         r.fitted_poses,
         held,
         r.left_out.len(),
@@ -234,9 +234,9 @@ pub fn text(r: &CalibrationReport) -> String {
     residual_lines(&mut o, "residuals", &r.residuals, Some(&r.start_residuals));
     let _ = writeln!(
         o,
-        "           σ = {} mm per coordinate ({} degrees of freedom); correlation condition number {:.3e}",
+        "           σ = {} mm per coordinate ({} of freedom); correlation condition number {:.3e}",
         mm(r.residual_std_m),
-        r.dof,
+        ancf_report::csv::count(r.dof, "degree"),
         r.condition_number
     );
     if let Some(h) = &r.holdout {

@@ -458,8 +458,14 @@ fn summary_text(s: &FollowSummary, input: &str, vent: &str, board: Option<&str>)
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "follow     {input}: {} targets, {} ok, {} branch jumps, {} unreachable; {} sends, max |P| on the wire {:.1} kPa; {:.2} s",
-        s.targets, s.ok, s.branch_jumps, s.unreachable, s.sends, s.max_abs_wire_kpa, s.duration_s
+        "follow     {input}: {}, {} ok, {}, {} unreachable; {}, max |P| on the wire {:.1} kPa; {:.2} s",
+        ancf_report::csv::count(s.targets, "target"),
+        s.ok,
+        ancf_report::csv::count(s.branch_jumps, "branch jump"),
+        s.unreachable,
+        ancf_report::csv::count(s.sends, "send"),
+        s.max_abs_wire_kpa,
+        s.duration_s
     );
     let _ = writeln!(
         o,
@@ -469,8 +475,9 @@ fn summary_text(s: &FollowSummary, input: &str, vent: &str, board: Option<&str>)
     if s.corrections + s.corrections_held > 0 {
         let _ = writeln!(
             o,
-            "feedback   {} corrections, {} held at the limits",
-            s.corrections, s.corrections_held
+            "feedback   {}, {} held at the limits",
+            ancf_report::csv::count(s.corrections, "correction"),
+            s.corrections_held
         );
     }
     if let (Some(m), Some(x)) = (s.twin_mean_error_m, s.twin_max_error_m) {

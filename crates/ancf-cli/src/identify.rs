@@ -278,6 +278,8 @@ fn flexural_text(fit: &Flexural) -> String {
             "  {:>4}  {:>12}  {:>14}  {:>14}  {:>12}",
             "test", "tip mass [g]", "measured [mm]", "model [mm]", "resid. [mm]"
         )?;
+        // A residual that rounds to zero is printed 0.0000, not -0.0000.
+        let unsigned_zero = |v: f64| if (v * 1e4).round() == 0.0 { 0.0 } else { v };
         for (i, (t, m)) in fit.tests.iter().zip(&fit.model_m).enumerate() {
             writeln!(
                 o,
@@ -286,7 +288,7 @@ fn flexural_text(fit: &Flexural) -> String {
                 t.tip_mass_kg * 1e3,
                 t.deflection_m * 1e3,
                 m * 1e3,
-                (m - t.deflection_m) * 1e3
+                unsigned_zero((m - t.deflection_m) * 1e3)
             )?;
         }
         Ok(())

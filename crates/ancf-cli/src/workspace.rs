@@ -245,8 +245,8 @@ fn to_text(out: &WorkspaceOut, robot_label: &str) -> String {
             if w.off_grid > 0 {
                 writeln!(
                     o,
-                    "  warning: {} tips fell outside the grid (beyond 1.1 x the robot's reach) and are not counted",
-                    w.off_grid
+                    "  warning: {} outside the grid (beyond 1.1 x the robot's reach), not counted",
+                    count(w.off_grid, "tip")
                 )?;
             }
         }

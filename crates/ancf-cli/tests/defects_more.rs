@@ -23,7 +23,10 @@ fn send_asks_an_empty_pressure_file_for_the_pressure_columns() {
     let o = ancf(&["send", "--mock", header.to_str().unwrap()]);
     assert!(!o.status.success());
     let err = stderr(&o);
-    assert!(err.contains("no rows") && err.contains("nothing to send"), "{err}");
+    assert!(
+        err.contains("no rows") && err.contains("nothing to send"),
+        "{err}"
+    );
     assert!(!err.contains("replay"), "{err}");
 }
 
@@ -69,8 +72,14 @@ fn identify_flexural_counts_tests_and_gives_lengths_in_mm() {
     let max = column.iter().fold(0.0f64, |m, r| m.max(r.abs()));
     let printed_rms = number_after(&text, "residual", "RMS", "mm");
     let printed_max = number_after(&text, "residual", "largest", "mm");
-    assert!((printed_rms - rms).abs() < 1e-3, "{printed_rms} vs {rms}\n{text}");
-    assert!((printed_max - max).abs() < 1e-3, "{printed_max} vs {max}\n{text}");
+    assert!(
+        (printed_rms - rms).abs() < 1e-3,
+        "{printed_rms} vs {rms}\n{text}"
+    );
+    assert!(
+        (printed_max - max).abs() < 1e-3,
+        "{printed_max} vs {max}\n{text}"
+    );
     // The rig's length too: 0.1528 m is 152.8 mm.
     assert_eq!(number_after(&text, "rig", "L =", "mm"), 152.8, "{text}");
     for line in text.lines().take_while(|l| !l.starts_with('#')) {
@@ -100,6 +109,10 @@ fn identify_flexural_says_one_test_and_one_element() {
     assert!(text.contains(": 1 loading test, 1 element, EI"), "{text}");
     assert!(text.contains(", 1 element, EA"), "{text}");
     assert!(!text.contains("1 elements"), "{text}");
+    // The one test's residual rounds to zero: printed without a sign.
+    let column = residual_column_mm(&text);
+    assert_eq!(column, [0.0], "{text}");
+    assert!(!text.contains("-0.0000"), "{text}");
 }
 
 #[test]
@@ -108,7 +121,10 @@ fn track_counts_its_atlas_builds() {
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
     assert!(!err.contains("(s)"), "{err}");
-    let time = err.lines().find(|l| l.starts_with("time")).expect("a time line");
+    let time = err
+        .lines()
+        .find(|l| l.starts_with("time"))
+        .expect("a time line");
     assert!(
         time.contains(" 1 atlas build (") || time.contains(" atlas builds ("),
         "{time}"
@@ -122,6 +138,13 @@ fn follow_counts_safety_violations() {
     let err = stderr(&o);
     assert!(!err.contains("(s)"), "{err}");
     assert!(err.contains("0 safety violations"), "{err}");
+    // One target: singular.
+    let one = write_scratch("dm-follow-one.csv", "x_m,y_m\n0.08,-0.27\n");
+    let o = ancf(&["follow", "--mock", one.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains(": 1 target, "), "{err}");
+    assert!(!err.contains("1 targets") && !err.contains("(s)"), "{err}");
 }
 
 #[test]
@@ -140,4 +163,40 @@ fn calibrate_counts_threads_parameters_and_poses() {
     assert!(!text.contains("(s)"), "{text}");
     assert!(text.contains("on 1 thread\n"), "{text}");
     assert!(text.contains("fit base-angle (1 parameter)"), "{text}");
+}
+
+#[test]
+fn too_few_tests_are_counted_in_singular_and_plural() {
+    let one = write_scratch(
+        "dm-bending-one.csv",
+        "chamber,pressure_kpa,angle_deg\n1,50,20\n",
+    );
+    let o = ancf(&[
+        "identify",
+        "chambers",
+        "--ei-n-m2",
+        "0.0231",
+        "--length-m",
+        "0.1528",
+        "--data",
+        one.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("chamber 1: 1 bending test given"), "{err}");
+    let empty = write_scratch("dm-loading-empty.csv", "tip_mass_kg,deflection_m\n");
+    let o = ancf(&[
+        "identify",
+        "flexural",
+        "--length-m",
+        "0.1528",
+        "--linear-density-kg-m",
+        "0.5",
+        "--tests",
+        empty.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("0 loading tests given"), "{err}");
+    assert!(!err.contains("(s)"), "{err}");
 }

@@ -328,7 +328,7 @@ fn identify_bad_data_is_one_line() {
         &["nonmono.csv:3", "heavier tip mass"],
     );
     let empty = write("empty.csv", "tip_mass_kg,deflection_m\n");
-    run(flex(&["--tests", &empty]), &["0 loading test(s)"]);
+    run(flex(&["--tests", &empty]), &["0 loading tests given"]);
     let garbage = write("garbage.csv", "tip_mass_kg,deflection_m\n0.03,abc\n");
     run(
         flex(&["--tests", &garbage]),

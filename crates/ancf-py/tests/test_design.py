@@ -285,7 +285,7 @@ def test_flexural_recovers_the_ei_with_another_gravity_and_axial_rigidity():
 @pytest.mark.parametrize(
     "args, kwargs, match",
     [
-        ((L, 0.5, [], []), {}, r"0 loading test\(s\) given, at least 1 needed"),
+        ((L, 0.5, [], []), {}, r"0 loading tests given, at least 1 needed"),
         ((L, 0.5, 0.05, 0.01), {}, "row 1: deflection_m = 0.01 is impossible for any positive EI: gravity deflects the tip downwards"),
         ((L, 0.5, 0.05, -0.2), {}, "impossible for any positive EI: even with EI → 0"),
         ((L, 0.5, 0.05, -50.0), {}, "deflection_m = -50 looks like millimetres"),
@@ -421,9 +421,9 @@ def test_chambers_recover_the_coefficients_of_forward_solves():
 @pytest.mark.parametrize(
     "args, match",
     [
-        (([1], [50], [20.0]), r"chamber 1: 1 bending test\(s\) given, at least 2 needed"),
-        (([1, 1, 2], [50, 100, 50], [20.0, 40.0, -20.0]), r"chamber 2: 1 bending test\(s\) given, at least 2 needed"),
-        (([2, 2], [50, 100], [-20.0, -40.0]), r"chamber 1: 0 bending test\(s\) given"),
+        (([1], [50], [20.0]), r"chamber 1: 1 bending test given, at least 2 needed"),
+        (([1, 1, 2], [50, 100, 50], [20.0, 40.0, -20.0]), r"chamber 2: 1 bending test given, at least 2 needed"),
+        (([2, 2], [50, 100], [-20.0, -40.0]), r"chamber 1: 0 bending tests given"),
         (([1, 1], [50e3, 100e3], [20.0, 40.0]), "row 1: pressure_kpa = 50000 looks like pascals"),
         (([1, 1], [50, 100], [0.35, 0.7]), "angle_deg .* looks like radians"),
         (([1, 3], [50, 100], [20.0, 40.0]), "row 2: chamber 3 does not exist"),

@@ -128,16 +128,17 @@ impl fmt::Display for IdentifyError {
                 chamber,
                 given,
                 needed,
-            } => match chamber {
-                Some(c) => write!(
-                    f,
-                    "chamber {c}: {given} bending test(s) given, at least {needed} needed"
-                ),
-                None => write!(
-                    f,
-                    "{given} loading test(s) given, at least {needed} needed"
-                ),
-            },
+            } => {
+                // "1 test", "0 tests": singular and plural without an allocator.
+                let s = if given == 1 { "" } else { "s" };
+                match chamber {
+                    Some(c) => write!(
+                        f,
+                        "chamber {c}: {given} bending test{s} given, at least {needed} needed"
+                    ),
+                    None => write!(f, "{given} loading test{s} given, at least {needed} needed"),
+                }
+            }
             IdentifyError::NotFinite { index, field } => {
                 write!(f, "row {}: {field} is not a finite number", index + 1)
             }
