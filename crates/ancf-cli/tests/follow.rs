@@ -496,7 +496,7 @@ fn measurements_from_a_file_correct_and_show() {
     assert_eq!(rows[0][11], "0.0801", "the last measurement shown: {out}");
     // Read at once, the backlog is one correction, not five.
     assert!(
-        stderr(&o).contains("feedback   1 corrections"),
+        stderr(&o).contains("feedback   1 correction,"),
         "{}",
         stderr(&o)
     );
