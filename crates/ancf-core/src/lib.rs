@@ -25,6 +25,7 @@ mod robot;
 mod scalar;
 mod sensitivity;
 mod solver;
+mod spatial;
 mod track;
 #[cfg(feature = "kernels")]
 pub mod tridiag;
@@ -49,6 +50,11 @@ pub use robot::{
 };
 pub use sensitivity::EquilibriumTangent;
 pub use solver::{Solution, Solver, SolverOptions, Tip};
+pub use spatial::{
+    Chamber, SpatialError, SpatialPose, SpatialRobot, SpatialSection, SpatialSolution,
+    SpatialSolver, MAX_SPATIAL_CHAMBERS, MAX_SPATIAL_DOF, MAX_SPATIAL_NODES, MAX_SPATIAL_SECTIONS,
+    SPATIAL_DOF_PER_SECTION, SPATIAL_LINKS, SPATIAL_MODES,
+};
 pub use track::{Continuity, PointStatus, TrackPoint, Tracker};
 
 /// Node capacity that suits hosts: up to 64 elements in all.

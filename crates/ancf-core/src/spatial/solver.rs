@@ -1,0 +1,774 @@
+//! The spatial equilibrium: Newton's method on the Legendre-strain generalised forces.
+//!
+//! # Discrete model
+//!
+//! Each section's body strain `u = (κ₁, κ₂, τ)` is `u_c(s) = Σₖ q_{ck} Pₖ(2s/l − 1)`,
+//! `k < SPATIAL_MODES`. The elastic energy `½ ∫ (u − û)ᵀ K (u − û) ds` is integrated exactly
+//! (Legendre orthogonality: `∫ Pⱼ Pₖ ds = l δⱼₖ / (2k + 1)`), so a chamber moment `M` loads
+//! only the `P₀` coefficients with the constant force `M l`. The kinematics is a chain of
+//! [`SPATIAL_LINKS`] straight links per section: link `n` turns by the Cayley rotation of
+//! `ψ = (h/2) u(sₙ)` (`sₙ` its middle, `h = l / SPATIAL_LINKS`) at its start, runs straight
+//! for `h`, and turns by the same `ψ` at its end — a second-order Lie-group integrator of
+//! `R' = R [u]ₓ`, `r' = R e₃`. Its weight acts at its middle; plates are rigid transforms
+//! with their weight at their middle; payload and tip force act at the tip.
+//!
+//! The residual is the exact gradient of that discrete energy: every joint rotation does the
+//! virtual work `(R D(ψ) δψ) · m` with `m` the moment of the distal loads about the joint and
+//! `D(ψ) = (I + ½[ψ]ₓ) / (1 + ¼|ψ|²)` the Cayley map's left-trivialised derivative. The
+//! tangent is its exact derivative (so the symmetric energy Hessian): a forward recursion of
+//! the joints' rotation and position Jacobians, with the distal loads' moment and its
+//! derivative taken as totals minus prefix sums (two forward passes, no stored history).
+//! Cayley rather than `exp` because its derivative's derivative is rational and short.
+
+use nalgebra::{Matrix3, RealField, Vector3};
+
+use super::robot::{
+    SpatialError, SpatialRobot, MAX_SPATIAL_DOF, MAX_SPATIAL_SECTIONS, SPATIAL_DOF_PER_SECTION,
+    SPATIAL_MODES,
+};
+use crate::scalar::c;
+
+/// Straight links per section of the kinematic chain (the integrator's steps).
+pub const SPATIAL_LINKS: usize = 32;
+/// Most backbone samples of a [`SpatialSolution`]: the clamp, the base plate's end, every
+/// link end and every plate end.
+pub const MAX_SPATIAL_NODES: usize = 2 + MAX_SPATIAL_SECTIONS * (SPATIAL_LINKS + 1);
+
+const D: usize = MAX_SPATIAL_DOF;
+type Jac<T> = [[T; D]; 3];
+type Mat<T> = [[T; D]; D];
+
+/// A point of the backbone with its material frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpatialPose<T: RealField + Copy> {
+    /// Position, m (global frame).
+    pub position_m: Vector3<T>,
+    /// Material frame `(d₁, d₂, d₃)` as columns, `d₃` the tangent.
+    pub rotation: Matrix3<T>,
+}
+
+/// An equilibrium of a [`SpatialSolver`].
+#[derive(Clone, Copy, Debug)]
+pub struct SpatialSolution<T: RealField + Copy> {
+    coefficients: [T; D],
+    dof: usize,
+    nodes: [SpatialPose<T>; MAX_SPATIAL_NODES],
+    node_count: usize,
+    /// The tip (far end of the last plate).
+    pub tip: SpatialPose<T>,
+    /// Whether the tangent (the energy Hessian) is positive definite: Cholesky succeeds.
+    pub stable: bool,
+    /// Negative pivots of its `LDLᵀ` factorisation, the count of unstable modes (Sylvester).
+    pub negative_pivots: usize,
+    /// Newton iterations of the solve, all load steps together.
+    pub iterations: usize,
+    /// Largest generalised force left, N·m.
+    pub residual_n_m: T,
+}
+
+impl<T: RealField + Copy> SpatialSolution<T> {
+    /// The strain coefficients `q`, section by section, `κ₁, κ₂, τ` each `P₀…P₃`, 1/m.
+    pub fn coefficients(&self) -> &[T] {
+        &self.coefficients[..self.dof]
+    }
+
+    /// The backbone from the clamp to the tip: the clamp, the base plate's end, each link end
+    /// and each plate end.
+    pub fn backbone(&self) -> &[SpatialPose<T>] {
+        &self.nodes[..self.node_count]
+    }
+}
+
+/// Scratch of one evaluation: totals, prefix sums and Jacobians.
+struct Work<T> {
+    g: [T; D],
+    h: Mat<T>,
+    csum: [[T; 3]; D],
+    a_b: Jac<T>,
+    jt: Jac<T>,
+    jr: Jac<T>,
+}
+
+fn hat<T: RealField + Copy>(v: &Vector3<T>) -> Matrix3<T> {
+    v.cross_matrix()
+}
+
+/// The Cayley rotation `I + 4/(4 + |ψ|²) ([ψ]ₓ + ½[ψ]ₓ²)`.
+fn cayley<T: RealField + Copy>(psi: &Vector3<T>) -> Matrix3<T> {
+    let p = hat(psi);
+    let k = c::<T>(4.0) / (c::<T>(4.0) + psi.norm_squared());
+    Matrix3::identity() + (p + p * p * c::<T>(0.5)) * k
+}
+
+/// Legendre `P₀…P₃` at the middle of each link, `x ∈ (−1, 1)`.
+fn legendre<T: RealField + Copy>(n: usize) -> [T; SPATIAL_MODES] {
+    let x = c::<T>(2.0 * (n as f64 + 0.5) / SPATIAL_LINKS as f64 - 1.0);
+    let half = c::<T>(0.5);
+    [
+        T::one(),
+        x,
+        (c::<T>(3.0) * x * x - T::one()) * half,
+        (c::<T>(5.0) * x * x * x - c::<T>(3.0) * x) * half,
+    ]
+}
+
+/// The column of coefficient `k` of component `comp` of section `sec`.
+fn col(sec: usize, comp: usize, k: usize) -> usize {
+    sec * SPATIAL_DOF_PER_SECTION + comp * SPATIAL_MODES + k
+}
+
+/// Equilibria of one [`SpatialRobot`], warm-started from the previous solve.
+#[derive(Clone, Debug)]
+pub struct SpatialSolver<T: RealField + Copy> {
+    robot: SpatialRobot<T>,
+    legendre: [[T; SPATIAL_MODES]; SPATIAL_LINKS],
+    last: Option<[T; D]>,
+}
+
+/// What one chain pass does besides the kinematics.
+#[derive(Clone, Copy, PartialEq)]
+enum Pass {
+    /// Load totals only.
+    Totals,
+    /// The residual (needs the totals).
+    Residual,
+    /// Residual and tangent.
+    Tangent,
+}
+
+impl<T: RealField + Copy> SpatialSolver<T> {
+    /// A solver for this robot.
+    pub fn new(robot: SpatialRobot<T>) -> Self {
+        SpatialSolver {
+            robot,
+            legendre: core::array::from_fn(legendre),
+            last: None,
+        }
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &SpatialRobot<T> {
+        &self.robot
+    }
+
+    /// Forgets the previous solution, so the next solve is cold.
+    pub fn reset(&mut self) {
+        self.last = None;
+    }
+
+    fn dof(&self) -> usize {
+        self.robot.dof()
+    }
+
+    /// The exact weightless answer `q = K⁻¹ M` on the `P₀` modes.
+    fn unloaded(&self, m: &[Vector3<T>; MAX_SPATIAL_SECTIONS]) -> [T; D] {
+        let mut q = [T::zero(); D];
+        for (i, s) in self.robot.sections().iter().enumerate() {
+            let k = [s.ei_n_m2, s.ei_n_m2, s.gj_n_m2];
+            for comp in 0..3 {
+                q[col(i, comp, 0)] = m[i][comp] / k[comp];
+            }
+        }
+        q
+    }
+
+    /// One pass along the chain at strain `q` with the loads scaled by `lam`. `totals` are
+    /// `(ΣF, Σ r × F)` of all loads (from a [`Pass::Totals`] pass); `record` receives the
+    /// backbone.
+    #[allow(clippy::too_many_arguments)]
+    fn pass(
+        &self,
+        q: &[T; D],
+        lam: T,
+        pass: Pass,
+        totals: (Vector3<T>, Vector3<T>),
+        w: &mut Work<T>,
+        mut record: Option<&mut SpatialSolution<T>>,
+    ) -> (Vector3<T>, Vector3<T>) {
+        let robot = &self.robot;
+        let n = self.dof();
+        let jac = pass == Pass::Tangent;
+        let zero = T::zero();
+        let half = c::<T>(0.5);
+        let e3 = Vector3::z();
+        let g = robot.gravity_m_s2 * lam;
+        let (f_tot, s_tot) = totals;
+        let mut f_b = Vector3::zeros();
+        let mut s_b = Vector3::zeros();
+        if jac {
+            w.a_b = [[zero; D]; 3];
+            w.jt = [[zero; D]; 3];
+            w.jr = [[zero; D]; 3];
+            w.csum = [[zero; 3]; D];
+        }
+        let mut rot = robot.base_rotation;
+        let mut r = robot.base_position_m;
+        let push = |rec: &mut Option<&mut SpatialSolution<T>>, r: Vector3<T>, rot: Matrix3<T>| {
+            if let Some(sol) = rec.as_deref_mut() {
+                sol.nodes[sol.node_count] = SpatialPose {
+                    position_m: r,
+                    rotation: rot,
+                };
+                sol.node_count += 1;
+            }
+        };
+        push(&mut record, r, rot);
+        r += rot * e3 * robot.base_offset_m;
+        push(&mut record, r, rot);
+
+        // A dead load `f` at `p`, whose position Jacobian is `jr − d [t]ₓ jt`.
+        let load = |w: &mut Work<T>,
+                    f_b: &mut Vector3<T>,
+                    s_b: &mut Vector3<T>,
+                    p: Vector3<T>,
+                    f: Vector3<T>,
+                    t: Vector3<T>,
+                    d: T| {
+            *f_b += f;
+            *s_b += p.cross(&f);
+            if jac {
+                // a_b −= [f]ₓ (jr − d [t]ₓ jt), column by column.
+                for j in 0..n {
+                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                    let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
+                    let dp = jr - t.cross(&jt) * d;
+                    let v = f.cross(&dp);
+                    for a in 0..3 {
+                        w.a_b[a][j] -= v[a];
+                    }
+                }
+            }
+        };
+
+        for (i, s) in robot.sections().iter().enumerate() {
+            let h = s.length_m / c::<T>(SPATIAL_LINKS as f64);
+            let hh = h * half;
+            let weight = g * (s.linear_density_kg_m * h);
+            let base = i * SPATIAL_DOF_PER_SECTION;
+            for link in 0..SPATIAL_LINKS {
+                let pk = &self.legendre[link];
+                let mut u = Vector3::zeros();
+                for comp in 0..3 {
+                    for k in 0..SPATIAL_MODES {
+                        u[comp] += q[base + comp * SPATIAL_MODES + k] * pk[k];
+                    }
+                }
+                let psi = u * hh;
+                let turn = cayley(&psi);
+                // Two joints: at the link's start, then at its end.
+                for joint in 0..2 {
+                    if pass != Pass::Totals {
+                        self.joint(
+                            w,
+                            n,
+                            i,
+                            pk,
+                            hh,
+                            &psi,
+                            &rot,
+                            &r,
+                            f_tot - f_b,
+                            { (s_tot - s_b) - r.cross(&(f_tot - f_b)) },
+                            jac,
+                        );
+                    }
+                    rot *= turn;
+                    if joint == 0 {
+                        let t = rot * e3;
+                        load(w, &mut f_b, &mut s_b, r + t * hh, weight, t, hh);
+                        r += t * h;
+                        if jac {
+                            for j in 0..n {
+                                let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                                let v = t.cross(&jt) * h;
+                                for a in 0..3 {
+                                    w.jr[a][j] -= v[a];
+                                }
+                            }
+                        }
+                    }
+                }
+                push(&mut record, r, rot);
+            }
+            let t = rot * e3;
+            if s.plate_length_m > zero {
+                let dh = s.plate_length_m * half;
+                load(
+                    w,
+                    &mut f_b,
+                    &mut s_b,
+                    r + t * dh,
+                    g * s.plate_mass_kg,
+                    t,
+                    dh,
+                );
+                r += t * s.plate_length_m;
+                if jac {
+                    for j in 0..n {
+                        let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                        let v = t.cross(&jt) * s.plate_length_m;
+                        for a in 0..3 {
+                            w.jr[a][j] -= v[a];
+                        }
+                    }
+                }
+                push(&mut record, r, rot);
+            } else if s.plate_mass_kg > zero {
+                load(w, &mut f_b, &mut s_b, r, g * s.plate_mass_kg, t, zero);
+            }
+        }
+        let tip_f = g * robot.payload_kg + robot.tip_force_n * lam;
+        load(w, &mut f_b, &mut s_b, r, tip_f, Vector3::zeros(), zero);
+        if let Some(sol) = record {
+            sol.tip = SpatialPose {
+                position_m: r,
+                rotation: rot,
+            };
+        }
+        if jac {
+            // The part of every joint's distal moment derivative that needs all loads.
+            for a in 0..n {
+                for b in 0..n {
+                    let mut acc = zero;
+                    for k in 0..3 {
+                        acc += w.csum[a][k] * w.a_b[k][b];
+                    }
+                    w.h[a][b] -= acc;
+                }
+            }
+        }
+        (f_b, s_b)
+    }
+
+    /// One joint of section `sec`: rotation `ψ` after the frame `rot` at `r`, distal force
+    /// `f_p` and moment `m_p` about `r`. Adds its virtual work to the residual and, with
+    /// `jac`, its derivative to the tangent, then carries the rotation Jacobian across it.
+    #[allow(clippy::too_many_arguments)]
+    fn joint(
+        &self,
+        w: &mut Work<T>,
+        n: usize,
+        sec: usize,
+        pk: &[T; SPATIAL_MODES],
+        hh: T,
+        psi: &Vector3<T>,
+        rot: &Matrix3<T>,
+        _r: &Vector3<T>,
+        f_p: Vector3<T>,
+        m_p: Vector3<T>,
+        jac: bool,
+    ) {
+        let half = c::<T>(0.5);
+        let den = T::one() + psi.norm_squared() * c::<T>(0.25);
+        let wv = rot.transpose() * m_p;
+        let cv = (wv + wv.cross(psi) * half) / den;
+        let base = sec * SPATIAL_DOF_PER_SECTION;
+        for comp in 0..3 {
+            for k in 0..SPATIAL_MODES {
+                w.g[base + comp * SPATIAL_MODES + k] -= hh * pk[k] * cv[comp];
+            }
+        }
+        if !jac {
+            return;
+        }
+        let ph = hat(psi) * half;
+        let dcdpsi = (hat(&wv) * half - cv * psi.transpose() * half) / den;
+        let y = (Matrix3::identity() - ph) / den * rot.transpose();
+        let mh = hat(&m_p);
+        let fh = hat(&f_p);
+        // Z = Y ([m]ₓ jt + [F]ₓ jr − a_b) + ∂c/∂ψ (h/2) Φ.
+        let mut z = [[T::zero(); D]; 3];
+        for j in 0..n {
+            let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+            let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
+            let ab = Vector3::new(w.a_b[0][j], w.a_b[1][j], w.a_b[2][j]);
+            let x = mh * jt + fh * jr - ab;
+            let v = y * x;
+            for a in 0..3 {
+                z[a][j] = v[a];
+            }
+        }
+        for cp in 0..3 {
+            for k in 0..SPATIAL_MODES {
+                let s = hh * pk[k];
+                for a in 0..3 {
+                    z[a][base + cp * SPATIAL_MODES + k] += dcdpsi[(a, cp)] * s;
+                }
+            }
+        }
+        for comp in 0..3 {
+            for k in 0..SPATIAL_MODES {
+                let row = base + comp * SPATIAL_MODES + k;
+                let s = hh * pk[k];
+                for j in 0..n {
+                    w.h[row][j] -= s * z[comp][j];
+                }
+                for a in 0..3 {
+                    w.csum[row][a] += s * y[(comp, a)];
+                }
+            }
+        }
+        // δθ after the joint = δθ before + R D(ψ) (h/2) Φ δq.
+        let rd = rot * (Matrix3::identity() + ph) / den;
+        for cp in 0..3 {
+            for k in 0..SPATIAL_MODES {
+                let s = hh * pk[k];
+                let j = base + cp * SPATIAL_MODES + k;
+                for a in 0..3 {
+                    w.jt[a][j] += rd[(a, cp)] * s;
+                }
+            }
+        }
+    }
+
+    /// Residual (and with `tangent` the tangent) at `q`, loads scaled by `lam`.
+    fn evaluate(
+        &self,
+        q: &[T; D],
+        m: &[Vector3<T>; MAX_SPATIAL_SECTIONS],
+        lam: T,
+        tangent: bool,
+        w: &mut Work<T>,
+    ) {
+        let zero = T::zero();
+        let n = self.dof();
+        w.g = [zero; D];
+        if tangent {
+            w.h = [[zero; D]; D];
+        }
+        let none = (Vector3::zeros(), Vector3::zeros());
+        let totals = self.pass(q, lam, Pass::Totals, none, w, None);
+        let kind = if tangent {
+            Pass::Tangent
+        } else {
+            Pass::Residual
+        };
+        self.pass(q, lam, kind, totals, w, None);
+        for (i, s) in self.robot.sections().iter().enumerate() {
+            let k = [s.ei_n_m2, s.ei_n_m2, s.gj_n_m2];
+            for comp in 0..3 {
+                for j in 0..SPATIAL_MODES {
+                    let idx = col(i, comp, j);
+                    let kq = k[comp] * s.length_m / c::<T>((2 * j + 1) as f64);
+                    w.g[idx] += kq * q[idx];
+                    if j == 0 {
+                        w.g[idx] -= m[i][comp] * s.length_m;
+                    }
+                    if tangent {
+                        w.h[idx][idx] += kq;
+                    }
+                }
+            }
+        }
+        let _ = n;
+    }
+
+    fn work() -> Work<T> {
+        let zero = T::zero();
+        Work {
+            g: [zero; D],
+            h: [[zero; D]; D],
+            csum: [[zero; 3]; D],
+            a_b: [[zero; D]; 3],
+            jt: [[zero; D]; 3],
+            jr: [[zero; D]; 3],
+        }
+    }
+
+    /// The generalised forces `∂Π/∂q` at strain coefficients `q` (N·m) and, into
+    /// `tangent`, their derivative `∂²Π/∂q²` — for checking them (finite differences,
+    /// symmetry). `q` and `gradient` have [`SpatialRobot::dof`] entries, `tangent` that many
+    /// rows of that many.
+    pub fn residual(
+        &self,
+        pressures_kpa: &[T],
+        q: &[T],
+        gradient: &mut [T],
+        tangent: Option<&mut [[T; MAX_SPATIAL_DOF]]>,
+    ) -> Result<(), SpatialError> {
+        let m = self.robot.moments(pressures_kpa)?;
+        let n = self.dof();
+        if q.len() != n || gradient.len() != n {
+            return Err(SpatialError::Invalid {
+                section: None,
+                field: "coefficient count",
+            });
+        }
+        let mut qq = [T::zero(); D];
+        qq[..n].copy_from_slice(q);
+        let mut w = Self::work();
+        self.evaluate(&qq, &m, T::one(), tangent.is_some(), &mut w);
+        gradient.copy_from_slice(&w.g[..n]);
+        if let Some(t) = tangent {
+            for (row, src) in t.iter_mut().zip(w.h.iter()).take(n) {
+                *row = *src;
+            }
+        }
+        Ok(())
+    }
+
+    /// The total potential energy of the discrete model at `q`, J (up to a constant): the
+    /// elastic energy less the work of the chambers and of the dead loads.
+    pub fn energy(&self, pressures_kpa: &[T], q: &[T]) -> Result<T, SpatialError> {
+        let m = self.robot.moments(pressures_kpa)?;
+        let n = self.dof();
+        if q.len() != n {
+            return Err(SpatialError::Invalid {
+                section: None,
+                field: "coefficient count",
+            });
+        }
+        let mut qq = [T::zero(); D];
+        qq[..n].copy_from_slice(q);
+        let mut e = T::zero();
+        for (i, s) in self.robot.sections().iter().enumerate() {
+            let k = [s.ei_n_m2, s.ei_n_m2, s.gj_n_m2];
+            for comp in 0..3 {
+                for j in 0..SPATIAL_MODES {
+                    let x = qq[col(i, comp, j)];
+                    e += k[comp] * s.length_m / c::<T>((2 * j + 1) as f64) * x * x * c(0.5);
+                }
+                e -= m[i][comp] * s.length_m * qq[col(i, comp, 0)];
+            }
+        }
+        // −Σ f·r = −ΣF·r_ref... computed directly: Σ r × f is not enough, so sum f·r.
+        e -= self.load_potential(&qq);
+        Ok(e)
+    }
+
+    /// `Σ f · r` over the dead loads at full load.
+    fn load_potential(&self, q: &[T; D]) -> T {
+        let robot = &self.robot;
+        let half = c::<T>(0.5);
+        let e3 = Vector3::z();
+        let g = robot.gravity_m_s2;
+        let mut rot = robot.base_rotation;
+        let mut r = robot.base_position_m + rot * e3 * robot.base_offset_m;
+        let mut acc = T::zero();
+        for (i, s) in robot.sections().iter().enumerate() {
+            let h = s.length_m / c::<T>(SPATIAL_LINKS as f64);
+            for link in 0..SPATIAL_LINKS {
+                let pk = &self.legendre[link];
+                let mut u = Vector3::zeros();
+                for comp in 0..3 {
+                    for k in 0..SPATIAL_MODES {
+                        u[comp] += q[col(i, comp, k)] * pk[k];
+                    }
+                }
+                let turn = cayley(&(u * h * half));
+                rot *= turn;
+                let t = rot * e3;
+                acc += g.dot(&(r + t * h * half)) * s.linear_density_kg_m * h;
+                r += t * h;
+                rot *= turn;
+            }
+            let t = rot * e3;
+            acc += g.dot(&(r + t * s.plate_length_m * half)) * s.plate_mass_kg;
+            r += t * s.plate_length_m;
+        }
+        acc + (g * robot.payload_kg + robot.tip_force_n).dot(&r)
+    }
+
+    /// Newton at load factor `lam` from `q`; the iteration count on convergence.
+    fn newton(
+        &self,
+        q: &mut [T; D],
+        m: &[Vector3<T>; MAX_SPATIAL_SECTIONS],
+        lam: T,
+        max_iter: usize,
+        w: &mut Work<T>,
+    ) -> Option<usize> {
+        let n = self.dof();
+        let tol = T::default_epsilon().sqrt() * c(1e-2);
+        let norm = |v: &[T; D]| v[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
+        for it in 0..max_iter {
+            self.evaluate(q, m, lam, true, w);
+            let r0 = norm(&w.g);
+            if !r0.is_finite() {
+                return None;
+            }
+            let mut step = w.g;
+            if !solve_dense(&mut w.h, &mut step, n) {
+                return None;
+            }
+            let smax = norm(&step);
+            if !smax.is_finite() {
+                return None;
+            }
+            // Backtracking on the residual's size (not the energy: unstable equilibria are
+            // saddles and must be found too).
+            let mut alpha = T::one();
+            let mut trial = *q;
+            for _ in 0..8 {
+                for j in 0..n {
+                    trial[j] = q[j] - step[j] * alpha;
+                }
+                self.evaluate(&trial, m, lam, false, w);
+                let r1 = norm(&w.g);
+                if r1.is_finite() && (r1 < r0 || r0 <= T::default_epsilon() * c(1e3)) {
+                    break;
+                }
+                alpha *= c(0.5);
+            }
+            *q = trial;
+            if smax * alpha <= tol * (T::one() + norm(q)) {
+                return Some(it + 1);
+            }
+        }
+        None
+    }
+
+    /// The equilibrium at these pressures (kPa, one per chamber, finite, ≥ 0), warm-started
+    /// from the previous solve's strain if there is one, otherwise (or if that fails) by the
+    /// cold load path: gravity, payload and tip force ramped from 0 — where `q = K⁻¹ M` is
+    /// exact — with step halving.
+    pub fn solve(&mut self, pressures_kpa: &[T]) -> Result<SpatialSolution<T>, SpatialError> {
+        let m = self.robot.moments(pressures_kpa)?;
+        let mut w = Self::work();
+        let mut iterations = 0;
+        let mut q = self.last.unwrap_or_else(|| self.unloaded(&m));
+        let mut done = false;
+        if self.last.is_some() {
+            if let Some(it) = self.newton(&mut q, &m, T::one(), 12, &mut w) {
+                iterations += it;
+                done = true;
+            }
+        }
+        if !done {
+            q = self.unloaded(&m);
+            if let Some(it) = self.newton(&mut q, &m, T::one(), 10, &mut w) {
+                iterations += it;
+            } else {
+                q = self.unloaded(&m);
+                let mut lam = T::zero();
+                let mut dl = c::<T>(0.25);
+                let mut guard = 0;
+                while lam < T::one() {
+                    guard += 1;
+                    if guard > 200 || dl < c(1e-4) {
+                        return Err(SpatialError::NotConverged);
+                    }
+                    let next = (lam + dl).min(T::one());
+                    let mut trial = q;
+                    match self.newton(&mut trial, &m, next, 12, &mut w) {
+                        Some(it) => {
+                            iterations += it;
+                            q = trial;
+                            lam = next;
+                            dl *= c(1.5);
+                        }
+                        None => dl *= c(0.5),
+                    }
+                }
+            }
+        }
+        self.last = Some(q);
+        Ok(self.finish(q, &m, iterations, &mut w))
+    }
+
+    /// Solves cold, whatever was solved before.
+    pub fn solve_cold(&mut self, pressures_kpa: &[T]) -> Result<SpatialSolution<T>, SpatialError> {
+        self.last = None;
+        self.solve(pressures_kpa)
+    }
+
+    fn finish(
+        &self,
+        q: [T; D],
+        m: &[Vector3<T>; MAX_SPATIAL_SECTIONS],
+        iterations: usize,
+        w: &mut Work<T>,
+    ) -> SpatialSolution<T> {
+        let n = self.dof();
+        self.evaluate(&q, m, T::one(), true, w);
+        let residual = w.g[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
+        let negative = negative_pivots(&mut w.h, n);
+        let pose = SpatialPose {
+            position_m: Vector3::zeros(),
+            rotation: Matrix3::identity(),
+        };
+        let mut sol = SpatialSolution {
+            coefficients: q,
+            dof: n,
+            nodes: [pose; MAX_SPATIAL_NODES],
+            node_count: 0,
+            tip: pose,
+            stable: negative == Some(0),
+            negative_pivots: negative.unwrap_or(n),
+            iterations,
+            residual_n_m: residual,
+        };
+        let none = (Vector3::zeros(), Vector3::zeros());
+        self.pass(&q, T::one(), Pass::Totals, none, w, Some(&mut sol));
+        sol
+    }
+}
+
+/// Solves `A x = b` in place (Gaussian elimination, partial pivoting); false if singular.
+fn solve_dense<T: RealField + Copy>(a: &mut Mat<T>, b: &mut [T; D], n: usize) -> bool {
+    for k in 0..n {
+        let mut p = k;
+        for i in k + 1..n {
+            if a[i][k].abs() > a[p][k].abs() {
+                p = i;
+            }
+        }
+        if !(a[p][k].abs() > T::zero()) {
+            return false;
+        }
+        a.swap(k, p);
+        b.swap(k, p);
+        let inv = T::one() / a[k][k];
+        for i in k + 1..n {
+            let f = a[i][k] * inv;
+            if f != T::zero() {
+                for j in k..n {
+                    let v = a[k][j];
+                    a[i][j] -= f * v;
+                }
+                let v = b[k];
+                b[i] -= f * v;
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let mut s = b[k];
+        for j in k + 1..n {
+            s -= a[k][j] * b[j];
+        }
+        b[k] = s / a[k][k];
+    }
+    true
+}
+
+/// Negative pivots of the `LDLᵀ` factorisation of the symmetric part of `A` (the count of
+/// negative eigenvalues, by Sylvester's law of inertia); `None` at a zero pivot.
+fn negative_pivots<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
+    for i in 0..n {
+        for j in i + 1..n {
+            let s = (a[i][j] + a[j][i]) * c(0.5);
+            a[i][j] = s;
+            a[j][i] = s;
+        }
+    }
+    let mut negative = 0;
+    for k in 0..n {
+        let d = a[k][k];
+        if !(d.abs() > T::zero()) || !d.is_finite() {
+            return None;
+        }
+        if d < T::zero() {
+            negative += 1;
+        }
+        for i in k + 1..n {
+            let f = a[i][k] / d;
+            if f != T::zero() {
+                for j in k + 1..n {
+                    let v = a[k][j];
+                    a[i][j] -= f * v;
+                }
+            }
+        }
+    }
+    Some(negative)
+}

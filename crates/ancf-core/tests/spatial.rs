@@ -1,0 +1,183 @@
+//! The spatial solver's residual and tangent against central finite differences (the
+//! residual of the energy, the tangent of the residual), the tangent's symmetry, input
+//! validation, and the stability flag on a column loaded past Greenhill's limit.
+
+use ancf_core::nalgebra::Vector3;
+use ancf_core::{SpatialError, SpatialRobot, SpatialSection, SpatialSolver, MAX_SPATIAL_DOF};
+
+/// Two three-chamber sections with plates, payload and gravity out of every plane, a
+/// tilted base: every term of the model is active.
+fn general() -> SpatialRobot<f64> {
+    let s1 = SpatialSection::new(0.1528, 0.0231, 0.0231 / 1.5)
+        .with_density(0.5)
+        .with_plate(0.011, 0.010)
+        .with_even_chambers(3, 1.3e-6);
+    let s2 = SpatialSection::new(0.1528, 0.0184, 0.0184 / 1.5)
+        .with_density(0.5)
+        .with_plate(0.011, 0.010)
+        .with_chamber(0.4, 1.4e-6)
+        .with_chamber(2.5, 1.5e-6)
+        .with_chamber(4.4, 1.2e-6);
+    let h = (0.5f64).sqrt();
+    SpatialRobot::new(&[s1, s2], [h, 0.3, h, 0.1])
+        .unwrap()
+        .with_base_offset(0.011)
+        .unwrap()
+        .with_gravity(Vector3::new(1.0, -3.0, -9.0))
+        .unwrap()
+        .with_payload(0.03)
+        .unwrap()
+        .with_tip_force(Vector3::new(0.05, 0.1, -0.02))
+        .unwrap()
+}
+
+/// A strain away from any equilibrium, every coefficient non-zero.
+fn strain(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| 3.0 * ((i as f64) * 1.7 + 0.3).sin())
+        .collect()
+}
+
+const P: [f64; 6] = [150.0, 20.0, 0.0, 80.0, 200.0, 10.0];
+
+#[test]
+fn residual_is_the_energy_gradient() {
+    let solver = SpatialSolver::new(general());
+    let n = solver.robot().dof();
+    let q = strain(n);
+    let mut g = vec![0.0; n];
+    solver.residual(&P, &q, &mut g, None).unwrap();
+    let mut worst = 0.0f64;
+    let scale = g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    for j in 0..n {
+        let d = 1e-5;
+        let mut qp = q.clone();
+        qp[j] += d;
+        let mut qm = q.clone();
+        qm[j] -= d;
+        let fd = (solver.energy(&P, &qp).unwrap() - solver.energy(&P, &qm).unwrap()) / (2.0 * d);
+        worst = worst.max((fd - g[j]).abs());
+    }
+    println!("gradient vs FD of the energy: {worst:.2e} of {scale:.2e}");
+    assert!(worst < 1e-7 * scale, "{worst} {scale}");
+}
+
+#[test]
+fn tangent_is_the_residual_derivative_and_symmetric() {
+    let solver = SpatialSolver::new(general());
+    let n = solver.robot().dof();
+    let q = strain(n);
+    let mut g = vec![0.0; n];
+    let mut h = vec![[0.0; MAX_SPATIAL_DOF]; n];
+    solver.residual(&P, &q, &mut g, Some(&mut h)).unwrap();
+    let scale = h
+        .iter()
+        .flat_map(|r| r[..n].iter())
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    let mut worst = 0.0f64;
+    for j in 0..n {
+        let d = 1e-6;
+        let (mut qp, mut qm) = (q.clone(), q.clone());
+        qp[j] += d;
+        qm[j] -= d;
+        let (mut gp, mut gm) = (vec![0.0; n], vec![0.0; n]);
+        solver.residual(&P, &qp, &mut gp, None).unwrap();
+        solver.residual(&P, &qm, &mut gm, None).unwrap();
+        for i in 0..n {
+            let fd = (gp[i] - gm[i]) / (2.0 * d);
+            worst = worst.max((fd - h[i][j]).abs());
+        }
+    }
+    let mut asym = 0.0f64;
+    for i in 0..n {
+        for j in 0..n {
+            asym = asym.max((h[i][j] - h[j][i]).abs());
+        }
+    }
+    println!("tangent vs FD: {worst:.2e}, asymmetry {asym:.2e}, of {scale:.2e}");
+    assert!(worst < 1e-6 * scale, "{worst} {scale}");
+    assert!(asym < 1e-11 * scale, "{asym} {scale}");
+}
+
+#[test]
+fn bad_input_is_refused_with_one_line() {
+    let s = SpatialSection::new(0.15, 0.02, 0.013);
+    let e = SpatialRobot::new(
+        &[s.with_chamber(1.0, 1e-6).with_chamber(1.0, 2e-6)],
+        [1.0, 0.0, 0.0, 0.0],
+    )
+    .unwrap_err();
+    assert_eq!(e, SpatialError::CoincidentChambers { section: 0 });
+    assert!(!e.to_string().contains('\n'));
+    let e = SpatialRobot::new(
+        &[s.with_chamber(0.0, 1e-6)
+            .with_chamber(core::f64::consts::PI, 1e-6)
+            .with_chamber(2.0 * core::f64::consts::PI + 1e-9 + 0.0, 1e-6)],
+        [1.0, 0.0, 0.0, 0.0],
+    )
+    .unwrap_err();
+    assert!(matches!(
+        e,
+        SpatialError::CoincidentChambers { .. } | SpatialError::CollinearChambers { .. }
+    ));
+    for bad in [
+        SpatialSection::new(0.15, 0.0, 0.013),
+        SpatialSection::new(0.15, 0.02, -1.0),
+        SpatialSection::new(f64::NAN, 0.02, 0.013),
+        SpatialSection::new(0.15, 0.02, 0.013).with_density(f64::INFINITY),
+        SpatialSection::new(0.15, 0.02, 0.013).with_chamber(0.0, -1e-6),
+    ] {
+        let e = SpatialRobot::new(&[bad], [1.0, 0.0, 0.0, 0.0]).unwrap_err();
+        assert!(matches!(e, SpatialError::Invalid { .. }), "{e}");
+    }
+    assert!(SpatialRobot::new(&[s], [0.0; 4]).is_err());
+    assert!(SpatialRobot::<f64>::new(&[], [1.0, 0.0, 0.0, 0.0]).is_err());
+    let robot = SpatialRobot::new(&[s.with_even_chambers(3, 1e-6)], [1.0, 0.0, 0.0, 0.0]).unwrap();
+    let mut solver = SpatialSolver::new(robot);
+    assert_eq!(
+        solver.solve(&[10.0, -1.0, 0.0]).unwrap_err(),
+        SpatialError::InvalidPressure { chamber: 1 }
+    );
+    assert_eq!(
+        solver.solve(&[10.0, f64::NAN, 0.0]).unwrap_err(),
+        SpatialError::InvalidPressure { chamber: 1 }
+    );
+    assert!(matches!(
+        solver.solve(&[10.0]).unwrap_err(),
+        SpatialError::WrongPressureCount {
+            given: 1,
+            chambers: 3
+        }
+    ));
+    // Refusals change nothing: the next solve is the cold one.
+    let a = solver.solve(&[10.0, 0.0, 0.0]).unwrap();
+    assert!(a.tip.position_m.iter().all(|x| x.is_finite()));
+}
+
+#[test]
+fn a_column_past_greenhills_limit_is_reported_unstable() {
+    // Greenhill: an upright clamped column buckles under its own weight at
+    // ρ g L³ / EI = 7.837347. A touch of sideways load picks nothing; the symmetric
+    // (straight) branch is what Newton finds from the straight start.
+    let l: f64 = 0.3;
+    let ei = 0.02;
+    for (factor, stable) in [(0.9, true), (1.1, false)] {
+        let rho = factor * 7.837347 * ei / (9.81 * l.powi(3));
+        let s = SpatialSection::new(l, ei, ei / 1.5)
+            .with_density(rho)
+            .with_even_chambers(3, 1e-6);
+        let robot = SpatialRobot::new(&[s], [1.0, 0.0, 0.0, 0.0])
+            .unwrap()
+            .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+            .unwrap();
+        let sol = SpatialSolver::new(robot).solve(&[0.0, 0.0, 0.0]).unwrap();
+        println!(
+            "Greenhill × {factor}: stable {}, negative pivots {}",
+            sol.stable, sol.negative_pivots
+        );
+        assert_eq!(sol.stable, stable);
+        // The isotropic column buckles in two planes at once.
+        assert_eq!(sol.negative_pivots, if stable { 0 } else { 2 });
+        assert!((sol.tip.position_m.z - l).abs() < 1e-12);
+    }
+}
