@@ -35,6 +35,9 @@ pub const SPATIAL_LINKS: usize = 32;
 pub const MAX_SPATIAL_NODES: usize = 2 + MAX_SPATIAL_SECTIONS * (SPATIAL_LINKS + 1);
 
 const D: usize = MAX_SPATIAL_DOF;
+/// Newton iterations a load step may take before it is halved: a step that needs more has
+/// probably left the branch.
+const PATH_ITERATIONS: usize = 8;
 type Jac<T> = [[T; D]; 3];
 type Mat<T> = [[T; D]; D];
 
@@ -268,7 +271,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                             &rot,
                             &r,
                             f_tot - f_b,
-                            { (s_tot - s_b) - r.cross(&(f_tot - f_b)) },
+                            (s_tot - s_b) - r.cross(&(f_tot - f_b)),
                             jac,
                         );
                     }
@@ -635,30 +638,28 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             }
         }
         if !done {
+            // The load path: from the exact weightless shape, gravity, payload and tip force
+            // grow in steps that are kept only when Newton converges quickly (so the path
+            // cannot jump to another branch), halved otherwise.
             q = self.unloaded(&m);
-            if let Some(it) = self.newton(&mut q, &m, T::one(), 10, &mut w) {
-                iterations += it;
-            } else {
-                q = self.unloaded(&m);
-                let mut lam = T::zero();
-                let mut dl = c::<T>(0.25);
-                let mut guard = 0;
-                while lam < T::one() {
-                    guard += 1;
-                    if guard > 200 || dl < c(1e-4) {
-                        return Err(SpatialError::NotConverged);
+            let mut lam = T::zero();
+            let mut dl = c::<T>(0.25);
+            let mut guard = 0;
+            while lam < T::one() {
+                guard += 1;
+                if guard > 200 || dl < c(1e-4) {
+                    return Err(SpatialError::NotConverged);
+                }
+                let next = (lam + dl).min(T::one());
+                let mut trial = q;
+                match self.newton(&mut trial, &m, next, PATH_ITERATIONS, &mut w) {
+                    Some(it) => {
+                        iterations += it;
+                        q = trial;
+                        lam = next;
+                        dl *= c(1.5);
                     }
-                    let next = (lam + dl).min(T::one());
-                    let mut trial = q;
-                    match self.newton(&mut trial, &m, next, 12, &mut w) {
-                        Some(it) => {
-                            iterations += it;
-                            q = trial;
-                            lam = next;
-                            dl *= c(1.5);
-                        }
-                        None => dl *= c(0.5),
-                    }
+                    None => dl *= c(0.5),
                 }
             }
         }
