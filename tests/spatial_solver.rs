@@ -443,6 +443,7 @@ fn warm_solves_agree_with_cold_ones() {
             warm_iters = warm_iters.max(warm.iterations);
         }
     }
-    println!("warm path, 10 kPa steps: at most {warm_iters} Newton iterations");
-    assert!(warm_iters <= 5);
+    // Newton and chord steps together: a warm solve never needs the load path.
+    println!("warm path, 10 kPa steps: at most {warm_iters} Newton/chord steps");
+    assert!(warm_iters <= 8);
 }

@@ -2,6 +2,8 @@
 //! residual of the energy, the tangent of the residual), the tangent's symmetry, input
 //! validation, and the stability flag on a column loaded past Greenhill's limit.
 
+#![allow(clippy::needless_range_loop)]
+
 use ancf_core::nalgebra::Vector3;
 use ancf_core::{SpatialError, SpatialRobot, SpatialSection, SpatialSolver, MAX_SPATIAL_DOF};
 

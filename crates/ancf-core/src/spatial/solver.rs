@@ -37,7 +37,10 @@ pub const MAX_SPATIAL_NODES: usize = 2 + MAX_SPATIAL_SECTIONS * (SPATIAL_LINKS +
 const D: usize = MAX_SPATIAL_DOF;
 /// Newton iterations a load step may take before it is halved: a step that needs more has
 /// probably left the branch.
-const PATH_ITERATIONS: usize = 8;
+const PATH_ITERATIONS: usize = 12;
+/// A chord step (kept tangent) must shrink the residual by this factor, or the tangent is
+/// refreshed: slower contraction costs more residuals than a new tangent.
+const CHORD_CONTRACTION: f64 = 0.1;
 type Jac<T> = [[T; D]; 3];
 type Mat<T> = [[T; D]; D];
 
@@ -65,6 +68,9 @@ pub struct SpatialSolution<T: RealField + Copy> {
     pub negative_pivots: usize,
     /// Newton iterations of the solve, all load steps together.
     pub iterations: usize,
+    /// Whether `stable` comes from the tangent at this equilibrium (always, unless
+    /// [`SpatialSolver::set_check_stability`] turned it off).
+    pub stability_at_solution: bool,
     /// Largest generalised force left, N·m.
     pub residual_n_m: T,
 }
@@ -83,7 +89,14 @@ impl<T: RealField + Copy> SpatialSolution<T> {
 }
 
 /// Scratch of one evaluation: totals, prefix sums and Jacobians.
+#[derive(Clone, Debug)]
 struct Work<T> {
+    /// The LU factors of `h_last` and their row swaps, kept for chord steps and warm starts.
+    lu: Mat<T>,
+    piv: [usize; D],
+    /// The last tangent factorised (its inertia is the stability).
+    h_last: Mat<T>,
+    lu_valid: bool,
     g: [T; D],
     h: Mat<T>,
     csum: [[T; 3]; D],
@@ -121,11 +134,23 @@ fn col(sec: usize, comp: usize, k: usize) -> usize {
 }
 
 /// Equilibria of one [`SpatialRobot`], warm-started from the previous solve.
+///
+/// Newton's method reuses a factorised tangent while it contracts (a chord step is kept
+/// only when it halves the residual, otherwise the tangent is refreshed), and a warm solve
+/// starts from the previous equilibrium with the tangent factorised there.
 #[derive(Clone, Debug)]
 pub struct SpatialSolver<T: RealField + Copy> {
+    model: Model<T>,
+    work: Work<T>,
+    last: Option<[T; D]>,
+    check_stability: bool,
+}
+
+/// The discrete model: the robot and its tables.
+#[derive(Clone, Debug)]
+struct Model<T: RealField + Copy> {
     robot: SpatialRobot<T>,
     legendre: [[T; SPATIAL_MODES]; SPATIAL_LINKS],
-    last: Option<[T; D]>,
 }
 
 /// What one chain pass does besides the kinematics.
@@ -143,22 +168,119 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     /// A solver for this robot.
     pub fn new(robot: SpatialRobot<T>) -> Self {
         SpatialSolver {
-            robot,
-            legendre: core::array::from_fn(legendre),
+            model: Model {
+                robot,
+                legendre: core::array::from_fn(legendre),
+            },
+            work: Model::work(),
             last: None,
+            check_stability: true,
         }
     }
 
     /// The robot.
     pub fn robot(&self) -> &SpatialRobot<T> {
-        &self.robot
+        &self.model.robot
     }
 
     /// Forgets the previous solution, so the next solve is cold.
     pub fn reset(&mut self) {
         self.last = None;
+        self.work.lu_valid = false;
     }
 
+    /// Whether each solve evaluates the tangent at its equilibrium for the stability report
+    /// (default `true`). With `false`, [`SpatialSolution::stable`] is the inertia of the last
+    /// tangent the solve factorised (after a warm chord solve, possibly the previous
+    /// equilibrium's; [`SpatialSolution::stability_at_solution`] says which), which saves
+    /// one tangent evaluation per solve.
+    pub fn set_check_stability(&mut self, on: bool) {
+        self.check_stability = on;
+    }
+
+    /// The generalised forces `∂Π/∂q` at strain coefficients `q` (N·m) and, into
+    /// `tangent`, their derivative `∂²Π/∂q²` — for checking them (finite differences,
+    /// symmetry). `q` and `gradient` have [`SpatialRobot::dof`] entries, `tangent` that many
+    /// rows.
+    pub fn residual(
+        &self,
+        pressures_kpa: &[T],
+        q: &[T],
+        gradient: &mut [T],
+        tangent: Option<&mut [[T; MAX_SPATIAL_DOF]]>,
+    ) -> Result<(), SpatialError> {
+        self.model.residual(pressures_kpa, q, gradient, tangent)
+    }
+
+    /// The total potential energy of the discrete model at `q`, J (up to a constant): the
+    /// elastic energy less the work of the chambers and of the dead loads.
+    pub fn energy(&self, pressures_kpa: &[T], q: &[T]) -> Result<T, SpatialError> {
+        self.model.energy(pressures_kpa, q)
+    }
+
+    /// The equilibrium at these pressures (kPa, one per chamber, finite, ≥ 0), warm-started
+    /// from the previous solve's strain if there is one, otherwise (or if that fails) by the
+    /// cold load path: gravity, payload and tip force ramped from 0 — where `q = K⁻¹ M` is
+    /// exact — with step halving. A refused input changes nothing.
+    pub fn solve(&mut self, pressures_kpa: &[T]) -> Result<SpatialSolution<T>, SpatialError> {
+        let m = self.model.robot.moments(pressures_kpa)?;
+        let w = &mut self.work;
+        let model = &self.model;
+        let mut iterations = 0;
+        let mut q = [T::zero(); D];
+        let mut done = false;
+        if let Some(last) = self.last {
+            q = last;
+            if let Some(it) = model.newton(&mut q, &m, T::one(), 12, w) {
+                iterations += it;
+                done = true;
+            }
+        }
+        if !done {
+            // The load path: from the exact weightless shape, gravity, payload and tip force
+            // grow in steps that are kept only when Newton converges quickly (so the path
+            // cannot jump to another branch), halved otherwise.
+            w.lu_valid = false;
+            q = model.unloaded(&m);
+            let mut lam = T::zero();
+            let mut dl = c::<T>(0.25);
+            let mut guard = 0;
+            while lam < T::one() {
+                guard += 1;
+                if guard > 200 || dl < c(1e-4) {
+                    w.lu_valid = false;
+                    return Err(SpatialError::NotConverged);
+                }
+                let next = (lam + dl).min(T::one());
+                let mut trial = q;
+                match model.newton(&mut trial, &m, next, PATH_ITERATIONS, w) {
+                    Some(it) => {
+                        iterations += it;
+                        q = trial;
+                        lam = next;
+                        dl *= c(1.5);
+                    }
+                    None => {
+                        w.lu_valid = false;
+                        dl *= c(0.5);
+                    }
+                }
+            }
+        }
+        self.last = Some(q);
+        Ok(model.finish(q, &m, iterations, self.check_stability, w))
+    }
+
+    /// Solves cold, whatever was solved before.
+    pub fn solve_cold(&mut self, pressures_kpa: &[T]) -> Result<SpatialSolution<T>, SpatialError> {
+        // Validate first, so that a refusal changes nothing.
+        self.model.robot.moments(pressures_kpa)?;
+        self.reset();
+        self.solve(pressures_kpa)
+    }
+}
+
+impl<T: RealField + Copy> Model<T> {
     fn dof(&self) -> usize {
         self.robot.dof()
     }
@@ -221,6 +343,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
 
         // A dead load `f` at `p`, whose position Jacobian is `jr − d [t]ₓ jt`.
         let load = |w: &mut Work<T>,
+                    na: usize,
                     f_b: &mut Vector3<T>,
                     s_b: &mut Vector3<T>,
                     p: Vector3<T>,
@@ -231,7 +354,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             *s_b += p.cross(&f);
             if jac {
                 // a_b −= [f]ₓ (jr − d [t]ₓ jt), column by column.
-                for j in 0..n {
+                for j in 0..na {
                     let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
                     let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
                     let dp = jr - t.cross(&jt) * d;
@@ -248,6 +371,8 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             let hh = h * half;
             let weight = g * (s.linear_density_kg_m * h);
             let base = i * SPATIAL_DOF_PER_SECTION;
+            // Columns of later sections are zero up to here.
+            let na = base + SPATIAL_DOF_PER_SECTION;
             for link in 0..SPATIAL_LINKS {
                 let pk = &self.legendre[link];
                 let mut u = Vector3::zeros();
@@ -263,7 +388,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                     if pass != Pass::Totals {
                         self.joint(
                             w,
-                            n,
+                            na,
                             i,
                             pk,
                             hh,
@@ -278,10 +403,10 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                     rot *= turn;
                     if joint == 0 {
                         let t = rot * e3;
-                        load(w, &mut f_b, &mut s_b, r + t * hh, weight, t, hh);
+                        load(w, na, &mut f_b, &mut s_b, r + t * hh, weight, t, hh);
                         r += t * h;
                         if jac {
-                            for j in 0..n {
+                            for j in 0..na {
                                 let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
                                 let v = t.cross(&jt) * h;
                                 for a in 0..3 {
@@ -298,6 +423,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 let dh = s.plate_length_m * half;
                 load(
                     w,
+                    na,
                     &mut f_b,
                     &mut s_b,
                     r + t * dh,
@@ -307,7 +433,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 );
                 r += t * s.plate_length_m;
                 if jac {
-                    for j in 0..n {
+                    for j in 0..na {
                         let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
                         let v = t.cross(&jt) * s.plate_length_m;
                         for a in 0..3 {
@@ -317,11 +443,11 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 }
                 push(&mut record, r, rot);
             } else if s.plate_mass_kg > zero {
-                load(w, &mut f_b, &mut s_b, r, g * s.plate_mass_kg, t, zero);
+                load(w, na, &mut f_b, &mut s_b, r, g * s.plate_mass_kg, t, zero);
             }
         }
         let tip_f = g * robot.payload_kg + robot.tip_force_n * lam;
-        load(w, &mut f_b, &mut s_b, r, tip_f, Vector3::zeros(), zero);
+        load(w, n, &mut f_b, &mut s_b, r, tip_f, Vector3::zeros(), zero);
         if let Some(sol) = record {
             sol.tip = SpatialPose {
                 position_m: r,
@@ -469,6 +595,10 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     fn work() -> Work<T> {
         let zero = T::zero();
         Work {
+            lu: [[zero; D]; D],
+            piv: [0; D],
+            h_last: [[zero; D]; D],
+            lu_valid: false,
             g: [zero; D],
             h: [[zero; D]; D],
             csum: [[zero; 3]; D],
@@ -478,11 +608,8 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         }
     }
 
-    /// The generalised forces `∂Π/∂q` at strain coefficients `q` (N·m) and, into
-    /// `tangent`, their derivative `∂²Π/∂q²` — for checking them (finite differences,
-    /// symmetry). `q` and `gradient` have [`SpatialRobot::dof`] entries, `tangent` that many
-    /// rows of that many.
-    pub fn residual(
+    /// See [`SpatialSolver::residual`].
+    fn residual(
         &self,
         pressures_kpa: &[T],
         q: &[T],
@@ -510,9 +637,8 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         Ok(())
     }
 
-    /// The total potential energy of the discrete model at `q`, J (up to a constant): the
-    /// elastic energy less the work of the chambers and of the dead loads.
-    pub fn energy(&self, pressures_kpa: &[T], q: &[T]) -> Result<T, SpatialError> {
+    /// See [`SpatialSolver::energy`].
+    fn energy(&self, pressures_kpa: &[T], q: &[T]) -> Result<T, SpatialError> {
         let m = self.robot.moments(pressures_kpa)?;
         let n = self.dof();
         if q.len() != n {
@@ -572,7 +698,10 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         acc + (g * robot.payload_kg + robot.tip_force_n).dot(&r)
     }
 
-    /// Newton at load factor `lam` from `q`; the iteration count on convergence.
+    /// Newton at load factor `lam` from `q`; the iteration count on convergence. A chord
+    /// step with the kept factorisation is kept when it shrinks the residual by `CHORD_CONTRACTION`; otherwise the
+    /// tangent is refreshed at the same point. Fresh steps backtrack on the residual's size
+    /// (not the energy: unstable equilibria are saddles and must be found too).
     fn newton(
         &self,
         q: &mut [T; D],
@@ -583,37 +712,60 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     ) -> Option<usize> {
         let n = self.dof();
         let tol = T::default_epsilon().sqrt() * c(1e-2);
+        let floor = T::default_epsilon() * c(1e3);
         let norm = |v: &[T; D]| v[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
+        self.evaluate(q, m, lam, false, w);
+        let mut r0 = norm(&w.g);
+        if !r0.is_finite() {
+            return None;
+        }
         for it in 0..max_iter {
-            self.evaluate(q, m, lam, true, w);
-            let r0 = norm(&w.g);
-            if !r0.is_finite() {
-                return None;
+            let fresh = !w.lu_valid;
+            if fresh {
+                self.evaluate(q, m, lam, true, w);
+                w.h_last = w.h;
+                w.lu = w.h;
+                if !lu_factor(&mut w.lu, &mut w.piv, n) {
+                    return None;
+                }
+                w.lu_valid = true;
             }
+            let g0 = w.g;
             let mut step = w.g;
-            if !solve_dense(&mut w.h, &mut step, n) {
-                return None;
-            }
+            lu_solve(&w.lu, &w.piv, &mut step, n);
             let smax = norm(&step);
             if !smax.is_finite() {
+                w.lu_valid = false;
                 return None;
             }
-            // Backtracking on the residual's size (not the energy: unstable equilibria are
-            // saddles and must be found too).
             let mut alpha = T::one();
             let mut trial = *q;
-            for _ in 0..8 {
+            let mut r1 = r0;
+            let mut kept = false;
+            for _ in 0..if fresh { 8 } else { 1 } {
                 for j in 0..n {
                     trial[j] = q[j] - step[j] * alpha;
                 }
                 self.evaluate(&trial, m, lam, false, w);
-                let r1 = norm(&w.g);
-                if r1.is_finite() && (r1 < r0 || r0 <= T::default_epsilon() * c(1e3)) {
+                r1 = norm(&w.g);
+                let target = if fresh { r0 } else { r0 * c(CHORD_CONTRACTION) };
+                if r1.is_finite() && (r1 < target || r0 <= floor) {
+                    kept = true;
                     break;
                 }
                 alpha *= c(0.5);
             }
+            if !kept && !fresh {
+                // The kept tangent no longer contracts: refresh it here.
+                w.lu_valid = false;
+                w.g = g0;
+                continue;
+            }
+            if !r1.is_finite() {
+                return None;
+            }
             *q = trial;
+            r0 = r1;
             if smax * alpha <= tol * (T::one() + norm(q)) {
                 return Some(it + 1);
             }
@@ -621,69 +773,28 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         None
     }
 
-    /// The equilibrium at these pressures (kPa, one per chamber, finite, ≥ 0), warm-started
-    /// from the previous solve's strain if there is one, otherwise (or if that fails) by the
-    /// cold load path: gravity, payload and tip force ramped from 0 — where `q = K⁻¹ M` is
-    /// exact — with step halving.
-    pub fn solve(&mut self, pressures_kpa: &[T]) -> Result<SpatialSolution<T>, SpatialError> {
-        let m = self.robot.moments(pressures_kpa)?;
-        let mut w = Self::work();
-        let mut iterations = 0;
-        let mut q = self.last.unwrap_or_else(|| self.unloaded(&m));
-        let mut done = false;
-        if self.last.is_some() {
-            if let Some(it) = self.newton(&mut q, &m, T::one(), 12, &mut w) {
-                iterations += it;
-                done = true;
-            }
-        }
-        if !done {
-            // The load path: from the exact weightless shape, gravity, payload and tip force
-            // grow in steps that are kept only when Newton converges quickly (so the path
-            // cannot jump to another branch), halved otherwise.
-            q = self.unloaded(&m);
-            let mut lam = T::zero();
-            let mut dl = c::<T>(0.25);
-            let mut guard = 0;
-            while lam < T::one() {
-                guard += 1;
-                if guard > 200 || dl < c(1e-4) {
-                    return Err(SpatialError::NotConverged);
-                }
-                let next = (lam + dl).min(T::one());
-                let mut trial = q;
-                match self.newton(&mut trial, &m, next, PATH_ITERATIONS, &mut w) {
-                    Some(it) => {
-                        iterations += it;
-                        q = trial;
-                        lam = next;
-                        dl *= c(1.5);
-                    }
-                    None => dl *= c(0.5),
-                }
-            }
-        }
-        self.last = Some(q);
-        Ok(self.finish(q, &m, iterations, &mut w))
-    }
-
-    /// Solves cold, whatever was solved before.
-    pub fn solve_cold(&mut self, pressures_kpa: &[T]) -> Result<SpatialSolution<T>, SpatialError> {
-        self.last = None;
-        self.solve(pressures_kpa)
-    }
-
     fn finish(
         &self,
         q: [T; D],
         m: &[Vector3<T>; MAX_SPATIAL_SECTIONS],
         iterations: usize,
+        check: bool,
         w: &mut Work<T>,
     ) -> SpatialSolution<T> {
         let n = self.dof();
-        self.evaluate(&q, m, T::one(), true, w);
+        if check {
+            // The tangent at the equilibrium: its inertia, and the best chord matrix for the
+            // next warm start.
+            self.evaluate(&q, m, T::one(), true, w);
+            w.h_last = w.h;
+            w.lu = w.h;
+            w.lu_valid = lu_factor(&mut w.lu, &mut w.piv, n);
+        } else {
+            self.evaluate(&q, m, T::one(), false, w);
+        }
         let residual = w.g[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
-        let negative = negative_pivots(&mut w.h, n);
+        let mut h = w.h_last;
+        let negative = negative_pivots(&mut h, n);
         let pose = SpatialPose {
             position_m: Vector3::zeros(),
             rotation: Matrix3::identity(),
@@ -696,6 +807,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             tip: pose,
             stable: negative == Some(0),
             negative_pivots: negative.unwrap_or(n),
+            stability_at_solution: check,
             iterations,
             residual_n_m: residual,
         };
@@ -705,8 +817,8 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     }
 }
 
-/// Solves `A x = b` in place (Gaussian elimination, partial pivoting); false if singular.
-fn solve_dense<T: RealField + Copy>(a: &mut Mat<T>, b: &mut [T; D], n: usize) -> bool {
+/// LU factorisation with partial pivoting in place; false if singular.
+fn lu_factor<T: RealField + Copy>(a: &mut Mat<T>, piv: &mut [usize; D], n: usize) -> bool {
     for k in 0..n {
         let mut p = k;
         for i in k + 1..n {
@@ -714,22 +826,33 @@ fn solve_dense<T: RealField + Copy>(a: &mut Mat<T>, b: &mut [T; D], n: usize) ->
                 p = i;
             }
         }
-        if !(a[p][k].abs() > T::zero()) {
+        if a[p][k] == T::zero() || !a[p][k].is_finite() {
             return false;
         }
         a.swap(k, p);
-        b.swap(k, p);
+        piv[k] = p;
         let inv = T::one() / a[k][k];
         for i in k + 1..n {
             let f = a[i][k] * inv;
+            a[i][k] = f;
             if f != T::zero() {
-                for j in k..n {
+                for j in k + 1..n {
                     let v = a[k][j];
                     a[i][j] -= f * v;
                 }
-                let v = b[k];
-                b[i] -= f * v;
             }
+        }
+    }
+    true
+}
+
+/// Solves with the factors of [`lu_factor`], in place.
+fn lu_solve<T: RealField + Copy>(a: &Mat<T>, piv: &[usize; D], b: &mut [T; D], n: usize) {
+    for k in 0..n {
+        b.swap(k, piv[k]);
+        let bk = b[k];
+        for i in k + 1..n {
+            b[i] -= a[i][k] * bk;
         }
     }
     for k in (0..n).rev() {
@@ -739,7 +862,6 @@ fn solve_dense<T: RealField + Copy>(a: &mut Mat<T>, b: &mut [T; D], n: usize) ->
         }
         b[k] = s / a[k][k];
     }
-    true
 }
 
 /// Negative pivots of the `LDLᵀ` factorisation of the symmetric part of `A` (the count of
@@ -755,7 +877,7 @@ fn negative_pivots<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usiz
     let mut negative = 0;
     for k in 0..n {
         let d = a[k][k];
-        if !(d.abs() > T::zero()) || !d.is_finite() {
+        if d == T::zero() || !d.is_finite() {
             return None;
         }
         if d < T::zero() {
