@@ -183,3 +183,57 @@ fn a_column_past_greenhills_limit_is_reported_unstable() {
         assert!((sol.tip.position_m.z - l).abs() < 1e-12);
     }
 }
+
+#[test]
+fn f32_solves_agree_with_f64() {
+    // The generic solver in single precision (the Cortex-M4F build): same equilibrium to
+    // f32's resolution, same stability verdict.
+    let build = |gj_ratio: f64| {
+        let s64 = |ei: f64, s: f64| {
+            SpatialSection::new(0.1528, ei, ei * gj_ratio)
+                .with_density(0.5)
+                .with_plate(0.011, 0.010)
+                .with_even_chambers(3, s)
+        };
+        let s32 = |ei: f64, s: f64| {
+            SpatialSection::new(0.1528f32, ei as f32, (ei * gj_ratio) as f32)
+                .with_density(0.5)
+                .with_plate(0.011, 0.010)
+                .with_even_chambers(3, s as f32)
+        };
+        let h = 0.5f64.sqrt();
+        let r64 = SpatialRobot::new(
+            &[s64(0.0231, 1.3e-6), s64(0.0184, 1.45e-6)],
+            [h, 0.0, h, 0.0],
+        )
+        .and_then(|r| r.with_gravity(Vector3::new(0.0, 0.0, -9.81)))
+        .and_then(|r| r.with_payload(0.03))
+        .unwrap();
+        let h = h as f32;
+        let r32 = SpatialRobot::new(
+            &[s32(0.0231, 1.3e-6), s32(0.0184, 1.45e-6)],
+            [h, 0.0, h, 0.0],
+        )
+        .and_then(|r| r.with_gravity(Vector3::new(0.0, 0.0, -9.81)))
+        .and_then(|r| r.with_payload(0.03))
+        .unwrap();
+        (SpatialSolver::new(r64), SpatialSolver::new(r32))
+    };
+    let (mut a, mut b) = build(1.0 / 1.5);
+    let p64 = [100.0, 20.0, 0.0, 0.0, 60.0, 120.0];
+    let p32 = p64.map(|x| x as f32);
+    let x = a.solve(&p64).unwrap();
+    let y = b.solve(&p32).unwrap();
+    let d = (0..3)
+        .map(|i| (x.tip.position_m[i] - y.tip.position_m[i] as f64).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "f32 against f64: tip {d:.2e} m, {} iterations",
+        y.iterations
+    );
+    assert!(d < 1e-5, "{d}");
+    assert_eq!(x.stable, y.stable);
+    // A warm f32 step.
+    let y2 = b.solve(&[101.0f32, 20.0, 0.0, 0.0, 60.0, 120.0]).unwrap();
+    assert!(y2.tip.position_m.iter().all(|v| v.is_finite()));
+}
