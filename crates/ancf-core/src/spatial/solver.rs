@@ -6,11 +6,14 @@
 //! `k < SPATIAL_MODES`. The elastic energy `½ ∫ (u − û)ᵀ K (u − û) ds` is integrated exactly
 //! (Legendre orthogonality: `∫ Pⱼ Pₖ ds = l δⱼₖ / (2k + 1)`), so a chamber moment `M` loads
 //! only the `P₀` coefficients with the constant force `M l`. The kinematics is a chain of
-//! [`SPATIAL_LINKS`] straight links per section: link `n` turns by the Cayley rotation of
-//! `ψ = (h/2) u(sₙ)` (`sₙ` its middle, `h = l / SPATIAL_LINKS`) at its start, runs straight
-//! for `h`, and turns by the same `ψ` at its end — a second-order Lie-group integrator of
-//! `R' = R [u]ₓ`, `r' = R e₃`. Its weight acts at its middle; plates are rigid transforms
-//! with their weight at their middle; payload and tip force act at the tip.
+//! [`SPATIAL_LINKS`] links per section, each integrated by Yoshida's triple jump (sub-steps of
+//! `γ₁h, γ₂h, γ₁h`, `γ₁ = 1/(2 − 2^{1/3})`, `γ₂ = 1 − 2γ₁ < 0`, `h = l / SPATIAL_LINKS`) of
+//! a symmetric second-order step: a sub-step of length `ℓ` turns by the Cayley rotation of
+//! `ψ = (ℓ/2) u(s_m)` (`s_m` its middle) at its start, runs straight for `ℓ`, and turns by
+//! the same `ψ` at its end. Together a fourth-order Lie-group integrator of `R' = R [u]ₓ`,
+//! `r' = R e₃`. Each sub-step's weight (`ρ g ℓ`, negative on the backward one: the
+//! quadrature of the same composition, also fourth order) acts at its middle; plates are
+//! rigid transforms with their weight at their middle; payload and tip force act at the tip.
 //!
 //! The residual is the exact gradient of that discrete energy: every joint rotation does the
 //! virtual work `(R D(ψ) δψ) · m` with `m` the moment of the distal loads about the joint and
@@ -28,8 +31,9 @@ use super::robot::{
 };
 use crate::scalar::c;
 
-/// Straight links per section of the kinematic chain (the integrator's steps).
-pub const SPATIAL_LINKS: usize = 32;
+/// Links per section of the kinematic chain (the integrator's steps, three sub-steps each):
+/// 8 keep the tip within 1.3·10⁻⁴ L of the exact rod on the paper robot at ±200 kPa.
+pub const SPATIAL_LINKS: usize = 8;
 /// Most backbone samples of a [`SpatialSolution`]: the clamp, the base plate's end, every
 /// link end and every plate end.
 pub const MAX_SPATIAL_NODES: usize = 2 + MAX_SPATIAL_SECTIONS * (SPATIAL_LINKS + 1);
@@ -116,9 +120,24 @@ fn cayley<T: RealField + Copy>(psi: &Vector3<T>) -> Matrix3<T> {
     Matrix3::identity() + (p + p * p * c::<T>(0.5)) * k
 }
 
-/// Legendre `P₀…P₃` at the middle of each link, `x ∈ (−1, 1)`.
-fn legendre<T: RealField + Copy>(n: usize) -> [T; SPATIAL_MODES] {
-    let x = c::<T>(2.0 * (n as f64 + 0.5) / SPATIAL_LINKS as f64 - 1.0);
+/// Sub-steps per link: Yoshida's triple jump of the symmetric second-order step.
+const SUBSTEPS: usize = 3;
+
+/// Sub-step `j` of the chain: its length as a fraction of the section (negative for the
+/// middle, backward sub-step) and the Legendre `P₀…P₃` at its middle.
+fn substep<T: RealField + Copy>(j: usize) -> (T, [T; SPATIAL_MODES]) {
+    // 1 / (2 − 2^{1/3}).
+    let g1 = 1.0 / (2.0 - 1.259_921_049_894_873_2);
+    let g2 = 1.0 - 2.0 * g1;
+    let (link, sub) = (j / SUBSTEPS, j % SUBSTEPS);
+    let (len, mid) = [(g1, 0.5 * g1), (g2, g1 + 0.5 * g2), (g1, 1.0 - 0.5 * g1)][sub];
+    let n = SPATIAL_LINKS as f64;
+    (c(len / n), legendre(2.0 * (link as f64 + mid) / n - 1.0))
+}
+
+/// Legendre `P₀…P₃` at `x ∈ [−1, 1]`.
+fn legendre<T: RealField + Copy>(x: f64) -> [T; SPATIAL_MODES] {
+    let x = c::<T>(x);
     let half = c::<T>(0.5);
     [
         T::one(),
@@ -150,7 +169,7 @@ pub struct SpatialSolver<T: RealField + Copy> {
 #[derive(Clone, Debug)]
 struct Model<T: RealField + Copy> {
     robot: SpatialRobot<T>,
-    legendre: [[T; SPATIAL_MODES]; SPATIAL_LINKS],
+    sub: [(T, [T; SPATIAL_MODES]); SUBSTEPS * SPATIAL_LINKS],
 }
 
 /// What one chain pass does besides the kinematics.
@@ -170,7 +189,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         SpatialSolver {
             model: Model {
                 robot,
-                legendre: core::array::from_fn(legendre),
+                sub: core::array::from_fn(substep),
             },
             work: Model::work(),
             last: None,
@@ -367,50 +386,52 @@ impl<T: RealField + Copy> Model<T> {
         };
 
         for (i, s) in robot.sections().iter().enumerate() {
-            let h = s.length_m / c::<T>(SPATIAL_LINKS as f64);
-            let hh = h * half;
-            let weight = g * (s.linear_density_kg_m * h);
             let base = i * SPATIAL_DOF_PER_SECTION;
             // Columns of later sections are zero up to here.
             let na = base + SPATIAL_DOF_PER_SECTION;
             for link in 0..SPATIAL_LINKS {
-                let pk = &self.legendre[link];
-                let mut u = Vector3::zeros();
-                for comp in 0..3 {
-                    for k in 0..SPATIAL_MODES {
-                        u[comp] += q[base + comp * SPATIAL_MODES + k] * pk[k];
+                for sub in 0..SUBSTEPS {
+                    let (frac, pk) = &self.sub[link * SUBSTEPS + sub];
+                    let h = s.length_m * *frac;
+                    let hh = h * half;
+                    let weight = g * (s.linear_density_kg_m * h);
+                    let mut u = Vector3::zeros();
+                    for comp in 0..3 {
+                        for k in 0..SPATIAL_MODES {
+                            u[comp] += q[base + comp * SPATIAL_MODES + k] * pk[k];
+                        }
                     }
-                }
-                let psi = u * hh;
-                let turn = cayley(&psi);
-                // Two joints: at the link's start, then at its end.
-                for joint in 0..2 {
-                    if pass != Pass::Totals {
-                        self.joint(
-                            w,
-                            na,
-                            i,
-                            pk,
-                            hh,
-                            &psi,
-                            &rot,
-                            &r,
-                            f_tot - f_b,
-                            (s_tot - s_b) - r.cross(&(f_tot - f_b)),
-                            jac,
-                        );
-                    }
-                    rot *= turn;
-                    if joint == 0 {
-                        let t = rot * e3;
-                        load(w, na, &mut f_b, &mut s_b, r + t * hh, weight, t, hh);
-                        r += t * h;
-                        if jac {
-                            for j in 0..na {
-                                let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-                                let v = t.cross(&jt) * h;
-                                for a in 0..3 {
-                                    w.jr[a][j] -= v[a];
+                    let psi = u * hh;
+                    let turn = cayley(&psi);
+                    // Two joints: at the link's start, then at its end.
+                    for joint in 0..2 {
+                        if pass != Pass::Totals {
+                            self.joint(
+                                w,
+                                na,
+                                i,
+                                pk,
+                                hh,
+                                &psi,
+                                &rot,
+                                &r,
+                                f_tot - f_b,
+                                (s_tot - s_b) - r.cross(&(f_tot - f_b)),
+                                jac,
+                            );
+                        }
+                        rot *= turn;
+                        if joint == 0 {
+                            let t = rot * e3;
+                            load(w, na, &mut f_b, &mut s_b, r + t * hh, weight, t, hh);
+                            r += t * h;
+                            if jac {
+                                for j in 0..na {
+                                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                                    let v = t.cross(&jt) * h;
+                                    for a in 0..3 {
+                                        w.jr[a][j] -= v[a];
+                                    }
                                 }
                             }
                         }
@@ -675,9 +696,8 @@ impl<T: RealField + Copy> Model<T> {
         let mut r = robot.base_position_m + rot * e3 * robot.base_offset_m;
         let mut acc = T::zero();
         for (i, s) in robot.sections().iter().enumerate() {
-            let h = s.length_m / c::<T>(SPATIAL_LINKS as f64);
-            for link in 0..SPATIAL_LINKS {
-                let pk = &self.legendre[link];
+            for &(frac, ref pk) in self.sub.iter() {
+                let h = s.length_m * frac;
                 let mut u = Vector3::zeros();
                 for comp in 0..3 {
                     for k in 0..SPATIAL_MODES {
