@@ -2,7 +2,8 @@
 //! sections × 4 modes per strain component, 24 unknowns): the paper robot's sections with
 //! three chambers each (GJ = EI/1.5, plates, 0.5 kg/m), hanging and horizontal. A cold solve
 //! (load path from the weightless shape) and a warm one after a 1 kPa step on one chamber.
-//! Targets (issue 14): cold ≤ 100 µs, warm ≤ 20 µs. `cargo bench --bench spatial`.
+//! The warm cases time two solves (there and back). Targets (issue 14): cold ≤ 100 µs,
+//! warm ≤ 20 µs. `cargo bench --bench spatial`.
 
 use std::hint::black_box;
 
@@ -57,6 +58,19 @@ fn bench(c: &mut Criterion) {
                 solver.solve(black_box(next)).expect("converges")
             })
         });
+        // Stability from the tangent the chord steps reused (no tangent at the new point).
+        let mut solver = SpatialSolver::new(robot);
+        solver.set_check_stability(false);
+        group.bench_with_input(
+            BenchmarkId::new("warm 1 kPa, kept tangent", name),
+            &next,
+            |b, next| {
+                b.iter(|| {
+                    solver.solve(&p).expect("converges");
+                    solver.solve(black_box(next)).expect("converges")
+                })
+            },
+        );
         let mut solver = SpatialSolver::new(robot);
         solver.solve(&p).expect("converges");
         group.bench_function(BenchmarkId::new("warm, same point", name), |b| {

@@ -237,3 +237,29 @@ fn f32_solves_agree_with_f64() {
     let y2 = b.solve(&[101.0f32, 20.0, 0.0, 0.0, 60.0, 120.0]).unwrap();
     assert!(y2.tip.position_m.iter().all(|v| v.is_finite()));
 }
+
+#[test]
+#[ignore = "timing, not a check: cargo test --release --test spatial -- --ignored --nocapture"]
+fn evaluation_cost() {
+    let solver = SpatialSolver::new(general());
+    let n = solver.robot().dof();
+    let q = strain(n);
+    let mut g = vec![0.0; n];
+    let mut h = vec![[0.0; MAX_SPATIAL_DOF]; n];
+    let reps = 2000;
+    let t = std::time::Instant::now();
+    for _ in 0..reps {
+        solver.residual(&P, &q, &mut g, None).unwrap();
+    }
+    let r = t.elapsed().as_secs_f64() / reps as f64;
+    let t = std::time::Instant::now();
+    for _ in 0..reps {
+        solver.residual(&P, &q, &mut g, Some(&mut h)).unwrap();
+    }
+    let th = t.elapsed().as_secs_f64() / reps as f64;
+    println!(
+        "residual {:.1} µs, residual + tangent {:.1} µs",
+        r * 1e6,
+        th * 1e6
+    );
+}

@@ -177,8 +177,6 @@ struct Model<T: RealField + Copy> {
 enum Pass {
     /// Load totals only.
     Totals,
-    /// The residual (needs the totals).
-    Residual,
     /// Residual and tangent.
     Tangent,
 }
@@ -571,6 +569,80 @@ impl<T: RealField + Copy> Model<T> {
         }
     }
 
+    /// The load part of the residual in one pass: each joint's distal moment
+    /// `m = (S − S_b) − r × (F − F_b)` is linear in the unknown totals `F = ΣF`,
+    /// `S = Σ r × F`, so their coefficients are summed along the way and multiplied out at
+    /// the end. Same numbers as the two passes of the tangent, to rounding.
+    fn residual_pass(&self, q: &[T; D], lam: T, w: &mut Work<T>) {
+        let robot = &self.robot;
+        let n = self.dof();
+        let half = c::<T>(0.5);
+        let e3 = Vector3::z();
+        let g = robot.gravity_m_s2 * lam;
+        let (mut f_b, mut s_b) = (Vector3::zeros(), Vector3::<T>::zeros());
+        // Coefficients of S and of F in the generalised forces.
+        let mut gs = [[T::zero(); 3]; D];
+        let mut gf = [[T::zero(); 3]; D];
+        let mut rot = robot.base_rotation;
+        let mut r = robot.base_position_m + rot * e3 * robot.base_offset_m;
+        for (i, sec) in robot.sections().iter().enumerate() {
+            let base = i * SPATIAL_DOF_PER_SECTION;
+            for &(frac, ref pk) in self.sub.iter() {
+                let h = sec.length_m * frac;
+                let hh = h * half;
+                let mut u = Vector3::zeros();
+                for comp in 0..3 {
+                    for k in 0..SPATIAL_MODES {
+                        u[comp] += q[base + comp * SPATIAL_MODES + k] * pk[k];
+                    }
+                }
+                let psi = u * hh;
+                let turn = cayley(&psi);
+                let den = T::one() + psi.norm_squared() * c::<T>(0.25);
+                let dlt = (Matrix3::identity() - hat(&psi) * half) / den;
+                for joint in 0..2 {
+                    let y = dlt * rot.transpose();
+                    let yr = y * hat(&r);
+                    let known = y * (r.cross(&f_b) - s_b);
+                    for comp in 0..3 {
+                        for k in 0..SPATIAL_MODES {
+                            let row = base + comp * SPATIAL_MODES + k;
+                            let sk = hh * pk[k];
+                            w.g[row] -= sk * known[comp];
+                            for a in 0..3 {
+                                gs[row][a] += sk * y[(comp, a)];
+                                gf[row][a] -= sk * yr[(comp, a)];
+                            }
+                        }
+                    }
+                    rot *= turn;
+                    if joint == 0 {
+                        let t = rot * e3;
+                        let f = g * (sec.linear_density_kg_m * h);
+                        f_b += f;
+                        s_b += (r + t * hh).cross(&f);
+                        r += t * h;
+                    }
+                }
+            }
+            let t = rot * e3;
+            let f = g * sec.plate_mass_kg;
+            f_b += f;
+            s_b += (r + t * (sec.plate_length_m * half)).cross(&f);
+            r += t * sec.plate_length_m;
+        }
+        let f = g * robot.payload_kg + robot.tip_force_n * lam;
+        f_b += f;
+        s_b += r.cross(&f);
+        for row in 0..n {
+            let mut acc = T::zero();
+            for a in 0..3 {
+                acc += gs[row][a] * s_b[a] + gf[row][a] * f_b[a];
+            }
+            w.g[row] -= acc;
+        }
+    }
+
     /// Residual (and with `tangent` the tangent) at `q`, loads scaled by `lam`.
     fn evaluate(
         &self,
@@ -586,14 +658,13 @@ impl<T: RealField + Copy> Model<T> {
         if tangent {
             w.h = [[zero; D]; D];
         }
-        let none = (Vector3::zeros(), Vector3::zeros());
-        let totals = self.pass(q, lam, Pass::Totals, none, w, None);
-        let kind = if tangent {
-            Pass::Tangent
+        if tangent {
+            let none = (Vector3::zeros(), Vector3::zeros());
+            let totals = self.pass(q, lam, Pass::Totals, none, w, None);
+            self.pass(q, lam, Pass::Tangent, totals, w, None);
         } else {
-            Pass::Residual
-        };
-        self.pass(q, lam, kind, totals, w, None);
+            self.residual_pass(q, lam, w);
+        }
         for (i, s) in self.robot.sections().iter().enumerate() {
             let k = [s.ei_n_m2, s.ei_n_m2, s.gj_n_m2];
             for comp in 0..3 {
