@@ -32,7 +32,9 @@ use super::robot::{
 use crate::scalar::c;
 
 /// Links per section of the kinematic chain (the integrator's steps, three sub-steps each):
-/// 8 keep the tip within 1.3·10⁻⁴ L of the exact rod on the paper robot at ±200 kPa.
+/// Worst tip error against the exact rod over the test cases: 6.8·10⁻⁴ m at 4 links,
+/// 5.6·10⁻⁵ m (1.6·10⁻⁴ L) at 8, 2.9·10⁻⁵ m at 16 (the fourth-order gain stops there:
+/// another error, probably the 4-mode truncation, takes over).
 pub const SPATIAL_LINKS: usize = 8;
 /// Most backbone samples of a [`SpatialSolution`]: the clamp, the base plate's end, every
 /// link end and every plate end.
