@@ -246,7 +246,10 @@ fn evaluation_cost() {
     let q = strain(n);
     let mut g = vec![0.0; n];
     let mut h = vec![[0.0; MAX_SPATIAL_DOF]; n];
-    let reps = 2000;
+    let reps: usize = std::env::var("SPATIAL_REPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2000);
     let t = std::time::Instant::now();
     for _ in 0..reps {
         solver.residual(&P, &q, &mut g, None).unwrap();
