@@ -447,3 +447,23 @@ fn warm_solves_agree_with_cold_ones() {
     println!("warm path, 10 kPa steps: at most {warm_iters} Newton/chord steps");
     assert!(warm_iters <= 8);
 }
+
+#[test]
+fn warm_solves_with_the_kept_tangent_agree_with_cold_ones() {
+    // Without the tangent at each new point, the equilibrium is the same; only the stability
+    // report is the kept tangent's (and says so).
+    let c = paper(-90.0, [150.0, 0.0], 0.03, 1.0 / 1.5);
+    let (mut solver, _) = c.core();
+    solver.set_check_stability(false);
+    for step in 0..=10 {
+        let p = 15.0 * step as f64;
+        let pr = [p, 0.0, 150.0 - p, 0.0];
+        let warm = solver.solve(&pr).unwrap();
+        let cold = c.core().0.solve_cold(&pr).unwrap();
+        let d = (warm.tip.position_m - cold.tip.position_m).norm();
+        assert!(d < 1e-10, "{p}: {d}");
+        assert!(warm.residual_n_m < 1e-9, "{}", warm.residual_n_m);
+        assert!(!warm.stability_at_solution && cold.stability_at_solution);
+        assert_eq!(warm.stable, cold.stable);
+    }
+}

@@ -882,9 +882,9 @@ impl<T: RealField + Copy> Model<T> {
             w.h_last = w.h;
             w.lu = w.h;
             w.lu_valid = lu_factor(&mut w.lu, &mut w.piv, n);
-        } else {
-            self.evaluate(&q, m, T::one(), false, w);
         }
+        // Otherwise `w.g` already holds the residual at `q` and full load: Newton's last
+        // evaluation was at its accepted iterate.
         let residual = w.g[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
         let mut h = w.h_last;
         let negative = negative_pivots(&mut h, n);
