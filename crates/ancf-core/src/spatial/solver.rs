@@ -26,8 +26,8 @@
 use nalgebra::{Matrix3, RealField, Vector3};
 
 use super::robot::{
-    SpatialError, SpatialRobot, MAX_SPATIAL_DOF, MAX_SPATIAL_SECTIONS, SPATIAL_DOF_PER_SECTION,
-    SPATIAL_MODES,
+    SpatialError, SpatialRobot, SpatialSection, MAX_SPATIAL_DOF, MAX_SPATIAL_SECTIONS,
+    SPATIAL_DOF_PER_SECTION, SPATIAL_MODES,
 };
 use crate::scalar::c;
 
@@ -807,10 +807,21 @@ impl<T: RealField + Copy> Model<T> {
         let tol = T::default_epsilon().sqrt() * c(1e-2);
         let floor = T::default_epsilon() * c(1e3);
         let norm = |v: &[T; D]| v[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
+        // A residual this small moves `q` by less than the step tolerance (the smallest
+        // diagonal stiffness `min(EI, GJ) l / 7` bounds the tangent's scale from below).
+        let kq = |s: &SpatialSection<T>| {
+            s.ei_n_m2.min(s.gj_n_m2) * s.length_m / c((2 * SPATIAL_MODES - 1) as f64)
+        };
+        let sections = self.robot.sections();
+        let kmin = sections.iter().fold(kq(&sections[0]), |a, s| a.min(kq(s)));
+        let small = |r: T, q: &[T; D]| r <= tol * kmin * (T::one() + norm(q));
         self.evaluate(q, m, lam, false, w);
         let mut r0 = norm(&w.g);
         if !r0.is_finite() {
             return None;
+        }
+        if small(r0, q) {
+            return Some(0);
         }
         for it in 0..max_iter {
             let fresh = !w.lu_valid;
@@ -859,7 +870,7 @@ impl<T: RealField + Copy> Model<T> {
             }
             *q = trial;
             r0 = r1;
-            if smax * alpha <= tol * (T::one() + norm(q)) {
+            if smax * alpha <= tol * (T::one() + norm(q)) || small(r1, q) {
                 return Some(it + 1);
             }
         }
