@@ -29,25 +29,44 @@ fn rotation_terms<T: RealField + Copy>(phi: T) -> (T, T, T) {
 
 /// The convergence test of the Newton loop: the scaled update falls below `tol`, or, past
 /// `sqrt(tol)`, stops shrinking fourfold (rounding noise has been reached).
+///
+/// With `quadratic` (the accurate formulation's final solves only, so the paper's iterations
+/// are unchanged), also when the quadratic rate of the last two updates, `s_k ≈ C s_{k−1}²`,
+/// predicts the next one `C s_k² = s_k³ / s_{k−1}²` below `tol`: the iterate is then already
+/// within `tol` of the solution, and the update that would only confirm it is saved (a warm
+/// step's second update lands at ~1e-9, just above the tolerance, with the third at ~1e-16).
 struct Progress<T> {
     tol: T,
     near: T,
     previous: T,
+    /// Whether the quadratic prediction may end the iteration.
+    quadratic: bool,
+    /// Updates recorded so far (the prediction needs a previous one).
+    updates: usize,
 }
 
 impl<T: RealField + Copy> Progress<T> {
-    fn new(tol: T) -> Self {
+    fn new(tol: T, quadratic: bool) -> Self {
         Progress {
             tol,
             near: tol.sqrt(),
             previous: T::max_value().unwrap_or(T::one() / tol),
+            quadratic,
+            updates: 0,
         }
     }
 
     /// Records an update's size; `true` when that update converged the iteration.
     fn converged(&mut self, step: T) -> bool {
-        let done = step <= self.tol || (step <= self.near && step * c(4.0) > self.previous);
+        let mut done = step <= self.tol || (step <= self.near && step * c(4.0) > self.previous);
+        if !done && self.quadratic && self.updates > 0 && step <= self.near {
+            // Only while the updates shrink fourfold or more (the `near` test above takes
+            // the rest), so the rate is Newton's, not noise.
+            done = step * c(4.0) <= self.previous
+                && step * step * step <= self.tol * self.previous * self.previous;
+        }
         self.previous = step;
+        self.updates += 1;
         done
     }
 }
@@ -122,7 +141,11 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         tol: T,
         anchor: Option<(&Config<T, N>, T)>,
     ) -> Result<bool, Fail> {
-        let mut progress = Progress::new(tol);
+        // The quadratic prediction only at the final tolerance: with the loose one of a load
+        // path's intermediate points it would leave them too far from the path (measured:
+        // cold solves of the bench loads took up to twice the iterations).
+        let quadratic = self.by_reference() && tol <= self.options.tolerance;
+        let mut progress = Progress::new(tol, quadratic);
         w.factored = false;
         for _ in 0..max_iter {
             if *total >= self.options.max_total_iterations {
@@ -181,6 +204,10 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         let mut out = *q;
         let mut prev_rot = T::zero();
         let mut carried = Vector2::zeros();
+        // The accurate formulation turns each chord by its own rotation (the paper's path,
+        // by the mean of its end rotations, is kept bit for bit).
+        let exact_chords = self.by_reference();
+        let mut prev_d = Vector2::zeros();
         for k in 1..self.nodes {
             let v = q.q[k];
             let d = dq[k - 1] * s;
@@ -192,13 +219,29 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
             let (sr, cr1, _) = rotation_terms(rot);
             let cr = T::one() + cr1;
             let g = Vector2::new(cr * xp - sr * yp, sr * xp + cr * yp) * stretch;
-            // The element chord turns by the mean of its end rotations; add the part of that
-            // rotation beyond its linearisation.
-            let phi = (prev_rot + rot) * c(0.5);
             let chord = Vector2::new(v[0] - q.q[k - 1][0], v[1] - q.q[k - 1][1]);
-            let (_, cp1, spx) = rotation_terms(phi);
             let perp = Vector2::new(-chord.y, chord.x);
-            carried += chord * cp1 + perp * spx;
+            if exact_chords {
+                // The chord turns by its own linearised rotation `ψ = c × Δc / |c|²` and
+                // stretches by `σ = c · Δc / |c|²`: `(1 + σ) R(ψ) c`, the part beyond `Δc`
+                // carried on. Its length then changes only by `σ` (the mean end rotation
+                // of the other branch stretches it by `(ψ² − φ²)/2`, which the accurate
+                // formulation's stiff `EA = 3000 EI/l²` turns into a force that misleads the
+                // next tangent: cold solves of the bench loads 56 → 39 iterations).
+                let dc = Vector2::new(d[0] - prev_d.x, d[1] - prev_d.y);
+                let c2 = chord.norm_squared();
+                let psi = (chord.x * dc.y - chord.y * dc.x) / c2;
+                let sigma = (chord.x * dc.x + chord.y * dc.y) / c2;
+                let (sp, cp1, spx) = rotation_terms(psi);
+                carried += chord * cp1 + perp * spx + (chord * cp1 + perp * sp) * sigma;
+                prev_d = Vector2::new(d[0], d[1]);
+            } else {
+                // The element chord turns by the mean of its end rotations; add the part of
+                // that rotation beyond its linearisation.
+                let phi = (prev_rot + rot) * c(0.5);
+                let (_, cp1, spx) = rotation_terms(phi);
+                carried += chord * cp1 + perp * spx;
+            }
             out.q[k] = Vector4::new(v[0] + d[0] + carried.x, v[1] + d[1] + carried.y, g.x, g.y);
             prev_rot = rot;
         }
