@@ -30,11 +30,14 @@ fn rotation_terms<T: RealField + Copy>(phi: T) -> (T, T, T) {
 /// The convergence test of the Newton loop: the scaled update falls below `tol`, or, past
 /// `sqrt(tol)`, stops shrinking fourfold (rounding noise has been reached).
 ///
-/// With `quadratic` (the accurate formulation's final solves only, so the paper's iterations
-/// are unchanged), also when the quadratic rate of the last two updates, `s_k ≈ C s_{k−1}²`,
-/// predicts the next one `C s_k² = s_k³ / s_{k−1}²` below `tol`: the iterate is then already
-/// within `tol` of the solution, and the update that would only confirm it is saved (a warm
-/// step's second update lands at ~1e-9, just above the tolerance, with the third at ~1e-16).
+/// With `quadratic` (the accurate formulation's final forward solves only, so the paper's
+/// iterations are unchanged), also when the quadratic rate of the last two updates,
+/// `s_k ≈ C s_{k−1}²`, predicts the next one `C s_k² = s_k³ / s_{k−1}²` below `tol^{3/2}`:
+/// the iterate is then already that close to the solution, and the update that would only
+/// confirm it is saved (a warm step's second update lands at ~1e-9, just above the
+/// tolerance, the third at ~1e-16). Predicting below `tol` alone was too loose: the
+/// accurate tracking test through zero pressure, whose pressures are ill-conditioned in the
+/// tip, then missed them by 0.02 Pa.
 struct Progress<T> {
     tol: T,
     near: T,
@@ -63,7 +66,7 @@ impl<T: RealField + Copy> Progress<T> {
             // Only while the updates shrink fourfold or more (the `near` test above takes
             // the rest), so the rate is Newton's, not noise.
             done = step * c(4.0) <= self.previous
-                && step * step * step <= self.tol * self.previous * self.previous;
+                && step * step * step <= self.tol * self.near * self.previous * self.previous;
         }
         self.previous = step;
         self.updates += 1;
@@ -98,6 +101,13 @@ pub(crate) trait NewtonStep<T, const N: usize> {
         q: &mut Config<T, N>,
         w: &mut Work<T, N>,
     ) -> Result<T, Fail>;
+
+    /// Whether the accurate formulation's quadratic-rate test may end this iteration (see
+    /// `Progress`): the forward equilibrium's only; the inverse's bordered steps, with their
+    /// torque unknowns, keep the plain test (not measured with it).
+    fn quadratic_test(&self) -> bool {
+        false
+    }
 }
 
 /// Equilibrium at a fixed load: `K Δq = R`, applied as `q − Δq` (rotated).
@@ -123,6 +133,10 @@ impl<T: RealField + Copy, const N: usize> NewtonStep<T, N> for Equilibrium<'_, T
         *q = solver.rotate(q, &w.r[..m], -T::one());
         Ok(step)
     }
+
+    fn quadratic_test(&self) -> bool {
+        true
+    }
 }
 
 impl<T: RealField + Copy, const N: usize> Solver<T, N> {
@@ -144,7 +158,8 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
         // The quadratic prediction only at the final tolerance: with the loose one of a load
         // path's intermediate points it would leave them too far from the path (measured:
         // cold solves of the bench loads took up to twice the iterations).
-        let quadratic = self.by_reference() && tol <= self.options.tolerance;
+        let quadratic =
+            self.by_reference() && tol <= self.options.tolerance && system.quadratic_test();
         let mut progress = Progress::new(tol, quadratic);
         w.factored = false;
         for _ in 0..max_iter {
