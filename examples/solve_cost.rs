@@ -1,9 +1,10 @@
 //! The cost harness of the formulations (what the README's instruction counts measure):
 //! the forward bench's three loads on the paper robot (4 elements per section, hanging), cold
-//! and warm after a 1 kPa step, for the paper and the accurate formulation. Prints the Newton
-//! iterations per solve; with `--repeat N` runs each solve N times (for callgrind:
-//! `valgrind --tool=callgrind target/release/examples/solve_cost -- --repeat 100 accurate cold`,
-//! the setup measured with `--repeat 0` and subtracted).
+//! and warm after a 1 kPa step, and the inverse bench's warm trajectory point (1 mm step),
+//! for the paper and the accurate formulation. Prints the Newton iterations per solve; with
+//! `--repeat N` runs each solve N times (for callgrind:
+//! `valgrind --tool=callgrind target/release/examples/solve_cost --repeat 100 accurate cold`,
+//! the setup measured with `--repeat 0` and subtracted; `cold`, `warm` or `inverse`).
 //!
 //! ```text
 //! cargo run --release -p ancf-suite --example solve_cost
@@ -11,7 +12,7 @@
 
 use std::hint::black_box;
 
-use ancf_core::{Formulation, Robot, Solver, DEFAULT_NODE_CAPACITY};
+use ancf_core::{Atlas, Formulation, Load, Robot, Solver, Target, DEFAULT_NODE_CAPACITY};
 
 /// The forward bench's loads: pressures, kPa, and payload, kg.
 const PAIRS_KPA: [(f64, f64, f64); 3] = [
@@ -28,7 +29,9 @@ fn main() {
             .expect("--repeat takes a count")
     });
     let only_formulation = args.iter().find(|a| *a == "paper" || *a == "accurate");
-    let only_kind = args.iter().find(|a| *a == "cold" || *a == "warm");
+    let only_kind = args
+        .iter()
+        .find(|a| *a == "cold" || *a == "warm" || *a == "inverse");
     for (name, f) in [
         ("paper", Formulation::Paper),
         ("accurate", Formulation::Accurate),
@@ -38,6 +41,24 @@ fn main() {
         }
         let robot = Robot::<f64>::paper().with_formulation(f);
         let solver = Solver::<f64, DEFAULT_NODE_CAPACITY>::new(&robot).expect("fits");
+        if only_kind.is_some_and(|k| k == "inverse") {
+            // The inverse bench's warm trajectory point.
+            let load = Load::from_torques(&[0.0, 0.0])
+                .expect("two sections")
+                .with_payload_kg(0.03);
+            let atlas = Atlas::<f64, 81>::build(&solver, &load, 9).expect("atlas");
+            let a = Target::position(0.08, -0.27);
+            let b = Target::position(0.081, -0.27);
+            let start = solver.inverse(&atlas, &a).expect("reachable");
+            for _ in 0..repeat.unwrap_or(1) * 3 {
+                black_box(
+                    solver
+                        .inverse_from(black_box(&start.solution), black_box(&b), &load)
+                        .expect("continuous"),
+                );
+            }
+            continue;
+        }
         for (p1, p2, m) in PAIRS_KPA {
             let load = robot
                 .load_from_pressures_pa(&[p1 * 1e3, p2 * 1e3])
