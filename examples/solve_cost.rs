@@ -5,6 +5,8 @@
 //! `--repeat N` runs each solve N times (for callgrind:
 //! `valgrind --tool=callgrind target/release/examples/solve_cost --repeat 100 accurate cold`,
 //! the setup measured with `--repeat 0` and subtracted; `cold`, `warm` or `inverse`).
+//! `grid` prints the tip and iterations of 294 cold solves (hanging and horizontal, 7 × 7
+//! pressures, 0/30/60 g), to compare solver settings.
 //!
 //! ```text
 //! cargo run --release -p ancf-suite --example solve_cost
@@ -41,6 +43,42 @@ fn main() {
         }
         let robot = Robot::<f64>::paper().with_formulation(f);
         let solver = Solver::<f64, DEFAULT_NODE_CAPACITY>::new(&robot).expect("fits");
+        if args.iter().any(|a| a == "grid") {
+            // Hanging and horizontal, 7 × 7 pressures −200…200 kPa, 0/30/60 g: tips and
+            // iterations of every cold solve (to compare solver settings).
+            let mut total = 0;
+            for angle in [-std::f64::consts::FRAC_PI_2, 0.0] {
+                let r = robot.with_base_angle_rad(angle).expect("angle");
+                let s = Solver::<f64, DEFAULT_NODE_CAPACITY>::new(&r).expect("fits");
+                for i in 0..7 {
+                    for j in 0..7 {
+                        for m in [0.0, 0.03, 0.06] {
+                            let p = [
+                                -200e3 + 400e3 * i as f64 / 6.0,
+                                -200e3 + 400e3 * j as f64 / 6.0,
+                            ];
+                            let load = r
+                                .load_from_pressures_pa(&p)
+                                .expect("in range")
+                                .with_payload_kg(m);
+                            match s.solve(&load) {
+                                Ok(sol) => {
+                                    total += sol.iterations;
+                                    let t = sol.tip();
+                                    println!(
+                                        "{angle} {p:?} {m}: {:.9} {:.9} {} snaps {}",
+                                        t.x_m, t.y_m, sol.iterations, sol.snap_throughs
+                                    );
+                                }
+                                Err(e) => println!("{angle} {p:?} {m}: {e}"),
+                            }
+                        }
+                    }
+                }
+            }
+            println!("total iterations {total}");
+            continue;
+        }
         if only_kind.is_some_and(|k| k == "inverse") {
             // The inverse bench's warm trajectory point.
             let load = Load::from_torques(&[0.0, 0.0])

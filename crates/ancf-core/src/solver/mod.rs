@@ -184,7 +184,7 @@ impl<T: RealField + Copy, const N: usize> Solver<T, N> {
                 .iter()
                 .any(|s| s.ei_per_kpa_n_m2 != T::zero()),
             plates,
-            options: SolverOptions::default(),
+            options: SolverOptions::for_formulation(robot.formulation()),
         })
     }
 

@@ -2,9 +2,12 @@
 
 use nalgebra::RealField;
 
+use crate::formulation::Formulation;
 use crate::scalar::c;
 
-/// Tuning of the Newton iterations; the defaults suit `f64` and `f32`.
+/// Tuning of the Newton iterations; the defaults suit `f64` and `f32`, and
+/// [`SolverOptions::for_formulation`] (what [`Solver::new`](crate::Solver::new) sets) adapts
+/// them to the robot's formulation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolverOptions<T> {
     /// Convergence: the largest Newton update, positions divided by the robot length, falls
@@ -50,6 +53,28 @@ impl<T: RealField + Copy> Default for SolverOptions<T> {
             corrector_iterations: 8,
             max_predicted_rotation: c(0.6),
             snap_through: true,
+        }
+    }
+}
+
+impl<T: RealField + Copy> SolverOptions<T> {
+    /// The defaults for a robot solved with `formulation`: [`SolverOptions::default`] for the
+    /// paper's; for the accurate formulation, longer load-path steps (a predicted node
+    /// rotation of up to 1 rad, a corrector travel of up to 0.6). Its correctors, with each
+    /// chord turned by its own rotation, converge from much further than the paper's; the
+    /// paper's bounds made a third of their steps fail and halve. Measured on the paper robot
+    /// (hanging and horizontal, 7 × 7 pressures −200…200 kPa, 0/30/60 g, 294 cold solves at
+    /// 4 elements per section): 3939 → 2900 Newton iterations, every tip the same to 1e-9 m,
+    /// no snap-through; the benchmark loads 12, 12, 15 → 9, 8, 10.
+    pub fn for_formulation(formulation: Formulation) -> Self {
+        let d = Self::default();
+        match formulation {
+            Formulation::Paper => d,
+            Formulation::Accurate => SolverOptions {
+                max_predicted_rotation: c(1.0),
+                max_corrector_travel: c(0.6),
+                ..d
+            },
         }
     }
 }
