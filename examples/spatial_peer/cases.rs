@@ -3,7 +3,9 @@
 //! `scripts/peer/exudyn_spatial.py`. Shared by the example and by
 //! `tests/spatial_peer_cases.rs`, which checks the closed-form groups.
 
-use ancf_suite::spatial::{quat_from_matrix, quat_to_matrix, Mat3, Quat, Rod, Section, Shape, Vec3};
+use ancf_suite::spatial::{
+    quat_from_matrix, quat_to_matrix, Mat3, Quat, Rod, Section, Shape, Vec3,
+};
 
 /// Flexural rigidity of the single-section cases, N·m² (the paper's section 1).
 pub const EI: f64 = 0.0231;
@@ -111,7 +113,9 @@ pub fn arc_case(deg: f64, orientation: usize, phi: f64) -> Rod {
         .with_tip_wrench([0.0; 3], scale(EI * kappa, e))
 }
 
-/// The arc's closed form: tip position `r₀ + (sin κL d₃ + (1 − cos κL) ê × d₃)/κ`.
+/// The arc's closed form: tip position `r₀ + (sin κL d₃ + (1 − cos κL) ê × d₃)/κ` (used by
+/// the test).
+#[allow(dead_code)]
 pub fn arc_tip_closed_form(rod: &Rod) -> Vec3 {
     let m = rod.tip_moment_n_m;
     let k_ei = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt();
@@ -143,8 +147,8 @@ fn helix_case(omega: f64, beta_deg: f64, gj_ratio: f64, orientation: usize) -> R
 pub fn robot(horizontal: bool, payload_kg: f64, p_kpa: [[f64; 3]; 2]) -> Rod {
     let sections = (0..2)
         .map(|k| {
-            let mut s = Section::new(ROBOT_SECTION_M, ROBOT_EI[k], ROBOT_EI[k] / 1.5)
-                .with_density(0.5);
+            let mut s =
+                Section::new(ROBOT_SECTION_M, ROBOT_EI[k], ROBOT_EI[k] / 1.5).with_density(0.5);
             for (j, deg) in CHAMBER_DEG.iter().enumerate() {
                 s = s.with_chamber(
                     deg.to_radians(),
@@ -196,12 +200,7 @@ pub fn all() -> Vec<Case> {
     };
     for (i, deg) in [90.0, 180.0, 270.0, 360.0].into_iter().enumerate() {
         let phi = 0.7 + 1.9 * i as f64;
-        push(
-            format!("arc {deg}°"),
-            "a",
-            arc_case(deg, i % 3, phi),
-            None,
-        );
+        push(format!("arc {deg}°"), "a", arc_case(deg, i % 3, phi), None);
     }
     for (omega, beta, ratio, o) in [
         (10.0, 60.0, 1.0 / 1.5, 0),
@@ -209,7 +208,10 @@ pub fn all() -> Vec<Case> {
         (15.0, 30.0, 1.0 / 3.0, 2),
     ] {
         push(
-            format!("helix Ω = {omega} rad/m, β = {beta}°, GJ = EI/{:.1}", 1.0 / ratio),
+            format!(
+                "helix Ω = {omega} rad/m, β = {beta}°, GJ = EI/{:.1}",
+                1.0 / ratio
+            ),
             "b",
             helix_case(omega, beta, ratio, o),
             None,

@@ -26,6 +26,13 @@ use cases::{Case, GROUPS};
 /// The peer's results: `(configuration, elements, case)` → tip (None: failed) and seconds.
 type Peer = HashMap<(String, usize, String), (Option<[f64; 3]>, f64)>;
 
+/// The peer's file: its name, its configurations (name, description) and its results.
+struct PeerFile {
+    name: String,
+    configs: Vec<(String, String)>,
+    results: Peer,
+}
+
 /// Element counts per section of the table.
 const ELEMENTS: [usize; 3] = [2, 4, 8];
 
@@ -38,8 +45,8 @@ fn arg(args: &[String], name: &str) -> Option<String> {
     )
 }
 
-/// Reads the peer's file: its name, its configurations (name, description) and results.
-fn read_peer(path: &str) -> (String, Vec<(String, String)>, Peer) {
+/// Reads the peer's file.
+fn read_peer(path: &str) -> PeerFile {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
     let doc = Json::parse(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
     let name = doc.get("peer").and_then(Json::as_str).unwrap_or("peer");
@@ -49,7 +56,12 @@ fn read_peer(path: &str) -> (String, Vec<(String, String)>, Peer) {
         .and_then(Json::as_array)
         .unwrap_or(&[])
     {
-        let s = |k: &str| c.get(k).and_then(Json::as_str).unwrap_or_default().to_string();
+        let s = |k: &str| {
+            c.get(k)
+                .and_then(Json::as_str)
+                .unwrap_or_default()
+                .to_string()
+        };
         configs.push((s("name"), s("description")));
     }
     let mut peer = Peer::new();
@@ -62,7 +74,11 @@ fn read_peer(path: &str) -> (String, Vec<(String, String)>, Peer) {
         };
         let elements = r.get("elements").and_then(Json::as_f64).unwrap_or(0.0) as usize;
         let tip = r.get("tip_m").and_then(Json::as_array).and_then(|t| {
-            Some([t.first()?.as_f64()?, t.get(1)?.as_f64()?, t.get(2)?.as_f64()?])
+            Some([
+                t.first()?.as_f64()?,
+                t.get(1)?.as_f64()?,
+                t.get(2)?.as_f64()?,
+            ])
         });
         let seconds = r
             .get("median_solve_s")
@@ -70,7 +86,11 @@ fn read_peer(path: &str) -> (String, Vec<(String, String)>, Peer) {
             .unwrap_or(f64::NAN);
         peer.insert((s("configuration"), elements, s("case")), (tip, seconds));
     }
-    (name.to_string(), configs, peer)
+    PeerFile {
+        name: name.to_string(),
+        configs,
+        results: peer,
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -106,13 +126,7 @@ fn reference_time_s(case: &Case, repeats: usize) -> f64 {
     )
 }
 
-fn print_group(
-    cases: &[Case],
-    letter: &str,
-    title: &str,
-    peer: Option<&(String, Vec<(String, String)>, Peer)>,
-    repeats: usize,
-) {
+fn print_group(cases: &[Case], letter: &str, title: &str, peer: Option<&PeerFile>, repeats: usize) {
     let group: Vec<&Case> = cases.iter().filter(|c| c.group == letter).collect();
     println!("### ({letter}) {title}\n");
     let unstable: Vec<&str> = group
@@ -121,7 +135,12 @@ fn print_group(
         .map(|c| c.name.as_str())
         .collect();
     let t_ref = median(group.iter().map(|c| reference_time_s(c, repeats)).collect());
-    let Some((name, configs, p)) = peer else {
+    let Some(PeerFile {
+        name,
+        configs,
+        results: p,
+    }) = peer
+    else {
         println!(
             "{} cases, {} unstable; exact reference {:.3} ms/solve (no peer file given)\n",
             group.len(),
@@ -199,9 +218,9 @@ fn main() {
     }
     let repeats = arg(&args, "--repeats").map_or(5, |r| r.parse().expect("--repeats N"));
     let peer = arg(&args, "--peer").map(|p| read_peer(&p));
-    if let Some((name, configs, _)) = &peer {
-        println!("Peer: {name}");
-        for (c, d) in configs {
+    if let Some(p) = &peer {
+        println!("Peer: {}", p.name);
+        for (c, d) in &p.configs {
             println!("- {c}: {d}");
         }
         println!();

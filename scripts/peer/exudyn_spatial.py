@@ -170,8 +170,9 @@ def settings(absolute_tolerance):
 
 
 def solve(case, elements):
-    """Tip position and the median time of one static solve (model built outside the
-    timing); (None, time) if the solve fails."""
+    """Tip position and the median wall time of REPEATS static solves, each of a freshly
+    built and assembled system (building is outside the timing); (None, time) if the solve
+    fails."""
     times, tip_xyz = [], None
     for _ in range(REPEATS):
         SC, mbs, tip, ea_max = build(case, elements)
@@ -202,6 +203,8 @@ def main():
     cases = json.load(open(src))["cases"]
     if only:
         cases = [c for c in cases if c["group"] in only]
+    # Warm-up (imports, first allocations), not recorded.
+    solve(cases[0], ELEMENTS[0])
     results = []
     for n in ELEMENTS:
         for case in cases:

@@ -1,0 +1,118 @@
+//! The spatial peer cases (`examples/spatial_peer/cases.rs`): their exact answers against
+//! closed forms where one exists, and the JSON the peer script reads against the cases
+//! (round trip through `ancf_suite::json`).
+
+#[path = "../examples/spatial_peer/cases.rs"]
+#[allow(dead_code)]
+mod cases;
+
+use ancf_suite::json::Json;
+use ancf_suite::spatial::quat_to_matrix;
+
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[test]
+fn exact_answers_match_the_closed_forms() {
+    let all = cases::all();
+    let count = |g: &str| all.iter().filter(|c| c.group == g).count();
+    assert_eq!(
+        [count("a"), count("b"), count("c"), count("d")],
+        [4, 3, 4, 42]
+    );
+    for c in &all {
+        let p = c.exact.tip.position_m;
+        assert!(p.iter().all(|x| x.is_finite()), "{}", c.name);
+        match c.group {
+            // Arc under a pure end moment: r₀ + (sin κL d₃ + (1 − cos κL) ê × d₃)/κ.
+            "a" => {
+                let e = norm(sub(p, cases::arc_tip_closed_form(&c.rod)));
+                assert!(e < 1e-12, "{}: {e:e}", c.name);
+                // A planar arc: the tip is at the chord length 2 sin(κL/2)/κ from the base.
+                let m = norm(c.rod.tip_moment_n_m);
+                let kappa = m / cases::EI;
+                let chord = 2.0 * (0.5 * kappa * cases::L).sin().abs() / kappa;
+                let d = norm(sub(p, c.rod.base_position_m));
+                assert!((d - chord).abs() < 1e-12, "{}: {d} vs {chord}", c.name);
+            }
+            // Helix under a pure moment M = EI Ω m̂ (isotropic section): the tangent precesses
+            // about m̂ at Ω, r(L) = (m̂·d₃) L m̂ + sin(ΩL)/Ω d₃⊥ + (1 − cos ΩL)/Ω m̂ × d₃⊥.
+            "b" => {
+                let m = c.rod.tip_moment_n_m;
+                let omega = norm(m) / cases::EI;
+                let mhat = [m[0] / norm(m), m[1] / norm(m), m[2] / norm(m)];
+                let r0 = quat_to_matrix(&c.rod.base_orientation);
+                let d3 = [r0[0][2], r0[1][2], r0[2][2]];
+                let along = mhat.iter().zip(d3).map(|(a, b)| a * b).sum::<f64>();
+                let perp = sub(d3, mhat.map(|x| along * x));
+                let w = omega * cases::L;
+                let mp = cross(mhat, perp);
+                let exact: [f64; 3] = std::array::from_fn(|i| {
+                    along * cases::L * mhat[i]
+                        + w.sin() / omega * perp[i]
+                        + (1.0 - w.cos()) / omega * mp[i]
+                });
+                let e = norm(sub(p, exact));
+                assert!(e < 1e-12, "{}: {e:e}", c.name);
+                // The helix is genuinely spatial (not an arc): the moment is not normal to d₃.
+                assert!(along.abs() > 0.3, "{}", c.name);
+            }
+            // Weight pulls the pre-curved horizontal arm down (out of its plane).
+            "c" => assert!(p[2] < -1e-3, "{}: {p:?}", c.name),
+            _ => {}
+        }
+    }
+    // The unpressurised robot hanging straight down stays straight (inextensible).
+    let straight = cases::robot(false, 0.06, [[0.0; 3]; 2]).solve().unwrap();
+    let e = norm(sub(
+        straight.tip.position_m,
+        [0.0, 0.0, -2.0 * cases::ROBOT_SECTION_M],
+    ));
+    assert!(e < 1e-12, "{e:e}");
+    // Equal pressure in all three chambers cancels (120° apart): the same straight arm.
+    let equal = cases::robot(false, 0.06, [[150.0; 3], [80.0; 3]])
+        .solve()
+        .unwrap();
+    assert!(norm(sub(equal.tip.position_m, straight.tip.position_m)) < 1e-12);
+}
+
+#[test]
+fn the_cases_file_round_trips() {
+    let all = cases::all();
+    let doc = Json::parse(&cases::to_json(&all)).unwrap();
+    let items = doc.get("cases").and_then(Json::as_array).unwrap();
+    assert_eq!(items.len(), all.len());
+    let vec3 = |j: &Json| -> [f64; 3] {
+        let a = j.as_array().unwrap();
+        std::array::from_fn(|i| a[i].as_f64().unwrap())
+    };
+    for (c, j) in all.iter().zip(items) {
+        assert_eq!(j.get("name").and_then(Json::as_str), Some(c.name.as_str()));
+        assert_eq!(vec3(j.get("exact_tip_m").unwrap()), c.exact.tip.position_m);
+        assert_eq!(vec3(j.get("tip_moment_n_m").unwrap()), c.rod.tip_moment_n_m);
+        assert_eq!(vec3(j.get("gravity_m_s2").unwrap()), c.rod.gravity_m_s2);
+        let rows = j.get("base_rotation").and_then(Json::as_array).unwrap();
+        let r0 = quat_to_matrix(&c.rod.base_orientation);
+        for (i, row) in rows.iter().enumerate() {
+            assert_eq!(vec3(row), r0[i]);
+        }
+        let sections = j.get("sections").and_then(Json::as_array).unwrap();
+        for (s, js) in c.rod.sections.iter().zip(sections) {
+            assert_eq!(vec3(js.get("moment_n_m").unwrap()), s.moment_n_m);
+            assert_eq!(js.get("gj_n_m2").and_then(Json::as_f64), Some(s.gj_n_m2));
+        }
+    }
+}
