@@ -12,7 +12,9 @@
 //! occurs, and the median over the cases of the peer's median wall time per static solve.
 //! Cases whose exact equilibrium is unstable (Jacobi's test of the reference) are listed but
 //! left out of the worst error: a static solver may rightly leave them for another branch.
-//! The last column is the exact reference's own time per solve (shooting, not a
+//! "coordinates" counts Exudyn's nodal coordinates, 7 per `NodeRigidBodyEP` node (position
+//! and four Euler parameters), the clamped node included.
+//! The last line of a group is the exact reference's own time per solve (shooting, not a
 //! finite-element model) for scale; the core's spatial solver is not part of this table yet.
 
 mod cases;
@@ -149,8 +151,13 @@ fn print_group(cases: &[Case], letter: &str, title: &str, peer: Option<&PeerFile
         );
         return;
     };
-    println!("| el/section | {name} configuration | worst |tip − exact| | / L | order | worst case | time/solve |");
-    println!("|---|---|---|---|---|---|---|");
+    println!(
+        "| el/section | {name} configuration | coordinates | worst tip error | / L | order \
+         | worst case | time/solve |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let sections = group.first().map_or(1, |c| c.rod.sections.len());
+    let mut notes = Vec::new();
     for (config, _) in configs {
         let mut prev: Option<f64> = None;
         for n in ELEMENTS {
@@ -180,17 +187,25 @@ fn print_group(cases: &[Case], letter: &str, title: &str, peer: Option<&PeerFile
             }
             let order = prev.map_or(String::new(), |e| format!("{:.2}", (e / worst.0).log2()));
             println!(
-                "| {n} | {config} | {:.2e} m | {:.2e} | {order} | {} | {:.3} ms |",
+                "| {n} | {config} | {} | {:.2e} m | {:.2e} | {order} | {} | {:.3} ms |",
+                7 * (sections * n + 1),
                 worst.0,
                 worst.1,
                 worst.2,
                 median(times) * 1e3
             );
             if !failed.is_empty() {
-                println!("\n({letter}) {config}, {n} el: failed {failed:?}\n");
+                notes.push(format!(
+                    "{config}, {n} el/section: failed {}",
+                    failed.join("; ")
+                ));
             }
             prev = Some(worst.0);
         }
+    }
+    println!();
+    for n in notes {
+        println!("- {n}");
     }
     println!(
         "\n{} cases (unstable, left out of the worst error: {}); exact reference \

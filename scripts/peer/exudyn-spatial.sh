@@ -7,7 +7,7 @@
 # solves them with Exudyn's ObjectBeamGeometricallyExact and writes
 # target/peer/exudyn-spatial.json. Then:
 #   cargo run --release -p ancf-suite --example spatial_peer -- --peer target/peer/exudyn-spatial.json
-# Extra arguments go to exudyn_spatial.py (--penalty F: EA = GA = F EI/l²; --only abcd).
+# Extra arguments go to exudyn_spatial.py (--penalty F: EA = GA = F EI/l²; --load-steps N; --only abcd: those groups).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 venv=target/peer-venv

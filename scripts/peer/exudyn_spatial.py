@@ -196,9 +196,11 @@ def solve(case, elements):
 
 def main():
     src, out = sys.argv[1], sys.argv[2]
-    global PENALTY
+    global PENALTY, LOAD_STEPS
     if "--penalty" in sys.argv:
         PENALTY = float(sys.argv[sys.argv.index("--penalty") + 1])
+    if "--load-steps" in sys.argv:
+        LOAD_STEPS = int(sys.argv[sys.argv.index("--load-steps") + 1])
     only = sys.argv[sys.argv.index("--only") + 1] if "--only" in sys.argv else None
     cases = json.load(open(src))["cases"]
     if only:
