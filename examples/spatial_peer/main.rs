@@ -203,9 +203,11 @@ fn print_group(cases: &[Case], letter: &str, title: &str, peer: Option<&PeerFile
             prev = Some(worst.0);
         }
     }
-    println!();
-    for n in notes {
-        println!("- {n}");
+    if !notes.is_empty() {
+        println!();
+        for n in notes {
+            println!("- {n}");
+        }
     }
     println!(
         "\n{} cases (unstable, left out of the worst error: {}); exact reference \
