@@ -31,7 +31,7 @@ fn exact_answers_match_the_closed_forms() {
     let count = |g: &str| all.iter().filter(|c| c.group == g).count();
     assert_eq!(
         [count("a"), count("b"), count("c"), count("d")],
-        [4, 3, 4, 42]
+        [4, 3, 4, 48]
     );
     for c in &all {
         let p = c.exact.tip.position_m;

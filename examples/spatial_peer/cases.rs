@@ -42,7 +42,7 @@ pub const GROUPS: [(&str, &str); 4] = [
     (
         "d",
         "two-section robot (2 × 0.175 m, EI 0.0231/0.0184 N·m², GJ = EI/1.5, 0.5 kg/m, \
-         chambers at 0°/120°/240°), hanging and horizontal, 0/30/60 g, 7 pressure sets",
+         chambers at 0°/120°/240°), hanging and horizontal, 0/30/60 g, 8 pressure sets",
     ),
 ];
 
@@ -171,8 +171,10 @@ pub fn robot(horizontal: bool, payload_kg: f64, p_kpa: [[f64; 3]; 2]) -> Rod {
 }
 
 /// The robot's pressure sets, kPa per chamber (0°, 120°, 240°) per section: planar and
-/// out-of-plane combinations, all non-negative, at most 200 kPa.
-pub const PRESSURE_SETS: [[[f64; 3]; 2]; 7] = [
+/// out-of-plane combinations, all non-negative, at most 200 kPa. The last one curls both
+/// sections towards `d₁` with the planar 200 kPa moment: mounted horizontally (chamber 0 on
+/// top) it curls up, the issue's arm that tips sideways under a payload at `GJ = EI/1.5`.
+pub const PRESSURE_SETS: [[[f64; 3]; 2]; 8] = [
     [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
     [[200.0, 0.0, 0.0], [200.0, 0.0, 0.0]],
     [[200.0, 0.0, 0.0], [0.0, 0.0, 0.0]],
@@ -180,6 +182,7 @@ pub const PRESSURE_SETS: [[[f64; 3]; 2]; 7] = [
     [[100.0, 200.0, 0.0], [0.0, 50.0, 150.0]],
     [[0.0, 0.0, 200.0], [200.0, 100.0, 0.0]],
     [[150.0, 150.0, 0.0], [0.0, 0.0, 200.0]],
+    [[0.0, 200.0, 200.0], [0.0, 200.0, 200.0]],
 ];
 
 /// All cases with their exact answers. Errors of the reference are cases' bugs, so they
