@@ -31,7 +31,7 @@ fn exact_answers_match_the_closed_forms() {
     let count = |g: &str| all.iter().filter(|c| c.group == g).count();
     assert_eq!(
         [count("a"), count("b"), count("c"), count("d")],
-        [4, 3, 4, 48]
+        [4, 5, 4, 48]
     );
     for c in &all {
         let p = c.exact.tip.position_m;
@@ -50,6 +50,22 @@ fn exact_answers_match_the_closed_forms() {
             }
             // Helix under a pure moment M = EI Ω m̂ (isotropic section): the tangent precesses
             // about m̂ at Ω, r(L) = (m̂·d₃) L m̂ + sin(ΩL)/Ω d₃⊥ + (1 − cos ΩL)/Ω m̂ × d₃⊥.
+            "b" if c.name.starts_with("Love") => {
+                let parse = |key: &str, end: &str| -> f64 {
+                    let i = c.name.find(key).unwrap() + key.len();
+                    let j = i + c.name[i..].find(end).unwrap();
+                    c.name[i..j].parse().unwrap()
+                };
+                let omega = parse("Ω = ", " rad/m");
+                let beta = parse("β = ", "°");
+                let ratio = 1.0 / c.name.rsplit('/').next().unwrap().parse::<f64>().unwrap();
+                let (rod, closed) = cases::love_helix(ratio, omega, beta);
+                assert_eq!(rod, c.rod);
+                let e = norm(sub(p, closed));
+                assert!(e < 1e-12, "{}: {e:e}", c.name);
+                // Love's helix needs the axial force (GJ ≠ EI).
+                assert!(norm(c.rod.tip_force_n) > 1e-3, "{}", c.name);
+            }
             "b" => {
                 let m = c.rod.tip_moment_n_m;
                 let omega = norm(m) / cases::EI;

@@ -31,8 +31,8 @@ pub const GROUPS: [(&str, &str); 4] = [
     ),
     (
         "b",
-        "Kirchhoff's helix under a combined bending/twisting end moment (same rod, \
-         GJ = EI/1.5 and EI/3)",
+        "Kirchhoff's helices under a combined bending/twisting end moment, alone or with \
+         Love's axial force (same rod, GJ = EI/1.5 and EI/3)",
     ),
     (
         "c",
@@ -143,6 +143,28 @@ fn helix_case(omega: f64, beta_deg: f64, gj_ratio: f64, orientation: usize) -> R
         .with_tip_wrench([0.0; 3], scale(EI * omega, mhat))
 }
 
+/// Kirchhoff's helix under an axial wrench (Love §§270–271): the frame turns rigidly about
+/// `e_z` at `Ω`, tangent at `β` to the axis, `u₃ = Ω cos β`; it is held by the axial force
+/// `(GJ − EI) Ω u₃ e_z` and the moment `EI Ω e_z + (GJ − EI) u₃ d₃(L)` at the tip. Returns
+/// the rod and the closed-form tip `(a (cos ΩL − 1), a sin ΩL, L cos β)`, `a = sin β / Ω`.
+pub fn love_helix(gj_ratio: f64, omega: f64, beta_deg: f64) -> (Rod, Vec3) {
+    let gj = EI * gj_ratio;
+    let b = beta_deg.to_radians();
+    let d3 = [0.0, b.sin(), b.cos()];
+    let d1 = [1.0, 0.0, 0.0];
+    let r0 = from_columns(d1, cross(d3, d1), d3);
+    let (s, c) = (omega * L).sin_cos();
+    // d₃(L) = Rot(e_z, ΩL) d₃(0).
+    let d3_l = [-s * d3[1], c * d3[1], d3[2]];
+    let u3 = omega * b.cos();
+    let force = [0.0, 0.0, (gj - EI) * omega * u3];
+    let moment = add([0.0, 0.0, EI * omega], scale((gj - EI) * u3, d3_l));
+    let rod = Rod::new(vec![Section::new(L, EI, gj)], quat_from_matrix(&r0))
+        .with_tip_wrench(force, moment);
+    let a = b.sin() / omega;
+    (rod, [a * (c - 1.0), a * s, L * b.cos()])
+}
+
 /// The robot: two 0.175 m sections, three chambers each, mounted hanging or horizontal.
 pub fn robot(horizontal: bool, payload_kg: f64, p_kpa: [[f64; 3]; 2]) -> Rod {
     let sections = (0..2)
@@ -217,6 +239,17 @@ pub fn all() -> Vec<Case> {
             ),
             "b",
             helix_case(omega, beta, ratio, o),
+            None,
+        );
+    }
+    for (ratio, omega, beta) in [(1.0 / 1.5, 15.0, 50.0), (1.0 / 3.0, 20.0, 70.0)] {
+        push(
+            format!(
+                "Love helix Ω = {omega} rad/m, β = {beta}°, GJ = EI/{:.1}",
+                1.0 / ratio
+            ),
+            "b",
+            love_helix(ratio, omega, beta).0,
             None,
         );
     }
