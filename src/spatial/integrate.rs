@@ -1,0 +1,152 @@
+//! The ODE of the rod with its variational equations, and the fixed-step integrators.
+
+use super::algebra::{
+    add, column, cross, dot, mat_t_vec, mat_vec, quat_to_matrix, scale, sub, Mat3, Vec3,
+};
+use super::Integrator;
+
+/// State of a forward shot: `r (0..3), q (3..7), n (7..10), m (10..13)`, then six variational
+/// columns `(η, δn, δm)` of 9 numbers each, for the unknowns `n(0)` and `m(0)`.
+pub(super) const FWD: usize = 13 + 6 * 9;
+/// State of the backward stability shot: the 13 of the equilibrium, then three Jacobi
+/// columns `(η, δm)` of 6 numbers each.
+pub(super) const BWD: usize = 13 + 3 * 6;
+
+/// One flexible part with the load factor applied to gravity.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Flex {
+    pub(super) len: f64,
+    pub(super) ei: f64,
+    pub(super) gj: f64,
+    /// Preferred body curvature, 1/m.
+    pub(super) u_hat: Vec3,
+    /// Distributed weight per length `ρ g λ`, N/m.
+    pub(super) f: Vec3,
+}
+
+pub(super) fn v3(y: &[f64], i: usize) -> Vec3 {
+    [y[i], y[i + 1], y[i + 2]]
+}
+
+pub(super) fn put(y: &mut [f64], i: usize, v: Vec3) {
+    y[i..i + 3].copy_from_slice(&v);
+}
+
+impl Flex {
+    /// `B v = R K⁻¹ Rᵀ v`.
+    fn compliance(&self, r: &Mat3, v: Vec3) -> Vec3 {
+        let b = mat_t_vec(r, v);
+        mat_vec(r, [b[0] / self.ei, b[1] / self.ei, b[2] / self.gj])
+    }
+
+    /// The equilibrium part of the right-hand side, writing `y'[0..13]`; returns `R`.
+    fn rhs_base(&self, y: &[f64], d: &mut [f64]) -> Mat3 {
+        let q = [y[3], y[4], y[5], y[6]];
+        let r = quat_to_matrix(&q);
+        let m = v3(y, 10);
+        let n = v3(y, 7);
+        let mb = mat_t_vec(&r, m);
+        let u = [
+            self.u_hat[0] + mb[0] / self.ei,
+            self.u_hat[1] + mb[1] / self.ei,
+            self.u_hat[2] + mb[2] / self.gj,
+        ];
+        let d3 = column(&r, 2);
+        put(d, 0, d3);
+        // q' = ½ q ⊗ (0, u).
+        let v = [q[1], q[2], q[3]];
+        let vu = cross(v, u);
+        d[3] = -0.5 * dot(v, u);
+        d[4] = 0.5 * (q[0] * u[0] + vu[0]);
+        d[5] = 0.5 * (q[0] * u[1] + vu[1]);
+        d[6] = 0.5 * (q[0] * u[2] + vu[2]);
+        put(d, 7, scale(-1.0, self.f));
+        put(d, 10, cross(n, d3));
+        r
+    }
+
+    pub(super) fn rhs_fwd(&self, y: &[f64; FWD]) -> [f64; FWD] {
+        let mut d = [0.0; FWD];
+        let r = self.rhs_base(y, &mut d);
+        let d3 = column(&r, 2);
+        let m = v3(y, 10);
+        let n = v3(y, 7);
+        for c in 0..6 {
+            let o = 13 + 9 * c;
+            let eta = v3(y, o);
+            let dn = v3(y, o + 3);
+            let dm = v3(y, o + 6);
+            put(&mut d, o, self.compliance(&r, sub(dm, cross(eta, m))));
+            put(&mut d, o + 6, add(cross(n, cross(eta, d3)), cross(dn, d3)));
+        }
+        d
+    }
+
+    pub(super) fn rhs_bwd(&self, y: &[f64; BWD]) -> [f64; BWD] {
+        let mut d = [0.0; BWD];
+        let r = self.rhs_base(y, &mut d);
+        let d3 = column(&r, 2);
+        let m = v3(y, 10);
+        let n = v3(y, 7);
+        for c in 0..3 {
+            let o = 13 + 6 * c;
+            let eta = v3(y, o);
+            let dm = v3(y, o + 3);
+            put(&mut d, o, self.compliance(&r, sub(dm, cross(eta, m))));
+            put(&mut d, o + 3, cross(n, cross(eta, d3)));
+        }
+        d
+    }
+}
+
+fn axpy<const N: usize>(y: &[f64; N], h: f64, k: &[f64; N]) -> [f64; N] {
+    core::array::from_fn(|i| y[i] + h * k[i])
+}
+
+fn rk4<const N: usize>(f: &impl Fn(&[f64; N]) -> [f64; N], y: &[f64; N], h: f64) -> [f64; N] {
+    let k1 = f(y);
+    let k2 = f(&axpy(y, 0.5 * h, &k1));
+    let k3 = f(&axpy(y, 0.5 * h, &k2));
+    let k4 = f(&axpy(y, h, &k3));
+    core::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]))
+}
+
+/// Butcher's 7-stage explicit method of order 6 (J. C. Butcher, J. Austral. Math. Soc. 4,
+/// 1964), the planar reference's default as well. The right-hand side does not depend on
+/// `s` explicitly (the distributed load is uniform per part).
+fn rk6<const N: usize>(f: &impl Fn(&[f64; N]) -> [f64; N], y: &[f64; N], h: f64) -> [f64; N] {
+    let k1 = f(y);
+    let k2 = f(&axpy(y, h / 3.0, &k1));
+    let k3 = f(&axpy(y, 2.0 * h / 3.0, &k2));
+    let k4 = f(&core::array::from_fn(|i| {
+        y[i] + h * (k1[i] / 12.0 + k2[i] / 3.0 - k3[i] / 12.0)
+    }));
+    let k5 = f(&core::array::from_fn(|i| {
+        y[i] + h * (-k1[i] / 16.0 + 9.0 / 8.0 * k2[i] - 3.0 / 16.0 * k3[i] - 3.0 / 8.0 * k4[i])
+    }));
+    let k6 = f(&core::array::from_fn(|i| {
+        y[i] + h * (9.0 / 8.0 * k2[i] - 3.0 / 8.0 * k3[i] - 3.0 / 4.0 * k4[i] + k5[i] / 2.0)
+    }));
+    let k7 = f(&core::array::from_fn(|i| {
+        y[i] + h
+            * (9.0 / 44.0 * k1[i] - 9.0 / 11.0 * k2[i] + 63.0 / 44.0 * k3[i] + 18.0 / 11.0 * k4[i]
+                - 16.0 / 11.0 * k6[i])
+    }));
+    core::array::from_fn(|i| {
+        y[i] + h
+            * (11.0 / 120.0 * (k1[i] + k7[i]) + 27.0 / 40.0 * (k3[i] + k4[i])
+                - 4.0 / 15.0 * (k5[i] + k6[i]))
+    })
+}
+
+pub(super) fn step<const N: usize>(
+    integrator: Integrator,
+    f: &impl Fn(&[f64; N]) -> [f64; N],
+    y: &[f64; N],
+    h: f64,
+) -> [f64; N] {
+    match integrator {
+        Integrator::Rk6 => rk6(f, y, h),
+        Integrator::Rk4 => rk4(f, y, h),
+    }
+}
