@@ -9,44 +9,16 @@
 //! Run with `cargo test --release --test spatial_reference -- --nocapture` for the numbers.
 
 use ancf_suite::kirchhoff;
+use ancf_suite::spatial::algebra::{
+    add, column, cross, dot, from_columns, mat_mul, mat_vec, norm, scale, sub,
+};
 use ancf_suite::spatial::{
-    quat_from_axis_angle, quat_to_matrix, Integrator, Mat3, Options, Quat, Rod, Section, Shape,
-    Vec3,
+    quat_from_axis_angle, quat_from_matrix, quat_to_matrix, Integrator, Mat3, Options, Quat, Rod,
+    Section, Shape, Vec3,
 };
 use ancf_suite::Rng;
 use std::f64::consts::PI;
 
-fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: Vec3, b: Vec3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn add(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-fn sub(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn scale(k: f64, a: Vec3) -> Vec3 {
-    [k * a[0], k * a[1], k * a[2]]
-}
-fn norm(a: Vec3) -> f64 {
-    dot(a, a).sqrt()
-}
-fn col(r: &Mat3, j: usize) -> Vec3 {
-    [r[0][j], r[1][j], r[2][j]]
-}
-fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    core::array::from_fn(|i| core::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
-}
-fn mat_vec(a: &Mat3, v: Vec3) -> Vec3 {
-    [dot(a[0], v), dot(a[1], v), dot(a[2], v)]
-}
 /// Rotation by `angle` about the unit `axis` (Rodrigues).
 fn rot(axis: Vec3, angle: f64) -> Mat3 {
     quat_to_matrix(&quat_from_axis_angle(axis, angle))
@@ -87,6 +59,43 @@ fn tip(shape: &Shape) -> (Vec3, Mat3) {
     (shape.tip.position_m, shape.tip.rotation())
 }
 
+/// The worst tip-position and tip-frame errors over a group of closed-form cases.
+#[derive(Debug, Default)]
+struct TipErrors {
+    position_m: f64,
+    frame: f64,
+}
+
+impl TipErrors {
+    /// One case: the computed tip against the exact position and frame.
+    fn record(&mut self, shape: &Shape, exact: (Vec3, Mat3)) {
+        let (p, r) = tip(shape);
+        self.position_m = self.position_m.max(norm(sub(p, exact.0)));
+        self.frame = self.frame.max(mat_dist(&r, &exact.1));
+    }
+
+    /// Prints the group's errors and holds them to the reference's accuracy (1e-12 m for
+    /// the position, 1e-11 for the frame's entries).
+    fn check(&self, what: &str) {
+        println!(
+            "{what}: tip {:.2e} m, frame {:.2e}",
+            self.position_m, self.frame
+        );
+        assert!(
+            self.position_m < 1e-12 && self.frame < 1e-11,
+            "{what}: {self:?}"
+        );
+    }
+}
+
+/// Default options with this many steps per flexible part.
+fn steps(n: usize) -> Options {
+    Options {
+        steps_per_section: Some(n),
+        ..Options::default()
+    }
+}
+
 const EI: f64 = 0.0231;
 const L: f64 = 0.1528;
 
@@ -96,20 +105,23 @@ fn arcs_in_arbitrary_planes_under_a_pure_end_moment() {
     // κ = |M|/EI, a circular arc of radius 1/κ in the plane normal to M, and the whole frame
     // turns rigidly: R(L) = Rot(M̂, κL) R(0).
     let mut rng = Rng::new(14);
-    let mut worst = (0.0f64, 0.0f64);
+    let mut worst = TipErrors::default();
     for deg in [30.0f64, 90.0, 180.0, 270.0, 360.0] {
         for _ in 0..4 {
             let q = random_quat(&mut rng);
             let r0 = quat_to_matrix(&q);
-            let d3 = col(&r0, 2);
+            let d3 = column(&r0, 2);
             let phi = rng.range(0.0, 2.0 * PI);
-            let e = add(scale(phi.cos(), col(&r0, 0)), scale(phi.sin(), col(&r0, 1)));
+            let e = add(
+                scale(phi.cos(), column(&r0, 0)),
+                scale(phi.sin(), column(&r0, 1)),
+            );
             let kappa = deg.to_radians() / L;
             let m = scale(EI * kappa, e);
             let rod = Rod::new(vec![Section::new(L, EI, EI / 1.5)], q)
                 .with_base_position([0.1, -0.2, 0.3])
                 .with_tip_wrench([0.0; 3], m);
-            let (p, r) = tip(&solve(&rod));
+            let shape = solve(&rod);
             let kl = kappa * L;
             let exact = add(
                 [0.1, -0.2, 0.3],
@@ -118,16 +130,10 @@ fn arcs_in_arbitrary_planes_under_a_pure_end_moment() {
                     add(scale(kl.sin(), d3), scale(1.0 - kl.cos(), cross(e, d3))),
                 ),
             );
-            let r_exact = mat_mul(&rot(e, kl), &r0);
-            worst.0 = worst.0.max(norm(sub(p, exact)));
-            worst.1 = worst.1.max(mat_dist(&r, &r_exact));
+            worst.record(&shape, (exact, mat_mul(&rot(e, kl), &r0)));
         }
     }
-    println!(
-        "arcs, pure moment: tip {:.2e} m, frame {:.2e}",
-        worst.0, worst.1
-    );
-    assert!(worst.0 < 1e-12 && worst.1 < 1e-11, "{worst:?}");
+    worst.check("arcs, pure moment");
 }
 
 /// The closed form of a rod with constant body curvature `u` from the clamp at the origin
@@ -150,7 +156,7 @@ fn constant_curvature(r0: &Mat3, u: Vec3, l: f64) -> (Vec3, Mat3) {
 fn preferred_curvature_from_chambers_gives_arcs_and_helices() {
     // Weightless, unloaded: u ≡ û = K⁻¹ M exactly (m ≡ 0), any number of sections.
     let mut rng = Rng::new(3);
-    let mut worst = (0.0f64, 0.0f64);
+    let mut worst = TipErrors::default();
     for case in 0..12 {
         let q = random_quat(&mut rng);
         let gj = EI / 1.5;
@@ -168,16 +174,10 @@ fn preferred_curvature_from_chambers_gives_arcs_and_helices() {
         }
         let m = s.moment_n_m;
         let u = [m[0] / EI, m[1] / EI, m[2] / gj];
-        let (p, r) = tip(&solve(&Rod::new(vec![s], q)));
-        let (pe, re) = constant_curvature(&quat_to_matrix(&q), u, L);
-        worst.0 = worst.0.max(norm(sub(p, pe)));
-        worst.1 = worst.1.max(mat_dist(&r, &re));
+        let shape = solve(&Rod::new(vec![s], q));
+        worst.record(&shape, constant_curvature(&quat_to_matrix(&q), u, L));
     }
-    println!(
-        "preferred curvature: tip {:.2e} m, frame {:.2e}",
-        worst.0, worst.1
-    );
-    assert!(worst.0 < 1e-12 && worst.1 < 1e-11, "{worst:?}");
+    worst.check("preferred curvature");
 }
 
 #[test]
@@ -210,7 +210,7 @@ fn helix_under_a_pure_moment_with_torsion_softer_than_bending() {
     // the tangent precesses about M at Ω = |M|/EI (a helix with axis M), M·d₃ stays constant,
     // and R(s) = Rot(M̂, Ωs) R₀ Rot(e₃, c s) with c = (1/GJ − 1/EI) M·d₃(0).
     let mut rng = Rng::new(99);
-    let mut worst = (0.0f64, 0.0f64);
+    let mut worst = TipErrors::default();
     for _ in 0..8 {
         let q = random_quat(&mut rng);
         let r0 = quat_to_matrix(&q);
@@ -219,8 +219,8 @@ fn helix_under_a_pure_moment_with_torsion_softer_than_bending() {
         let omega = rng.range(2.0, 30.0);
         let m = scale(EI * omega, mhat);
         let rod = Rod::new(vec![Section::new(L, EI, gj)], q).with_tip_wrench([0.0; 3], m);
-        let (p, r) = tip(&solve(&rod));
-        let d3 = col(&r0, 2);
+        let shape = solve(&rod);
+        let d3 = column(&r0, 2);
         let along = dot(mhat, d3);
         let perp = sub(d3, scale(along, mhat));
         let w = omega * L;
@@ -230,14 +230,9 @@ fn helix_under_a_pure_moment_with_torsion_softer_than_bending() {
         );
         let c = (1.0 / gj - 1.0 / EI) * dot(m, d3);
         let r_exact = mat_mul(&mat_mul(&rot(mhat, w), &r0), &rot([0.0, 0.0, 1.0], c * L));
-        worst.0 = worst.0.max(norm(sub(p, exact)));
-        worst.1 = worst.1.max(mat_dist(&r, &r_exact));
+        worst.record(&shape, (exact, r_exact));
     }
-    println!(
-        "helix, pure moment: tip {:.2e} m, frame {:.2e}",
-        worst.0, worst.1
-    );
-    assert!(worst.0 < 1e-12 && worst.1 < 1e-11, "{worst:?}");
+    worst.check("helix, pure moment");
 }
 
 /// Kirchhoff's helix under an axial wrench (Love, *A Treatise on the Mathematical Theory of
@@ -253,7 +248,7 @@ fn helix_under_a_pure_moment_with_torsion_softer_than_bending() {
 /// force–moment coupling.
 #[test]
 fn kirchhoff_helix_under_an_axial_wrench() {
-    let mut worst = (0.0f64, 0.0f64);
+    let mut worst = TipErrors::default();
     for (gj_ratio, omega, beta_deg, l) in [
         (1.0 / 1.5, 8.0, 50.0, 0.4),
         (1.0 / 1.5, 15.0, 70.0, 0.3),
@@ -265,31 +260,21 @@ fn kirchhoff_helix_under_an_axial_wrench() {
         let d3_0 = [0.0, b.sin(), b.cos()];
         let d1 = [1.0, 0.0, 0.0];
         let d2 = cross(d3_0, d1);
-        let r0: Mat3 = [
-            [d1[0], d2[0], d3_0[0]],
-            [d1[1], d2[1], d3_0[1]],
-            [d1[2], d2[2], d3_0[2]],
-        ];
+        let r0 = from_columns(d1, d2, d3_0);
         let ez = [0.0, 0.0, 1.0];
         let r_exact = mat_mul(&rot(ez, omega * l), &r0);
-        let d3_l = col(&r_exact, 2);
+        let d3_l = column(&r_exact, 2);
         let u3 = omega * b.cos();
         let force = scale((gj - EI) * omega * u3, ez);
         let moment = add(scale(EI * omega, ez), scale((gj - EI) * u3, d3_l));
-        let q = ancf_suite::spatial::quat_from_matrix(&r0);
+        let q = quat_from_matrix(&r0);
         let rod = Rod::new(vec![Section::new(l, EI, gj)], q).with_tip_wrench(force, moment);
-        let (p, r) = tip(&solve(&rod));
         let a = b.sin() / omega;
         let phi = omega * l;
         let exact = [a * (phi.cos() - 1.0), a * phi.sin(), l * b.cos()];
-        worst.0 = worst.0.max(norm(sub(p, exact)));
-        worst.1 = worst.1.max(mat_dist(&r, &r_exact));
+        worst.record(&solve(&rod), (exact, r_exact));
     }
-    println!(
-        "Kirchhoff helix: tip {:.2e} m, frame {:.2e}",
-        worst.0, worst.1
-    );
-    assert!(worst.0 < 1e-12 && worst.1 < 1e-11, "{worst:?}");
+    worst.check("Kirchhoff helix");
 }
 
 #[test]
@@ -303,9 +288,9 @@ fn torsion_of_a_straight_rod() {
         let gj = EI / rng.range(1.0, 3.0);
         let mt = rng.range(-0.2, 0.2);
         let rod = Rod::new(vec![Section::new(L, EI, gj)], q)
-            .with_tip_wrench([0.0; 3], scale(mt, col(&r0, 2)));
+            .with_tip_wrench([0.0; 3], scale(mt, column(&r0, 2)));
         let (p, r) = tip(&solve(&rod));
-        assert!(norm(sub(p, scale(L, col(&r0, 2)))) < 1e-15);
+        assert!(norm(sub(p, scale(L, column(&r0, 2)))) < 1e-15);
         let r_exact = mat_mul(&r0, &rot([0.0, 0.0, 1.0], mt * L / gj));
         assert!(mat_dist(&r, &r_exact) < 1e-12, "{}", mat_dist(&r, &r_exact));
     }
@@ -320,10 +305,9 @@ fn straight_cantilever_sags_by_wl4_over_8ei_in_any_roll() {
         let heading = rng.range(0.0, 2.0 * PI);
         let roll = rng.range(0.0, 2.0 * PI);
         let d3 = [heading.cos(), heading.sin(), 0.0];
-        let base = [[0.0, 0.0, 1.0], cross(d3, [0.0, 0.0, 1.0]), d3];
-        let r0: Mat3 = core::array::from_fn(|i| core::array::from_fn(|j| base[j][i]));
-        let r0 = mat_mul(&r0, &rot([0.0, 0.0, 1.0], roll));
-        let q = ancf_suite::spatial::quat_from_matrix(&r0);
+        let ez = [0.0, 0.0, 1.0];
+        let r0 = mat_mul(&from_columns(ez, cross(d3, ez), d3), &rot(ez, roll));
+        let q = quat_from_matrix(&r0);
         let g = 9.81;
         let rho = 8.0 * EI * 1e-5 * L / (g * L.powi(4));
         let rod = Rod::new(vec![Section::new(L, EI, EI / 1.5).with_density(rho)], q)
@@ -423,7 +407,7 @@ fn curved_cantilever_loaded_out_of_its_plane_bends_and_twists() {
         let exact = w * unit;
         // d₁ = e_z, d₂ = −e_y, d₃ = e_x; body moment (EI κ, 0, 0) curves towards +y.
         let r0: Mat3 = [[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]];
-        let q = ancf_suite::spatial::quat_from_matrix(&r0);
+        let q = quat_from_matrix(&r0);
         let s = Section::new(L, EI, gj)
             .with_density(w / g)
             .with_moment([EI / rho_c, 0.0, 0.0]);
@@ -436,31 +420,6 @@ fn curved_cantilever_loaded_out_of_its_plane_bends_and_twists() {
         let arc = [rho_c * phi_end.sin(), rho_c * (1.0 - phi_end.cos())];
         assert!((p[0] - arc[0]).hypot(p[1] - arc[1]) < 1e-8 * L);
     }
-}
-
-/// The paper robot with plates (as in the planar reference's tests): sections 0.1528 m,
-/// EI 0.0231 / 0.0184 N·m², 0.5 kg/m, 11 mm / 10 g plates, 11 mm base plate,
-/// `M = S · P` with the paper's chamber coefficients.
-fn planar_paper(base_deg: f64, p_kpa: [f64; 2], payload_kg: f64) -> kirchhoff::Rod {
-    let chambers = [[1.23e-6, -1.36e-6], [1.44e-6, -1.51e-6]];
-    let ei = [0.0231, 0.0184];
-    let sections = (0..2)
-        .map(|k| {
-            let p = p_kpa[k];
-            let s_m3 = if p >= 0.0 {
-                chambers[k][0]
-            } else {
-                chambers[k][1]
-            };
-            kirchhoff::Section::new(0.1528, ei[k])
-                .with_density(0.5)
-                .with_torque(s_m3 * p.abs() * 1e3)
-                .with_plate(0.011, 0.010)
-        })
-        .collect();
-    kirchhoff::Rod::new(sections, base_deg.to_radians())
-        .with_payload(payload_kg)
-        .with_base_offset(0.011)
 }
 
 #[test]
@@ -477,7 +436,7 @@ fn planar_cases_agree_with_the_planar_reference() {
                 [-200.0, -200.0],
                 [100.0, 0.0],
             ] {
-                let planar = planar_paper(base, p, payload);
+                let planar = kirchhoff::Rod::paper(base, p, payload);
                 let Ok(exact) = planar.solve() else { continue };
                 let rod = Rod::planar(&planar, 1.0 / 1.5);
                 let shape = solve(&rod);
@@ -494,7 +453,7 @@ fn planar_cases_agree_with_the_planar_reference() {
                 let big_r = quat_to_matrix(&q);
                 let r0 = mat_mul(&big_r, &quat_to_matrix(&rod.base_orientation));
                 let mut turned = rod.clone().with_gravity(mat_vec(&big_r, rod.gravity_m_s2));
-                turned.base_orientation = ancf_suite::spatial::quat_from_matrix(&r0);
+                turned.base_orientation = quat_from_matrix(&r0);
                 let t2 = solve(&turned).tip.position_m;
                 worst = worst.max(norm(sub(t2, mat_vec(&big_r, t))));
                 // The planar rod's stability agrees with the spatial one's in-plane part
@@ -518,7 +477,7 @@ fn greenhill_and_euler_columns_are_neutral_exactly_at_their_critical_loads() {
     // the reason `Shape::stable` documents that it sees simple crossings only); the test
     // checks the zero itself.
     let up = [1.0, 0.0, 0.0, 0.0];
-    let column = |rho: f64| {
+    let self_weight = |rho: f64| {
         solve(
             &Rod::new(
                 vec![Section::new(1.0, 1.0, 1.0 / 1.5).with_density(rho)],
@@ -533,14 +492,14 @@ fn greenhill_and_euler_columns_are_neutral_exactly_at_their_critical_loads() {
                 .with_tip_wrench([0.0, 0.0, -p], [0.0; 3]),
         )
     };
-    let d0 = column(0.0).jacobi_det;
+    let d0 = self_weight(0.0).jacobi_det;
     for (name, critical, shape) in [
-        ("Greenhill", 7.837347, &column as &dyn Fn(f64) -> Shape),
+        ("Greenhill", 7.837347, &self_weight as &dyn Fn(f64) -> Shape),
         ("Euler", PI * PI / 4.0, &tip as &dyn Fn(f64) -> Shape),
     ] {
         let at = |x: f64| shape(x).jacobi_det / d0;
         let (below, on, above) = (at(0.99 * critical), at(critical), at(1.01 * critical));
-        let tip_det = shape(critical).tip_jacobian_det / column(0.0).tip_jacobian_det;
+        let tip_det = shape(critical).tip_jacobian_det / self_weight(0.0).tip_jacobian_det;
         println!("{name}: det η(0) at 0.99/1/1.01 × critical: {below:.2e} {on:.2e} {above:.2e}; shooting Jacobian {tip_det:.2e}");
         assert!(on.abs() < 1e-10 && tip_det.abs() < 1e-10, "{on} {tip_det}");
         assert!(below > 1e-6 && above > 1e-6, "{below} {above}");
@@ -587,15 +546,7 @@ fn rk6_agrees_with_rk4_and_converges_at_order_six() {
         })
         .unwrap();
     let d = norm(sub(base.tip.position_m, rk4.tip.position_m));
-    let at = |n: usize| {
-        rod.solve_with(&Options {
-            steps_per_section: Some(n),
-            ..Options::default()
-        })
-        .unwrap()
-        .tip
-        .position_m
-    };
+    let at = |n: usize| rod.solve_with(&steps(n)).unwrap().tip.position_m;
     let (a, b, c) = (at(16), at(32), at(64));
     let order = (norm(sub(a, b)) / norm(sub(b, c))).log2();
     println!(
@@ -620,12 +571,7 @@ fn moment_balance_about_the_clamp() {
     // m(0) equals the moment of every weight about the clamp (trapezoid-free: the samples
     // are the RK6 nodes, Simpson on each pair of steps).
     let rod = general_rod();
-    let shape = rod
-        .solve_with(&Options {
-            steps_per_section: Some(200),
-            ..Options::default()
-        })
-        .unwrap();
+    let shape = rod.solve_with(&steps(200)).unwrap();
     let s = shape.samples();
     let g = rod.gravity_m_s2;
     let mut moment = cross(shape.tip.position_m, scale(rod.payload_kg, g));
@@ -707,12 +653,7 @@ fn bad_input_is_a_one_line_error() {
         let e = r.solve().unwrap_err().to_string();
         assert!(!e.contains('\n') && !e.is_empty(), "{e}");
     }
-    assert!(good
-        .solve_with(&Options {
-            steps_per_section: Some(1),
-            ..Options::default()
-        })
-        .is_err());
+    assert!(good.solve_with(&steps(1)).is_err());
 }
 
 #[test]
@@ -722,7 +663,7 @@ fn the_horizontal_paper_arm_tips_sideways_at_60_g_and_200_kpa() {
     // tip force f gives the displacement H⁻¹f, and fᵀH⁻¹f < 0 proves that the energy's
     // Hessian H is not positive definite — whatever Jacobi's test says. At GJ = EI the arm is
     // stable and yields along the force.
-    let planar = planar_paper(0.0, [200.0, 200.0], 0.06);
+    let planar = kirchhoff::Rod::paper(0.0, [200.0, 200.0], 0.06);
     assert!(planar.solve().unwrap().stable);
     let sideways = |ratio: f64| {
         let rod = Rod::planar(&planar, ratio);
@@ -756,7 +697,7 @@ fn the_horizontal_paper_arm_tips_sideways_at_60_g_and_200_kpa() {
     ] {
         for grams in [0.0, 30.0, 60.0] {
             for ratio in [1.0 / 3.0, 1.0 / 1.5, 1.0] {
-                let rod = Rod::planar(&planar_paper(0.0, p, grams * 1e-3), ratio);
+                let rod = Rod::planar(&kirchhoff::Rod::paper(0.0, p, grams * 1e-3), ratio);
                 let shape = solve(&rod);
                 let dz = solve(&rod.with_tip_wrench([0.0, 0.0, 1e-3], [0.0; 3]))
                     .tip

@@ -118,6 +118,10 @@ use shooting::Problem;
 
 /// Standard gravity, m/s² (the robot files' default).
 pub const STANDARD_GRAVITY_M_S2: f64 = 9.81;
+/// The paper robot's end plates, m: about (175 − 152.8) mm / 2 per section face ([`Rod::paper`]).
+pub const PAPER_PLATE_LENGTH_M: f64 = 0.011;
+/// The mass of one of those plates, kg.
+pub const PAPER_PLATE_MASS_KG: f64 = 0.010;
 
 /// `h κ` the automatic step count aims at: RK4's global error scales as `(h κ)⁴`.
 const RK4_STEP_CURVATURE: f64 = 1.5e-2;
@@ -237,6 +241,33 @@ impl Rod {
     pub fn with_payload(mut self, kg: f64) -> Self {
         self.payload_kg = kg;
         self
+    }
+
+    /// The paper robot ([`ancf_core::Robot::paper`]'s section lengths, `EI`, linear
+    /// densities, chamber coefficients and gravity) with its end plates
+    /// ([`PAPER_PLATE_LENGTH_M`], [`PAPER_PLATE_MASS_KG`]) and a base plate of the same
+    /// length, clamped at `base_deg` degrees, with a tip payload (kg). A signed pressure per
+    /// section (kPa) feeds one chamber: the first for `P ≥ 0`, the second otherwise, so the
+    /// torque is `M = S · |P|` with that chamber's signed coefficient `S`.
+    pub fn paper(base_deg: f64, p_kpa: [f64; 2], payload_kg: f64) -> Self {
+        let robot = ancf_core::Robot::<f64>::paper();
+        let sections = robot
+            .sections()
+            .iter()
+            .zip(p_kpa)
+            .map(|(s, p)| {
+                let [pos, neg] = [s.chamber_coefficients_m3[0], s.chamber_coefficients_m3[1]];
+                let s_m3 = if p >= 0.0 { pos } else { neg };
+                Section::new(s.length_m, s.ei_n_m2)
+                    .with_density(s.linear_density_kg_m)
+                    .with_torque(s_m3 * p.abs() * 1e3)
+                    .with_plate(PAPER_PLATE_LENGTH_M, PAPER_PLATE_MASS_KG)
+            })
+            .collect();
+        Rod::new(sections, base_deg.to_radians())
+            .with_gravity(robot.gravity_m_s2())
+            .with_payload(payload_kg)
+            .with_base_offset(PAPER_PLATE_LENGTH_M)
     }
 
     /// Total arc length from the clamp to the tip, plates included, m.

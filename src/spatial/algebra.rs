@@ -53,6 +53,11 @@ pub fn from_columns(a: Vec3, b: Vec3, c: Vec3) -> Mat3 {
     [[a[0], b[0], c[0]], [a[1], b[1], c[1]], [a[2], b[2], c[2]]]
 }
 
+/// `a b`.
+pub fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
+    core::array::from_fn(|i| core::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+
 /// `r v`.
 pub fn mat_vec(r: &Mat3, v: Vec3) -> Vec3 {
     [dot(r[0], v), dot(r[1], v), dot(r[2], v)]
