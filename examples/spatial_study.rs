@@ -22,41 +22,15 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use ancf_suite::kirchhoff;
-use ancf_suite::spatial::{quat_from_axis_angle, quat_to_matrix, Mat3, Quat, Rod, Section, Vec3};
+use ancf_suite::spatial::algebra::{
+    add, column, cross, dot, from_columns, mat_mul, mat_vec, norm, scale, sub,
+};
+use ancf_suite::spatial::{
+    quat_from_axis_angle, quat_from_matrix, quat_to_matrix, Mat3, Quat, Rod, Section, Vec3,
+};
 
 const FIGURES: &str = "crates/ancf-core/docs";
 
-fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: Vec3, b: Vec3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn add(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-fn sub(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn scale(k: f64, a: Vec3) -> Vec3 {
-    [k * a[0], k * a[1], k * a[2]]
-}
-fn norm(a: Vec3) -> f64 {
-    dot(a, a).sqrt()
-}
-fn col(r: &Mat3, j: usize) -> Vec3 {
-    [r[0][j], r[1][j], r[2][j]]
-}
-fn mat_vec(a: &Mat3, v: Vec3) -> Vec3 {
-    [dot(a[0], v), dot(a[1], v), dot(a[2], v)]
-}
-fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    core::array::from_fn(|i| core::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
-}
 /// `exp([w]ₓ)` by Rodrigues.
 fn expm(w: Vec3) -> Mat3 {
     let t = norm(w);
@@ -114,64 +88,50 @@ fn frame(d3: Vec3, up: Vec3) -> Quat {
     let d1 = sub(up, scale(dot(up, d3), d3));
     let d1 = scale(1.0 / norm(d1), d1);
     let d2 = cross(d3, d1);
-    ancf_suite::spatial::quat_from_matrix(&[
-        [d1[0], d2[0], d3[0]],
-        [d1[1], d2[1], d3[1]],
-        [d1[2], d2[2], d3[2]],
-    ])
+    quat_from_matrix(&from_columns(d1, d2, d3))
 }
 
 fn cases() -> Vec<Case> {
-    let l = 0.1528;
-    let (e1, e2) = (0.0231, 0.0184);
-    let g = [0.0, 0.0, -9.81];
+    // The paper robot's sections (length, EI) and gravity; weight and chambers are the cases'.
+    let paper = kirchhoff::Rod::paper(0.0, [0.0; 2], 0.0);
+    let (l, e1, e2) = (
+        paper.sections[0].length_m,
+        paper.sections[0].ei_n_m2,
+        paper.sections[1].ei_n_m2,
+    );
+    let g = [0.0, 0.0, -paper.gravity_m_s2];
+    let down = ([0.0, 0.0, -1.0], [1.0, 0.0, 0.0]);
+    let sideways = ([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]);
+    // Two sections of density `rho` (kg/m) and chamber torques `t` (N·m), base frame `(d3, up)`.
+    let arm = |rho: f64, t: [[f64; 3]; 2], (d3, up): (Vec3, Vec3)| {
+        Rod::new(
+            vec![section(l, e1, rho, t[0]), section(l, e2, rho, t[1])],
+            frame(d3, up),
+        )
+    };
     // Chamber torques: 200 kPa × 1.23e-6 m³ ≈ 0.25 N·m (the paper's chambers).
     vec![
         Case {
             name: "weightless S in two planes",
-            rod: Rod::new(
-                vec![
-                    section(l, e1, 0.0, [0.25, 0.0, 0.0]),
-                    section(l, e2, 0.0, [0.0, 0.0, 0.29]),
-                ],
-                frame([0.0, 0.0, -1.0], [1.0, 0.0, 0.0]),
-            ),
+            rod: arm(0.0, [[0.25, 0.0, 0.0], [0.0, 0.0, 0.29]], down),
         },
         Case {
             name: "hanging, 0.6 kg/m, 60 g, two planes",
-            rod: Rod::new(
-                vec![
-                    section(l, e1, 0.6, [0.25, 0.1, 0.0]),
-                    section(l, e2, 0.6, [0.0, 0.0, 0.29]),
-                ],
-                frame([0.0, 0.0, -1.0], [1.0, 0.0, 0.0]),
-            )
-            .with_gravity(g)
-            .with_payload(0.06),
+            rod: arm(0.6, [[0.25, 0.1, 0.0], [0.0, 0.0, 0.29]], down)
+                .with_gravity(g)
+                .with_payload(0.06),
         },
         Case {
             name: "horizontal, sideways then up, 30 g (gravity twists)",
-            rod: Rod::new(
-                vec![
-                    section(l, e1, 0.6, [0.0, 0.2, 0.0]),
-                    section(l, e2, 0.6, [0.0, 0.0, 0.29]),
-                ],
-                frame([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
-            )
-            .with_gravity(g)
-            .with_payload(0.03),
+            rod: arm(0.6, [[0.0, 0.2, 0.0], [0.0, 0.0, 0.29]], sideways)
+                .with_gravity(g)
+                .with_payload(0.03),
         },
         Case {
             name: "horizontal, 0.6 kg/m, 60 g, three chambers each",
-            rod: Rod::new(
-                vec![
-                    section(l, e1, 0.6, [0.1, 0.25, 0.05]),
-                    section(l, e2, 0.6, [0.2, 0.0, 0.15]),
-                ],
-                frame([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
-            )
-            .with_gravity(g)
-            .with_payload(0.06),
+            rod: arm(0.6, [[0.1, 0.25, 0.05], [0.2, 0.0, 0.15]], sideways)
+                .with_gravity(g)
+                .with_payload(0.06),
         },
     ]
 }
@@ -333,7 +293,7 @@ impl Gvs<'_> {
         let mut big_r = quat_to_matrix(&rod.base_orientation);
         let g = rod.gravity_m_s2;
         let mut v = 0.0;
-        r = add(r, scale(rod.base_offset_m, col(&big_r, 2)));
+        r = add(r, scale(rod.base_offset_m, column(&big_r, 2)));
         for (k, s) in rod.sections.iter().enumerate() {
             let h = s.length_m / self.per_section as f64;
             for e in 0..self.per_section {
@@ -461,7 +421,7 @@ impl GvsPoly<'_> {
         let g = rod.gravity_m_s2;
         let mut r = rod.base_position_m;
         let mut big_r = quat_to_matrix(&rod.base_orientation);
-        r = add(r, scale(rod.base_offset_m, col(&big_r, 2)));
+        r = add(r, scale(rod.base_offset_m, column(&big_r, 2)));
         let mut e = 0.0;
         for (k, s) in rod.sections.iter().enumerate() {
             let l = s.length_m;
@@ -485,7 +445,7 @@ impl GvsPoly<'_> {
             let rhs = |rr: &Mat3, t: f64| -> (Vec3, Mat3) {
                 let u = self.strain(x, k, t);
                 let w = [[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]];
-                (col(rr, 2), mat_mul(rr, &w))
+                (column(rr, 2), mat_mul(rr, &w))
             };
             let axpy = |a: &Mat3, h: f64, b: &Mat3| -> Mat3 {
                 core::array::from_fn(|i| core::array::from_fn(|j| a[i][j] + h * b[i][j]))
@@ -519,7 +479,7 @@ impl GvsPoly<'_> {
             e += weight;
             // The end plate: a rigid offset along the tangent, its weight at its middle.
             if s.plate_length_m > 0.0 || s.plate_mass_kg > 0.0 {
-                let d3 = col(&big_r, 2);
+                let d3 = column(&big_r, 2);
                 let middle = add(r, scale(0.5 * s.plate_length_m, d3));
                 e -= s.plate_mass_kg * dot(g, middle);
                 r = add(r, scale(s.plate_length_m, d3));
@@ -703,9 +663,9 @@ impl Ancf<'_> {
         let mut q = Vec::with_capacity(7 * self.nodes());
         q.extend(add(
             rod.base_position_m,
-            scale(rod.base_offset_m, col(&r0, 2)),
+            scale(rod.base_offset_m, column(&r0, 2)),
         ));
-        q.extend(col(&r0, 2));
+        q.extend(column(&r0, 2));
         q.push(0.0);
         q.extend_from_slice(x);
         q
@@ -832,10 +792,10 @@ fn ancf_solve(rod: &Rod, per_section: usize, exact: &ancf_suite::spatial::Shape)
             "node not on the reference grid"
         );
         let r = p.rotation();
-        anchors.push((col(&r, 2), col(&r, 0)));
+        anchors.push((column(&r, 2), column(&r, 0)));
         if i > 0 {
             x.extend(p.position_m);
-            x.extend(col(&r, 2));
+            x.extend(column(&r, 2));
             x.push(0.0);
         }
     }
@@ -1031,7 +991,7 @@ fn main() {
     {
         for grams in [0.0, 30.0, 60.0] {
             for ratio in [1.0 / 1.5, 1.0, 1.0 / 3.0] {
-                let planar = paper_planar(0.0, *p, grams * 1e-3);
+                let planar = kirchhoff::Rod::paper(0.0, *p, grams * 1e-3);
                 let planar_shape = planar.solve();
                 let planar_stable = planar_shape.as_ref().map(|s| s.stable);
                 let rod = Rod::planar(&planar, ratio);
@@ -1060,7 +1020,10 @@ fn main() {
     let mut curve = Vec::new();
     for i in 0..=30 {
         let grams = 2.0 * i as f64;
-        let rod = Rod::planar(&paper_planar(0.0, [200.0, 200.0], grams * 1e-3), 1.0 / 1.5);
+        let rod = Rod::planar(
+            &kirchhoff::Rod::paper(0.0, [200.0, 200.0], grams * 1e-3),
+            1.0 / 1.5,
+        );
         if let Ok(s) = rod.solve() {
             curve.push((grams, s.jacobi_det, s.stable));
         }
@@ -1082,10 +1045,13 @@ fn main() {
         0.5 * (lo + hi)
     };
     let stable = |grams: f64, ratio: f64| {
-        Rod::planar(&paper_planar(0.0, [200.0, 200.0], grams * 1e-3), ratio)
-            .solve()
-            .map(|s| s.stable)
-            .unwrap_or(false)
+        Rod::planar(
+            &kirchhoff::Rod::paper(0.0, [200.0, 200.0], grams * 1e-3),
+            ratio,
+        )
+        .solve()
+        .map(|s| s.stable)
+        .unwrap_or(false)
     };
     println!(
         "200/200 kPa horizontal: critical payload at GJ = EI/1.5: {:.3} g; critical GJ/EI at 60 g: {:.4}; at 0 g: {:.4}",
@@ -1099,7 +1065,7 @@ fn main() {
     // inertia).
     println!("\n200/200 kPa, 60 g, horizontal: the Legendre-strain prototype's energy Hessian");
     for ratio in [1.0 / 1.5, 1.0] {
-        let rod = Rod::planar(&paper_planar(0.0, [200.0, 200.0], 0.06), ratio);
+        let rod = Rod::planar(&kirchhoff::Rod::paper(0.0, [200.0, 200.0], 0.06), ratio);
         let exact = rod.solve().expect("reference");
         let gp = GvsPoly {
             rod: &rod,
@@ -1116,7 +1082,7 @@ fn main() {
         );
     }
     let t0 = Instant::now();
-    let rod = Rod::planar(&paper_planar(0.0, [200.0, 200.0], 0.06), 1.0 / 1.5);
+    let rod = Rod::planar(&kirchhoff::Rod::paper(0.0, [200.0, 200.0], 0.06), 1.0 / 1.5);
     let reps = 20;
     for _ in 0..reps {
         let _ = rod.solve();
@@ -1193,27 +1159,4 @@ fn svg_det(path: &str, curve: &[(f64, f64, bool)]) {
     let _ = writeln!(s, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{ymax:.2e}</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">0</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">{:.2e}</text>", m - 4.0, m + 4.0, m - 4.0, h / 2.0 + 4.0, m - 4.0, h - m + 4.0, -ymax);
     s.push_str("</svg>\n");
     std::fs::write(path, s).expect("write figure");
-}
-
-/// The paper robot with plates (as `tests/spatial_reference.rs`), 0.5 kg/m.
-fn paper_planar(base_deg: f64, p_kpa: [f64; 2], payload_kg: f64) -> kirchhoff::Rod {
-    let chambers = [[1.23e-6, -1.36e-6], [1.44e-6, -1.51e-6]];
-    let ei = [0.0231, 0.0184];
-    let sections = (0..2)
-        .map(|k| {
-            let p = p_kpa[k];
-            let s_m3 = if p >= 0.0 {
-                chambers[k][0]
-            } else {
-                chambers[k][1]
-            };
-            kirchhoff::Section::new(0.1528, ei[k])
-                .with_density(0.5)
-                .with_torque(s_m3 * p.abs() * 1e3)
-                .with_plate(0.011, 0.010)
-        })
-        .collect();
-    kirchhoff::Rod::new(sections, base_deg.to_radians())
-        .with_payload(payload_kg)
-        .with_base_offset(0.011)
 }
