@@ -1,6 +1,7 @@
 //! The small 3-vector, 3×3-matrix and quaternion algebra of the spatial reference, on plain
 //! arrays (the public API's types), public so that the tests and the formulation study use
-//! the same few lines instead of copies.
+//! the same few lines instead of copies. The small ones are `#[inline]`: the integrator's
+//! loops in other modules (other codegen units) call them.
 
 /// A vector, global or body frame as the field says.
 pub type Vec3 = [f64; 3];
@@ -10,6 +11,7 @@ pub type Quat = [f64; 4];
 pub type Mat3 = [[f64; 3]; 3];
 
 /// `a × b`.
+#[inline]
 pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
     [
         a[1] * b[2] - a[2] * b[1],
@@ -19,36 +21,43 @@ pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
 }
 
 /// `a · b`.
+#[inline]
 pub fn dot(a: Vec3, b: Vec3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// `a + b`.
+#[inline]
 pub fn add(a: Vec3, b: Vec3) -> Vec3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
 /// `a − b`.
+#[inline]
 pub fn sub(a: Vec3, b: Vec3) -> Vec3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
 /// `k a`.
+#[inline]
 pub fn scale(k: f64, a: Vec3) -> Vec3 {
     [k * a[0], k * a[1], k * a[2]]
 }
 
 /// The Euclidean length `|a|`.
+#[inline]
 pub fn norm(a: Vec3) -> f64 {
     dot(a, a).sqrt()
 }
 
 /// Column `j` of `r` (the material axis `d_{j+1}` of a rotation).
+#[inline]
 pub fn column(r: &Mat3, j: usize) -> Vec3 {
     [r[0][j], r[1][j], r[2][j]]
 }
 
 /// The matrix with columns `a, b, c`.
+#[inline]
 pub fn from_columns(a: Vec3, b: Vec3, c: Vec3) -> Mat3 {
     [[a[0], b[0], c[0]], [a[1], b[1], c[1]], [a[2], b[2], c[2]]]
 }
@@ -59,11 +68,13 @@ pub fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
 }
 
 /// `r v`.
+#[inline]
 pub fn mat_vec(r: &Mat3, v: Vec3) -> Vec3 {
     [dot(r[0], v), dot(r[1], v), dot(r[2], v)]
 }
 
 /// `rᵀ v`.
+#[inline]
 pub fn mat_t_vec(r: &Mat3, v: Vec3) -> Vec3 {
     [
         r[0][0] * v[0] + r[1][0] * v[1] + r[2][0] * v[2],
@@ -73,11 +84,13 @@ pub fn mat_t_vec(r: &Mat3, v: Vec3) -> Vec3 {
 }
 
 /// `det a`.
+#[inline]
 pub fn det3(a: &Mat3) -> f64 {
     dot(a[0], cross(a[1], a[2]))
 }
 
 /// The rotation matrix of a quaternion (normalised first).
+#[inline]
 pub fn quat_to_matrix(q: &Quat) -> Mat3 {
     let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
     let [w, x, y, z] = [q[0] / n, q[1] / n, q[2] / n, q[3] / n];

@@ -24,10 +24,12 @@ pub(super) struct Flex {
     pub(super) f: Vec3,
 }
 
+#[inline]
 pub(super) fn v3(y: &[f64], i: usize) -> Vec3 {
     [y[i], y[i + 1], y[i + 2]]
 }
 
+#[inline]
 pub(super) fn put(y: &mut [f64], i: usize, v: Vec3) {
     y[i..i + 3].copy_from_slice(&v);
 }
