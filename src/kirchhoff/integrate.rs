@@ -1,6 +1,7 @@
 //! The right-hand side of the rod's ODE with its variational equations, and the three
-//! one-step integrators (module docs of [`super`]).
+//! one-step integrators (module docs of [`super`]; the explicit two in [`super::rk`]).
 
+use super::rk::{rk4, rk6};
 use super::Integrator;
 
 /// ODE state: `[θ, m, x, y]` and three variational columns `(u, v)` of `∂(θ, m)`: with
@@ -44,48 +45,6 @@ impl Flex {
             -gws * y[8],
         ]
     }
-}
-
-#[inline]
-fn axpy(y: &State, h: f64, k: &State) -> State {
-    core::array::from_fn(|i| y[i] + h * k[i])
-}
-
-fn rk4_step(f: &Flex, s: f64, y: &State, h: f64) -> State {
-    let k1 = f.rhs(s, y);
-    let k2 = f.rhs(s + 0.5 * h, &axpy(y, 0.5 * h, &k1));
-    let k3 = f.rhs(s + 0.5 * h, &axpy(y, 0.5 * h, &k2));
-    let k4 = f.rhs(s + h, &axpy(y, h, &k3));
-    core::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]))
-}
-
-/// One step of Butcher's 7-stage explicit method of order 6 (J. C. Butcher, "On Runge–Kutta
-/// processes of high order", J. Austral. Math. Soc. 4, 1964).
-fn rk6_step(f: &Flex, s: f64, y: &State, h: f64) -> State {
-    let k1 = f.rhs(s, y);
-    let k2 = f.rhs(s + h / 3.0, &axpy(y, h / 3.0, &k1));
-    let k3 = f.rhs(s + 2.0 * h / 3.0, &axpy(y, 2.0 * h / 3.0, &k2));
-    let y4 = core::array::from_fn(|i| y[i] + h * (k1[i] / 12.0 + k2[i] / 3.0 - k3[i] / 12.0));
-    let k4 = f.rhs(s + h / 3.0, &y4);
-    let y5 = core::array::from_fn(|i| {
-        y[i] + h * (-k1[i] / 16.0 + 9.0 / 8.0 * k2[i] - 3.0 / 16.0 * k3[i] - 3.0 / 8.0 * k4[i])
-    });
-    let k5 = f.rhs(s + h / 2.0, &y5);
-    let y6 = core::array::from_fn(|i| {
-        y[i] + h * (9.0 / 8.0 * k2[i] - 3.0 / 8.0 * k3[i] - 3.0 / 4.0 * k4[i] + k5[i] / 2.0)
-    });
-    let k6 = f.rhs(s + h / 2.0, &y6);
-    let y7 = core::array::from_fn(|i| {
-        y[i] + h
-            * (9.0 / 44.0 * k1[i] - 9.0 / 11.0 * k2[i] + 63.0 / 44.0 * k3[i] + 18.0 / 11.0 * k4[i]
-                - 16.0 / 11.0 * k6[i])
-    });
-    let k7 = f.rhs(s + h, &y7);
-    core::array::from_fn(|i| {
-        y[i] + h
-            * (11.0 / 120.0 * (k1[i] + k7[i]) + 27.0 / 40.0 * (k3[i] + k4[i])
-                - 4.0 / 15.0 * (k5[i] + k6[i]))
-    })
 }
 
 /// One step of the 3-stage Gauss–Legendre method; the stage equations are solved by
@@ -139,8 +98,8 @@ fn gl6_step(f: &Flex, s: f64, y: &State, h: f64) -> State {
 
 pub(super) fn step(integrator: Integrator, f: &Flex, s: f64, y: &State, h: f64) -> State {
     match integrator {
-        Integrator::Rk6 => rk6_step(f, s, y, h),
-        Integrator::Rk4 => rk4_step(f, s, y, h),
+        Integrator::Rk6 => rk6(|s, y| f.rhs(s, y), s, y, h),
+        Integrator::Rk4 => rk4(|s, y| f.rhs(s, y), s, y, h),
         Integrator::GaussLegendre6 => gl6_step(f, s, y, h),
     }
 }

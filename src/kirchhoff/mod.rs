@@ -107,6 +107,8 @@
 //! a solve near a guess 1 % off about 0.6 ms (14 passes).
 
 mod integrate;
+pub(crate) mod load_path;
+pub(crate) mod rk;
 mod shooting;
 #[cfg(test)]
 mod tests;
@@ -141,8 +143,6 @@ const MAX_SEGMENTS: usize = 32;
 const NEWTON_TOLERANCE: f64 = 1e-13;
 /// ...or when it stops shrinking below this (rounding noise).
 const NEWTON_NOISE: f64 = 1e-10;
-/// Most load steps (accepted or not) of one load path.
-const MAX_LOAD_STEPS: usize = 2000;
 /// `h κ` of the load path's grid: it only has to stay on the branch, the final Newton solve
 /// at full load is on the fine grid.
 const PATH_STEP_CURVATURE: f64 = 0.25;

@@ -2,6 +2,7 @@
 //! path, the nearest-root scan and the dense solve (module docs of [`super`]).
 
 use super::integrate::{step, Flex, State, COLUMNS};
+use super::load_path;
 use super::*;
 
 /// A stretch of one flexible part integrated from its own initial `(θ, m)` (multiple
@@ -419,45 +420,24 @@ impl<'a> Problem<'a> {
     /// The load path from the weightless arcs (`m₀ = 0`) to full load on the coarse grid,
     /// then Newton on the fine grid; returns the fine grid's unknowns.
     pub(super) fn follow_load_path(&self, load_steps: usize) -> Result<Vec<f64>, KirchhoffError> {
-        let min_step = 1e-6;
-        let mut lam = 0.0;
         let mut z = Vec::new();
         self.shoot(0.0, 0.0, &self.coarse, Some(&mut z));
-        let mut previous: Option<(f64, Vec<f64>)> = None;
-        let mut dl = 1.0 / load_steps as f64;
-        for _ in 0..MAX_LOAD_STEPS {
-            if lam >= 1.0 {
-                break;
+        let z = load_path::follow(z, load_steps, |guess, load| {
+            match self.newton(guess, load, &self.coarse) {
+                Some((root, true)) => Some(root),
+                _ => None,
             }
-            let target = (lam + dl).min(1.0);
-            let predicted = match &previous {
-                Some((lp, zp)) => {
-                    let t = (target - lam) / (lam - lp);
-                    z.iter().zip(zp).map(|(a, b)| a + (a - b) * t).collect()
-                }
-                None => z.clone(),
-            };
-            match self.newton(predicted, target, &self.coarse) {
-                Some((root, true)) => {
-                    previous = Some((lam, std::mem::replace(&mut z, root)));
-                    lam = target;
-                    dl *= 2.0;
-                }
-                _ => {
-                    dl *= 0.5;
-                    if dl < min_step {
-                        // Steps this short fail past a loss of stability (the root found
-                        // is unstable) and at a fold (no root nearby: the rod snaps).
-                        return Err(KirchhoffError::LostStability { load_fraction: lam });
-                    }
-                }
+        })
+        .map_err(|stop| match stop {
+            // Steps this short fail past a loss of stability (the root found is unstable)
+            // and at a fold (no root nearby: the rod snaps).
+            load_path::Stop::StepTooSmall { load_fraction } => {
+                KirchhoffError::LostStability { load_fraction }
             }
-        }
-        if lam < 1.0 {
-            return Err(KirchhoffError::NotConverged {
+            load_path::Stop::TooManySteps { .. } => KirchhoffError::NotConverged {
                 what: "the load path (too many load steps)",
-            });
-        }
+            },
+        })?;
         if self.coarse == self.fine {
             return Ok(z);
         }

@@ -1,9 +1,11 @@
-//! The ODE of the rod with its variational equations, and the fixed-step integrators.
+//! The ODE of the rod with its variational equations, and the fixed-step integrators (the
+//! planar reference's explicit Runge–Kutta steps, [`crate::kirchhoff::rk`]).
 
 use super::algebra::{
     add, column, cross, dot, mat_t_vec, mat_vec, quat_to_matrix, scale, sub, Mat3, Vec3,
 };
 use super::Integrator;
+use crate::kirchhoff::rk::{rk4, rk6};
 
 /// State of a forward shot: `r (0..3), q (3..7), n (7..10), m (10..13)`, then six variational
 /// columns `(η, δn, δm)` of 9 numbers each, for the unknowns `n(0)` and `m(0)`.
@@ -101,46 +103,6 @@ impl Flex {
     }
 }
 
-fn axpy<const N: usize>(y: &[f64; N], h: f64, k: &[f64; N]) -> [f64; N] {
-    core::array::from_fn(|i| y[i] + h * k[i])
-}
-
-fn rk4<const N: usize>(f: &impl Fn(&[f64; N]) -> [f64; N], y: &[f64; N], h: f64) -> [f64; N] {
-    let k1 = f(y);
-    let k2 = f(&axpy(y, 0.5 * h, &k1));
-    let k3 = f(&axpy(y, 0.5 * h, &k2));
-    let k4 = f(&axpy(y, h, &k3));
-    core::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]))
-}
-
-/// Butcher's 7-stage explicit method of order 6 (J. C. Butcher, J. Austral. Math. Soc. 4,
-/// 1964), the planar reference's default as well. The right-hand side does not depend on
-/// `s` explicitly (the distributed load is uniform per part).
-fn rk6<const N: usize>(f: &impl Fn(&[f64; N]) -> [f64; N], y: &[f64; N], h: f64) -> [f64; N] {
-    let k1 = f(y);
-    let k2 = f(&axpy(y, h / 3.0, &k1));
-    let k3 = f(&axpy(y, 2.0 * h / 3.0, &k2));
-    let k4 = f(&core::array::from_fn(|i| {
-        y[i] + h * (k1[i] / 12.0 + k2[i] / 3.0 - k3[i] / 12.0)
-    }));
-    let k5 = f(&core::array::from_fn(|i| {
-        y[i] + h * (-k1[i] / 16.0 + 9.0 / 8.0 * k2[i] - 3.0 / 16.0 * k3[i] - 3.0 / 8.0 * k4[i])
-    }));
-    let k6 = f(&core::array::from_fn(|i| {
-        y[i] + h * (9.0 / 8.0 * k2[i] - 3.0 / 8.0 * k3[i] - 3.0 / 4.0 * k4[i] + k5[i] / 2.0)
-    }));
-    let k7 = f(&core::array::from_fn(|i| {
-        y[i] + h
-            * (9.0 / 44.0 * k1[i] - 9.0 / 11.0 * k2[i] + 63.0 / 44.0 * k3[i] + 18.0 / 11.0 * k4[i]
-                - 16.0 / 11.0 * k6[i])
-    }));
-    core::array::from_fn(|i| {
-        y[i] + h
-            * (11.0 / 120.0 * (k1[i] + k7[i]) + 27.0 / 40.0 * (k3[i] + k4[i])
-                - 4.0 / 15.0 * (k5[i] + k6[i]))
-    })
-}
-
 pub(super) fn step<const N: usize>(
     integrator: Integrator,
     f: &impl Fn(&[f64; N]) -> [f64; N],
@@ -148,7 +110,9 @@ pub(super) fn step<const N: usize>(
     h: f64,
 ) -> [f64; N] {
     match integrator {
-        Integrator::Rk6 => rk6(f, y, h),
-        Integrator::Rk4 => rk4(f, y, h),
+        // The right-hand side does not depend on `s` explicitly (the distributed load is
+        // uniform per part).
+        Integrator::Rk6 => rk6(|_, y| f(y), 0.0, y, h),
+        Integrator::Rk4 => rk4(|_, y| f(y), 0.0, y, h),
     }
 }

@@ -4,6 +4,7 @@
 use super::algebra::{add, column, cross, det3, norm, quat_to_matrix, scale, sub, Mat3, Vec3};
 use super::integrate::{put, step, v3, Flex, FWD};
 use super::{Integrator, Options, Rod, Sample, Shape, SpatialError};
+use crate::kirchhoff::load_path::{self, Stop};
 
 /// `h κ` the automatic step count aims at (Butcher's order-6 method).
 const RK6_STEP_CURVATURE: f64 = 5e-2;
@@ -19,8 +20,6 @@ const NEWTON_TOLERANCE: f64 = 1e-14;
 const NEWTON_NOISE: f64 = 1e-10;
 /// Most Newton iterations per solve.
 const NEWTON_ITERATIONS: usize = 60;
-/// Most load steps (accepted or not) of one load path.
-const MAX_LOAD_STEPS: usize = 2000;
 
 pub(super) struct Problem<'a> {
     pub(super) rod: &'a Rod,
@@ -319,48 +318,24 @@ impl<'a> Problem<'a> {
     ) -> Result<(Unknowns, usize), SpatialError> {
         let mt = self.rod.tip_moment_n_m;
         // Weightless: n ≡ 0, m ≡ M_tip exactly.
-        let mut z: Unknowns = [0.0, 0.0, 0.0, mt[0], mt[1], mt[2]];
-        let (z0, mut iterations) = self
-            .newton(&z, 0.0)
+        let weightless: Unknowns = [0.0, 0.0, 0.0, mt[0], mt[1], mt[2]];
+        let (z, mut iterations) = self
+            .newton(&weightless, 0.0)
             .ok_or(SpatialError::NotConverged { load_fraction: 0.0 })?;
-        z = z0;
         if self.w_total == 0.0 && norm(self.rod.tip_force_n) == 0.0 {
             return Ok((z, iterations));
         }
-        let mut lambda = 0.0;
-        let mut prev: Option<(f64, Unknowns)> = None;
-        let mut dl = 1.0 / load_steps as f64;
-        for _ in 0..MAX_LOAD_STEPS {
-            let next = (lambda + dl).min(1.0);
-            let guess: Unknowns = match prev {
-                Some((l0, z0)) => {
-                    let t = (next - lambda) / (lambda - l0);
-                    core::array::from_fn(|i| z[i] + t * (z[i] - z0[i]))
-                }
-                None => z,
-            };
-            match self.newton(&guess, next) {
-                Some((zn, it)) => {
-                    iterations += it;
-                    prev = Some((lambda, z));
-                    z = zn;
-                    lambda = next;
-                    if lambda >= 1.0 {
-                        return Ok((z, iterations));
-                    }
-                    dl *= 2.0;
-                }
-                None => {
-                    dl *= 0.5;
-                    if dl < 1e-6 {
-                        break;
-                    }
-                }
-            }
-        }
-        Err(SpatialError::NotConverged {
-            load_fraction: lambda,
+        let z = load_path::follow(z, load_steps, |guess, load| {
+            let (root, it) = self.newton(&guess, load)?;
+            iterations += it;
+            Some(root)
         })
+        .map_err(|stop| match stop {
+            Stop::StepTooSmall { load_fraction } | Stop::TooManySteps { load_fraction } => {
+                SpatialError::NotConverged { load_fraction }
+            }
+        })?;
+        Ok((z, iterations))
     }
 
     pub(super) fn finish(&self, z: &(Unknowns, usize)) -> Result<Shape, SpatialError> {
