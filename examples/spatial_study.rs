@@ -820,6 +820,28 @@ fn ancf_solve(rod: &Rod, per_section: usize, exact: &ancf_suite::spatial::Shape)
 // ---------------------------------------------------------------------------------------
 // Figures.
 
+/// A line through these points (pixels), 1.5 px wide.
+fn svg_polyline(s: &mut String, pixels: &[(f64, f64)], color: &str) {
+    let line: Vec<String> = pixels
+        .iter()
+        .map(|p| format!("{:.1},{:.1}", p.0, p.1))
+        .collect();
+    let _ = writeln!(
+        s,
+        "<polyline points=\"{}\" fill=\"none\" stroke=\"{color}\" stroke-width=\"1.5\"/>",
+        line.join(" ")
+    );
+}
+
+/// A dot of radius 3 px at this point (pixels).
+fn svg_dot(s: &mut String, p: (f64, f64), color: &str) {
+    let _ = writeln!(
+        s,
+        "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{color}\"/>",
+        p.0, p.1
+    );
+}
+
 /// A named curve of (x, y) points in one colour.
 type Series = (String, &'static str, Vec<(f64, f64)>);
 
@@ -877,22 +899,10 @@ fn svg_loglog(path: &str, title: &str, series: &[Series], xlabel: &str, ylabel: 
     );
     let _ = writeln!(s, "<text x=\"14\" y=\"{}\" text-anchor=\"middle\" transform=\"rotate(-90 14 {})\">{ylabel}</text>", h / 2.0, h / 2.0);
     for (i, (name, color, pts)) in series.iter().enumerate() {
-        let line: Vec<String> = pts
-            .iter()
-            .map(|p| format!("{:.1},{:.1}", px(p.0), py(p.1)))
-            .collect();
-        let _ = writeln!(
-            s,
-            "<polyline points=\"{}\" fill=\"none\" stroke=\"{color}\" stroke-width=\"1.5\"/>",
-            line.join(" ")
-        );
-        for p in pts {
-            let _ = writeln!(
-                s,
-                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{color}\"/>",
-                px(p.0),
-                py(p.1)
-            );
+        let pixels: Vec<(f64, f64)> = pts.iter().map(|p| (px(p.0), py(p.1))).collect();
+        svg_polyline(&mut s, &pixels, color);
+        for p in pixels {
+            svg_dot(&mut s, p, color);
         }
         if !name.is_empty() {
             let _ = writeln!(
@@ -1129,23 +1139,10 @@ fn svg_det(path: &str, curve: &[(f64, f64, bool)]) {
     let _ = writeln!(s, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\"><rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
     let _ = writeln!(s, "<text x=\"{}\" y=\"20\" text-anchor=\"middle\" font-size=\"14\">Horizontal paper arm, 200/200 kPa, GJ = EI/1.5: Jacobi determinant at the clamp</text>", w / 2.0);
     let _ = writeln!(s, "<rect x=\"{m}\" y=\"{m}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"black\"/><line x1=\"{m}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#888\"/>", w - 2.0 * m, h - 2.0 * m, h / 2.0, w - m, h / 2.0);
-    let line: Vec<String> = curve
-        .iter()
-        .map(|c| format!("{:.1},{:.1}", px(c.0), py(c.1)))
-        .collect();
-    let _ = writeln!(
-        s,
-        "<polyline points=\"{}\" fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\"/>",
-        line.join(" ")
-    );
-    for c in curve {
-        let color = if c.2 { "#2ca02c" } else { "#d62728" };
-        let _ = writeln!(
-            s,
-            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{color}\"/>",
-            px(c.0),
-            py(c.1)
-        );
+    let pixels: Vec<(f64, f64)> = curve.iter().map(|c| (px(c.0), py(c.1))).collect();
+    svg_polyline(&mut s, &pixels, "#1f77b4");
+    for (p, c) in pixels.into_iter().zip(curve) {
+        svg_dot(&mut s, p, if c.2 { "#2ca02c" } else { "#d62728" });
     }
     for g in [0.0, 20.0, 40.0, 60.0] {
         let _ = writeln!(

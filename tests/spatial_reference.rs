@@ -96,7 +96,9 @@ fn steps(n: usize) -> Options {
     }
 }
 
+/// Flexural rigidity of the paper robot's first section (`kirchhoff::Rod::paper`), N·m².
 const EI: f64 = 0.0231;
+/// Its flexible length, m.
 const L: f64 = 0.1528;
 
 #[test]

@@ -88,6 +88,13 @@
 //! The tests in `tests/spatial_reference.rs` check it against closed forms (arcs in any
 //! plane, Kirchhoff's helices, torsion, small out-of-plane deflections), against the planar
 //! reference, and RK6 against RK4 and against itself on a finer grid.
+//!
+//! **Layout.** [`algebra`]: the 3-vector, matrix and quaternion helpers (public, also used by
+//! the tests and the formulation study); `rod.rs`: the description and its validation;
+//! `options.rs`, `shape.rs`: options, errors and results; `integrate.rs`: the ODE and its
+//! variational equations; `shoot.rs`: the shooting residual, Newton's method and the load
+//! path; `stability.rs`: Jacobi's test. The explicit Runge–Kutta steps and the load-path
+//! controller are the planar reference's (`kirchhoff::rk`, `kirchhoff::load_path`).
 
 pub mod algebra;
 mod integrate;
