@@ -29,7 +29,7 @@ impl Sample {
     }
 }
 
-/// An equilibrium of a [`Rod`].
+/// An equilibrium of a [`Rod`](super::Rod).
 #[derive(Clone, Debug)]
 pub struct Shape {
     /// The tip (far end of the last plate).
