@@ -66,3 +66,43 @@ pub(crate) fn follow<Z: Clone + AsRef<[f64]> + AsMut<[f64]>>(
     }
     Err(Stop::TooManySteps { load_fraction: lam })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A root linear in the load, `z(λ) = (2λ, −λ)`: every step is accepted, the steps go
+    /// 1/4, then doubled (to 3/4), then cut at full load; the secant guess is exact from the
+    /// second step on.
+    #[test]
+    fn accepted_steps_double_and_the_secant_guess_is_exact_on_a_line() {
+        let mut seen = Vec::new();
+        let z = follow([0.0, 0.0], 4, |guess, load| {
+            seen.push((load, guess));
+            Some([2.0 * load, -load])
+        });
+        assert_eq!(z, Ok([2.0, -1.0]));
+        let loads: Vec<f64> = seen.iter().map(|s| s.0).collect();
+        assert_eq!(loads, [0.25, 0.75, 1.0]);
+        assert_eq!(seen[0].1, [0.0, 0.0]);
+        for (load, guess) in &seen[1..] {
+            assert!((guess[0] - 2.0 * load).abs() < 1e-15 && (guess[1] + load).abs() < 1e-15);
+        }
+    }
+
+    /// No root beyond `λ = 0.3`: the step halves down to 10⁻⁶ and the path reports the last
+    /// load solved, within that step of 0.3.
+    #[test]
+    fn rejected_steps_halve_until_the_limit() {
+        let z = follow(vec![0.0], 1, |_, load| (load <= 0.3).then(|| vec![load]));
+        match z {
+            Err(Stop::StepTooSmall { load_fraction }) => {
+                assert!(
+                    load_fraction <= 0.3 && load_fraction > 0.3 - 2e-6,
+                    "{load_fraction}"
+                )
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}

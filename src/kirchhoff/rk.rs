@@ -55,3 +55,35 @@ pub(crate) fn rk6<const N: usize>(
                 - 4.0 / 15.0 * (k5[i] + k6[i]))
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    type Rhs<'a> = &'a dyn Fn(f64, &[f64; 2]) -> [f64; 2];
+    type Step = fn(Rhs<'_>, f64, &[f64; 2], f64) -> [f64; 2];
+
+    /// Error at `s = 1` on `n` steps of the non-autonomous `y₀' = cos s` and `y₁' = y₁` from
+    /// `(0, 1)` against the exact `(sin 1, e)`.
+    fn error(step: Step, n: usize) -> f64 {
+        let f = |s: f64, y: &[f64; 2]| [s.cos(), y[1]];
+        let h = 1.0 / n as f64;
+        let mut y = [0.0, 1.0];
+        for i in 0..n {
+            y = step(&f, i as f64 * h, &y, h);
+        }
+        (y[0] - 1f64.sin()).abs().max((y[1] - 1f64.exp()).abs())
+    }
+
+    #[test]
+    fn steps_converge_at_their_orders() {
+        let cases: [(&str, Step, usize, f64); 2] = [
+            ("RK4", |f, s, y, h| rk4(f, s, y, h), 16, 4.0),
+            ("RK6", |f, s, y, h| rk6(f, s, y, h), 8, 6.0),
+        ];
+        for (name, step, n, order) in cases {
+            let observed = (error(step, n) / error(step, 2 * n)).log2();
+            assert!((observed - order).abs() < 0.2, "{name}: order {observed}");
+        }
+    }
+}
