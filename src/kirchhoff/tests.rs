@@ -12,36 +12,17 @@ fn shots() -> usize {
     SHOTS.with(|c| c.get())
 }
 
-/// The paper robot: sections 0.1528 m, EI 0.0231 / 0.0184 N·m², 0.5 kg/m; a signed
-/// pressure (kPa) feeds one chamber, `M = S · P`; with `plates`, 11 mm / 10 g end plates
-/// and an 11 mm base plate ((175 − 152.8) mm / 2 per face).
+/// The paper robot ([`Rod::paper`]); without `plates`, its end and base plates removed.
 fn paper(base_deg: f64, p_kpa: [f64; 2], payload_kg: f64, plates: bool) -> Rod {
-    let chambers = [[1.23e-6, -1.36e-6], [1.44e-6, -1.51e-6]];
-    let ei = [0.0231, 0.0184];
-    let sections = (0..2)
-        .map(|k| {
-            let p = p_kpa[k];
-            let s_m3 = if p >= 0.0 {
-                chambers[k][0]
-            } else {
-                chambers[k][1]
-            };
-            let s = Section::new(0.1528, ei[k])
-                .with_density(0.5)
-                .with_torque(s_m3 * p.abs() * 1e3);
-            if plates {
-                s.with_plate(0.011, 0.010)
-            } else {
-                s
-            }
-        })
-        .collect();
-    let rod = Rod::new(sections, base_deg.to_radians()).with_payload(payload_kg);
-    if plates {
-        rod.with_base_offset(0.011)
-    } else {
-        rod
+    let mut rod = Rod::paper(base_deg, p_kpa, payload_kg);
+    if !plates {
+        rod.base_offset_m = 0.0;
+        for s in &mut rod.sections {
+            s.plate_length_m = 0.0;
+            s.plate_mass_kg = 0.0;
+        }
     }
+    rod
 }
 
 /// Hanging and horizontal, 0/30/60 g, pressures up to ±200 kPa, with plates.
