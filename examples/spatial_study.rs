@@ -196,6 +196,23 @@ struct Objective<'a> {
     hess: &'a dyn Fn(&[f64]) -> Vec<Vec<f64>>,
 }
 
+/// [`newton`] with the Hessian by central differences of the gradient (step 10⁻³).
+fn newton_fd(
+    x: &mut [f64],
+    energy: &dyn Fn(&[f64]) -> f64,
+    grad: &dyn Fn(&[f64]) -> Vec<f64>,
+    gtol: f64,
+    max_it: usize,
+) -> usize {
+    let hess = |x: &[f64]| fd_hessian(x, grad, 1e-3);
+    let obj = Objective {
+        energy,
+        grad,
+        hess: &hess,
+    };
+    newton(x, &obj, gtol, max_it)
+}
+
 /// Damped Newton minimising the energy: a Levenberg shift while the step is not a descent
 /// direction, backtracking on the energy; stops when the gradient is below `gtol` or stalls.
 /// Returns the iterations (`usize::MAX`: failed).
@@ -353,22 +370,10 @@ impl Gvs<'_> {
         let mut x: Vec<f64> = Vec::with_capacity(self.dofs());
         for s in &self.rod.sections {
             for _ in 0..self.per_section {
-                x.extend([
-                    s.moment_n_m[0] / s.ei_n_m2,
-                    s.moment_n_m[1] / s.ei_n_m2,
-                    s.moment_n_m[2] / s.gj_n_m2,
-                ]);
+                x.extend(s.preferred_curvature());
             }
         }
-        let energy = |x: &[f64]| self.energy(x);
-        let grad = |x: &[f64]| self.grad(x);
-        let hess = |x: &[f64]| fd_hessian(x, &grad, 1e-3);
-        let obj = Objective {
-            energy: &energy,
-            grad: &grad,
-            hess: &hess,
-        };
-        let it = newton(&mut x, &obj, 1e-11, 60);
+        let it = newton_fd(&mut x, &|x| self.energy(x), &|x| self.grad(x), 1e-11, 60);
         (self.potential(&x).1, it)
     }
 }
@@ -425,11 +430,7 @@ impl GvsPoly<'_> {
         let mut e = 0.0;
         for (k, s) in rod.sections.iter().enumerate() {
             let l = s.length_m;
-            let u_hat = [
-                s.moment_n_m[0] / s.ei_n_m2,
-                s.moment_n_m[1] / s.ei_n_m2,
-                s.moment_n_m[2] / s.gj_n_m2,
-            ];
+            let u_hat = s.preferred_curvature();
             // Elastic energy by 5-point Gauss on each of 8 pieces (the integrand is a
             // polynomial of degree ≤ 14).
             for piece in 0..8 {
@@ -515,19 +516,9 @@ impl GvsPoly<'_> {
         let mut x = vec![0.0; self.dofs()];
         for (k, s) in self.rod.sections.iter().enumerate() {
             let base = 3 * self.modes * k;
-            x[base] = s.moment_n_m[0] / s.ei_n_m2;
-            x[base + 1] = s.moment_n_m[1] / s.ei_n_m2;
-            x[base + 2] = s.moment_n_m[2] / s.gj_n_m2;
+            x[base..base + 3].copy_from_slice(&s.preferred_curvature());
         }
-        let energy = |x: &[f64]| self.energy(x);
-        let grad = |x: &[f64]| self.grad(x);
-        let hess = |x: &[f64]| fd_hessian(x, &grad, 1e-3);
-        let obj = Objective {
-            energy: &energy,
-            grad: &grad,
-            hess: &hess,
-        };
-        let it = newton(&mut x, &obj, 1e-10, 40);
+        let it = newton_fd(&mut x, &|x| self.energy(x), &|x| self.grad(x), 1e-10, 40);
         self.energy(&x);
         (self.last_tip.get(), it, x)
     }
@@ -574,11 +565,7 @@ impl Ancf<'_> {
                     ei: s.ei_n_m2,
                     gj: s.gj_n_m2,
                     ea: 700.0 * s.ei_n_m2 / (l * l),
-                    u_hat: [
-                        s.moment_n_m[0] / s.ei_n_m2,
-                        s.moment_n_m[1] / s.ei_n_m2,
-                        s.moment_n_m[2] / s.gj_n_m2,
-                    ],
+                    u_hat: s.preferred_curvature(),
                     w: scale(s.linear_density_kg_m, self.rod.gravity_m_s2),
                 });
             }

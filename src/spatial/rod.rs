@@ -60,6 +60,16 @@ impl Section {
         self
     }
 
+    /// The preferred body curvature `û = K⁻¹ M`, 1/m: the constant curvature of the
+    /// weightless, unloaded section.
+    pub fn preferred_curvature(&self) -> Vec3 {
+        [
+            self.moment_n_m[0] / self.ei_n_m2,
+            self.moment_n_m[1] / self.ei_n_m2,
+            self.moment_n_m[2] / self.gj_n_m2,
+        ]
+    }
+
     /// The same section with an end plate of this length (m) and mass (kg).
     pub fn with_plate(mut self, length_m: f64, mass_kg: f64) -> Self {
         self.plate_length_m = length_m;

@@ -127,11 +127,7 @@ impl<'a> Problem<'a> {
             len: s.length_m,
             ei: s.ei_n_m2,
             gj: s.gj_n_m2,
-            u_hat: [
-                s.moment_n_m[0] / s.ei_n_m2,
-                s.moment_n_m[1] / s.ei_n_m2,
-                s.moment_n_m[2] / s.gj_n_m2,
-            ],
+            u_hat: s.preferred_curvature(),
             f: scale(load * s.linear_density_kg_m, self.rod.gravity_m_s2),
         }
     }
