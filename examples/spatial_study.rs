@@ -22,41 +22,15 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use ancf_suite::kirchhoff;
-use ancf_suite::spatial::{quat_from_axis_angle, quat_to_matrix, Mat3, Quat, Rod, Section, Vec3};
+use ancf_suite::spatial::algebra::{
+    add, column, cross, dot, from_columns, mat_mul, mat_vec, norm, scale, sub,
+};
+use ancf_suite::spatial::{
+    quat_from_axis_angle, quat_from_matrix, quat_to_matrix, Mat3, Quat, Rod, Section, Vec3,
+};
 
 const FIGURES: &str = "crates/ancf-core/docs";
 
-fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: Vec3, b: Vec3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn add(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-fn sub(a: Vec3, b: Vec3) -> Vec3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn scale(k: f64, a: Vec3) -> Vec3 {
-    [k * a[0], k * a[1], k * a[2]]
-}
-fn norm(a: Vec3) -> f64 {
-    dot(a, a).sqrt()
-}
-fn col(r: &Mat3, j: usize) -> Vec3 {
-    [r[0][j], r[1][j], r[2][j]]
-}
-fn mat_vec(a: &Mat3, v: Vec3) -> Vec3 {
-    [dot(a[0], v), dot(a[1], v), dot(a[2], v)]
-}
-fn mat_mul(a: &Mat3, b: &Mat3) -> Mat3 {
-    core::array::from_fn(|i| core::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
-}
 /// `exp([w]ₓ)` by Rodrigues.
 fn expm(w: Vec3) -> Mat3 {
     let t = norm(w);
@@ -114,64 +88,50 @@ fn frame(d3: Vec3, up: Vec3) -> Quat {
     let d1 = sub(up, scale(dot(up, d3), d3));
     let d1 = scale(1.0 / norm(d1), d1);
     let d2 = cross(d3, d1);
-    ancf_suite::spatial::quat_from_matrix(&[
-        [d1[0], d2[0], d3[0]],
-        [d1[1], d2[1], d3[1]],
-        [d1[2], d2[2], d3[2]],
-    ])
+    quat_from_matrix(&from_columns(d1, d2, d3))
 }
 
 fn cases() -> Vec<Case> {
-    let l = 0.1528;
-    let (e1, e2) = (0.0231, 0.0184);
-    let g = [0.0, 0.0, -9.81];
+    // The paper robot's sections (length, EI) and gravity; weight and chambers are the cases'.
+    let paper = kirchhoff::Rod::paper(0.0, [0.0; 2], 0.0);
+    let (l, e1, e2) = (
+        paper.sections[0].length_m,
+        paper.sections[0].ei_n_m2,
+        paper.sections[1].ei_n_m2,
+    );
+    let g = [0.0, 0.0, -paper.gravity_m_s2];
+    let down = ([0.0, 0.0, -1.0], [1.0, 0.0, 0.0]);
+    let sideways = ([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]);
+    // Two sections of density `rho` (kg/m) and chamber torques `t` (N·m), base frame `(d3, up)`.
+    let arm = |rho: f64, t: [[f64; 3]; 2], (d3, up): (Vec3, Vec3)| {
+        Rod::new(
+            vec![section(l, e1, rho, t[0]), section(l, e2, rho, t[1])],
+            frame(d3, up),
+        )
+    };
     // Chamber torques: 200 kPa × 1.23e-6 m³ ≈ 0.25 N·m (the paper's chambers).
     vec![
         Case {
             name: "weightless S in two planes",
-            rod: Rod::new(
-                vec![
-                    section(l, e1, 0.0, [0.25, 0.0, 0.0]),
-                    section(l, e2, 0.0, [0.0, 0.0, 0.29]),
-                ],
-                frame([0.0, 0.0, -1.0], [1.0, 0.0, 0.0]),
-            ),
+            rod: arm(0.0, [[0.25, 0.0, 0.0], [0.0, 0.0, 0.29]], down),
         },
         Case {
             name: "hanging, 0.6 kg/m, 60 g, two planes",
-            rod: Rod::new(
-                vec![
-                    section(l, e1, 0.6, [0.25, 0.1, 0.0]),
-                    section(l, e2, 0.6, [0.0, 0.0, 0.29]),
-                ],
-                frame([0.0, 0.0, -1.0], [1.0, 0.0, 0.0]),
-            )
-            .with_gravity(g)
-            .with_payload(0.06),
+            rod: arm(0.6, [[0.25, 0.1, 0.0], [0.0, 0.0, 0.29]], down)
+                .with_gravity(g)
+                .with_payload(0.06),
         },
         Case {
             name: "horizontal, sideways then up, 30 g (gravity twists)",
-            rod: Rod::new(
-                vec![
-                    section(l, e1, 0.6, [0.0, 0.2, 0.0]),
-                    section(l, e2, 0.6, [0.0, 0.0, 0.29]),
-                ],
-                frame([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
-            )
-            .with_gravity(g)
-            .with_payload(0.03),
+            rod: arm(0.6, [[0.0, 0.2, 0.0], [0.0, 0.0, 0.29]], sideways)
+                .with_gravity(g)
+                .with_payload(0.03),
         },
         Case {
             name: "horizontal, 0.6 kg/m, 60 g, three chambers each",
-            rod: Rod::new(
-                vec![
-                    section(l, e1, 0.6, [0.1, 0.25, 0.05]),
-                    section(l, e2, 0.6, [0.2, 0.0, 0.15]),
-                ],
-                frame([1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
-            )
-            .with_gravity(g)
-            .with_payload(0.06),
+            rod: arm(0.6, [[0.1, 0.25, 0.05], [0.2, 0.0, 0.15]], sideways)
+                .with_gravity(g)
+                .with_payload(0.06),
         },
     ]
 }
@@ -234,6 +194,23 @@ struct Objective<'a> {
     energy: &'a dyn Fn(&[f64]) -> f64,
     grad: &'a dyn Fn(&[f64]) -> Vec<f64>,
     hess: &'a dyn Fn(&[f64]) -> Vec<Vec<f64>>,
+}
+
+/// [`newton`] with the Hessian by central differences of the gradient (step 10⁻³).
+fn newton_fd(
+    x: &mut [f64],
+    energy: &dyn Fn(&[f64]) -> f64,
+    grad: &dyn Fn(&[f64]) -> Vec<f64>,
+    gtol: f64,
+    max_it: usize,
+) -> usize {
+    let hess = |x: &[f64]| fd_hessian(x, grad, 1e-3);
+    let obj = Objective {
+        energy,
+        grad,
+        hess: &hess,
+    };
+    newton(x, &obj, gtol, max_it)
 }
 
 /// Damped Newton minimising the energy: a Levenberg shift while the step is not a descent
@@ -333,7 +310,7 @@ impl Gvs<'_> {
         let mut big_r = quat_to_matrix(&rod.base_orientation);
         let g = rod.gravity_m_s2;
         let mut v = 0.0;
-        r = add(r, scale(rod.base_offset_m, col(&big_r, 2)));
+        r = add(r, scale(rod.base_offset_m, column(&big_r, 2)));
         for (k, s) in rod.sections.iter().enumerate() {
             let h = s.length_m / self.per_section as f64;
             for e in 0..self.per_section {
@@ -393,22 +370,10 @@ impl Gvs<'_> {
         let mut x: Vec<f64> = Vec::with_capacity(self.dofs());
         for s in &self.rod.sections {
             for _ in 0..self.per_section {
-                x.extend([
-                    s.moment_n_m[0] / s.ei_n_m2,
-                    s.moment_n_m[1] / s.ei_n_m2,
-                    s.moment_n_m[2] / s.gj_n_m2,
-                ]);
+                x.extend(s.preferred_curvature());
             }
         }
-        let energy = |x: &[f64]| self.energy(x);
-        let grad = |x: &[f64]| self.grad(x);
-        let hess = |x: &[f64]| fd_hessian(x, &grad, 1e-3);
-        let obj = Objective {
-            energy: &energy,
-            grad: &grad,
-            hess: &hess,
-        };
-        let it = newton(&mut x, &obj, 1e-11, 60);
+        let it = newton_fd(&mut x, &|x| self.energy(x), &|x| self.grad(x), 1e-11, 60);
         (self.potential(&x).1, it)
     }
 }
@@ -461,15 +426,11 @@ impl GvsPoly<'_> {
         let g = rod.gravity_m_s2;
         let mut r = rod.base_position_m;
         let mut big_r = quat_to_matrix(&rod.base_orientation);
-        r = add(r, scale(rod.base_offset_m, col(&big_r, 2)));
+        r = add(r, scale(rod.base_offset_m, column(&big_r, 2)));
         let mut e = 0.0;
         for (k, s) in rod.sections.iter().enumerate() {
             let l = s.length_m;
-            let u_hat = [
-                s.moment_n_m[0] / s.ei_n_m2,
-                s.moment_n_m[1] / s.ei_n_m2,
-                s.moment_n_m[2] / s.gj_n_m2,
-            ];
+            let u_hat = s.preferred_curvature();
             // Elastic energy by 5-point Gauss on each of 8 pieces (the integrand is a
             // polynomial of degree ≤ 14).
             for piece in 0..8 {
@@ -485,7 +446,7 @@ impl GvsPoly<'_> {
             let rhs = |rr: &Mat3, t: f64| -> (Vec3, Mat3) {
                 let u = self.strain(x, k, t);
                 let w = [[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]];
-                (col(rr, 2), mat_mul(rr, &w))
+                (column(rr, 2), mat_mul(rr, &w))
             };
             let axpy = |a: &Mat3, h: f64, b: &Mat3| -> Mat3 {
                 core::array::from_fn(|i| core::array::from_fn(|j| a[i][j] + h * b[i][j]))
@@ -519,7 +480,7 @@ impl GvsPoly<'_> {
             e += weight;
             // The end plate: a rigid offset along the tangent, its weight at its middle.
             if s.plate_length_m > 0.0 || s.plate_mass_kg > 0.0 {
-                let d3 = col(&big_r, 2);
+                let d3 = column(&big_r, 2);
                 let middle = add(r, scale(0.5 * s.plate_length_m, d3));
                 e -= s.plate_mass_kg * dot(g, middle);
                 r = add(r, scale(s.plate_length_m, d3));
@@ -555,19 +516,9 @@ impl GvsPoly<'_> {
         let mut x = vec![0.0; self.dofs()];
         for (k, s) in self.rod.sections.iter().enumerate() {
             let base = 3 * self.modes * k;
-            x[base] = s.moment_n_m[0] / s.ei_n_m2;
-            x[base + 1] = s.moment_n_m[1] / s.ei_n_m2;
-            x[base + 2] = s.moment_n_m[2] / s.gj_n_m2;
+            x[base..base + 3].copy_from_slice(&s.preferred_curvature());
         }
-        let energy = |x: &[f64]| self.energy(x);
-        let grad = |x: &[f64]| self.grad(x);
-        let hess = |x: &[f64]| fd_hessian(x, &grad, 1e-3);
-        let obj = Objective {
-            energy: &energy,
-            grad: &grad,
-            hess: &hess,
-        };
-        let it = newton(&mut x, &obj, 1e-10, 40);
+        let it = newton_fd(&mut x, &|x| self.energy(x), &|x| self.grad(x), 1e-10, 40);
         self.energy(&x);
         (self.last_tip.get(), it, x)
     }
@@ -614,11 +565,7 @@ impl Ancf<'_> {
                     ei: s.ei_n_m2,
                     gj: s.gj_n_m2,
                     ea: 700.0 * s.ei_n_m2 / (l * l),
-                    u_hat: [
-                        s.moment_n_m[0] / s.ei_n_m2,
-                        s.moment_n_m[1] / s.ei_n_m2,
-                        s.moment_n_m[2] / s.gj_n_m2,
-                    ],
+                    u_hat: s.preferred_curvature(),
                     w: scale(s.linear_density_kg_m, self.rod.gravity_m_s2),
                 });
             }
@@ -703,9 +650,9 @@ impl Ancf<'_> {
         let mut q = Vec::with_capacity(7 * self.nodes());
         q.extend(add(
             rod.base_position_m,
-            scale(rod.base_offset_m, col(&r0, 2)),
+            scale(rod.base_offset_m, column(&r0, 2)),
         ));
-        q.extend(col(&r0, 2));
+        q.extend(column(&r0, 2));
         q.push(0.0);
         q.extend_from_slice(x);
         q
@@ -832,10 +779,10 @@ fn ancf_solve(rod: &Rod, per_section: usize, exact: &ancf_suite::spatial::Shape)
             "node not on the reference grid"
         );
         let r = p.rotation();
-        anchors.push((col(&r, 2), col(&r, 0)));
+        anchors.push((column(&r, 2), column(&r, 0)));
         if i > 0 {
             x.extend(p.position_m);
-            x.extend(col(&r, 2));
+            x.extend(column(&r, 2));
             x.push(0.0);
         }
     }
@@ -859,6 +806,28 @@ fn ancf_solve(rod: &Rod, per_section: usize, exact: &ancf_suite::spatial::Shape)
 
 // ---------------------------------------------------------------------------------------
 // Figures.
+
+/// A line through these points (pixels), 1.5 px wide.
+fn svg_polyline(s: &mut String, pixels: &[(f64, f64)], color: &str) {
+    let line: Vec<String> = pixels
+        .iter()
+        .map(|p| format!("{:.1},{:.1}", p.0, p.1))
+        .collect();
+    let _ = writeln!(
+        s,
+        "<polyline points=\"{}\" fill=\"none\" stroke=\"{color}\" stroke-width=\"1.5\"/>",
+        line.join(" ")
+    );
+}
+
+/// A dot of radius 3 px at this point (pixels).
+fn svg_dot(s: &mut String, p: (f64, f64), color: &str) {
+    let _ = writeln!(
+        s,
+        "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{color}\"/>",
+        p.0, p.1
+    );
+}
 
 /// A named curve of (x, y) points in one colour.
 type Series = (String, &'static str, Vec<(f64, f64)>);
@@ -917,22 +886,10 @@ fn svg_loglog(path: &str, title: &str, series: &[Series], xlabel: &str, ylabel: 
     );
     let _ = writeln!(s, "<text x=\"14\" y=\"{}\" text-anchor=\"middle\" transform=\"rotate(-90 14 {})\">{ylabel}</text>", h / 2.0, h / 2.0);
     for (i, (name, color, pts)) in series.iter().enumerate() {
-        let line: Vec<String> = pts
-            .iter()
-            .map(|p| format!("{:.1},{:.1}", px(p.0), py(p.1)))
-            .collect();
-        let _ = writeln!(
-            s,
-            "<polyline points=\"{}\" fill=\"none\" stroke=\"{color}\" stroke-width=\"1.5\"/>",
-            line.join(" ")
-        );
-        for p in pts {
-            let _ = writeln!(
-                s,
-                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{color}\"/>",
-                px(p.0),
-                py(p.1)
-            );
+        let pixels: Vec<(f64, f64)> = pts.iter().map(|p| (px(p.0), py(p.1))).collect();
+        svg_polyline(&mut s, &pixels, color);
+        for p in pixels {
+            svg_dot(&mut s, p, color);
         }
         if !name.is_empty() {
             let _ = writeln!(
@@ -1031,7 +988,7 @@ fn main() {
     {
         for grams in [0.0, 30.0, 60.0] {
             for ratio in [1.0 / 1.5, 1.0, 1.0 / 3.0] {
-                let planar = paper_planar(0.0, *p, grams * 1e-3);
+                let planar = kirchhoff::Rod::paper(0.0, *p, grams * 1e-3);
                 let planar_shape = planar.solve();
                 let planar_stable = planar_shape.as_ref().map(|s| s.stable);
                 let rod = Rod::planar(&planar, ratio);
@@ -1060,7 +1017,10 @@ fn main() {
     let mut curve = Vec::new();
     for i in 0..=30 {
         let grams = 2.0 * i as f64;
-        let rod = Rod::planar(&paper_planar(0.0, [200.0, 200.0], grams * 1e-3), 1.0 / 1.5);
+        let rod = Rod::planar(
+            &kirchhoff::Rod::paper(0.0, [200.0, 200.0], grams * 1e-3),
+            1.0 / 1.5,
+        );
         if let Ok(s) = rod.solve() {
             curve.push((grams, s.jacobi_det, s.stable));
         }
@@ -1082,10 +1042,13 @@ fn main() {
         0.5 * (lo + hi)
     };
     let stable = |grams: f64, ratio: f64| {
-        Rod::planar(&paper_planar(0.0, [200.0, 200.0], grams * 1e-3), ratio)
-            .solve()
-            .map(|s| s.stable)
-            .unwrap_or(false)
+        Rod::planar(
+            &kirchhoff::Rod::paper(0.0, [200.0, 200.0], grams * 1e-3),
+            ratio,
+        )
+        .solve()
+        .map(|s| s.stable)
+        .unwrap_or(false)
     };
     println!(
         "200/200 kPa horizontal: critical payload at GJ = EI/1.5: {:.3} g; critical GJ/EI at 60 g: {:.4}; at 0 g: {:.4}",
@@ -1099,7 +1062,7 @@ fn main() {
     // inertia).
     println!("\n200/200 kPa, 60 g, horizontal: the Legendre-strain prototype's energy Hessian");
     for ratio in [1.0 / 1.5, 1.0] {
-        let rod = Rod::planar(&paper_planar(0.0, [200.0, 200.0], 0.06), ratio);
+        let rod = Rod::planar(&kirchhoff::Rod::paper(0.0, [200.0, 200.0], 0.06), ratio);
         let exact = rod.solve().expect("reference");
         let gp = GvsPoly {
             rod: &rod,
@@ -1116,7 +1079,7 @@ fn main() {
         );
     }
     let t0 = Instant::now();
-    let rod = Rod::planar(&paper_planar(0.0, [200.0, 200.0], 0.06), 1.0 / 1.5);
+    let rod = Rod::planar(&kirchhoff::Rod::paper(0.0, [200.0, 200.0], 0.06), 1.0 / 1.5);
     let reps = 20;
     for _ in 0..reps {
         let _ = rod.solve();
@@ -1163,23 +1126,10 @@ fn svg_det(path: &str, curve: &[(f64, f64, bool)]) {
     let _ = writeln!(s, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\"><rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
     let _ = writeln!(s, "<text x=\"{}\" y=\"20\" text-anchor=\"middle\" font-size=\"14\">Horizontal paper arm, 200/200 kPa, GJ = EI/1.5: Jacobi determinant at the clamp</text>", w / 2.0);
     let _ = writeln!(s, "<rect x=\"{m}\" y=\"{m}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"black\"/><line x1=\"{m}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#888\"/>", w - 2.0 * m, h - 2.0 * m, h / 2.0, w - m, h / 2.0);
-    let line: Vec<String> = curve
-        .iter()
-        .map(|c| format!("{:.1},{:.1}", px(c.0), py(c.1)))
-        .collect();
-    let _ = writeln!(
-        s,
-        "<polyline points=\"{}\" fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\"/>",
-        line.join(" ")
-    );
-    for c in curve {
-        let color = if c.2 { "#2ca02c" } else { "#d62728" };
-        let _ = writeln!(
-            s,
-            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{color}\"/>",
-            px(c.0),
-            py(c.1)
-        );
+    let pixels: Vec<(f64, f64)> = curve.iter().map(|c| (px(c.0), py(c.1))).collect();
+    svg_polyline(&mut s, &pixels, "#1f77b4");
+    for (p, c) in pixels.into_iter().zip(curve) {
+        svg_dot(&mut s, p, if c.2 { "#2ca02c" } else { "#d62728" });
     }
     for g in [0.0, 20.0, 40.0, 60.0] {
         let _ = writeln!(
@@ -1193,27 +1143,4 @@ fn svg_det(path: &str, curve: &[(f64, f64, bool)]) {
     let _ = writeln!(s, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{ymax:.2e}</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">0</text><text x=\"{}\" y=\"{}\" text-anchor=\"end\">{:.2e}</text>", m - 4.0, m + 4.0, m - 4.0, h / 2.0 + 4.0, m - 4.0, h - m + 4.0, -ymax);
     s.push_str("</svg>\n");
     std::fs::write(path, s).expect("write figure");
-}
-
-/// The paper robot with plates (as `tests/spatial_reference.rs`), 0.5 kg/m.
-fn paper_planar(base_deg: f64, p_kpa: [f64; 2], payload_kg: f64) -> kirchhoff::Rod {
-    let chambers = [[1.23e-6, -1.36e-6], [1.44e-6, -1.51e-6]];
-    let ei = [0.0231, 0.0184];
-    let sections = (0..2)
-        .map(|k| {
-            let p = p_kpa[k];
-            let s_m3 = if p >= 0.0 {
-                chambers[k][0]
-            } else {
-                chambers[k][1]
-            };
-            kirchhoff::Section::new(0.1528, ei[k])
-                .with_density(0.5)
-                .with_torque(s_m3 * p.abs() * 1e3)
-                .with_plate(0.011, 0.010)
-        })
-        .collect();
-    kirchhoff::Rod::new(sections, base_deg.to_radians())
-        .with_payload(payload_kg)
-        .with_base_offset(0.011)
 }
