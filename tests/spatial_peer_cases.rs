@@ -1,10 +1,14 @@
 //! The spatial peer cases (`examples/spatial_peer/cases.rs`): their exact answers against
 //! closed forms where one exists, and the JSON the peer script reads against the cases
-//! (round trip through `ancf_suite::json`).
+//! (round trip through `ancf_suite::json`), and our spatial solver (`ancf_core::SpatialSolver`)
+//! within 10⁻³ L of the exact answer on every case it can express.
 
 #[path = "../examples/spatial_peer/cases.rs"]
 #[allow(dead_code)]
 mod cases;
+#[path = "../examples/spatial_peer/ours.rs"]
+#[allow(dead_code)]
+mod ours;
 
 use ancf_suite::json::Json;
 use ancf_suite::spatial::quat_to_matrix;
@@ -129,6 +133,75 @@ fn the_cases_file_round_trips() {
         for (s, js) in c.rod.sections.iter().zip(sections) {
             assert_eq!(vec3(js.get("moment_n_m").unwrap()), s.moment_n_m);
             assert_eq!(js.get("gj_n_m2").and_then(Json::as_f64), Some(s.gj_n_m2));
+        }
+    }
+}
+
+/// The target: our solver's tip within 10⁻³ of the length of the exact answer on
+/// every applicable case with a stable exact equilibrium (an unstable one may rightly be
+/// left for another branch). Not applicable must be exactly the dead-moment helices.
+#[test]
+fn our_solver_is_within_1e3_of_the_length_on_every_applicable_case() {
+    let all = cases::all();
+    let mut not_applicable = Vec::new();
+    let mut worst = 0.0f64;
+    for c in &all {
+        let m = match ours::map(c) {
+            Ok(m) => m,
+            Err(why) => {
+                assert!(!why.is_empty());
+                not_applicable.push(c.name.clone());
+                continue;
+            }
+        };
+        let o = ours::run(&m, None, 1).unwrap_or_else(|e| panic!("{}: {e}", c.name));
+        assert_eq!(o.dof, 12 * c.rod.sections.len(), "{}", c.name);
+        if !c.exact.stable {
+            continue;
+        }
+        let e = norm(sub(o.tip_m, c.exact.tip.position_m)) / c.rod.length_m();
+        assert!(e <= 1e-3, "{}: tip error {e:e} L", c.name);
+        worst = worst.max(e);
+    }
+    let helices: Vec<String> = all
+        .iter()
+        .filter(|c| c.group == "b")
+        .map(|c| c.name.clone())
+        .collect();
+    assert_eq!(not_applicable, helices);
+    eprintln!("worst tip error of our solver: {worst:e} L");
+}
+
+/// Where the mapping replaces a dead tip moment by a preferred curvature (the arcs), the
+/// exact reference gives the same tip for both loads, and the mapped chambers make the
+/// rod's body moment (`R₀ᵀ M`, or the section's own moment).
+#[test]
+fn the_mapping_is_the_same_load() {
+    for c in cases::all() {
+        let Ok(m) = ours::map(&c) else { continue };
+        let r0 = quat_to_matrix(&c.rod.base_orientation);
+        let mt = c.rod.tip_moment_n_m;
+        let mb: [f64; 3] =
+            std::array::from_fn(|j| r0[0][j] * mt[0] + r0[1][j] * mt[1] + r0[2][j] * mt[2]);
+        let moments = m.robot.moments(&m.pressures_kpa).unwrap();
+        for (k, s) in c.rod.sections.iter().enumerate() {
+            let want = if norm(mt) > 0.0 { mb } else { s.moment_n_m };
+            let got = [moments[k][0], moments[k][1], moments[k][2]];
+            assert!(
+                norm(sub(got, want)) <= 1e-12 * norm(want).max(1e-3),
+                "{}: {got:?} vs {want:?}",
+                c.name
+            );
+        }
+        if norm(mt) > 0.0 {
+            let mut rod = c.rod.clone();
+            rod.tip_moment_n_m = [0.0; 3];
+            for s in &mut rod.sections {
+                s.moment_n_m = mb;
+            }
+            let p = rod.solve().unwrap().tip.position_m;
+            let e = norm(sub(p, c.exact.tip.position_m));
+            assert!(e < 1e-12, "{}: {e:e}", c.name);
         }
     }
 }

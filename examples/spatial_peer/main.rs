@@ -5,6 +5,7 @@
 //! cargo run --release -p ancf-suite --example spatial_peer -- --write-cases target/peer/spatial-cases.json
 //! scripts/peer/exudyn-spatial.sh          # the peer, by hand (writes target/peer/exudyn-spatial.json)
 //! cargo run --release -p ancf-suite --example spatial_peer -- --peer target/peer/exudyn-spatial.json
+//! cargo run --release -p ancf-suite --example spatial_peer -- --ours   # our solver only
 //! ```
 //!
 //! The table gives, per case group, configuration and element count per section, the worst
@@ -14,10 +15,17 @@
 //! left out of the worst error: a static solver may rightly leave them for another branch.
 //! "coordinates" counts Exudyn's nodal coordinates, 7 per `NodeRigidBodyEP` node (position
 //! and four Euler parameters), the clamped node included.
+//! The first row of a group is the core's spatial solver (`ancf_core::SpatialSolver`, always
+//! 4 Legendre modes × 3 strain components per section, so "unknowns" is 12 per section; see
+//! `ours.rs` for how a case maps onto it and which cases cannot): its worst tip error, and
+//! the median over the cases of its median cold solve and, where a previous case on the same
+//! robot exists (group d: same mounting and payload, the previous pressure set), of the solve
+//! warm-started from that equilibrium. Cases it cannot express are listed as not applicable.
 //! The last line of a group is the exact reference's own time per solve (shooting, not a
-//! finite-element model) for scale; the core's spatial solver is not part of this table yet.
+//! finite-element model) for scale.
 
 mod cases;
+mod ours;
 
 use std::collections::HashMap;
 use std::time::Instant;
@@ -128,7 +136,89 @@ fn reference_time_s(case: &Case, repeats: usize) -> f64 {
     )
 }
 
-fn print_group(cases: &[Case], letter: &str, title: &str, peer: Option<&PeerFile>, repeats: usize) {
+/// Our solver over a group: the table row, the notes (not applicable, failed, unstable).
+fn ours_row(group: &[&Case], repeats: usize) -> (Option<String>, Vec<String>) {
+    let mut worst = (0.0f64, 0.0f64, String::from("-"));
+    let (mut cold, mut warm, mut notes, mut na) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut dof = 0;
+    // The previous case on the same robot (group d: same mounting and payload), for warm.
+    let mut prev: Option<(String, Vec<f64>)> = None;
+    for c in group {
+        let m = match ours::map(c) {
+            Ok(m) => m,
+            Err(why) => {
+                na.push(format!("{}: {why}", c.name));
+                prev = None;
+                continue;
+            }
+        };
+        let key = c.name.split(" kPa").next().unwrap_or_default();
+        let key = key.rsplit_once(", [").map_or(key, |k| k.0).to_string();
+        let warm_from = prev
+            .as_ref()
+            .filter(|(k, _)| c.pressures_kpa.is_some() && *k == key)
+            .map(|(_, p)| p.as_slice());
+        match ours::run(&m, warm_from, repeats) {
+            Ok(o) => {
+                dof = o.dof;
+                cold.push(o.cold_s);
+                warm.extend(o.warm_s);
+                let e = distance(o.tip_m, c.exact.tip.position_m);
+                if c.exact.stable {
+                    if e > worst.0 || !e.is_finite() {
+                        worst = (e, e / c.rod.length_m(), c.name.clone());
+                    }
+                } else {
+                    notes.push(format!(
+                        "ancf-core on the unstable {}: tip {:.2e} m from the exact (unstable) \
+                         equilibrium, reported {}",
+                        c.name,
+                        e,
+                        if o.stable { "stable" } else { "unstable" }
+                    ));
+                }
+            }
+            Err(e) => notes.push(format!("ancf-core failed on {}: {e}", c.name)),
+        }
+        prev = Some((key, m.pressures_kpa));
+    }
+    if !na.is_empty() {
+        notes.insert(
+            0,
+            format!(
+                "ancf-core, not applicable ({} of {}): {}",
+                na.len(),
+                group.len(),
+                na.join("; ")
+            ),
+        );
+    }
+    if cold.is_empty() {
+        return (None, notes);
+    }
+    let warm = if warm.is_empty() {
+        "-".to_string()
+    } else {
+        format!("{:.1} µs", median(warm) * 1e6)
+    };
+    let row = format!(
+        "| ancf-core (Legendre strain) | 4 modes | {dof} | {:.2e} m | {:.2e} |  | {} | {:.1} µs | {warm} |",
+        worst.0,
+        worst.1,
+        worst.2,
+        median(cold) * 1e6
+    );
+    (Some(row), notes)
+}
+
+fn print_group(
+    cases: &[Case],
+    letter: &str,
+    title: &str,
+    peer: Option<&PeerFile>,
+    ours: bool,
+    repeats: usize,
+) {
     let group: Vec<&Case> = cases.iter().filter(|c| c.group == letter).collect();
     println!("### ({letter}) {title}\n");
     let unstable: Vec<&str> = group
@@ -137,12 +227,7 @@ fn print_group(cases: &[Case], letter: &str, title: &str, peer: Option<&PeerFile
         .map(|c| c.name.as_str())
         .collect();
     let t_ref = median(group.iter().map(|c| reference_time_s(c, repeats)).collect());
-    let Some(PeerFile {
-        name,
-        configs,
-        results: p,
-    }) = peer
-    else {
+    if peer.is_none() && !ours {
         println!(
             "{} cases, {} unstable; exact reference {:.3} ms/solve (no peer file given)\n",
             group.len(),
@@ -150,15 +235,26 @@ fn print_group(cases: &[Case], letter: &str, title: &str, peer: Option<&PeerFile
             t_ref * 1e3
         );
         return;
-    };
+    }
     println!(
-        "| el/section | {name} configuration | coordinates | worst tip error | / L | order \
-         | worst case | time/solve |"
+        "| model | el/section | unknowns | worst tip error | / L | order | worst case \
+         | time/solve (cold) | warm |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let sections = group.first().map_or(1, |c| c.rod.sections.len());
     let mut notes = Vec::new();
-    for (config, _) in configs {
+    if ours {
+        let (row, n) = ours_row(&group, repeats.max(1) * 4 + 1);
+        if let Some(row) = row {
+            println!("{row}");
+        }
+        notes.extend(n);
+    }
+    for (config, _) in peer.map_or(&[][..], |p| &p.configs[..]) {
+        let (name, p) = match peer {
+            Some(f) => (&f.name, &f.results),
+            None => break,
+        };
         let mut prev: Option<f64> = None;
         for n in ELEMENTS {
             let mut worst = (0.0f64, 0.0f64, String::from("-"));
@@ -187,7 +283,7 @@ fn print_group(cases: &[Case], letter: &str, title: &str, peer: Option<&PeerFile
             }
             let order = prev.map_or(String::new(), |e| format!("{:.2}", (e / worst.0).log2()));
             println!(
-                "| {n} | {config} | {} | {:.2e} m | {:.2e} | {order} | {} | {:.3} ms |",
+                "| {name} {config} | {n} | {} | {:.2e} m | {:.2e} | {order} | {} | {:.3} ms | - |",
                 7 * (sections * n + 1),
                 worst.0,
                 worst.1,
@@ -196,7 +292,7 @@ fn print_group(cases: &[Case], letter: &str, title: &str, peer: Option<&PeerFile
             );
             if !failed.is_empty() {
                 notes.push(format!(
-                    "{config}, {n} el/section: failed {}",
+                    "{name} {config}, {n} el/section: failed {}",
                     failed.join("; ")
                 ));
             }
@@ -242,7 +338,8 @@ fn main() {
         }
         println!();
     }
+    let ours = args.iter().any(|a| a == "--ours") || peer.is_some();
     for (letter, title) in GROUPS {
-        print_group(&cases, letter, title, peer.as_ref(), repeats);
+        print_group(&cases, letter, title, peer.as_ref(), ours, repeats);
     }
 }
