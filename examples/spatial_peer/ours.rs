@@ -46,7 +46,7 @@ pub fn map(case: &Case) -> Result<Mapped, String> {
     let r0 = quat_to_matrix(&rod.base_orientation);
     // The tip moment in the base's material frame.
     let mt = rod.tip_moment_n_m;
-    let mb = [0, 1, 2].map(|j| r0[0][j] * mt[0] + r0[1][j] * mt[1] + r0[2][j] * mt[2]);
+    let mut mb = [0, 1, 2].map(|j| r0[0][j] * mt[0] + r0[1][j] * mt[1] + r0[2][j] * mt[2]);
     let has_tip_moment = norm(mt) > 0.0;
     if has_tip_moment {
         let other_loads = norm(rod.gravity_m_s2) > 0.0
@@ -66,6 +66,8 @@ pub fn map(case: &Case) -> Result<Mapped, String> {
                 mb[2]
             ));
         }
+        // Round-off of the rotation, not a twisting load.
+        mb[2] = 0.0;
     }
     let mut sections = Vec::new();
     let mut pressures_kpa = Vec::new();
@@ -90,7 +92,7 @@ pub fn map(case: &Case) -> Result<Mapped, String> {
             }
         } else {
             let m = if has_tip_moment { mb } else { moment_n_m };
-            if m[2] != 0.0 {
+            if m[2].abs() > 1e-12 * norm(m) {
                 return Err("section moment with a twisting component: our chambers make \
                             bending moments only"
                     .into());
