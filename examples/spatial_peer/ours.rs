@@ -54,9 +54,11 @@ pub fn map(case: &Case) -> Result<Mapped, String> {
             || norm(rod.tip_force_n) > 0.0
             || rod.sections.iter().any(|s| norm(s.moment_n_m) > 0.0);
         if other_loads {
-            return Err("dead tip moment together with other loads: no conservative \
+            return Err(
+                "dead tip moment together with other loads: no conservative \
                         equivalent in our energy formulation"
-                .into());
+                    .into(),
+            );
         }
         if mb[2].abs() > 1e-12 * norm(mb) {
             return Err(format!(
@@ -93,9 +95,11 @@ pub fn map(case: &Case) -> Result<Mapped, String> {
         } else {
             let m = if has_tip_moment { mb } else { moment_n_m };
             if m[2].abs() > 1e-12 * norm(m) {
-                return Err("section moment with a twisting component: our chambers make \
+                return Err(
+                    "section moment with a twisting component: our chambers make \
                             bending moments only"
-                    .into());
+                        .into(),
+                );
             }
             let (with, p) = moment_chamber(out, m);
             out = with;
