@@ -220,3 +220,29 @@ fn the_mapping_is_the_same_load() {
         }
     }
 }
+
+/// The warm solves the example times (from the previous pressure set on the same robot)
+/// reach the cold solve's equilibrium on every stable robot case.
+#[test]
+fn warm_solves_reach_the_cold_equilibrium() {
+    let all = cases::all();
+    let robots: Vec<&cases::Case> = all.iter().filter(|c| c.group == "d").collect();
+    let mut checked = 0;
+    for pair in robots.windows(2) {
+        let (prev, c) = (pair[0], pair[1]);
+        if prev.rod.payload_kg != c.rod.payload_kg
+            || prev.rod.base_orientation != c.rod.base_orientation
+            || !c.exact.stable
+        {
+            continue;
+        }
+        let (mp, m) = (ours::map(prev).unwrap(), ours::map(c).unwrap());
+        let o = ours::run(&m, Some(&mp.pressures_kpa), 1).unwrap();
+        let warm = o.warm_tip_m.expect("a warm solve");
+        let e = norm(sub(warm, o.tip_m));
+        assert!(e < 1e-9, "{}: warm {warm:?} vs cold {:?}", c.name, o.tip_m);
+        checked += 1;
+    }
+    // 2 mountings × 3 payloads × 7 successors, less the two unstable cases.
+    assert_eq!(checked, 40);
+}

@@ -133,6 +133,8 @@ pub struct Ours {
     pub cold_s: f64,
     /// Median time of a solve warm-started from `warm_from`'s equilibrium, s.
     pub warm_s: Option<f64>,
+    /// Tip of the warm solve, m (the same equilibrium on a stable branch).
+    pub warm_tip_m: Option<[f64; 3]>,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -159,6 +161,7 @@ pub fn run(m: &Mapped, warm_from: Option<&[f64]>, repeats: usize) -> Result<Ours
         solution = Some(s.map_err(|e| format!("our solver: {e}"))?);
     }
     let s = solution.expect("at least one solve");
+    let mut warm_tip_m = None;
     let warm_s = match warm_from {
         Some(prev) => {
             let mut warm = Vec::new();
@@ -169,7 +172,9 @@ pub fn run(m: &Mapped, warm_from: Option<&[f64]>, repeats: usize) -> Result<Ours
                 let t = std::time::Instant::now();
                 let w = solver.solve(p);
                 warm.push(t.elapsed().as_secs_f64());
-                w.map_err(|e| format!("our solver, warm: {e}"))?;
+                let w = w.map_err(|e| format!("our solver, warm: {e}"))?;
+                let t = w.tip.position_m;
+                warm_tip_m = Some([t[0], t[1], t[2]]);
             }
             Some(median(warm))
         }
@@ -182,5 +187,6 @@ pub fn run(m: &Mapped, warm_from: Option<&[f64]>, repeats: usize) -> Result<Ours
         dof: m.robot.dof(),
         cold_s: median(cold),
         warm_s,
+        warm_tip_m,
     })
 }
