@@ -163,6 +163,15 @@ fn ours_row(group: &[&Case], repeats: usize) -> (Option<String>, Vec<String>) {
                 dof = o.dof;
                 cold.push(o.cold_s);
                 warm.extend(o.warm_s);
+                if let Some(w) = o.warm_tip_m {
+                    let d = distance(w, o.tip_m);
+                    if d.is_nan() || d >= 1e-9 {
+                        notes.push(format!(
+                            "ancf-core warm on {}: another equilibrium, {d:.2e} m from the cold one",
+                            c.name
+                        ));
+                    }
+                }
                 let e = distance(o.tip_m, c.exact.tip.position_m);
                 if c.exact.stable {
                     if e > worst.0 || !e.is_finite() {
