@@ -47,6 +47,7 @@
 #![warn(missing_docs)]
 
 mod ranges;
+pub mod spatial;
 
 pub use ranges::{
     default_ea_n, EA_FACTOR_RANGE, LINEAR_DENSITY_KG_M_RANGE, MAX_CHAMBER_COEFFICIENT_M3,
@@ -72,6 +73,10 @@ pub const DEFAULT_BASE_ANGLE_DEG: f64 = -90.0;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotFile {
+    /// `2` (or absent, and then left out when written): a planar file. Spatial files
+    /// (`dimensions = 3`) are [`spatial::SpatialRobotFile`]s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dimensions: Option<u32>,
     /// Gravity along −y, m/s².
     #[serde(default = "default_gravity")]
     pub gravity_m_s2: f64,
@@ -190,6 +195,13 @@ pub enum RobotFileError {
         /// Coefficients given.
         given: usize,
     },
+    /// A spatial file (or a file's `dimensions`) was refused; the message names the key.
+    Invalid {
+        /// Where the text came from, if a file.
+        path: Option<PathBuf>,
+        /// One line naming the key.
+        message: String,
+    },
     /// The values were refused by the core.
     Robot {
         /// Where the text came from, if a file.
@@ -234,6 +246,10 @@ impl fmt::Display for RobotFileError {
                     section + 1
                 )
             }
+            RobotFileError::Invalid { path, message } => match path {
+                Some(p) => write!(f, "{}: {message}", p.display()),
+                None => write!(f, "{message}"),
+            },
             RobotFileError::Robot { path, source } => match path {
                 Some(p) => write!(f, "{}: {source}", p.display()),
                 None => write!(f, "{source}"),
@@ -249,19 +265,14 @@ impl std::error::Error for RobotFileError {}
 impl RobotFile {
     /// Parses the TOML text of a robot file (no validation beyond the format).
     pub fn parse(text: &str) -> Result<Self, RobotFileError> {
-        toml::from_str(text).map_err(|e| {
-            let start = e.span().map(|s| s.start);
-            let message = plain(e.message());
-            RobotFileError::Parse {
+        parse_toml(text).map_err(|e| match spatial::dimensions_of(text) {
+            // A spatial file read where only planar robots are: say so, not "unknown key".
+            Ok(3) => RobotFileError::Invalid {
                 path: None,
-                position: start.map(|s| line_col(text, s)),
-                // A wrong value (`elements = -4`) is named by its key, which the TOML
-                // parser's message leaves out.
-                message: match start.and_then(|s| key_at(text, s)) {
-                    Some(key) if !message.contains(&key) => format!("{key}: {message}"),
-                    _ => message,
-                },
-            }
+                message: "this is a spatial robot file (dimensions = 3); only `ancf forward` reads spatial robots so far".into(),
+            },
+            Err(d) => d,
+            Ok(_) => e,
         })
     }
 
@@ -269,6 +280,7 @@ impl RobotFile {
     pub fn from_robot(robot: &Robot<f64>) -> Self {
         let b = robot.base();
         RobotFile {
+            dimensions: None,
             gravity_m_s2: robot.gravity_m_s2(),
             formulation: match robot.formulation() {
                 Formulation::Paper => None,
@@ -305,6 +317,12 @@ impl RobotFile {
 
     /// Validates and converts to a core robot (kPa → Pa, deg → rad).
     pub fn to_robot(&self) -> Result<Robot<f64>, RobotFileError> {
+        if let Some(d) = self.dimensions.filter(|d| *d != 2) {
+            return Err(RobotFileError::Invalid {
+                path: None,
+                message: format!("dimensions = {d}: a planar file (its sections have elements and chamber_coefficients_m3) has dimensions = 2; a spatial one (3) gives [[section.chamber]] tables"),
+            });
+        }
         self.check_ranges()?;
         let mut sections = Vec::with_capacity(self.sections.len());
         for (i, s) in self.sections.iter().enumerate() {
@@ -520,26 +538,47 @@ pub fn load(path: &Path) -> Result<Robot<f64>, RobotFileError> {
         path: path.to_owned(),
         source,
     })?;
-    let with_path = |e| match e {
+    parse_robot(&text).map_err(|e| with_path(e, path))
+}
+
+/// The error with the file's name.
+pub(crate) fn with_path(e: RobotFileError, path: &Path) -> RobotFileError {
+    let path = Some(path.to_owned());
+    match e {
         RobotFileError::Parse {
             position, message, ..
         } => RobotFileError::Parse {
-            path: Some(path.to_owned()),
+            path,
             position,
             message,
         },
-        RobotFileError::Robot { source, .. } => RobotFileError::Robot {
-            path: Some(path.to_owned()),
-            source,
-        },
+        RobotFileError::Robot { source, .. } => RobotFileError::Robot { path, source },
+        RobotFileError::Invalid { message, .. } => RobotFileError::Invalid { path, message },
         RobotFileError::TooManyChambers { section, given, .. } => RobotFileError::TooManyChambers {
-            path: Some(path.to_owned()),
+            path,
             section,
             given,
         },
         other => other,
-    };
-    parse_robot(&text).map_err(with_path)
+    }
+}
+
+/// TOML text into a file struct, the parser's errors on one line naming the key.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, RobotFileError> {
+    toml::from_str(text).map_err(|e| {
+        let start = e.span().map(|s| s.start);
+        let message = plain(e.message());
+        RobotFileError::Parse {
+            path: None,
+            position: start.map(|s| line_col(text, s)),
+            // A wrong value (`elements = -4`) is named by its key, which the TOML
+            // parser's message leaves out.
+            message: match start.and_then(|s| key_at(text, s)) {
+                Some(key) if !message.contains(&key) => format!("{key}: {message}"),
+                _ => message,
+            },
+        }
+    })
 }
 
 /// Parses and validates the TOML text of a robot file.
