@@ -8,6 +8,7 @@ use std::path::PathBuf;
 
 use ancf_report::forward::{Actuation, Forward, ForwardRequest, STRETCH_WARNING};
 use ancf_report::input::check_payload;
+use ancf_report::spatial::{SpatialForward, SpatialForwardRequest, SpatialModel};
 use ancf_report::Names;
 use anyhow::{bail, Result};
 use clap::{ArgGroup, Args};
@@ -62,6 +63,11 @@ pub struct ForwardArgs {
 /// Runs `ancf forward`: the text report (or the JSON) on stdout, a warning on stderr when
 /// the backbone stretches beyond the model's assumption.
 pub fn run(args: ForwardArgs) -> Result<()> {
+    if let Some(path) = args.robot.robot.clone() {
+        if ancf_robot_file::spatial::file_dimensions(&path)? == 3 {
+            return run_spatial(args, &path);
+        }
+    }
     let robot = args.robot.load()?;
     check_payload(args.payload_kg, Names::Flags)?;
     let mut files = Files::new([args.robot.robot.as_deref()]);
@@ -100,6 +106,139 @@ pub fn run(args: ForwardArgs) -> Result<()> {
     } else {
         emit(&to_text(&result, &robot.label))
     }
+}
+
+/// `ancf forward` on a spatial robot file (`dimensions = 3`): one pressure per chamber.
+fn run_spatial(args: ForwardArgs, path: &std::path::Path) -> Result<()> {
+    if args.torques_n_m.is_some() {
+        bail!("--torques-n-m is for planar robots; a spatial robot takes --pressures-kpa, one value ≥ 0 per chamber, section by section");
+    }
+    if args.robot.base_angle_deg.is_some() {
+        bail!("--base-angle-deg is for planar robots; a spatial robot's base orientation is its file's [base] orientation_quaternion or orientation_zyx_deg");
+    }
+    let model = SpatialModel::load(path)?;
+    let mut files = Files::new([Some(path)]);
+    let svg_out = match &args.svg {
+        Some(p) => Some(files.output(p, "SVG file")?),
+        None => None,
+    };
+    let pressures = args.pressures_kpa.as_deref().unwrap_or_default();
+    let request = SpatialForwardRequest {
+        pressures_kpa: pressures,
+        payload_kg: args.payload_kg,
+        names: Names::Flags,
+    };
+    let result = model.forward(&request)?;
+    if let Some(mut out) = svg_out {
+        let title = format!(
+            "ancf forward: P = {} kPa, payload {} kg",
+            join(&result.pressures_kpa, 1),
+            trim(result.payload_kg, 3)
+        );
+        out.write_str(&plot::spatial::spatial_svg(
+            &spatial_sections(&result),
+            result.tip_m(),
+            &title,
+        ))?;
+        out.commit()?;
+    }
+    if args.json {
+        emit(&json_line(&result.report())?)
+    } else {
+        emit(&spatial_text(&result, &model.label))
+    }
+}
+
+/// The backbone cut into sections (each starting where the previous one ends), the base
+/// plate with the first.
+fn spatial_sections(f: &SpatialForward) -> Vec<Vec<[f64; 3]>> {
+    let pts = f.backbone_m();
+    let per = ancf_core::SPATIAL_LINKS + 1;
+    (0..f.robot.sections().len())
+        .map(|i| {
+            let a = if i == 0 { 0 } else { 1 + i * per };
+            let b = (1 + (i + 1) * per + 1).min(pts.len());
+            pts[a.min(b)..b].to_vec()
+        })
+        .collect()
+}
+
+/// The human-readable report of a spatial forward solve.
+pub fn spatial_text(f: &SpatialForward, robot_label: &str) -> String {
+    let s = &f.solution;
+    let r = f.report();
+    let mut o = String::new();
+    // Writing to a String cannot fail.
+    let _ = (|| -> std::fmt::Result {
+        let chambers: Vec<String> = f
+            .robot
+            .sections()
+            .iter()
+            .map(|s| s.chambers.to_string())
+            .collect();
+        writeln!(
+            o,
+            "robot      {robot_label}: spatial, {} ({} chambers), {:.4} m long",
+            count(f.robot.sections().len(), "section"),
+            chambers.join("+"),
+            f.robot.length_m()
+        )?;
+        writeln!(
+            o,
+            "pressures  {} kPa (one per chamber, section by section)",
+            join(&f.pressures_kpa, 1)
+        )?;
+        writeln!(o, "payload    {} kg", trim(f.payload_kg, 4))?;
+        let t = r.tip_m;
+        writeln!(o, "tip        x = {:+.6} m ({:+.3} mm)", t[0], t[0] * 1e3)?;
+        writeln!(o, "           y = {:+.6} m ({:+.3} mm)", t[1], t[1] * 1e3)?;
+        writeln!(o, "           z = {:+.6} m ({:+.3} mm)", t[2], t[2] * 1e3)?;
+        let q = r.tip_quaternion;
+        writeln!(
+            o,
+            "tip frame  quaternion [w, x, y, z] = [{:+.6}, {:+.6}, {:+.6}, {:+.6}]",
+            q[0], q[1], q[2], q[3]
+        )?;
+        let d3 = [0, 1, 2].map(|i| r.tip_rotation[i][2]);
+        writeln!(
+            o,
+            "           tangent d3 = [{:+.6}, {:+.6}, {:+.6}]",
+            d3[0], d3[1], d3[2]
+        )?;
+        writeln!(
+            o,
+            "solve      {} Newton iterations, residual {:.2e} N·m, {}",
+            s.iterations,
+            s.residual_n_m,
+            if s.stable {
+                "stable".to_string()
+            } else {
+                format!(
+                    "NOT stable ({} unstable mode{})",
+                    s.negative_pivots,
+                    if s.negative_pivots == 1 { "" } else { "s" }
+                )
+            }
+        )?;
+        writeln!(o, "backbone   (clamp first)")?;
+        writeln!(
+            o,
+            "  {:>3}  {:>10}  {:>10}  {:>10}",
+            "k", "x [m]", "y [m]", "z [m]"
+        )?;
+        for (k, p) in r.backbone_m.iter().enumerate() {
+            writeln!(
+                o,
+                "  {:>3}  {:>10.6}  {:>10.6}  {:>10.6}",
+                k,
+                p[0] + 0.0,
+                p[1] + 0.0,
+                p[2] + 0.0
+            )?;
+        }
+        Ok(())
+    })();
+    o
 }
 
 /// A title for plots: what was applied.

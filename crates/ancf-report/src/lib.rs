@@ -57,6 +57,7 @@ pub mod model;
 pub mod provenance;
 pub mod replay;
 pub mod robot;
+pub mod spatial;
 pub mod status;
 pub mod target_stream;
 pub mod track;

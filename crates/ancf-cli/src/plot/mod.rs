@@ -16,6 +16,7 @@ use plotters::prelude::*;
 
 pub mod backbone;
 pub mod calibration;
+pub mod spatial;
 pub mod trajectory;
 pub mod workspace;
 
