@@ -149,18 +149,21 @@ fn run_spatial(args: ForwardArgs, path: &std::path::Path) -> Result<()> {
     }
 }
 
-/// The backbone cut into sections (each starting where the previous one ends), the base
-/// plate with the first.
+/// The backbone cut into sections, each starting where the previous one ends (the clamp
+/// and the base plate with the first): the solver records `SPATIAL_LINKS` link ends per
+/// section, and the plate's end when the plate has a length.
 fn spatial_sections(f: &SpatialForward) -> Vec<Vec<[f64; 3]>> {
     let pts = f.backbone_m();
-    let per = ancf_core::SPATIAL_LINKS + 1;
-    (0..f.robot.sections().len())
-        .map(|i| {
-            let a = if i == 0 { 0 } else { 1 + i * per };
-            let b = (1 + (i + 1) * per + 1).min(pts.len());
-            pts[a.min(b)..b].to_vec()
-        })
-        .collect()
+    let mut out = Vec::new();
+    let mut start = 0;
+    let mut end = 1;
+    for s in f.robot.sections() {
+        end += ancf_core::SPATIAL_LINKS + usize::from(s.plate_length_m > 0.0);
+        let end_c = end.min(pts.len() - 1);
+        out.push(pts[start.min(end_c)..=end_c].to_vec());
+        start = end_c;
+    }
+    out
 }
 
 /// The human-readable report of a spatial forward solve.

@@ -174,7 +174,7 @@ pub struct SpatialForwardReport {
     /// The same rotation as a matrix, rows; its columns are `d₁, d₂, d₃` (tangent).
     pub tip_rotation: [[f64; 3]; 3],
     /// Backbone points `[x, y, z]`, m: the clamp, the base plate's end, each link end and
-    /// each plate end.
+    /// each plate end (plates with a length only).
     pub backbone_m: Vec<[f64; 3]>,
     /// One pressure per chamber, section by section, kPa.
     pub pressures_kpa: Vec<f64>,
