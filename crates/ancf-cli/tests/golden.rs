@@ -86,6 +86,32 @@ const CASES: &[Case] = &[
         ],
         files: &["three.svg"],
     },
+    // Spatial robots (issue 14): text (6 decimals) and SVG (0.01 px) rather than JSON's
+    // full digits, so that a faster spatial solver agreeing to 1e-9 m keeps them.
+    Case {
+        name: "forward-spatial-text-svg",
+        args: &[
+            "forward",
+            "--robot",
+            "examples/robots/spatial-three-chamber.toml",
+            "--pressures-kpa=0,100,100,0,0,150",
+            "--payload-kg",
+            "0.02",
+            "--svg",
+            "$OUT/spatial.svg",
+        ],
+        files: &["spatial.svg"],
+    },
+    Case {
+        name: "forward-spatial-negative-pressure",
+        args: &[
+            "forward",
+            "--robot",
+            "examples/robots/spatial-three-chamber.toml",
+            "--pressures-kpa=-10,0,0,0,0,0",
+        ],
+        files: &[],
+    },
     Case {
         name: "forward-paper-with-plates",
         args: &[
