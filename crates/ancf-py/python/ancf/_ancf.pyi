@@ -36,6 +36,8 @@ __all__ = [
     "RigInfo",
     "RigStatus",
     "Robot",
+    "SpatialForwardResult",
+    "SpatialRobot",
     "Tracker",
     "TrackResult",
     "UnreachableError",
@@ -84,11 +86,15 @@ class Robot:
         """The paper's two-section robot: 2 × 0.1528 m, 4 elements each, EI = 0.0231 and
         0.0184 N·m², 0.5 kg/m (assumed), 200 kPa, hanging down (base −90°)."""
     @staticmethod
-    def from_toml(path: Union[str, os.PathLike[str]]) -> Robot:
-        """Reads a TOML robot file (unknown keys are errors). OSError if unreadable."""
+    def from_toml(path: Union[str, os.PathLike[str]]) -> Union[Robot, SpatialRobot]:
+        """Reads a TOML robot file (unknown keys are errors); a ``SpatialRobot`` for a file
+        with ``dimensions = 3``. OSError if unreadable."""
     @staticmethod
-    def from_toml_str(text: str) -> Robot:
-        """Parses the TOML text of a robot file."""
+    def from_toml_str(text: str) -> Union[Robot, SpatialRobot]:
+        """Parses the TOML text of a robot file (a ``SpatialRobot`` for ``dimensions = 3``)."""
+    @property
+    def dimensions(self) -> int:
+        """2 (planar; spatial robot files give a ``SpatialRobot``)."""
     @staticmethod
     def from_dict(d: Mapping[str, Any]) -> Robot:
         """A robot from the robot file's keys: optional ``gravity_m_s2`` (m/s²), optional
@@ -217,6 +223,71 @@ class Robot:
         Bad input raises ValueError."""
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
+
+@final
+class SpatialRobot:
+    """A spatial robot (``dimensions = 3``: chambers around each section's axis, bending in
+    3-D and twisting), from ``Robot.from_toml``. Immutable."""
+
+    @staticmethod
+    def from_toml(path: Union[str, os.PathLike[str]]) -> SpatialRobot:
+        """Reads a spatial robot file. ValueError for a bad file, OSError if unreadable."""
+    @property
+    def dimensions(self) -> int:
+        """3."""
+    @property
+    def sections(self) -> int:
+        """Number of sections."""
+    @property
+    def chambers(self) -> int:
+        """Chambers over all sections (the length of ``pressures_kpa``)."""
+    @property
+    def length_m(self) -> float:
+        """Length from the clamp to the tip, m."""
+    @property
+    def max_pressures_kpa(self) -> _F64:
+        """Pressure limit of each chamber, kPa, shape (chambers,)."""
+    def forward(self, pressures_kpa: _ArrayLike, payload_kg: float = 0.0) -> SpatialForwardResult:
+        """The equilibrium under one pressure per chamber, section by section (kPa, ≥ 0, at
+        most the limit), with ``payload_kg`` at the tip. ValueError for bad input,
+        ConvergenceError without an equilibrium."""
+
+@final
+class SpatialForwardResult:
+    """The equilibrium of a spatial forward solve."""
+
+    @property
+    def tip_m(self) -> _F64:
+        """Tip position (x, y, z), m, shape (3,)."""
+    @property
+    def tip_quaternion(self) -> _F64:
+        """Tip orientation (w, x, y, z), w ≥ 0, shape (4,)."""
+    @property
+    def tip_rotation(self) -> _F64:
+        """Tip rotation matrix, shape (3, 3); columns d₁, d₂, d₃ (tangent)."""
+    @property
+    def backbone_m(self) -> _F64:
+        """Backbone points (x, y, z), m, clamp first, shape (n, 3)."""
+    @property
+    def pressures_kpa(self) -> _F64:
+        """The pressures given, kPa, shape (chambers,)."""
+    @property
+    def payload_kg(self) -> float:
+        """Payload, kg."""
+    @property
+    def stable(self) -> bool:
+        """Whether the full spatial tangent is positive definite."""
+    @property
+    def negative_pivots(self) -> int:
+        """Unstable modes."""
+    @property
+    def iterations(self) -> int:
+        """Newton iterations, all load steps."""
+    @property
+    def residual_n_m(self) -> float:
+        """Largest generalised force left, N·m."""
+    def to_dict(self) -> dict[str, Any]:
+        """The keys of ``ancf forward --json`` on a spatial robot."""
 
 @final
 class ForwardResult:

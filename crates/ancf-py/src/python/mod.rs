@@ -24,6 +24,7 @@ mod identify;
 mod results;
 mod rig;
 mod robot;
+mod spatial;
 mod track;
 mod workspace;
 
@@ -477,6 +478,8 @@ fn _ancf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("UnreachableError", py.get_type::<UnreachableError>())?;
     m.add_class::<robot::PyRobot>()?;
     m.add_class::<results::PyForwardResult>()?;
+    m.add_class::<spatial::PySpatialRobot>()?;
+    m.add_class::<spatial::PySpatialForwardResult>()?;
     m.add_class::<results::PyInverseResult>()?;
     m.add_class::<track::PyTrackResult>()?;
     m.add_class::<results::PyJacobian>()?;

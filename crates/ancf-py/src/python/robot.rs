@@ -15,6 +15,7 @@ use ancf_report::{Model, Names, Tracker};
 use ancf_robot_file::{self as robot_file, RobotFile};
 
 use super::results::{start_solution, PyForwardResult, PyInverseResult, PyJacobian};
+use super::spatial::PySpatialRobot;
 use super::track::{PyTrackResult, PyTracker, TrackArgs};
 use super::workspace::sample_workspace;
 use super::{
@@ -87,20 +88,34 @@ impl PyRobot {
     }
 
     /// Reads a TOML robot file (the format of `ancf robot --print-default`; unknown keys are
-    /// errors). Raises ValueError for a bad file, OSError if it cannot be read.
+    /// errors). A spatial file (`dimensions = 3`) gives a `SpatialRobot`. Raises ValueError
+    /// for a bad file, OSError if it cannot be read.
     #[staticmethod]
-    fn from_toml(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+    fn from_toml(py: Python<'_>, path: PathBuf) -> PyResult<Py<PyAny>> {
+        let dims = robot_file::spatial::file_dimensions(&path).map_err(|e| py_err(e.into()))?;
+        if dims == 3 {
+            return Ok(Py::new(py, PySpatialRobot::load(py, &path)?)?.into_any());
+        }
         let robot = py
             .detach(|| robot_file::load(&path))
             .map_err(|e| py_err(e.into()))?;
-        PyRobot::from_robot(robot)
+        Ok(Py::new(py, PyRobot::from_robot(robot)?)?.into_any())
     }
 
-    /// Parses the TOML text of a robot file.
+    /// Parses the TOML text of a robot file (a `SpatialRobot` for `dimensions = 3`).
     #[staticmethod]
-    fn from_toml_str(text: &str) -> PyResult<Self> {
+    fn from_toml_str(py: Python<'_>, text: &str) -> PyResult<Py<PyAny>> {
+        if robot_file::spatial::dimensions_of(text).map_err(|e| py_err(e.into()))? == 3 {
+            return Ok(Py::new(py, PySpatialRobot::parse(text)?)?.into_any());
+        }
         let robot = robot_file::parse_robot(text).map_err(|e| py_err(e.into()))?;
-        PyRobot::from_robot(robot)
+        Ok(Py::new(py, PyRobot::from_robot(robot)?)?.into_any())
+    }
+
+    /// 2: a planar robot (a spatial file gives a `SpatialRobot`, whose `dimensions` is 3).
+    #[getter]
+    fn dimensions(&self) -> u32 {
+        2
     }
 
     /// A robot from a dict with the robot file's keys: optional `gravity_m_s2`, optional
