@@ -39,6 +39,11 @@
 //! against the real bound, the solver's [`MAX_NODES`] nodes (`1 + Σ elements`), before any
 //! solve.
 //!
+//! **Spatial files.** `dimensions = 3` makes a spatial robot file (chambers around each
+//! section's axis, torsion, a base orientation, a gravity vector): see [`spatial`]. Planar
+//! files may say `dimensions = 2` (the default, left out when written) and read exactly as
+//! before; [`load`] refuses a spatial file in one line.
+//!
 //! Unknown keys are refused, so that a typo (`lenght_m`) is an error rather than a silently
 //! ignored value. Values are checked by [`ancf_core::Robot::new`], whose errors name the key;
 //! errors of [`load`] also name the file.
