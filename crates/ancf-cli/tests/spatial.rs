@@ -295,3 +295,97 @@ fn bad_input_is_refused_in_one_line_and_writes_nothing() {
         stderr(&o)
     );
 }
+
+#[test]
+fn stable_in_the_plane_but_not_out_of_it() {
+    // The case: the horizontal arm, both sections' chamber 1 at 200 kPa bending it
+    // up, 60 g: the planar solver finds it stable; the spatial tangent (GJ = EI/1.5) has
+    // one negative pivot (it tips sideways). Same in-plane equilibrium within the bound.
+    let text = std::fs::read_to_string(example()).unwrap().replace(
+        "orientation_quaternion = [0.0, 1.0, 0.0, 0.0]",
+        // Ry(90°): d₃ = +x, d₁ = −z, so chamber 1 (0°) bends towards +z.
+        "orientation_zyx_deg = [0.0, 90.0, 0.0]",
+    );
+    let robot = write_scratch("horizontal.toml", &text);
+    let s = json(&[
+        "forward",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--pressures-kpa=200,0,0,200,0,0",
+        "--payload-kg=0.06",
+        "--json",
+    ]);
+    assert_eq!(s["stable"], Value::Bool(false));
+    assert_eq!(s["negative_pivots"], 1);
+    // The planar reference: the accurate formulation at 16 elements per section (the
+    // paper formulation at 4 is 4.4e-4 m off here, 1.5e-3 L: this heavily loaded case is
+    // its worst; the accurate one at 16 elements is 4.6e-5 m from the spatial tip).
+    let accurate = format!(
+        "formulation = \"accurate\"\n{}",
+        std::fs::read_to_string(paper())
+            .unwrap()
+            .replace("elements = 4", "elements = 16")
+    );
+    let planar = write_scratch("accurate16.toml", &accurate);
+    let p = json(&[
+        "forward",
+        "--robot",
+        planar.to_str().unwrap(),
+        "--pressures-kpa=200,200",
+        "--payload-kg=0.06",
+        "--base-angle-deg=0",
+        "--json",
+    ]);
+    assert_eq!(p["stable"], Value::Bool(true));
+    let t = vec3(&s["tip_m"]);
+    let (x, y) = (
+        p["tip"]["x_m"].as_f64().unwrap(),
+        p["tip"]["y_m"].as_f64().unwrap(),
+    );
+    // Planar (x, y) is spatial (x, z) here (the spatial chamber-1 coefficient is the
+    // planar chamber 1's, 1.23e-6 and 1.44e-6 m³).
+    let d = ((t[0] - x).powi(2) + (t[2] - y).powi(2)).sqrt();
+    assert!(d < PLANAR_BOUND_M, "{t:?} {x} {y}");
+    assert!(t[1].abs() < 1e-12);
+    let o = ancf(&[
+        "forward",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--pressures-kpa=200,0,0,200,0,0",
+        "--payload-kg=0.06",
+    ]);
+    assert!(
+        stdout(&o).contains("NOT stable (1 unstable mode)"),
+        "{}",
+        stdout(&o)
+    );
+}
+
+#[test]
+fn plates_are_drawn_and_listed() {
+    let text = std::fs::read_to_string(example()).unwrap().replacen(
+        "max_pressure_kpa = 200.0",
+        "max_pressure_kpa = 200.0\nplate_length_m = 0.011\nplate_mass_kg = 0.01",
+        1,
+    );
+    let robot = write_scratch("plates.toml", &text);
+    let svg = common::scratch("plates.svg");
+    let r = json(&[
+        "forward",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--pressures-kpa=150,0,0,0,0,0",
+        "--json",
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    let b = r["backbone_m"].as_array().unwrap();
+    // Clamp, base plate end, 8 links, section 1's plate end, 8 links.
+    assert_eq!(b.len(), 2 + 8 + 1 + 8);
+    // The plate is straight along the section's end tangent, 0.011 m long.
+    let (p9, p10) = (vec3(&b[9]), vec3(&b[10]));
+    let d = ((0..3).map(|k| (p10[k] - p9[k]).powi(2)).sum::<f64>()).sqrt();
+    assert!((d - 0.011).abs() < 1e-12, "{d}");
+    let s = std::fs::read_to_string(&svg).unwrap();
+    assert_eq!(s.matches("<polyline").count(), 6);
+}
