@@ -266,3 +266,60 @@ fn evaluation_cost() {
         th * 1e6
     );
 }
+
+/// The bench's arm (`benches/spatial.rs`): the paper's sections, three chambers each.
+fn bench_arm(base: [f64; 4]) -> SpatialRobot<f64> {
+    let sections = [(0.0231, 1.3e-6), (0.0184, 1.45e-6)].map(|(ei, s)| {
+        SpatialSection::new(0.1528, ei, ei / 1.5)
+            .with_density(0.5)
+            .with_plate(0.011, 0.010)
+            .with_even_chambers(3, s)
+    });
+    SpatialRobot::new(&sections, base)
+        .unwrap()
+        .with_base_offset(0.011)
+        .unwrap()
+        .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+        .unwrap()
+        .with_payload(0.03)
+        .unwrap()
+}
+
+/// Per-solve cost of the bench's cases, for timing and instruction counts:
+/// `SPATIAL_REPS=N SPATIAL_CASE=cold|warm cargo test --release -p ancf-core --test spatial
+/// solve_cost -- --ignored --nocapture` (under `valgrind --tool=callgrind`, the difference of
+/// two `SPATIAL_REPS` divided by their difference is the instructions per solve).
+#[test]
+#[ignore]
+fn solve_cost() {
+    let reps: usize = std::env::var("SPATIAL_REPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200);
+    let case = std::env::var("SPATIAL_CASE").unwrap_or_else(|_| "cold".into());
+    let h = 0.5f64.sqrt();
+    let cases = [
+        ([0.0, 1.0, 0.0, 0.0], [150.0, 0.0, 50.0, 0.0, 100.0, 100.0]),
+        ([h, 0.0, h, 0.0], [100.0, 20.0, 0.0, 0.0, 60.0, 120.0]),
+    ];
+    for (base, p) in cases {
+        let mut solver = SpatialSolver::new(bench_arm(base));
+        let mut next = p;
+        next[0] += 1.0;
+        solver.solve(&p).unwrap();
+        let t = std::time::Instant::now();
+        let mut it = 0;
+        for _ in 0..reps {
+            if case == "cold" {
+                it = solver.solve_cold(&p).unwrap().iterations;
+            } else {
+                // One warm 1 kPa step per solve (there and back).
+                it = solver.solve(&next).unwrap().iterations;
+                solver.solve(&p).unwrap();
+            }
+        }
+        let per =
+            t.elapsed().as_secs_f64() / (reps as f64 * if case == "cold" { 1.0 } else { 2.0 });
+        println!("{case}: {:.1} µs per solve, {it} iterations", per * 1e6);
+    }
+}

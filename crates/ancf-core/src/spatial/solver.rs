@@ -320,6 +320,7 @@ impl<T: RealField + Copy> Model<T> {
     /// `(ΣF, Σ r × F)` of all loads (from a [`Pass::Totals`] pass); `record` receives the
     /// backbone.
     #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
     fn pass(
         &self,
         q: &[T; D],
@@ -403,6 +404,7 @@ impl<T: RealField + Copy> Model<T> {
                     }
                     let psi = u * hh;
                     let turn = cayley(&psi);
+                    let mut acc = ([[zero; D]; 3], Matrix3::zeros());
                     // Two joints: at the link's start, then at its end.
                     for joint in 0..2 {
                         if pass != Pass::Totals {
@@ -418,6 +420,7 @@ impl<T: RealField + Copy> Model<T> {
                                 f_tot - f_b,
                                 (s_tot - s_b) - r.cross(&(f_tot - f_b)),
                                 jac,
+                                &mut acc,
                             );
                         }
                         rot *= turn;
@@ -432,6 +435,21 @@ impl<T: RealField + Copy> Model<T> {
                                     for a in 0..3 {
                                         w.jr[a][j] -= v[a];
                                     }
+                                }
+                            }
+                        }
+                    }
+                    if jac {
+                        let (z, ysum) = &acc;
+                        for comp in 0..3 {
+                            for k in 0..SPATIAL_MODES {
+                                let row = base + comp * SPATIAL_MODES + k;
+                                let sk = hh * pk[k];
+                                for j in 0..na {
+                                    w.h[row][j] -= sk * z[comp][j];
+                                }
+                                for a in 0..3 {
+                                    w.csum[row][a] += sk * ysum[(comp, a)];
                                 }
                             }
                         }
@@ -507,6 +525,7 @@ impl<T: RealField + Copy> Model<T> {
         f_p: Vector3<T>,
         m_p: Vector3<T>,
         jac: bool,
+        acc: &mut (Jac<T>, Matrix3<T>),
     ) {
         let half = c::<T>(0.5);
         let den = T::one() + psi.norm_squared() * c::<T>(0.25);
@@ -526,8 +545,10 @@ impl<T: RealField + Copy> Model<T> {
         let y = (Matrix3::identity() - ph) / den * rot.transpose();
         let mh = hat(&m_p);
         let fh = hat(&f_p);
-        // Z = Y ([m]ₓ jt + [F]ₓ jr − a_b) + ∂c/∂ψ (h/2) Φ.
-        let mut z = [[T::zero(); D]; 3];
+        // Z = Y ([m]ₓ jt + [F]ₓ jr − a_b) + ∂c/∂ψ (h/2) Φ, summed over the sub-step's two
+        // joints (same `ψ`, same rows) into `acc` with `Y`, and spread by the caller.
+        let (z, ysum) = acc;
+        *ysum += y;
         for j in 0..n {
             let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
             let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
@@ -535,7 +556,7 @@ impl<T: RealField + Copy> Model<T> {
             let x = mh * jt + fh * jr - ab;
             let v = y * x;
             for a in 0..3 {
-                z[a][j] = v[a];
+                z[a][j] += v[a];
             }
         }
         for cp in 0..3 {
@@ -543,18 +564,6 @@ impl<T: RealField + Copy> Model<T> {
                 let s = hh * pk[k];
                 for a in 0..3 {
                     z[a][base + cp * SPATIAL_MODES + k] += dcdpsi[(a, cp)] * s;
-                }
-            }
-        }
-        for comp in 0..3 {
-            for k in 0..SPATIAL_MODES {
-                let row = base + comp * SPATIAL_MODES + k;
-                let s = hh * pk[k];
-                for j in 0..n {
-                    w.h[row][j] -= s * z[comp][j];
-                }
-                for a in 0..3 {
-                    w.csum[row][a] += s * y[(comp, a)];
                 }
             }
         }
@@ -575,6 +584,7 @@ impl<T: RealField + Copy> Model<T> {
     /// `m = (S − S_b) − r × (F − F_b)` is linear in the unknown totals `F = ΣF`,
     /// `S = Σ r × F`, so their coefficients are summed along the way and multiplied out at
     /// the end. Same numbers as the two passes of the tangent, to rounding.
+    #[inline(never)]
     fn residual_pass(&self, q: &[T; D], lam: T, w: &mut Work<T>) {
         let robot = &self.robot;
         let n = self.dof();
@@ -602,21 +612,16 @@ impl<T: RealField + Copy> Model<T> {
                 let turn = cayley(&psi);
                 let den = T::one() + psi.norm_squared() * c::<T>(0.25);
                 let dlt = (Matrix3::identity() - hat(&psi) * half) / den;
+                // Both joints share `ψ` and the Legendre weights: sum their coefficients,
+                // then spread them over the sub-step's rows once.
+                let mut ys = Matrix3::zeros();
+                let mut yrs = Matrix3::zeros();
+                let mut ks = Vector3::zeros();
                 for joint in 0..2 {
                     let y = dlt * rot.transpose();
-                    let yr = y * hat(&r);
-                    let known = y * (r.cross(&f_b) - s_b);
-                    for comp in 0..3 {
-                        for k in 0..SPATIAL_MODES {
-                            let row = base + comp * SPATIAL_MODES + k;
-                            let sk = hh * pk[k];
-                            w.g[row] -= sk * known[comp];
-                            for a in 0..3 {
-                                gs[row][a] += sk * y[(comp, a)];
-                                gf[row][a] -= sk * yr[(comp, a)];
-                            }
-                        }
-                    }
+                    yrs += y * hat(&r);
+                    ks += y * (r.cross(&f_b) - s_b);
+                    ys += y;
                     rot *= turn;
                     if joint == 0 {
                         let t = rot * e3;
@@ -624,6 +629,17 @@ impl<T: RealField + Copy> Model<T> {
                         f_b += f;
                         s_b += (r + t * hh).cross(&f);
                         r += t * h;
+                    }
+                }
+                for comp in 0..3 {
+                    for k in 0..SPATIAL_MODES {
+                        let row = base + comp * SPATIAL_MODES + k;
+                        let sk = hh * pk[k];
+                        w.g[row] -= sk * ks[comp];
+                        for a in 0..3 {
+                            gs[row][a] += sk * ys[(comp, a)];
+                            gf[row][a] -= sk * yrs[(comp, a)];
+                        }
                     }
                 }
             }
