@@ -44,9 +44,16 @@ const D: usize = MAX_SPATIAL_DOF;
 /// Newton iterations a load step may take before it is halved: a step that needs more has
 /// probably left the branch.
 const PATH_ITERATIONS: usize = 12;
-/// A chord step (kept tangent) must shrink the residual by this factor, or the tangent is
-/// refreshed: slower contraction costs more residuals than a new tangent.
-const CHORD_CONTRACTION: f64 = 0.1;
+/// A chord step (kept factorisation with Broyden's update) must shrink the residual by this
+/// factor, or the tangent is refreshed: slower contraction costs more residuals than a new
+/// tangent (one tangent ≈ 5 residuals). 0.2 took fewer instructions per cold solve than 0.1
+/// or 0.5 on the bench's arms.
+const CHORD_CONTRACTION: f64 = 0.2;
+/// Relative step tolerance of the intermediate load steps of a cold solve (the final one uses
+/// `√ε · 10⁻²`).
+const LOOSE_TOLERANCE: f64 = 1e2;
+/// Most Broyden steps kept on one factorisation before it is used plain again.
+const BROYDEN_STEPS: usize = 8;
 type Jac<T> = [[T; D]; 3];
 type Mat<T> = [[T; D]; D];
 
@@ -156,9 +163,10 @@ fn col(sec: usize, comp: usize, k: usize) -> usize {
 
 /// Equilibria of one [`SpatialRobot`], warm-started from the previous solve.
 ///
-/// Newton's method reuses a factorised tangent while it contracts (a chord step is kept
-/// only when it halves the residual, otherwise the tangent is refreshed), and a warm solve
-/// starts from the previous equilibrium with the tangent factorised there.
+/// Newton's method reuses a factorised tangent, improved by Broyden's update, while it
+/// contracts (a chord step is kept only when it shrinks the residual 5×, otherwise the
+/// tangent is refreshed), and a warm solve starts from the previous equilibrium with the
+/// tangent factorised there.
 #[derive(Clone, Debug)]
 pub struct SpatialSolver<T: RealField + Copy> {
     model: Model<T>,
@@ -250,7 +258,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         let mut done = false;
         if let Some(last) = self.last {
             q = last;
-            if let Some(it) = model.newton(&mut q, &m, T::one(), 12, w) {
+            if let Some(it) = model.newton(&mut q, &m, T::one(), 12, false, w) {
                 iterations += it;
                 done = true;
             }
@@ -272,7 +280,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 }
                 let next = (lam + dl).min(T::one());
                 let mut trial = q;
-                match model.newton(&mut trial, &m, next, PATH_ITERATIONS, w) {
+                match model.newton(&mut trial, &m, next, PATH_ITERATIONS, next < T::one(), w) {
                     Some(it) => {
                         iterations += it;
                         q = trial;
@@ -808,8 +816,9 @@ impl<T: RealField + Copy> Model<T> {
     }
 
     /// Newton at load factor `lam` from `q`; the iteration count on convergence. A chord
-    /// step with the kept factorisation is kept when it shrinks the residual by `CHORD_CONTRACTION`; otherwise the
-    /// tangent is refreshed at the same point. Fresh steps backtrack on the residual's size
+    /// step with the kept factorisation (and Broyden's update of it by the full steps since)
+    /// is kept when it shrinks the residual by `CHORD_CONTRACTION`; otherwise the tangent is
+    /// refreshed at the same point. Fresh steps backtrack on the residual's size
     /// (not the energy: unstable equilibria are saddles and must be found too).
     fn newton(
         &self,
@@ -817,10 +826,13 @@ impl<T: RealField + Copy> Model<T> {
         m: &[Vector3<T>; MAX_SPATIAL_SECTIONS],
         lam: T,
         max_iter: usize,
+        loose: bool,
         w: &mut Work<T>,
     ) -> Option<usize> {
         let n = self.dof();
-        let tol = T::default_epsilon().sqrt() * c(1e-2);
+        // A point on the way (`loose`) needs only to be on the branch: the next load step
+        // starts from it, and only the last one is converged to the full tolerance.
+        let tol = T::default_epsilon().sqrt() * c(if loose { LOOSE_TOLERANCE } else { 1e-2 });
         let floor = T::default_epsilon() * c(1e3);
         let norm = |v: &[T; D]| v[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
         // A residual this small moves `q` by less than the step tolerance (the smallest
@@ -839,9 +851,17 @@ impl<T: RealField + Copy> Model<T> {
         if small(r0, q) {
             return Some(0);
         }
+        // Broyden's "good" update of the kept factorisation: the full steps taken since it
+        // (`sb`, `nb` of them) and their squared lengths. Chord steps alone contract linearly
+        // (17× per residual on the cold path's last load step); with the update the rate is
+        // superlinear, for two dot products per stored step.
+        let mut sb = [[T::zero(); D]; BROYDEN_STEPS];
+        let mut ss = [T::zero(); BROYDEN_STEPS];
+        let mut nb = 0;
         for it in 0..max_iter {
             let fresh = !w.lu_valid;
             if fresh {
+                nb = 0;
                 self.evaluate(q, m, lam, true, w);
                 w.h_last = w.h;
                 w.lu = w.h;
@@ -853,6 +873,27 @@ impl<T: RealField + Copy> Model<T> {
             let g0 = w.g;
             let mut step = w.g;
             lu_solve(&w.lu, &w.piv, &mut step, n);
+            if nb > 0 {
+                // B⁻¹ = Πⱼ (I + sⱼ₊₁ sⱼᵀ/|sⱼ|²) B₀⁻¹ (Kelley, Iterative Methods, §7.3):
+                // `step` is −z, so the products apply to it unchanged.
+                for j in 0..nb - 1 {
+                    let d = dot(&sb[j], &step, n) / ss[j];
+                    for i in 0..n {
+                        step[i] += sb[j + 1][i] * d;
+                    }
+                }
+                let den = T::one() + dot(&sb[nb - 1], &step, n) / ss[nb - 1];
+                if den.abs() < c(0.1) || !den.is_finite() {
+                    // The update degenerates: start again from the factorisation.
+                    nb = 0;
+                    step = w.g;
+                    lu_solve(&w.lu, &w.piv, &mut step, n);
+                } else {
+                    for x in step[..n].iter_mut() {
+                        *x /= den;
+                    }
+                }
+            }
             let smax = norm(&step);
             if !smax.is_finite() {
                 w.lu_valid = false;
@@ -883,6 +924,22 @@ impl<T: RealField + Copy> Model<T> {
             }
             if !r1.is_finite() {
                 return None;
+            }
+            // Keep a full step for the update (a backtracked one is not a secant of `B`).
+            if alpha == T::one() {
+                if nb == BROYDEN_STEPS {
+                    nb = 0;
+                } else {
+                    for i in 0..n {
+                        sb[nb][i] = -step[i];
+                    }
+                    ss[nb] = dot(&sb[nb], &sb[nb], n);
+                    if ss[nb] > T::zero() {
+                        nb += 1;
+                    }
+                }
+            } else {
+                nb = 0;
             }
             *q = trial;
             r0 = r1;
@@ -935,6 +992,13 @@ impl<T: RealField + Copy> Model<T> {
         self.pass(&q, T::one(), Pass::Totals, none, w, Some(&mut sol));
         sol
     }
+}
+
+fn dot<T: RealField + Copy>(a: &[T; D], b: &[T; D], n: usize) -> T {
+    a[..n]
+        .iter()
+        .zip(&b[..n])
+        .fold(T::zero(), |acc, (x, y)| acc + *x * *y)
 }
 
 /// LU factorisation with partial pivoting in place; false if singular.
