@@ -267,6 +267,58 @@ fn evaluation_cost() {
     );
 }
 
+/// A warm solve starts from the stored residual (shifted by the change of the chamber
+/// forces) and, at an unchanged equilibrium, reuses the tangent factorised there: both must
+/// give what a cold solve gives, including the stability verdict at the solution — checked
+/// on the Greenhill column past its limit (two negative pivots, Greenhill's closed form) and
+/// on the general arm (a fresh solver's cold solve as the independent answer).
+#[test]
+fn warm_shortcuts_agree_with_cold_solves() {
+    let l: f64 = 0.3;
+    let ei = 0.02;
+    let rho = 1.1 * 7.837347 * ei / (9.81 * l.powi(3));
+    let s = SpatialSection::new(l, ei, ei / 1.5)
+        .with_density(rho)
+        .with_even_chambers(3, 1e-6);
+    let column = SpatialRobot::new(&[s], [1.0, 0.0, 0.0, 0.0])
+        .unwrap()
+        .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+        .unwrap();
+    let mut solver = SpatialSolver::new(column);
+    let first = solver.solve(&[0.0, 0.0, 0.0]).unwrap();
+    let again = solver.solve(&[0.0, 0.0, 0.0]).unwrap();
+    assert_eq!(again.iterations, 0);
+    assert!(again.stability_at_solution);
+    assert_eq!((again.stable, again.negative_pivots), (false, 2));
+    assert_eq!(first.coefficients(), again.coefficients());
+
+    let mut solver = SpatialSolver::new(general());
+    let mut worst = 0.0f64;
+    let steps: [[f64; 6]; 4] = [
+        P,
+        [151.0, 20.0, 0.0, 80.0, 200.0, 10.0],
+        [151.0, 20.0, 0.0, 80.0, 200.0, 10.0],
+        [120.0, 0.0, 40.0, 100.0, 180.0, 0.0],
+    ];
+    for p in steps {
+        let warm = solver.solve(&p).unwrap();
+        let cold = SpatialSolver::new(general()).solve(&p).unwrap();
+        assert!(warm.stability_at_solution);
+        assert_eq!(
+            (warm.stable, warm.negative_pivots),
+            (cold.stable, cold.negative_pivots)
+        );
+        assert!(warm.residual_n_m < 1e-9, "{}", warm.residual_n_m);
+        for (a, b) in warm.coefficients().iter().zip(cold.coefficients()) {
+            worst = worst.max((a - b).abs());
+        }
+        let d = (warm.tip.position_m - cold.tip.position_m).norm();
+        assert!(d < 1e-10, "{p:?}: {d}");
+    }
+    println!("warm vs cold: coefficients within {worst:.1e} 1/m");
+    assert!(worst < 1e-8);
+}
+
 /// The bench's arm (`benches/spatial.rs`): the paper's sections, three chambers each.
 fn bench_arm(base: [f64; 4]) -> SpatialRobot<f64> {
     let sections = [(0.0231, 1.3e-6), (0.0184, 1.45e-6)].map(|(ei, s)| {

@@ -110,6 +110,14 @@ struct Work<T> {
     /// The last tangent factorised (its inertia is the stability).
     h_last: Mat<T>,
     lu_valid: bool,
+    /// Whether `lu` and `h_last` are the tangent at the last equilibrium (the tangent does
+    /// not depend on the pressures: they load the `P₀` modes by a constant).
+    h_at_last: bool,
+    /// The residual at the last equilibrium and the moments it had (`at_last`): a warm
+    /// solve's first residual is it plus the change of the chamber forces, no chain pass.
+    g_last: [T; D],
+    m_last: [Vector3<T>; MAX_SPATIAL_SECTIONS],
+    at_last: bool,
     g: [T; D],
     h: Mat<T>,
     csum: [[T; 3]; D],
@@ -214,6 +222,8 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     pub fn reset(&mut self) {
         self.last = None;
         self.work.lu_valid = false;
+        self.work.h_at_last = false;
+        self.work.at_last = false;
     }
 
     /// Whether each solve evaluates the tangent at its equilibrium for the stability report
@@ -256,11 +266,24 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         let mut iterations = 0;
         let mut q = [T::zero(); D];
         let mut done = false;
+        let mut same = false;
         if let Some(last) = self.last {
             q = last;
-            if let Some(it) = model.newton(&mut q, &m, T::one(), 12, false, w) {
+            let start = if w.at_last {
+                let mut g = w.g_last;
+                for (i, s) in model.robot.sections().iter().enumerate() {
+                    for comp in 0..3 {
+                        g[col(i, comp, 0)] += (w.m_last[i][comp] - m[i][comp]) * s.length_m;
+                    }
+                }
+                Some(g)
+            } else {
+                None
+            };
+            if let Some(it) = model.newton(&mut q, &m, T::one(), 12, false, start.as_ref(), w) {
                 iterations += it;
                 done = true;
+                same = it == 0;
             }
         }
         if !done {
@@ -268,6 +291,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             // grow in steps that are kept only when Newton converges quickly (so the path
             // cannot jump to another branch), halved otherwise.
             w.lu_valid = false;
+            w.h_at_last = false;
             q = model.unloaded(&m);
             let mut lam = T::zero();
             let mut dl = c::<T>(0.25);
@@ -280,7 +304,15 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 }
                 let next = (lam + dl).min(T::one());
                 let mut trial = q;
-                match model.newton(&mut trial, &m, next, PATH_ITERATIONS, next < T::one(), w) {
+                match model.newton(
+                    &mut trial,
+                    &m,
+                    next,
+                    PATH_ITERATIONS,
+                    next < T::one(),
+                    None,
+                    w,
+                ) {
                     Some(it) => {
                         iterations += it;
                         q = trial;
@@ -295,7 +327,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             }
         }
         self.last = Some(q);
-        Ok(model.finish(q, &m, iterations, self.check_stability, w))
+        Ok(model.finish(q, &m, iterations, self.check_stability, same, w))
     }
 
     /// Solves cold, whatever was solved before.
@@ -717,6 +749,10 @@ impl<T: RealField + Copy> Model<T> {
             piv: [0; D],
             h_last: [[zero; D]; D],
             lu_valid: false,
+            h_at_last: false,
+            g_last: [zero; D],
+            m_last: [Vector3::zeros(); MAX_SPATIAL_SECTIONS],
+            at_last: false,
             g: [zero; D],
             h: [[zero; D]; D],
             csum: [[zero; 3]; D],
@@ -827,6 +863,7 @@ impl<T: RealField + Copy> Model<T> {
         lam: T,
         max_iter: usize,
         loose: bool,
+        start: Option<&[T; D]>,
         w: &mut Work<T>,
     ) -> Option<usize> {
         let n = self.dof();
@@ -843,7 +880,10 @@ impl<T: RealField + Copy> Model<T> {
         let sections = self.robot.sections();
         let kmin = sections.iter().fold(kq(&sections[0]), |a, s| a.min(kq(s)));
         let small = |r: T, q: &[T; D]| r <= tol * kmin * (T::one() + norm(q));
-        self.evaluate(q, m, lam, false, w);
+        match start {
+            Some(g) => w.g = *g,
+            None => self.evaluate(q, m, lam, false, w),
+        }
         let mut r0 = norm(&w.g);
         if !r0.is_finite() {
             return None;
@@ -862,6 +902,7 @@ impl<T: RealField + Copy> Model<T> {
             let fresh = !w.lu_valid;
             if fresh {
                 nb = 0;
+                w.h_at_last = false;
                 self.evaluate(q, m, lam, true, w);
                 w.h_last = w.h;
                 w.lu = w.h;
@@ -956,20 +997,29 @@ impl<T: RealField + Copy> Model<T> {
         m: &[Vector3<T>; MAX_SPATIAL_SECTIONS],
         iterations: usize,
         check: bool,
+        same: bool,
         w: &mut Work<T>,
     ) -> SpatialSolution<T> {
         let n = self.dof();
-        if check {
+        if check && !(same && w.h_at_last && w.lu_valid) {
             // The tangent at the equilibrium: its inertia, and the best chord matrix for the
             // next warm start.
             self.evaluate(&q, m, T::one(), true, w);
             w.h_last = w.h;
             w.lu = w.h;
             w.lu_valid = lu_factor(&mut w.lu, &mut w.piv, n);
+            w.h_at_last = w.lu_valid;
+        } else if !check {
+            w.h_at_last = false;
         }
+        // Otherwise (`same`) the solve did not move from the last equilibrium, where the
+        // tangent was factorised.
         // Otherwise `w.g` already holds the residual at `q` and full load: Newton's last
         // evaluation was at its accepted iterate.
         let residual = w.g[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
+        w.g_last = w.g;
+        w.m_last = *m;
+        w.at_last = true;
         let mut h = w.h_last;
         let negative = negative_pivots(&mut h, n);
         let pose = SpatialPose {
