@@ -856,6 +856,7 @@ impl<T: RealField + Copy> Model<T> {
     /// is kept when it shrinks the residual by `CHORD_CONTRACTION`; otherwise the tangent is
     /// refreshed at the same point. Fresh steps backtrack on the residual's size
     /// (not the energy: unstable equilibria are saddles and must be found too).
+    #[allow(clippy::too_many_arguments)]
     fn newton(
         &self,
         q: &mut [T; D],
