@@ -338,7 +338,7 @@ fn bench_arm(base: [f64; 4]) -> SpatialRobot<f64> {
 }
 
 /// Per-solve cost of the bench's cases, for timing and instruction counts:
-/// `SPATIAL_REPS=N SPATIAL_CASE=cold|warm cargo test --release -p ancf-core --test spatial
+/// `SPATIAL_REPS=N SPATIAL_CASE=cold|warm|kept|same cargo test --release -p ancf-core --test spatial
 /// solve_cost -- --ignored --nocapture` (under `valgrind --tool=callgrind`, the difference of
 /// two `SPATIAL_REPS` divided by their difference is the instructions per solve).
 #[test]
@@ -364,7 +364,12 @@ fn solve_cost() {
         for _ in 0..reps {
             if case == "cold" {
                 it = solver.solve_cold(&p).unwrap().iterations;
+            } else if case == "same" {
+                it = solver.solve(&p).unwrap().iterations;
+                solver.solve(&p).unwrap();
             } else {
+                // `kept`: the stability from the last factorised tangent.
+                solver.set_check_stability(case != "kept");
                 // One warm 1 kPa step per solve (there and back).
                 it = solver.solve(&next).unwrap().iterations;
                 solver.solve(&p).unwrap();
