@@ -110,6 +110,8 @@ struct Work<T> {
     /// The last tangent factorised (its inertia is the stability).
     h_last: Mat<T>,
     lu_valid: bool,
+    /// The point, load factor and load totals `(ΣF, Σ r × F)` of the last residual pass.
+    totals: Option<([T; D], T, Vector3<T>, Vector3<T>)>,
     /// Whether `lu` and `h_last` are the tangent at the last equilibrium (the tangent does
     /// not depend on the pressures: they load the `P₀` modes by a constant).
     h_at_last: bool,
@@ -699,6 +701,7 @@ impl<T: RealField + Copy> Model<T> {
             }
             w.g[row] -= acc;
         }
+        w.totals = Some((*q, lam, f_b, s_b));
     }
 
     /// Residual (and with `tangent` the tangent) at `q`, loads scaled by `lam`.
@@ -714,11 +717,18 @@ impl<T: RealField + Copy> Model<T> {
         let n = self.dof();
         w.g = [zero; D];
         if tangent {
-            w.h = [[zero; D]; D];
-        }
-        if tangent {
-            let none = (Vector3::zeros(), Vector3::zeros());
-            let totals = self.pass(q, lam, Pass::Totals, none, w, None);
+            for row in w.h[..n].iter_mut() {
+                row[..n].fill(zero);
+            }
+            // The load totals of the residual just evaluated at this point (Newton refreshes
+            // the tangent where it has the residual), else a pass for them.
+            let totals = match w.totals {
+                Some((tq, tl, f, s)) if tl == lam && tq[..n] == q[..n] => (f, s),
+                _ => {
+                    let none = (Vector3::zeros(), Vector3::zeros());
+                    self.pass(q, lam, Pass::Totals, none, w, None)
+                }
+            };
             self.pass(q, lam, Pass::Tangent, totals, w, None);
         } else {
             self.residual_pass(q, lam, w);
@@ -749,6 +759,7 @@ impl<T: RealField + Copy> Model<T> {
             piv: [0; D],
             h_last: [[zero; D]; D],
             lu_valid: false,
+            totals: None,
             h_at_last: false,
             g_last: [zero; D],
             m_last: [Vector3::zeros(); MAX_SPATIAL_SECTIONS],
@@ -905,8 +916,8 @@ impl<T: RealField + Copy> Model<T> {
                 nb = 0;
                 w.h_at_last = false;
                 self.evaluate(q, m, lam, true, w);
-                w.h_last = w.h;
-                w.lu = w.h;
+                copy_square(&mut w.h_last, &w.h, n);
+                copy_square(&mut w.lu, &w.h, n);
                 if !lu_factor(&mut w.lu, &mut w.piv, n) {
                     return None;
                 }
@@ -1006,8 +1017,8 @@ impl<T: RealField + Copy> Model<T> {
             // The tangent at the equilibrium: its inertia, and the best chord matrix for the
             // next warm start.
             self.evaluate(&q, m, T::one(), true, w);
-            w.h_last = w.h;
-            w.lu = w.h;
+            copy_square(&mut w.h_last, &w.h, n);
+            copy_square(&mut w.lu, &w.h, n);
             w.lu_valid = lu_factor(&mut w.lu, &mut w.piv, n);
             w.h_at_last = w.lu_valid;
         } else if !check {
@@ -1021,8 +1032,9 @@ impl<T: RealField + Copy> Model<T> {
         w.g_last = w.g;
         w.m_last = *m;
         w.at_last = true;
-        let mut h = w.h_last;
-        let negative = negative_pivots(&mut h, n);
+        // `h` is scratch until the next evaluation.
+        copy_square(&mut w.h, &w.h_last, n);
+        let negative = negative_pivots(&mut w.h, n);
         let pose = SpatialPose {
             position_m: Vector3::zeros(),
             rotation: Matrix3::identity(),
@@ -1050,6 +1062,13 @@ fn dot<T: RealField + Copy>(a: &[T; D], b: &[T; D], n: usize) -> T {
         .iter()
         .zip(&b[..n])
         .fold(T::zero(), |acc, (x, y)| acc + *x * *y)
+}
+
+/// The leading `n × n` block of `src` into `dst` (the rest is never read).
+fn copy_square<T: Copy>(dst: &mut Mat<T>, src: &Mat<T>, n: usize) {
+    for (d, s) in dst[..n].iter_mut().zip(&src[..n]) {
+        d[..n].copy_from_slice(&s[..n]);
+    }
 }
 
 /// LU factorisation with partial pivoting in place; false if singular.
