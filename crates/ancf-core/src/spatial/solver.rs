@@ -55,6 +55,8 @@ const LOOSE_TOLERANCE: f64 = 1e2;
 /// Most Broyden steps kept on one factorisation before it is used plain again.
 const BROYDEN_STEPS: usize = 8;
 type Jac<T> = [[T; D]; 3];
+/// A residual pass's point, load factor and load totals `(ΣF, Σ r × F)`.
+type Totals<T> = ([T; D], T, Vector3<T>, Vector3<T>);
 type Mat<T> = [[T; D]; D];
 
 /// A point of the backbone with its material frame.
@@ -111,7 +113,7 @@ struct Work<T> {
     h_last: Mat<T>,
     lu_valid: bool,
     /// The point, load factor and load totals `(ΣF, Σ r × F)` of the last residual pass.
-    totals: Option<([T; D], T, Vector3<T>, Vector3<T>)>,
+    totals: Option<Totals<T>>,
     /// Whether `lu` and `h_last` are the tangent at the last equilibrium (the tangent does
     /// not depend on the pressures: they load the `P₀` modes by a constant).
     h_at_last: bool,
