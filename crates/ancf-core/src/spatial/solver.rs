@@ -106,12 +106,17 @@ impl<T: RealField + Copy> SpatialSolution<T> {
 /// Scratch of one evaluation: totals, prefix sums and Jacobians.
 #[derive(Clone, Debug)]
 struct Work<T> {
-    /// The LU factors of `h_last` and their row swaps, kept for chord steps and warm starts.
+    /// The factors of `h_last` (see [`factor`]) and the LU's row swaps, kept for chord steps
+    /// and warm starts.
     lu: Mat<T>,
     piv: [usize; D],
     /// The last tangent factorised (its inertia is the stability).
     h_last: Mat<T>,
     lu_valid: bool,
+    /// Whether `lu` holds `LDLᵀ` factors (positive definite tangent) rather than LU.
+    ldl: bool,
+    /// Negative pivots of `h_last` (`None`: a zero pivot).
+    negative: Option<usize>,
     /// The point, load factor and load totals `(ΣF, Σ r × F)` of the last residual pass.
     totals: Option<Totals<T>>,
     /// Whether `lu` and `h_last` are the tangent at the last equilibrium (the tangent does
@@ -761,6 +766,8 @@ impl<T: RealField + Copy> Model<T> {
             piv: [0; D],
             h_last: [[zero; D]; D],
             lu_valid: false,
+            ldl: false,
+            negative: None,
             totals: None,
             h_at_last: false,
             g_last: [zero; D],
@@ -919,15 +926,14 @@ impl<T: RealField + Copy> Model<T> {
                 w.h_at_last = false;
                 self.evaluate(q, m, lam, true, w);
                 copy_square(&mut w.h_last, &w.h, n);
-                copy_square(&mut w.lu, &w.h, n);
-                if !lu_factor(&mut w.lu, &mut w.piv, n) {
+                if !factor(w, n) {
                     return None;
                 }
                 w.lu_valid = true;
             }
             let g0 = w.g;
             let mut step = w.g;
-            lu_solve(&w.lu, &w.piv, &mut step, n);
+            factor_solve(w, &mut step, n);
             if nb > 0 {
                 // B⁻¹ = Πⱼ (I + sⱼ₊₁ sⱼᵀ/|sⱼ|²) B₀⁻¹ (Kelley, Iterative Methods, §7.3):
                 // `step` is −z, so the products apply to it unchanged.
@@ -942,7 +948,7 @@ impl<T: RealField + Copy> Model<T> {
                     // The update degenerates: start again from the factorisation.
                     nb = 0;
                     step = w.g;
-                    lu_solve(&w.lu, &w.piv, &mut step, n);
+                    factor_solve(w, &mut step, n);
                 } else {
                     for x in step[..n].iter_mut() {
                         *x /= den;
@@ -1020,8 +1026,7 @@ impl<T: RealField + Copy> Model<T> {
             // next warm start.
             self.evaluate(&q, m, T::one(), true, w);
             copy_square(&mut w.h_last, &w.h, n);
-            copy_square(&mut w.lu, &w.h, n);
-            w.lu_valid = lu_factor(&mut w.lu, &mut w.piv, n);
+            w.lu_valid = factor(w, n);
             w.h_at_last = w.lu_valid;
         } else if !check {
             w.h_at_last = false;
@@ -1034,9 +1039,7 @@ impl<T: RealField + Copy> Model<T> {
         w.g_last = w.g;
         w.m_last = *m;
         w.at_last = true;
-        // `h` is scratch until the next evaluation.
-        copy_square(&mut w.h, &w.h_last, n);
-        let negative = negative_pivots(&mut w.h, n);
+        let negative = w.negative;
         let pose = SpatialPose {
             position_m: Vector3::zeros(),
             rotation: Matrix3::identity(),
@@ -1120,9 +1123,49 @@ fn lu_solve<T: RealField + Copy>(a: &Mat<T>, piv: &[usize; D], b: &mut [T; D], n
     }
 }
 
-/// Negative pivots of the `LDLᵀ` factorisation of the symmetric part of `A` (the count of
-/// negative eigenvalues, by Sylvester's law of inertia); `None` at a zero pivot.
-fn negative_pivots<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
+/// Factorises `h_last` into `lu` for the Newton solves and records its inertia in
+/// `negative`: one `LDLᵀ` gives both when the tangent is positive definite (then it is
+/// stable without pivoting); otherwise LU with partial pivoting solves. False if singular.
+fn factor<T: RealField + Copy>(w: &mut Work<T>, n: usize) -> bool {
+    copy_square(&mut w.lu, &w.h_last, n);
+    w.negative = ldl_factor(&mut w.lu, n);
+    w.ldl = w.negative == Some(0);
+    if w.ldl {
+        return true;
+    }
+    copy_square(&mut w.lu, &w.h_last, n);
+    lu_factor(&mut w.lu, &mut w.piv, n)
+}
+
+/// Solves with the factors of [`factor`], in place.
+fn factor_solve<T: RealField + Copy>(w: &Work<T>, b: &mut [T; D], n: usize) {
+    if !w.ldl {
+        lu_solve(&w.lu, &w.piv, b, n);
+        return;
+    }
+    let a = &w.lu;
+    for k in 0..n {
+        let bk = b[k];
+        for i in k + 1..n {
+            b[i] -= a[i][k] * bk;
+        }
+    }
+    for k in 0..n {
+        b[k] /= a[k][k];
+    }
+    for k in (0..n).rev() {
+        let mut s = b[k];
+        for j in k + 1..n {
+            s -= a[j][k] * b[j];
+        }
+        b[k] = s;
+    }
+}
+
+/// `LDLᵀ` of the symmetric part of `A` in place (`L` below the diagonal, `D` on it) and its
+/// negative pivots (the count of negative eigenvalues, by Sylvester's law of inertia);
+/// `None` at a zero pivot.
+fn ldl_factor<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
     for i in 0..n {
         for j in i + 1..n {
             let s = (a[i][j] + a[j][i]) * c(0.5);
@@ -1147,6 +1190,7 @@ fn negative_pivots<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usiz
                     a[i][j] -= f * v;
                 }
             }
+            a[i][k] = f;
         }
     }
     Some(negative)
