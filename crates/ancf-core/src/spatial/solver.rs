@@ -369,6 +369,7 @@ impl<T: RealField + Copy> Model<T> {
     /// `(ΣF, Σ r × F)` of all loads (from a [`Pass::Totals`] pass); `record` receives the
     /// backbone.
     #[allow(clippy::too_many_arguments)]
+    // Not inlined, so that callgrind counts each pass apart (one call per evaluation).
     #[inline(never)]
     fn pass(
         &self,
@@ -633,6 +634,7 @@ impl<T: RealField + Copy> Model<T> {
     /// `m = (S − S_b) − r × (F − F_b)` is linear in the unknown totals `F = ΣF`,
     /// `S = Σ r × F`, so their coefficients are summed along the way and multiplied out at
     /// the end. Same numbers as the two passes of the tangent, to rounding.
+    // Not inlined, so that callgrind counts each pass apart (one call per evaluation).
     #[inline(never)]
     fn residual_pass(&self, q: &[T; D], lam: T, w: &mut Work<T>) {
         let robot = &self.robot;
