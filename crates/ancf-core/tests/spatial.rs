@@ -266,3 +266,117 @@ fn evaluation_cost() {
         th * 1e6
     );
 }
+
+/// A warm solve starts from the stored residual (shifted by the change of the chamber
+/// forces) and, at an unchanged equilibrium, reuses the tangent factorised there: both must
+/// give what a cold solve gives, including the stability verdict at the solution — checked
+/// on the Greenhill column past its limit (two negative pivots, Greenhill's closed form) and
+/// on the general arm (a fresh solver's cold solve as the independent answer).
+#[test]
+fn warm_shortcuts_agree_with_cold_solves() {
+    let l: f64 = 0.3;
+    let ei = 0.02;
+    let rho = 1.1 * 7.837347 * ei / (9.81 * l.powi(3));
+    let s = SpatialSection::new(l, ei, ei / 1.5)
+        .with_density(rho)
+        .with_even_chambers(3, 1e-6);
+    let column = SpatialRobot::new(&[s], [1.0, 0.0, 0.0, 0.0])
+        .unwrap()
+        .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+        .unwrap();
+    let mut solver = SpatialSolver::new(column);
+    let first = solver.solve(&[0.0, 0.0, 0.0]).unwrap();
+    let again = solver.solve(&[0.0, 0.0, 0.0]).unwrap();
+    assert_eq!(again.iterations, 0);
+    assert!(again.stability_at_solution);
+    assert_eq!((again.stable, again.negative_pivots), (false, 2));
+    assert_eq!(first.coefficients(), again.coefficients());
+
+    let mut solver = SpatialSolver::new(general());
+    let mut worst = 0.0f64;
+    let steps: [[f64; 6]; 4] = [
+        P,
+        [151.0, 20.0, 0.0, 80.0, 200.0, 10.0],
+        [151.0, 20.0, 0.0, 80.0, 200.0, 10.0],
+        [120.0, 0.0, 40.0, 100.0, 180.0, 0.0],
+    ];
+    for p in steps {
+        let warm = solver.solve(&p).unwrap();
+        let cold = SpatialSolver::new(general()).solve(&p).unwrap();
+        assert!(warm.stability_at_solution);
+        assert_eq!(
+            (warm.stable, warm.negative_pivots),
+            (cold.stable, cold.negative_pivots)
+        );
+        assert!(warm.residual_n_m < 1e-9, "{}", warm.residual_n_m);
+        for (a, b) in warm.coefficients().iter().zip(cold.coefficients()) {
+            worst = worst.max((a - b).abs());
+        }
+        let d = (warm.tip.position_m - cold.tip.position_m).norm();
+        assert!(d < 1e-10, "{p:?}: {d}");
+    }
+    println!("warm vs cold: coefficients within {worst:.1e} 1/m");
+    assert!(worst < 1e-8);
+}
+
+/// The bench's arm (`benches/spatial.rs`): the paper's sections, three chambers each.
+fn bench_arm(base: [f64; 4]) -> SpatialRobot<f64> {
+    let sections = [(0.0231, 1.3e-6), (0.0184, 1.45e-6)].map(|(ei, s)| {
+        SpatialSection::new(0.1528, ei, ei / 1.5)
+            .with_density(0.5)
+            .with_plate(0.011, 0.010)
+            .with_even_chambers(3, s)
+    });
+    SpatialRobot::new(&sections, base)
+        .unwrap()
+        .with_base_offset(0.011)
+        .unwrap()
+        .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+        .unwrap()
+        .with_payload(0.03)
+        .unwrap()
+}
+
+/// Per-solve cost of the bench's cases, for timing and instruction counts:
+/// `SPATIAL_REPS=N SPATIAL_CASE=cold|warm|kept|same cargo test --release -p ancf-core --test spatial
+/// solve_cost -- --ignored --nocapture` (under `valgrind --tool=callgrind`, the difference of
+/// two `SPATIAL_REPS` divided by their difference is the instructions per solve).
+#[test]
+#[ignore]
+fn solve_cost() {
+    let reps: usize = std::env::var("SPATIAL_REPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200);
+    let case = std::env::var("SPATIAL_CASE").unwrap_or_else(|_| "cold".into());
+    let h = 0.5f64.sqrt();
+    let cases = [
+        ([0.0, 1.0, 0.0, 0.0], [150.0, 0.0, 50.0, 0.0, 100.0, 100.0]),
+        ([h, 0.0, h, 0.0], [100.0, 20.0, 0.0, 0.0, 60.0, 120.0]),
+    ];
+    for (base, p) in cases {
+        let mut solver = SpatialSolver::new(bench_arm(base));
+        let mut next = p;
+        next[0] += 1.0;
+        solver.solve(&p).unwrap();
+        let t = std::time::Instant::now();
+        let mut it = 0;
+        for _ in 0..reps {
+            if case == "cold" {
+                it = solver.solve_cold(&p).unwrap().iterations;
+            } else if case == "same" {
+                it = solver.solve(&p).unwrap().iterations;
+                solver.solve(&p).unwrap();
+            } else {
+                // `kept`: the stability from the last factorised tangent.
+                solver.set_check_stability(case != "kept");
+                // One warm 1 kPa step per solve (there and back).
+                it = solver.solve(&next).unwrap().iterations;
+                solver.solve(&p).unwrap();
+            }
+        }
+        let per =
+            t.elapsed().as_secs_f64() / (reps as f64 * if case == "cold" { 1.0 } else { 2.0 });
+        println!("{case}: {:.1} µs per solve, {it} iterations", per * 1e6);
+    }
+}

@@ -44,10 +44,19 @@ const D: usize = MAX_SPATIAL_DOF;
 /// Newton iterations a load step may take before it is halved: a step that needs more has
 /// probably left the branch.
 const PATH_ITERATIONS: usize = 12;
-/// A chord step (kept tangent) must shrink the residual by this factor, or the tangent is
-/// refreshed: slower contraction costs more residuals than a new tangent.
-const CHORD_CONTRACTION: f64 = 0.1;
+/// A chord step (kept factorisation with Broyden's update) must shrink the residual by this
+/// factor, or the tangent is refreshed: slower contraction costs more residuals than a new
+/// tangent (one tangent ≈ 5 residuals). 0.2 took fewer instructions per cold solve than 0.1
+/// or 0.5 on the bench's arms.
+const CHORD_CONTRACTION: f64 = 0.2;
+/// Relative step tolerance of the intermediate load steps of a cold solve (the final one uses
+/// `√ε · 10⁻²`).
+const LOOSE_TOLERANCE: f64 = 1e2;
+/// Most Broyden steps kept on one factorisation before it is used plain again.
+const BROYDEN_STEPS: usize = 8;
 type Jac<T> = [[T; D]; 3];
+/// A residual pass's point, load factor and load totals `(ΣF, Σ r × F)`.
+type Totals<T> = ([T; D], T, Vector3<T>, Vector3<T>);
 type Mat<T> = [[T; D]; D];
 
 /// A point of the backbone with its material frame.
@@ -97,12 +106,27 @@ impl<T: RealField + Copy> SpatialSolution<T> {
 /// Scratch of one evaluation: totals, prefix sums and Jacobians.
 #[derive(Clone, Debug)]
 struct Work<T> {
-    /// The LU factors of `h_last` and their row swaps, kept for chord steps and warm starts.
+    /// The factors of `h_last` (see [`factor`]) and the LU's row swaps, kept for chord steps
+    /// and warm starts.
     lu: Mat<T>,
     piv: [usize; D],
     /// The last tangent factorised (its inertia is the stability).
     h_last: Mat<T>,
     lu_valid: bool,
+    /// Whether `lu` holds `LDLᵀ` factors (positive definite tangent) rather than LU.
+    ldl: bool,
+    /// Negative pivots of `h_last` (`None`: a zero pivot).
+    negative: Option<usize>,
+    /// The point, load factor and load totals `(ΣF, Σ r × F)` of the last residual pass.
+    totals: Option<Totals<T>>,
+    /// Whether `lu` and `h_last` are the tangent at the last equilibrium (the tangent does
+    /// not depend on the pressures: they load the `P₀` modes by a constant).
+    h_at_last: bool,
+    /// The residual at the last equilibrium and the moments it had (`at_last`): a warm
+    /// solve's first residual is it plus the change of the chamber forces, no chain pass.
+    g_last: [T; D],
+    m_last: [Vector3<T>; MAX_SPATIAL_SECTIONS],
+    at_last: bool,
     g: [T; D],
     h: Mat<T>,
     csum: [[T; 3]; D],
@@ -156,9 +180,10 @@ fn col(sec: usize, comp: usize, k: usize) -> usize {
 
 /// Equilibria of one [`SpatialRobot`], warm-started from the previous solve.
 ///
-/// Newton's method reuses a factorised tangent while it contracts (a chord step is kept
-/// only when it halves the residual, otherwise the tangent is refreshed), and a warm solve
-/// starts from the previous equilibrium with the tangent factorised there.
+/// Newton's method reuses a factorised tangent, improved by Broyden's update, while it
+/// contracts (a chord step is kept only when it shrinks the residual 5×, otherwise the
+/// tangent is refreshed), and a warm solve starts from the previous equilibrium with the
+/// tangent factorised there.
 #[derive(Clone, Debug)]
 pub struct SpatialSolver<T: RealField + Copy> {
     model: Model<T>,
@@ -206,6 +231,8 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     pub fn reset(&mut self) {
         self.last = None;
         self.work.lu_valid = false;
+        self.work.h_at_last = false;
+        self.work.at_last = false;
     }
 
     /// Whether each solve evaluates the tangent at its equilibrium for the stability report
@@ -248,11 +275,24 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         let mut iterations = 0;
         let mut q = [T::zero(); D];
         let mut done = false;
+        let mut same = false;
         if let Some(last) = self.last {
             q = last;
-            if let Some(it) = model.newton(&mut q, &m, T::one(), 12, w) {
+            let start = if w.at_last {
+                let mut g = w.g_last;
+                for (i, s) in model.robot.sections().iter().enumerate() {
+                    for comp in 0..3 {
+                        g[col(i, comp, 0)] += (w.m_last[i][comp] - m[i][comp]) * s.length_m;
+                    }
+                }
+                Some(g)
+            } else {
+                None
+            };
+            if let Some(it) = model.newton(&mut q, &m, T::one(), 12, false, start.as_ref(), w) {
                 iterations += it;
                 done = true;
+                same = it == 0;
             }
         }
         if !done {
@@ -260,6 +300,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             // grow in steps that are kept only when Newton converges quickly (so the path
             // cannot jump to another branch), halved otherwise.
             w.lu_valid = false;
+            w.h_at_last = false;
             q = model.unloaded(&m);
             let mut lam = T::zero();
             let mut dl = c::<T>(0.25);
@@ -272,7 +313,15 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 }
                 let next = (lam + dl).min(T::one());
                 let mut trial = q;
-                match model.newton(&mut trial, &m, next, PATH_ITERATIONS, w) {
+                match model.newton(
+                    &mut trial,
+                    &m,
+                    next,
+                    PATH_ITERATIONS,
+                    next < T::one(),
+                    None,
+                    w,
+                ) {
                     Some(it) => {
                         iterations += it;
                         q = trial;
@@ -287,7 +336,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             }
         }
         self.last = Some(q);
-        Ok(model.finish(q, &m, iterations, self.check_stability, w))
+        Ok(model.finish(q, &m, iterations, self.check_stability, same, w))
     }
 
     /// Solves cold, whatever was solved before.
@@ -320,6 +369,8 @@ impl<T: RealField + Copy> Model<T> {
     /// `(ΣF, Σ r × F)` of all loads (from a [`Pass::Totals`] pass); `record` receives the
     /// backbone.
     #[allow(clippy::too_many_arguments)]
+    // Not inlined, so that callgrind counts each pass apart (one call per evaluation).
+    #[inline(never)]
     fn pass(
         &self,
         q: &[T; D],
@@ -403,6 +454,7 @@ impl<T: RealField + Copy> Model<T> {
                     }
                     let psi = u * hh;
                     let turn = cayley(&psi);
+                    let mut acc = ([[zero; D]; 3], Matrix3::zeros());
                     // Two joints: at the link's start, then at its end.
                     for joint in 0..2 {
                         if pass != Pass::Totals {
@@ -418,6 +470,7 @@ impl<T: RealField + Copy> Model<T> {
                                 f_tot - f_b,
                                 (s_tot - s_b) - r.cross(&(f_tot - f_b)),
                                 jac,
+                                &mut acc,
                             );
                         }
                         rot *= turn;
@@ -432,6 +485,21 @@ impl<T: RealField + Copy> Model<T> {
                                     for a in 0..3 {
                                         w.jr[a][j] -= v[a];
                                     }
+                                }
+                            }
+                        }
+                    }
+                    if jac {
+                        let (z, ysum) = &acc;
+                        for comp in 0..3 {
+                            for k in 0..SPATIAL_MODES {
+                                let row = base + comp * SPATIAL_MODES + k;
+                                let sk = hh * pk[k];
+                                for j in 0..na {
+                                    w.h[row][j] -= sk * z[comp][j];
+                                }
+                                for a in 0..3 {
+                                    w.csum[row][a] += sk * ysum[(comp, a)];
                                 }
                             }
                         }
@@ -507,6 +575,7 @@ impl<T: RealField + Copy> Model<T> {
         f_p: Vector3<T>,
         m_p: Vector3<T>,
         jac: bool,
+        acc: &mut (Jac<T>, Matrix3<T>),
     ) {
         let half = c::<T>(0.5);
         let den = T::one() + psi.norm_squared() * c::<T>(0.25);
@@ -526,8 +595,10 @@ impl<T: RealField + Copy> Model<T> {
         let y = (Matrix3::identity() - ph) / den * rot.transpose();
         let mh = hat(&m_p);
         let fh = hat(&f_p);
-        // Z = Y ([m]ₓ jt + [F]ₓ jr − a_b) + ∂c/∂ψ (h/2) Φ.
-        let mut z = [[T::zero(); D]; 3];
+        // Z = Y ([m]ₓ jt + [F]ₓ jr − a_b) + ∂c/∂ψ (h/2) Φ, summed over the sub-step's two
+        // joints (same `ψ`, same rows) into `acc` with `Y`, and spread by the caller.
+        let (z, ysum) = acc;
+        *ysum += y;
         for j in 0..n {
             let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
             let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
@@ -535,7 +606,7 @@ impl<T: RealField + Copy> Model<T> {
             let x = mh * jt + fh * jr - ab;
             let v = y * x;
             for a in 0..3 {
-                z[a][j] = v[a];
+                z[a][j] += v[a];
             }
         }
         for cp in 0..3 {
@@ -543,18 +614,6 @@ impl<T: RealField + Copy> Model<T> {
                 let s = hh * pk[k];
                 for a in 0..3 {
                     z[a][base + cp * SPATIAL_MODES + k] += dcdpsi[(a, cp)] * s;
-                }
-            }
-        }
-        for comp in 0..3 {
-            for k in 0..SPATIAL_MODES {
-                let row = base + comp * SPATIAL_MODES + k;
-                let s = hh * pk[k];
-                for j in 0..n {
-                    w.h[row][j] -= s * z[comp][j];
-                }
-                for a in 0..3 {
-                    w.csum[row][a] += s * y[(comp, a)];
                 }
             }
         }
@@ -575,6 +634,8 @@ impl<T: RealField + Copy> Model<T> {
     /// `m = (S − S_b) − r × (F − F_b)` is linear in the unknown totals `F = ΣF`,
     /// `S = Σ r × F`, so their coefficients are summed along the way and multiplied out at
     /// the end. Same numbers as the two passes of the tangent, to rounding.
+    // Not inlined, so that callgrind counts each pass apart (one call per evaluation).
+    #[inline(never)]
     fn residual_pass(&self, q: &[T; D], lam: T, w: &mut Work<T>) {
         let robot = &self.robot;
         let n = self.dof();
@@ -602,21 +663,16 @@ impl<T: RealField + Copy> Model<T> {
                 let turn = cayley(&psi);
                 let den = T::one() + psi.norm_squared() * c::<T>(0.25);
                 let dlt = (Matrix3::identity() - hat(&psi) * half) / den;
+                // Both joints share `ψ` and the Legendre weights: sum their coefficients,
+                // then spread them over the sub-step's rows once.
+                let mut ys = Matrix3::zeros();
+                let mut yrs = Matrix3::zeros();
+                let mut ks = Vector3::zeros();
                 for joint in 0..2 {
                     let y = dlt * rot.transpose();
-                    let yr = y * hat(&r);
-                    let known = y * (r.cross(&f_b) - s_b);
-                    for comp in 0..3 {
-                        for k in 0..SPATIAL_MODES {
-                            let row = base + comp * SPATIAL_MODES + k;
-                            let sk = hh * pk[k];
-                            w.g[row] -= sk * known[comp];
-                            for a in 0..3 {
-                                gs[row][a] += sk * y[(comp, a)];
-                                gf[row][a] -= sk * yr[(comp, a)];
-                            }
-                        }
-                    }
+                    yrs += y * hat(&r);
+                    ks += y * (r.cross(&f_b) - s_b);
+                    ys += y;
                     rot *= turn;
                     if joint == 0 {
                         let t = rot * e3;
@@ -624,6 +680,17 @@ impl<T: RealField + Copy> Model<T> {
                         f_b += f;
                         s_b += (r + t * hh).cross(&f);
                         r += t * h;
+                    }
+                }
+                for comp in 0..3 {
+                    for k in 0..SPATIAL_MODES {
+                        let row = base + comp * SPATIAL_MODES + k;
+                        let sk = hh * pk[k];
+                        w.g[row] -= sk * ks[comp];
+                        for a in 0..3 {
+                            gs[row][a] += sk * ys[(comp, a)];
+                            gf[row][a] -= sk * yrs[(comp, a)];
+                        }
                     }
                 }
             }
@@ -643,6 +710,7 @@ impl<T: RealField + Copy> Model<T> {
             }
             w.g[row] -= acc;
         }
+        w.totals = Some((*q, lam, f_b, s_b));
     }
 
     /// Residual (and with `tangent` the tangent) at `q`, loads scaled by `lam`.
@@ -658,11 +726,18 @@ impl<T: RealField + Copy> Model<T> {
         let n = self.dof();
         w.g = [zero; D];
         if tangent {
-            w.h = [[zero; D]; D];
-        }
-        if tangent {
-            let none = (Vector3::zeros(), Vector3::zeros());
-            let totals = self.pass(q, lam, Pass::Totals, none, w, None);
+            for row in w.h[..n].iter_mut() {
+                row[..n].fill(zero);
+            }
+            // The load totals of the residual just evaluated at this point (Newton refreshes
+            // the tangent where it has the residual), else a pass for them.
+            let totals = match w.totals {
+                Some((tq, tl, f, s)) if tl == lam && tq[..n] == q[..n] => (f, s),
+                _ => {
+                    let none = (Vector3::zeros(), Vector3::zeros());
+                    self.pass(q, lam, Pass::Totals, none, w, None)
+                }
+            };
             self.pass(q, lam, Pass::Tangent, totals, w, None);
         } else {
             self.residual_pass(q, lam, w);
@@ -693,6 +768,13 @@ impl<T: RealField + Copy> Model<T> {
             piv: [0; D],
             h_last: [[zero; D]; D],
             lu_valid: false,
+            ldl: false,
+            negative: None,
+            totals: None,
+            h_at_last: false,
+            g_last: [zero; D],
+            m_last: [Vector3::zeros(); MAX_SPATIAL_SECTIONS],
+            at_last: false,
             g: [zero; D],
             h: [[zero; D]; D],
             csum: [[zero; 3]; D],
@@ -792,19 +874,25 @@ impl<T: RealField + Copy> Model<T> {
     }
 
     /// Newton at load factor `lam` from `q`; the iteration count on convergence. A chord
-    /// step with the kept factorisation is kept when it shrinks the residual by `CHORD_CONTRACTION`; otherwise the
-    /// tangent is refreshed at the same point. Fresh steps backtrack on the residual's size
+    /// step with the kept factorisation (and Broyden's update of it by the full steps since)
+    /// is kept when it shrinks the residual by `CHORD_CONTRACTION`; otherwise the tangent is
+    /// refreshed at the same point. Fresh steps backtrack on the residual's size
     /// (not the energy: unstable equilibria are saddles and must be found too).
+    #[allow(clippy::too_many_arguments)]
     fn newton(
         &self,
         q: &mut [T; D],
         m: &[Vector3<T>; MAX_SPATIAL_SECTIONS],
         lam: T,
         max_iter: usize,
+        loose: bool,
+        start: Option<&[T; D]>,
         w: &mut Work<T>,
     ) -> Option<usize> {
         let n = self.dof();
-        let tol = T::default_epsilon().sqrt() * c(1e-2);
+        // A point on the way (`loose`) needs only to be on the branch: the next load step
+        // starts from it, and only the last one is converged to the full tolerance.
+        let tol = T::default_epsilon().sqrt() * c(if loose { LOOSE_TOLERANCE } else { 1e-2 });
         let floor = T::default_epsilon() * c(1e3);
         let norm = |v: &[T; D]| v[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
         // A residual this small moves `q` by less than the step tolerance (the smallest
@@ -815,7 +903,10 @@ impl<T: RealField + Copy> Model<T> {
         let sections = self.robot.sections();
         let kmin = sections.iter().fold(kq(&sections[0]), |a, s| a.min(kq(s)));
         let small = |r: T, q: &[T; D]| r <= tol * kmin * (T::one() + norm(q));
-        self.evaluate(q, m, lam, false, w);
+        match start {
+            Some(g) => w.g = *g,
+            None => self.evaluate(q, m, lam, false, w),
+        }
         let mut r0 = norm(&w.g);
         if !r0.is_finite() {
             return None;
@@ -823,20 +914,49 @@ impl<T: RealField + Copy> Model<T> {
         if small(r0, q) {
             return Some(0);
         }
+        // Broyden's "good" update of the kept factorisation: the full steps taken since it
+        // (`sb`, `nb` of them) and their squared lengths. Chord steps alone contract linearly
+        // (17× per residual on the cold path's last load step); with the update the rate is
+        // superlinear, for two dot products per stored step.
+        let mut sb = [[T::zero(); D]; BROYDEN_STEPS];
+        let mut ss = [T::zero(); BROYDEN_STEPS];
+        let mut nb = 0;
         for it in 0..max_iter {
             let fresh = !w.lu_valid;
             if fresh {
+                nb = 0;
+                w.h_at_last = false;
                 self.evaluate(q, m, lam, true, w);
-                w.h_last = w.h;
-                w.lu = w.h;
-                if !lu_factor(&mut w.lu, &mut w.piv, n) {
+                copy_square(&mut w.h_last, &w.h, n);
+                if !factor(w, n) {
                     return None;
                 }
                 w.lu_valid = true;
             }
             let g0 = w.g;
             let mut step = w.g;
-            lu_solve(&w.lu, &w.piv, &mut step, n);
+            factor_solve(w, &mut step, n);
+            if nb > 0 {
+                // B⁻¹ = Πⱼ (I + sⱼ₊₁ sⱼᵀ/|sⱼ|²) B₀⁻¹ (Kelley, Iterative Methods, §7.3):
+                // `step` is −z, so the products apply to it unchanged.
+                for j in 0..nb - 1 {
+                    let d = dot(&sb[j], &step, n) / ss[j];
+                    for i in 0..n {
+                        step[i] += sb[j + 1][i] * d;
+                    }
+                }
+                let den = T::one() + dot(&sb[nb - 1], &step, n) / ss[nb - 1];
+                if den.abs() < c(0.1) || !den.is_finite() {
+                    // The update degenerates: start again from the factorisation.
+                    nb = 0;
+                    step = w.g;
+                    factor_solve(w, &mut step, n);
+                } else {
+                    for x in step[..n].iter_mut() {
+                        *x /= den;
+                    }
+                }
+            }
             let smax = norm(&step);
             if !smax.is_finite() {
                 w.lu_valid = false;
@@ -868,6 +988,22 @@ impl<T: RealField + Copy> Model<T> {
             if !r1.is_finite() {
                 return None;
             }
+            // Keep a full step for the update (a backtracked one is not a secant of `B`).
+            if alpha == T::one() {
+                if nb == BROYDEN_STEPS {
+                    nb = 0;
+                } else {
+                    for i in 0..n {
+                        sb[nb][i] = -step[i];
+                    }
+                    ss[nb] = dot(&sb[nb], &sb[nb], n);
+                    if ss[nb] > T::zero() {
+                        nb += 1;
+                    }
+                }
+            } else {
+                nb = 0;
+            }
             *q = trial;
             r0 = r1;
             if smax * alpha <= tol * (T::one() + norm(q)) || small(r1, q) {
@@ -883,22 +1019,29 @@ impl<T: RealField + Copy> Model<T> {
         m: &[Vector3<T>; MAX_SPATIAL_SECTIONS],
         iterations: usize,
         check: bool,
+        same: bool,
         w: &mut Work<T>,
     ) -> SpatialSolution<T> {
         let n = self.dof();
-        if check {
+        if check && !(same && w.h_at_last && w.lu_valid) {
             // The tangent at the equilibrium: its inertia, and the best chord matrix for the
             // next warm start.
             self.evaluate(&q, m, T::one(), true, w);
-            w.h_last = w.h;
-            w.lu = w.h;
-            w.lu_valid = lu_factor(&mut w.lu, &mut w.piv, n);
+            copy_square(&mut w.h_last, &w.h, n);
+            w.lu_valid = factor(w, n);
+            w.h_at_last = w.lu_valid;
+        } else if !check {
+            w.h_at_last = false;
         }
+        // Otherwise (`same`) the solve did not move from the last equilibrium, where the
+        // tangent was factorised.
         // Otherwise `w.g` already holds the residual at `q` and full load: Newton's last
         // evaluation was at its accepted iterate.
         let residual = w.g[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
-        let mut h = w.h_last;
-        let negative = negative_pivots(&mut h, n);
+        w.g_last = w.g;
+        w.m_last = *m;
+        w.at_last = true;
+        let negative = w.negative;
         let pose = SpatialPose {
             position_m: Vector3::zeros(),
             rotation: Matrix3::identity(),
@@ -918,6 +1061,20 @@ impl<T: RealField + Copy> Model<T> {
         let none = (Vector3::zeros(), Vector3::zeros());
         self.pass(&q, T::one(), Pass::Totals, none, w, Some(&mut sol));
         sol
+    }
+}
+
+fn dot<T: RealField + Copy>(a: &[T; D], b: &[T; D], n: usize) -> T {
+    a[..n]
+        .iter()
+        .zip(&b[..n])
+        .fold(T::zero(), |acc, (x, y)| acc + *x * *y)
+}
+
+/// The leading `n × n` block of `src` into `dst` (the rest is never read).
+fn copy_square<T: Copy>(dst: &mut Mat<T>, src: &Mat<T>, n: usize) {
+    for (d, s) in dst[..n].iter_mut().zip(&src[..n]) {
+        d[..n].copy_from_slice(&s[..n]);
     }
 }
 
@@ -968,9 +1125,49 @@ fn lu_solve<T: RealField + Copy>(a: &Mat<T>, piv: &[usize; D], b: &mut [T; D], n
     }
 }
 
-/// Negative pivots of the `LDLᵀ` factorisation of the symmetric part of `A` (the count of
-/// negative eigenvalues, by Sylvester's law of inertia); `None` at a zero pivot.
-fn negative_pivots<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
+/// Factorises `h_last` into `lu` for the Newton solves and records its inertia in
+/// `negative`: one `LDLᵀ` gives both when the tangent is positive definite (then it is
+/// stable without pivoting); otherwise LU with partial pivoting solves. False if singular.
+fn factor<T: RealField + Copy>(w: &mut Work<T>, n: usize) -> bool {
+    copy_square(&mut w.lu, &w.h_last, n);
+    w.negative = ldl_factor(&mut w.lu, n);
+    w.ldl = w.negative == Some(0);
+    if w.ldl {
+        return true;
+    }
+    copy_square(&mut w.lu, &w.h_last, n);
+    lu_factor(&mut w.lu, &mut w.piv, n)
+}
+
+/// Solves with the factors of [`factor`], in place.
+fn factor_solve<T: RealField + Copy>(w: &Work<T>, b: &mut [T; D], n: usize) {
+    if !w.ldl {
+        lu_solve(&w.lu, &w.piv, b, n);
+        return;
+    }
+    let a = &w.lu;
+    for k in 0..n {
+        let bk = b[k];
+        for i in k + 1..n {
+            b[i] -= a[i][k] * bk;
+        }
+    }
+    for k in 0..n {
+        b[k] /= a[k][k];
+    }
+    for k in (0..n).rev() {
+        let mut s = b[k];
+        for j in k + 1..n {
+            s -= a[j][k] * b[j];
+        }
+        b[k] = s;
+    }
+}
+
+/// `LDLᵀ` of the symmetric part of `A` in place (`L` below the diagonal, `D` on it) and its
+/// negative pivots (the count of negative eigenvalues, by Sylvester's law of inertia);
+/// `None` at a zero pivot.
+fn ldl_factor<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
     for i in 0..n {
         for j in i + 1..n {
             let s = (a[i][j] + a[j][i]) * c(0.5);
@@ -995,6 +1192,7 @@ fn negative_pivots<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usiz
                     a[i][j] -= f * v;
                 }
             }
+            a[i][k] = f;
         }
     }
     Some(negative)
