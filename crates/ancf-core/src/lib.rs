@@ -55,6 +55,10 @@ pub use spatial::{
     SpatialSolver, MAX_SPATIAL_CHAMBERS, MAX_SPATIAL_DOF, MAX_SPATIAL_NODES, MAX_SPATIAL_SECTIONS,
     SPATIAL_DOF_PER_SECTION, SPATIAL_LINKS, SPATIAL_MODES,
 };
+pub use spatial::{
+    SpatialInverse, SpatialInverseError, SpatialInverseSolution, TipPressureJacobian,
+    MAX_SPATIAL_PRESSURES,
+};
 pub use track::{Continuity, PointStatus, TrackPoint, Tracker};
 
 /// Node capacity that suits hosts: up to 64 elements in all.

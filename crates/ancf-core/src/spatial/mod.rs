@@ -11,11 +11,14 @@
 //! `τ (sin α, −cos α, 0)`, acting on every cross section of its section as the preferred
 //! curvature `û = K⁻¹ M`, `K = diag(EI, EI, GJ)`.
 
+mod inverse;
 mod robot;
 mod solver;
 
+pub use inverse::{SpatialInverse, SpatialInverseError, SpatialInverseSolution};
 pub use robot::{
     Chamber, SpatialError, SpatialRobot, SpatialSection, MAX_SPATIAL_CHAMBERS, MAX_SPATIAL_DOF,
     MAX_SPATIAL_SECTIONS, SPATIAL_DOF_PER_SECTION, SPATIAL_MODES,
 };
 pub use solver::{SpatialPose, SpatialSolution, SpatialSolver, MAX_SPATIAL_NODES, SPATIAL_LINKS};
+pub use solver::{TipPressureJacobian, MAX_SPATIAL_PRESSURES};

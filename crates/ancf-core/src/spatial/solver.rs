@@ -1197,3 +1197,68 @@ fn ldl_factor<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
     }
     Some(negative)
 }
+
+// ===== Accessors for the spatial inverse (`spatial/inverse.rs`). Additive only: they read
+// the state a solve leaves behind (the tangent factorised at the equilibrium and the tip
+// Jacobians of its tangent pass) and change nothing. =====
+impl<T: RealField + Copy> SpatialSolver<T> {
+    /// The tip's sensitivity to the chamber pressures at the last equilibrium: position
+    /// `∂r_tip/∂p` (m/kPa) and rotation `∂θ_tip/∂p` (rad/kPa, the spatial angle, `δR = [δθ]ₓ R`),
+    /// one column per chamber (robot order). From the implicit function theorem on
+    /// `Q(q, p) = K q − B p − Q_loads(q) = 0`: `∂q/∂p = H⁻¹ B`, with `H` the tangent
+    /// factorised at the equilibrium and `B` constant (chambers load only the `P₀` modes
+    /// with `l · 1000 S (sin α, −cos α, 0)` per kPa); then `J_tip ∂q/∂p`.
+    ///
+    /// `None` unless the last call was a successful solve with the stability check on (the
+    /// default), so that the factorisation and the tip Jacobians belong to that
+    /// equilibrium, and its tangent is regular.
+    pub fn tip_pressure_jacobian(&self) -> Option<TipPressureJacobian<T>> {
+        let w = &self.work;
+        if self.last.is_none() || !self.check_stability || !w.lu_valid {
+            return None;
+        }
+        let n = self.model.dof();
+        let zero = T::zero();
+        let mut out = TipPressureJacobian {
+            position_m_kpa: [[zero; MAX_SPATIAL_PRESSURES]; 3],
+            rotation_rad_kpa: [[zero; MAX_SPATIAL_PRESSURES]; 3],
+        };
+        let mut j = 0;
+        for (i, s) in self.model.robot.sections().iter().enumerate() {
+            for ch in &s.chamber[..s.chambers] {
+                let tau = c::<T>(1000.0) * ch.coefficient_m3 * s.length_m;
+                let mut dq = [zero; D];
+                dq[col(i, 0, 0)] = ch.angle_rad.sin() * tau;
+                dq[col(i, 1, 0)] = -ch.angle_rad.cos() * tau;
+                lu_solve(&w.lu, &w.piv, &mut dq, n);
+                for a in 0..3 {
+                    let (mut dr, mut dt) = (zero, zero);
+                    for k in 0..n {
+                        dr += w.jr[a][k] * dq[k];
+                        dt += w.jt[a][k] * dq[k];
+                    }
+                    if !(dr.is_finite() && dt.is_finite()) {
+                        return None;
+                    }
+                    out.position_m_kpa[a][j] = dr;
+                    out.rotation_rad_kpa[a][j] = dt;
+                }
+                j += 1;
+            }
+        }
+        Some(out)
+    }
+}
+
+/// Most chamber pressures of a spatial robot.
+pub const MAX_SPATIAL_PRESSURES: usize = MAX_SPATIAL_SECTIONS * super::robot::MAX_SPATIAL_CHAMBERS;
+
+/// [`SpatialSolver::tip_pressure_jacobian`]: rows are the global `x, y, z`, columns the
+/// chambers (the first [`SpatialRobot::chamber_count`] are used).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TipPressureJacobian<T> {
+    /// `∂r_tip/∂p`, m/kPa.
+    pub position_m_kpa: [[T; MAX_SPATIAL_PRESSURES]; 3],
+    /// `∂θ_tip/∂p`, rad/kPa (the tip frame turns by `[δθ]ₓ R`).
+    pub rotation_rad_kpa: [[T; MAX_SPATIAL_PRESSURES]; 3],
+}
