@@ -238,30 +238,49 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             let l = self.solver.robot().length_m();
             l * l * T::default_epsilon() * c(10.0)
         };
+        let lim = self.limit;
+        let scaled = |p: &[T; P]| {
+            let mut x = [T::zero(); P];
+            for j in 0..n {
+                x[j] = p[j] / lim[j];
+            }
+            x
+        };
+        let sq = |x: &[T; P]| x[..n].iter().fold(T::zero(), |a, v| a + *v * *v);
         let mut p = self.last.unwrap_or([T::zero(); P]);
         let mut eq = self.solver.solve(&p[..n])?;
         let mut solves = 1;
         let mut dist = (target - eq.tip.position_m).norm();
+        // Penalty of the exact merit `|x|² + μ |target − tip|`: above the multiplier's size,
+        // so the SQP step descends it; never lowered within a solve.
+        let mut mu = T::zero();
         for _ in 0..MAX_ITERATIONS {
             let jac = self
                 .solver
                 .tip_pressure_jacobian()
                 .ok_or(SpatialInverseError::Singular)?;
-            let e = target - eq.tip.position_m;
+            let x0 = scaled(&p);
             let mut a = [[T::zero(); P]; 3];
-            let mut d = [e.x, e.y, e.z];
             for (r, row) in a.iter_mut().enumerate() {
                 for j in 0..n {
-                    row[j] = jac.position_m_kpa[r][j] * self.limit[j];
-                    d[r] += row[j] * (p[j] / self.limit[j]);
+                    row[j] = jac.position_m_kpa[r][j] * lim[j];
                 }
             }
-            let x = box_min_norm(&a, &d, n, reg);
-            let mut delta = [T::zero(); P];
+            // d = e + A x₀: the linearised tip equation `A x = d`.
+            let lin = |e: Vector3<T>, x: &[T; P]| {
+                let mut d = [e.x, e.y, e.z];
+                for r in 0..3 {
+                    for j in 0..n {
+                        d[r] += a[r][j] * x[j];
+                    }
+                }
+                d
+            };
+            let e = target - eq.tip.position_m;
+            let (x, lam) = box_min_norm(&a, &lin(e, &x0), &[T::zero(); P], n, reg);
             let mut smax = T::zero();
             for j in 0..n {
-                delta[j] = x[j] * self.limit[j] - p[j];
-                smax = smax.max((delta[j] / self.limit[j]).abs());
+                smax = smax.max((x[j] - x0[j]).abs());
             }
             if smax <= step_tol {
                 if dist <= tol {
@@ -269,25 +288,62 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 }
                 return Err(self.unreachable(dist));
             }
+            let lam_norm = (lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2]).sqrt();
+            mu = mu.max(lam_norm * c(3.0));
+            let f0 = sq(&x0);
+            let merit0 = f0 + mu * dist;
+            // Directional derivative of the merit along the step: ∇f·δ − μ |e|.
+            let mut slope = -mu * dist;
+            for j in 0..n {
+                slope += c::<T>(2.0) * x0[j] * (x[j] - x0[j]);
+            }
+            let slope = slope.min(T::zero());
             // Damped: at most half of each limit per step, so the path stays on its branch.
             let mut alpha = T::one().min(c::<T>(0.5) / smax);
             let mut accepted = false;
-            for _ in 0..20 {
+            let mut tried_soc = false;
+            let mut k = 0;
+            while k < 24 {
+                k += 1;
+                let mut xt = [T::zero(); P];
+                for j in 0..n {
+                    xt[j] = x0[j] + (x[j] - x0[j]) * alpha;
+                }
                 let mut trial = [T::zero(); P];
                 for j in 0..n {
-                    trial[j] = (p[j] + delta[j] * alpha).max(T::zero()).min(self.limit[j]);
+                    trial[j] = (xt[j] * lim[j]).max(T::zero()).min(lim[j]);
                 }
                 solves += 1;
-                if let Ok(next) = self.solver.solve(&trial[..n]) {
-                    let d1 = (target - next.tip.position_m).norm();
-                    // Closer, or already within a few tolerances (then the step only lowers
-                    // the criterion).
-                    if d1 <= dist * (T::one() - alpha * c(1e-4)) || d1 <= tol * c(4.0) {
-                        p = trial;
-                        eq = next;
-                        dist = d1;
-                        accepted = true;
-                        break;
+                let Ok(next) = self.solver.solve(&trial[..n]) else {
+                    alpha *= c(0.5);
+                    continue;
+                };
+                let e1 = target - next.tip.position_m;
+                let d1 = e1.norm();
+                let ok = |xx: &[T; P], dd: T| {
+                    sq(xx) + mu * dd <= merit0 + slope * alpha * c(1e-4) || dd <= tol
+                };
+                if ok(&xt, d1) {
+                    (p, eq, dist, accepted) = (trial, next, d1, true);
+                    break;
+                }
+                if alpha == T::one() && !tried_soc {
+                    // Second-order correction (against the Maratos effect: a full SQP step
+                    // can look worse only through the tip's curvature): the least correction
+                    // `A δ = target − tip(trial)` with the same linearisation.
+                    tried_soc = true;
+                    let (xs, _) = box_min_norm(&a, &lin(e1, &xt), &xt, n, reg);
+                    let mut soc = [T::zero(); P];
+                    for j in 0..n {
+                        soc[j] = (xs[j] * lim[j]).max(T::zero()).min(lim[j]);
+                    }
+                    solves += 1;
+                    if let Ok(next) = self.solver.solve(&soc[..n]) {
+                        let d2 = (target - next.tip.position_m).norm();
+                        if ok(&scaled(&soc), d2) {
+                            (p, eq, dist, accepted) = (soc, next, d2, true);
+                            break;
+                        }
                     }
                 }
                 alpha *= c(0.5);
@@ -332,52 +388,60 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     }
 }
 
-/// `ψ(z) = ∫ clamp(z, 0, 1)`: the dual's pieces.
-fn psi<T: RealField + Copy>(z: T) -> T {
-    let half = c::<T>(0.5);
-    if z <= T::zero() {
-        T::zero()
-    } else if z < T::one() {
-        z * z * half
-    } else {
-        z - half
-    }
-}
-
-/// The least `|x|²` with `A x = d` and `0 ≤ x ≤ 1` (`A` three rows, `n ≤` [`P`] columns),
-/// through its dual: `x = clamp(Aᵀλ, 0, 1)` where `λ` minimises the convex
-/// `φ(λ) = Σ ψ((Aᵀλ)ᵢ) − dᵀλ + ½ ε |λ|²`. When `A x = d` has no solution in the box, `ε`
-/// makes the answer the box point nearest to it in `|A x − d|` (to `O(ε)`).
-fn box_min_norm<T: RealField + Copy>(a: &[[T; P]; 3], d: &[T; 3], n: usize, reg: T) -> [T; P] {
+/// The least `|x − x_c|²` with `A x = d` and `0 ≤ x ≤ 1` (`A` three rows, `n ≤` [`P`]
+/// columns) and its multiplier `λ`, through the dual: `x = clamp(x_c + Aᵀλ, 0, 1)` where `λ`
+/// minimises the convex, piecewise quadratic `φ(λ) = Σ ψ((x_c + Aᵀλ)ᵢ) − dᵀλ + ½ ε |λ|²`
+/// (`ψ' = clamp`). Newton's method on the
+/// pieces with an exact line search (`φ'` along a line is piecewise linear: its root is
+/// found between the sorted breakpoints), so a step that stays in its piece is the exact
+/// minimiser. When `A x = d` has no solution in the box, `ε` makes the answer the box point
+/// nearest to it in `|A x − d|` (to `O(ε)`).
+fn box_min_norm<T: RealField + Copy>(
+    a: &[[T; P]; 3],
+    d: &[T; 3],
+    xc: &[T; P],
+    n: usize,
+    reg: T,
+) -> ([T; P], [T; 3]) {
     let zero = T::zero();
+    let one = T::one();
+    let clamp = |z: T| z.max(zero).min(one);
     let z_of = |lam: &[T; 3]| {
         let mut z = [zero; P];
         for (j, zj) in z.iter_mut().enumerate().take(n) {
-            *zj = a[0][j] * lam[0] + a[1][j] * lam[1] + a[2][j] * lam[2];
+            *zj = xc[j] + a[0][j] * lam[0] + a[1][j] * lam[1] + a[2][j] * lam[2];
         }
         z
-    };
-    let phi = |lam: &[T; 3]| {
-        let z = z_of(lam);
-        let mut f = zero;
-        for zj in &z[..n] {
-            f += psi(*zj);
-        }
-        for r in 0..3 {
-            f += lam[r] * (reg * lam[r] * c(0.5) - d[r]);
-        }
-        f
     };
     let free_of = |z: &[T; P]| {
         let mut m = 0u32;
         for (j, zj) in z.iter().enumerate().take(n) {
-            if *zj > zero && *zj < T::one() {
+            // Closed: at a kink either side's curvature is a valid generalised Hessian, and
+            // counting the chamber keeps the Newton matrix from collapsing to `ε I`.
+            if *zj >= zero && *zj <= one {
                 m |= 1 << j;
             }
         }
         m
     };
-    let mut lam = [zero; 3];
+    // Start from the unbounded answer, `λ = (A Aᵀ + ε I)⁻¹ (d − A x_c)`: the solution
+    // whenever no bound is active.
+    let mut h = [[zero; 3]; 3];
+    for (r, row) in h.iter_mut().enumerate() {
+        row[r] = reg;
+        for (s, v) in row.iter_mut().enumerate() {
+            for j in 0..n {
+                *v += a[r][j] * a[s][j];
+            }
+        }
+    }
+    let mut dc = *d;
+    for (r, v) in dc.iter_mut().enumerate() {
+        for j in 0..n {
+            *v -= a[r][j] * xc[j];
+        }
+    }
+    let mut lam = solve3(&h, &dc).unwrap_or([zero; 3]);
     let mut z = z_of(&lam);
     for _ in 0..QP_ITERATIONS {
         let free = free_of(&z);
@@ -389,7 +453,7 @@ fn box_min_norm<T: RealField + Copy>(a: &[[T; P]; 3], d: &[T; 3], n: usize, reg:
             h[r][r] = reg;
         }
         for j in 0..n {
-            let x = z[j].max(zero).min(T::one());
+            let x = clamp(z[j]);
             for r in 0..3 {
                 g[r] += a[r][j] * x;
             }
@@ -401,42 +465,92 @@ fn box_min_norm<T: RealField + Copy>(a: &[[T; P]; 3], d: &[T; 3], n: usize, reg:
                 }
             }
         }
-        let Some(step) = solve3(&h, &g) else { break };
-        let slope = -(g[0] * step[0] + g[1] * step[1] + g[2] * step[2]);
-        if !(slope < zero) {
+        let Some(s) = solve3(&h, &g) else { break };
+        // Along λ(t) = λ − t s: z_j(t) = z_j − t w_j and −φ'(t) = D(t), nonincreasing.
+        let mut w = [zero; P];
+        for (j, wj) in w.iter_mut().enumerate().take(n) {
+            *wj = a[0][j] * s[0] + a[1][j] * s[1] + a[2][j] * s[2];
+        }
+        let sd = s[0] * d[0] + s[1] * d[1] + s[2] * d[2];
+        let sl = s[0] * lam[0] + s[1] * lam[1] + s[2] * lam[2];
+        let ss = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+        let dd = |t: T| {
+            let mut acc = reg * (sl - t * ss) - sd;
+            for j in 0..n {
+                acc += w[j] * clamp(z[j] - t * w[j]);
+            }
+            acc
+        };
+        let d0 = dd(zero);
+        if !(d0 > zero) {
             break;
         }
-        let f0 = phi(&lam);
-        let mut t = T::one();
-        let mut moved = false;
-        for _ in 0..40 {
-            let trial = [
-                lam[0] - step[0] * t,
-                lam[1] - step[1] * t,
-                lam[2] - step[2] * t,
-            ];
-            if phi(&trial) <= f0 + slope * t * c(1e-4) {
-                lam = trial;
-                moved = true;
+        // Breakpoints t > 0 where a chamber meets a bound, sorted.
+        let mut bp = [zero; 2 * P];
+        let mut nb = 0;
+        for j in 0..n {
+            if w[j] != zero {
+                for bound in [zero, one] {
+                    let t = (z[j] - bound) / w[j];
+                    if t > zero && t.is_finite() {
+                        bp[nb] = t;
+                        nb += 1;
+                    }
+                }
+            }
+        }
+        for i in 1..nb {
+            let mut k = i;
+            while k > 0 && bp[k - 1] > bp[k] {
+                bp.swap(k - 1, k);
+                k -= 1;
+            }
+        }
+        let (mut t0, mut d_prev) = (zero, d0);
+        let mut t = None;
+        for &tk in &bp[..nb] {
+            let dk = dd(tk);
+            if dk <= zero {
+                t = Some(t0 + (tk - t0) * d_prev / (d_prev - dk));
                 break;
             }
-            t *= c(0.5);
+            (t0, d_prev) = (tk, dk);
         }
-        if !moved {
+        let t = match t {
+            Some(t) => t,
+            None => {
+                // Past the last breakpoint D is linear: its slope from one more point.
+                let t1 = t0 + one;
+                let slope = d_prev - dd(t1);
+                if !(slope > zero) {
+                    break;
+                }
+                t0 + d_prev / slope
+            }
+        };
+        if !t.is_finite() {
             break;
+        }
+        let old = lam;
+        for r in 0..3 {
+            lam[r] -= s[r] * t;
         }
         z = z_of(&lam);
         // A full step that keeps the free set is the exact minimiser of this piece, hence of
-        // the convex dual.
-        if t == T::one() && free_of(&z) == free {
+        // the convex dual; a step that no longer moves λ ends the iteration too.
+        let moved = (0..3).fold(zero, |m, r| m.max((lam[r] - old[r]).abs()));
+        let size = (0..3).fold(zero, |m, r| m.max(lam[r].abs()));
+        if (free_of(&z) == free && (t - one).abs() <= c(1e-9))
+            || moved <= size * T::default_epsilon()
+        {
             break;
         }
     }
     let mut x = [zero; P];
     for j in 0..n {
-        x[j] = z[j].max(zero).min(T::one());
+        x[j] = clamp(z[j]);
     }
-    x
+    (x, lam)
 }
 
 /// `H⁻¹ g` for a symmetric positive definite 3×3 `H` (Cholesky); `None` if it is not.
