@@ -436,6 +436,13 @@ fn circle_is_tracked_continuously_and_closes() {
                 solves += sol.forward_solves;
             }
             if let Some(q) = &prev {
+                let j = p
+                    .iter()
+                    .zip(q)
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                if j > 10.0 {
+                    println!("{name} {k}: {q:?} -> {p:?}");
+                }
                 jump = jump.max(
                     p.iter()
                         .zip(q)

@@ -43,7 +43,7 @@ use crate::scalar::c;
 
 const P: usize = MAX_SPATIAL_PRESSURES;
 /// Outer (forward solve) iterations before giving up.
-const MAX_ITERATIONS: usize = 60;
+const MAX_ITERATIONS: usize = 300;
 /// Dual Newton steps of one linearised problem (each piece's step is exact; this bounds
 /// the line-search fallback).
 const QP_ITERATIONS: usize = 40;
@@ -143,7 +143,7 @@ pub struct SpatialInverse<T: RealField + Copy> {
 
 impl<T: RealField + Copy> SpatialInverse<T> {
     /// An inverse for this robot with a pressure limit per chamber (kPa, finite, > 0). The
-    /// tip tolerance defaults to `10⁻² √ε` of the arm's length (5·10⁻¹¹ m for the paper
+    /// tip tolerance defaults to `0.1 √ε` of the arm's length (5·10⁻¹⁰ m for the paper
     /// arm in `f64`).
     pub fn new(robot: SpatialRobot<T>, limits_kpa: &[T]) -> Result<Self, SpatialInverseError> {
         let count = robot.chamber_count();
@@ -160,7 +160,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             }
             limit[j] = l;
         }
-        let tolerance_m = robot.length_m() * T::default_epsilon().sqrt() * c(1e-2);
+        let tolerance_m = robot.length_m() * T::default_epsilon().sqrt() * c(1e-1);
         Ok(SpatialInverse {
             solver: SpatialSolver::new(robot),
             limit,
@@ -251,9 +251,10 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         let mut eq = self.solver.solve(&p[..n])?;
         let mut solves = 1;
         let mut dist = (target - eq.tip.position_m).norm();
-        // Penalty of the exact merit `|x|² + μ |target − tip|`: above the multiplier's size,
-        // so the SQP step descends it; never lowered within a solve.
-        let mut mu = T::zero();
+        // Penalty of the exact merit `|x|² + μ |target − tip|`: 1.5 times the multiplier's
+        // size (of `|x|²`, so `2|λ|`) at each step, so the SQP step descends it. Set afresh
+        // each step: one far, out-of-reach linearisation (huge `λ`) would otherwise leave a
+        // merit that only sees the distance (the Maratos effect near the solution).
         for _ in 0..MAX_ITERATIONS {
             let jac = self
                 .solver
@@ -288,8 +289,16 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 }
                 return Err(self.unreachable(dist));
             }
+            extern crate std;
+            std::eprintln!(
+                "DBG dist {:?} p {:?} x {:?} lam {:?}",
+                dist,
+                &p[..n],
+                &x[..n],
+                lam
+            );
             let lam_norm = (lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2]).sqrt();
-            mu = mu.max(lam_norm * c(3.0));
+            let mu = lam_norm * c(3.0);
             let f0 = sq(&x0);
             let merit0 = f0 + mu * dist;
             // Directional derivative of the merit along the step: ∇f·δ − μ |e|.
@@ -349,6 +358,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 alpha *= c(0.5);
             }
             if !accepted {
+                std::eprintln!("DBG line search failed");
                 // Restore the equilibrium at `p` (the trials moved the solver's state).
                 eq = self.solver.solve(&p[..n])?;
                 solves += 1;
@@ -356,6 +366,46 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                     return Ok(self.answer(p, eq, dist, solves));
                 }
                 return Err(self.unreachable(dist));
+            }
+            // Restoration: near the target, Newton corrections with the least change
+            // (`min |Δx|` subject to the linearised tip equation, in the box) put the tip on
+            // the target before the next optimality step, so the merit's distance term
+            // vanishes and the criterion alone decides (the SQP otherwise zigzags slowly
+            // where the tip is insensitive, as in z for a hanging arm).
+            let near = self.solver.robot().length_m() * c(1e-2);
+            let mut k = 0;
+            while dist > tol && dist <= near && k < 6 {
+                k += 1;
+                let Some(jac) = self.solver.tip_pressure_jacobian() else {
+                    break;
+                };
+                let xc = scaled(&p);
+                let mut a = [[T::zero(); P]; 3];
+                let e = target - eq.tip.position_m;
+                let mut d = [e.x, e.y, e.z];
+                for (r, row) in a.iter_mut().enumerate() {
+                    for j in 0..n {
+                        row[j] = jac.position_m_kpa[r][j] * lim[j];
+                        d[r] += row[j] * xc[j];
+                    }
+                }
+                let (xs, _) = box_min_norm(&a, &d, &xc, n, reg);
+                let mut q = [T::zero(); P];
+                for j in 0..n {
+                    q[j] = (xs[j] * lim[j]).max(T::zero()).min(lim[j]);
+                }
+                solves += 1;
+                match self.solver.solve(&q[..n]) {
+                    Ok(next) if (target - next.tip.position_m).norm() < dist * c(0.5) => {
+                        dist = (target - next.tip.position_m).norm();
+                        (p, eq) = (q, next);
+                    }
+                    _ => {
+                        eq = self.solver.solve(&p[..n])?;
+                        solves += 1;
+                        break;
+                    }
+                }
             }
         }
         if dist <= tol {
