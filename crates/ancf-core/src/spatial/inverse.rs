@@ -20,7 +20,7 @@
 //! that keeps the set of free chambers is exact, so it ends in finitely many steps; a
 //! backtracking line search makes it global). A Tikhonov term `ε |λ|²` (ε at rounding level)
 //! keeps the dual solvable when the linearised target is out of reach: the step then goes
-//! to the nearest reachable point. The step is damped (at most half of each limit) and
+//! to the nearest reachable point. The step is damped (at most a quarter of each limit) and
 //! backtracked on the tip distance, so it stays on the branch of the start. At the fixed
 //! point the tip is on the target and the pressures satisfy the KKT conditions of the
 //! criterion. A target the arm cannot reach stops where the distance stops decreasing and is
@@ -43,7 +43,7 @@ use crate::scalar::c;
 
 const P: usize = MAX_SPATIAL_PRESSURES;
 /// Outer (forward solve) iterations before giving up.
-const MAX_ITERATIONS: usize = 300;
+const MAX_ITERATIONS: usize = 100;
 /// Dual Newton steps of one linearised problem (each piece's step is exact; this bounds
 /// the line-search fallback).
 const QP_ITERATIONS: usize = 40;
@@ -283,20 +283,16 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             for j in 0..n {
                 smax = smax.max((x[j] - x0[j]).abs());
             }
-            if smax <= step_tol {
+            // Converged: no step, or on the target with nothing left to gain in the criterion.
+            let pred0 = (sq(&x0) - sq(&x)).max(T::zero());
+            if smax <= step_tol
+                || (dist <= tol && pred0 <= T::default_epsilon() * c(10.0) * (T::one() + sq(&x0)))
+            {
                 if dist <= tol {
-                    return Ok(self.answer(p, eq, dist, solves));
+                    return Ok(self.polish(target, p, eq, dist, solves));
                 }
                 return Err(self.unreachable(dist));
             }
-            extern crate std;
-            std::eprintln!(
-                "DBG dist {:?} p {:?} x {:?} lam {:?}",
-                dist,
-                &p[..n],
-                &x[..n],
-                lam
-            );
             let lam_norm = (lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2]).sqrt();
             let mu = lam_norm * c(3.0);
             let f0 = sq(&x0);
@@ -307,10 +303,13 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 slope += c::<T>(2.0) * x0[j] * (x[j] - x0[j]);
             }
             let slope = slope.min(T::zero());
-            // Damped: at most half of each limit per step, so the path stays on its branch.
-            let mut alpha = T::one().min(c::<T>(0.5) / smax);
+            // The criterion's predicted decrease and the restoration radius.
+            let pred = (f0 - sq(&x)).max(T::zero());
+            let near = self.solver.robot().length_m() * c(1e-2);
+            // Damped: at most a quarter of each limit per step, so the path stays on its
+            // branch (a tracker's neighbouring point must not jump to another minimum).
+            let mut alpha = T::one().min(c::<T>(0.25) / smax);
             let mut accepted = false;
-            let mut tried_soc = false;
             let mut k = 0;
             while k < 24 {
                 k += 1;
@@ -327,91 +326,137 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                     alpha *= c(0.5);
                     continue;
                 };
-                let e1 = target - next.tip.position_m;
-                let d1 = e1.norm();
-                let ok = |xx: &[T; P], dd: T| {
-                    sq(xx) + mu * dd <= merit0 + slope * alpha * c(1e-4) || dd <= tol
-                };
-                if ok(&xt, d1) {
-                    (p, eq, dist, accepted) = (trial, next, d1, true);
-                    break;
+                let mut cand = (trial, next, (target - next.tip.position_m).norm());
+                // Near the target, restore the trial onto it first (feasible SQP): then the
+                // criterion alone decides, with no Maratos effect from the tip's curvature.
+                if dist <= near {
+                    self.restore(target, &mut cand, &mut solves, reg);
                 }
-                if alpha == T::one() && !tried_soc {
-                    // Second-order correction (against the Maratos effect: a full SQP step
-                    // can look worse only through the tip's curvature): the least correction
-                    // `A δ = target − tip(trial)` with the same linearisation.
-                    tried_soc = true;
-                    let (xs, _) = box_min_norm(&a, &lin(e1, &xt), &xt, n, reg);
-                    let mut soc = [T::zero(); P];
-                    for j in 0..n {
-                        soc[j] = (xs[j] * lim[j]).max(T::zero()).min(lim[j]);
-                    }
-                    solves += 1;
-                    if let Ok(next) = self.solver.solve(&soc[..n]) {
-                        let d2 = (target - next.tip.position_m).norm();
-                        if ok(&scaled(&soc), d2) {
-                            (p, eq, dist, accepted) = (soc, next, d2, true);
-                            break;
-                        }
-                    }
+                let fc = sq(&scaled(&cand.0));
+                // Once on the target, only a lower criterion on the target counts (the merit's
+                // `μ |e|` would let the criterion wander within `μ · tol`).
+                let ok = if dist <= tol {
+                    cand.2 <= tol && fc < f0 - pred * alpha * c(1e-4)
+                } else {
+                    fc + mu * cand.2 <= merit0 + slope * alpha * c(1e-4)
+                        || (cand.2 <= tol && fc < f0 - pred * alpha * c(1e-4))
+                };
+                if ok {
+                    (p, eq, dist) = cand;
+                    accepted = true;
+                    break;
                 }
                 alpha *= c(0.5);
             }
             if !accepted {
-                std::eprintln!("DBG line search failed");
                 // Restore the equilibrium at `p` (the trials moved the solver's state).
                 eq = self.solver.solve(&p[..n])?;
                 solves += 1;
                 if dist <= tol {
-                    return Ok(self.answer(p, eq, dist, solves));
+                    return Ok(self.polish(target, p, eq, dist, solves));
                 }
                 return Err(self.unreachable(dist));
             }
-            // Restoration: near the target, Newton corrections with the least change
-            // (`min |Δx|` subject to the linearised tip equation, in the box) put the tip on
-            // the target before the next optimality step, so the merit's distance term
-            // vanishes and the criterion alone decides (the SQP otherwise zigzags slowly
-            // where the tip is insensitive, as in z for a hanging arm).
-            let near = self.solver.robot().length_m() * c(1e-2);
-            let mut k = 0;
-            while dist > tol && dist <= near && k < 6 {
-                k += 1;
-                let Some(jac) = self.solver.tip_pressure_jacobian() else {
-                    break;
-                };
-                let xc = scaled(&p);
-                let mut a = [[T::zero(); P]; 3];
-                let e = target - eq.tip.position_m;
-                let mut d = [e.x, e.y, e.z];
-                for (r, row) in a.iter_mut().enumerate() {
-                    for j in 0..n {
-                        row[j] = jac.position_m_kpa[r][j] * lim[j];
-                        d[r] += row[j] * xc[j];
-                    }
-                }
-                let (xs, _) = box_min_norm(&a, &d, &xc, n, reg);
-                let mut q = [T::zero(); P];
-                for j in 0..n {
-                    q[j] = (xs[j] * lim[j]).max(T::zero()).min(lim[j]);
-                }
-                solves += 1;
-                match self.solver.solve(&q[..n]) {
-                    Ok(next) if (target - next.tip.position_m).norm() < dist * c(0.5) => {
-                        dist = (target - next.tip.position_m).norm();
-                        (p, eq) = (q, next);
-                    }
-                    _ => {
-                        eq = self.solver.solve(&p[..n])?;
-                        solves += 1;
-                        break;
-                    }
-                }
+            if dist > tol && dist <= near {
+                let mut cand = (p, eq, dist);
+                self.restore(target, &mut cand, &mut solves, reg);
+                (p, eq, dist) = cand;
             }
         }
         if dist <= tol {
-            return Ok(self.answer(p, eq, dist, solves));
+            return Ok(self.polish(target, p, eq, dist, solves));
         }
         Err(self.unreachable(dist))
+    }
+
+    /// Newton corrections with the least change (`min |Δx|` subject to the linearised tip
+    /// equation, in the box) that put the tip of `cand` (pressures, equilibrium, distance)
+    /// on the target; each must halve the distance. Leaves the solver at `cand`.
+    fn restore(
+        &mut self,
+        target: Vector3<T>,
+        cand: &mut ([T; P], SpatialSolution<T>, T),
+        solves: &mut usize,
+        reg: T,
+    ) {
+        let n = self.count;
+        let lim = self.limit;
+        for _ in 0..6 {
+            if cand.2 <= self.tolerance_m {
+                return;
+            }
+            let Some(jac) = self.solver.tip_pressure_jacobian() else {
+                break;
+            };
+            let mut xc = [T::zero(); P];
+            for j in 0..n {
+                xc[j] = cand.0[j] / lim[j];
+            }
+            let mut a = [[T::zero(); P]; 3];
+            let e = target - cand.1.tip.position_m;
+            let mut d = [e.x, e.y, e.z];
+            for (r, row) in a.iter_mut().enumerate() {
+                for j in 0..n {
+                    row[j] = jac.position_m_kpa[r][j] * lim[j];
+                    d[r] += row[j] * xc[j];
+                }
+            }
+            let (xs, _) = box_min_norm(&a, &d, &xc, n, reg);
+            let mut q = [T::zero(); P];
+            for j in 0..n {
+                q[j] = (xs[j] * lim[j]).max(T::zero()).min(lim[j]);
+            }
+            *solves += 1;
+            match self.solver.solve(&q[..n]) {
+                Ok(next) if (target - next.tip.position_m).norm() < cand.2 * c(0.5) => {
+                    *cand = (q, next, (target - next.tip.position_m).norm());
+                }
+                _ => break,
+            }
+        }
+        if cand.2 > self.tolerance_m {
+            // The solver's state must be the candidate's (its sensitivity is used next).
+            *solves += 1;
+            if let Ok(next) = self.solver.solve(&cand.0[..n]) {
+                cand.1 = next;
+            }
+        }
+    }
+
+    /// The answer, with pressures within rounding of a bound (`√ε / 10` of the limit) put
+    /// on it exactly when the tip stays within the tolerance: the damped iterates approach
+    /// active bounds without landing on them.
+    fn polish(
+        &mut self,
+        target: Vector3<T>,
+        p: [T; P],
+        eq: SpatialSolution<T>,
+        dist: T,
+        solves: usize,
+    ) -> SpatialInverseSolution<T> {
+        let n = self.count;
+        let band = T::default_epsilon().sqrt() * c(1e-1);
+        let mut snapped = p;
+        for j in 0..n {
+            if snapped[j] <= self.limit[j] * band {
+                snapped[j] = T::zero();
+            } else if snapped[j] >= self.limit[j] * (T::one() - band) {
+                snapped[j] = self.limit[j];
+            }
+        }
+        if snapped[..n] != p[..n] {
+            if let Ok(next) = self.solver.solve(&snapped[..n]) {
+                let d1 = (target - next.tip.position_m).norm();
+                if d1 <= self.tolerance_m {
+                    return self.answer(snapped, next, d1, solves + 1);
+                }
+            }
+            // Keep the solver's state at the answer (the next solve warm-starts there).
+            if let Ok(back) = self.solver.solve(&p[..n]) {
+                return self.answer(p, back, dist, solves + 2);
+            }
+        }
+        self.answer(p, eq, dist, solves)
     }
 
     fn unreachable(&self, dist: T) -> SpatialInverseError {
