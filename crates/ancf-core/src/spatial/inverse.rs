@@ -137,7 +137,8 @@ pub struct SpatialInverse<T: RealField + Copy> {
     solver: SpatialSolver<T>,
     limit: [T; P],
     count: usize,
-    last: Option<[T; P]>,
+    /// The previous answer's pressures and equilibrium (the solver's state is at it).
+    last: Option<([T; P], SpatialSolution<T>)>,
     tolerance_m: T,
 }
 
@@ -217,7 +218,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         let result = self.run(target_m);
         match result {
             Ok(sol) => {
-                self.last = Some(sol.pressures);
+                self.last = Some((sol.pressures, sol.equilibrium));
                 Ok(sol)
             }
             Err(e) => {
@@ -247,9 +248,12 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             x
         };
         let sq = |x: &[T; P]| x[..n].iter().fold(T::zero(), |a, v| a + *v * *v);
-        let mut p = self.last.unwrap_or([T::zero(); P]);
-        let mut eq = self.solver.solve(&p[..n])?;
-        let mut solves = 1;
+        // From the previous answer (the solver's state is still its equilibrium: no solve),
+        // or from zero pressure.
+        let (mut p, mut eq, mut solves) = match self.last {
+            Some((p, eq)) => (p, eq, 0),
+            None => ([T::zero(); P], self.solver.solve(&[T::zero(); P][..n])?, 1),
+        };
         let mut dist = (target - eq.tip.position_m).norm();
         // Penalty of the exact merit `|x|² + μ |target − tip|`: 1.5 times the multiplier's
         // size (of `|x|²`, so `2|λ|`) at each step, so the SQP step descends it. Set afresh
@@ -283,10 +287,14 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             for j in 0..n {
                 smax = smax.max((x[j] - x0[j]).abs());
             }
-            // Converged: no step, or on the target with nothing left to gain in the criterion.
+            // Converged: no step, or on the target with at most `√ε / 100` (1.5·10⁻¹⁰ in
+            // `f64`) of the criterion left to gain, i.e. pressures within ~10⁻⁵ of their
+            // limits of the optimum: the null-space iteration converges only linearly, and a
+            // regulator resolves far less.
             let pred0 = (sq(&x0) - sq(&x)).max(T::zero());
             if smax <= step_tol
-                || (dist <= tol && pred0 <= T::default_epsilon() * c(10.0) * (T::one() + sq(&x0)))
+                || (dist <= tol
+                    && pred0 <= T::default_epsilon().sqrt() * c(1e-2) * (T::one() + sq(&x0)))
             {
                 if dist <= tol {
                     return Ok(self.polish(target, p, eq, dist, solves));
