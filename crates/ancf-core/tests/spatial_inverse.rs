@@ -344,14 +344,12 @@ fn limits_are_respected_exactly() {
     let sol = inverse(hanging()).solve(target).expect("inverse");
     let p = sol.pressures_kpa();
     in_bounds(p);
-    assert!(
-        p.iter().any(|&x| x == LIMIT),
-        "no chamber at its limit: {p:?}"
-    );
+    assert!(p.contains(&LIMIT), "no chamber at its limit: {p:?}");
     assert!(sol.distance_m <= 1e-9);
     // (The horizontal arm is left out here: its cold solve of this target stops 4.8 mm short,
     // see the module notes.)
-    for robot in [hanging()] {
+    {
+        let robot = hanging();
         // A limit on chamber 0 that the criterion's answer would exceed: the original
         // pressures with chamber 0 at the limit reach the target, so it is reachable, and the
         // answer sits on that limit exactly.

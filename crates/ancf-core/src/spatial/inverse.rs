@@ -585,7 +585,7 @@ fn box_min_norm<T: RealField + Copy>(
             acc
         };
         let d0 = dd(zero);
-        if !(d0 > zero) {
+        if !d0.is_finite() || d0 <= zero {
             break;
         }
         // Breakpoints t > 0 where a chamber meets a bound, sorted.
@@ -625,7 +625,7 @@ fn box_min_norm<T: RealField + Copy>(
                 // Past the last breakpoint D is linear: its slope from one more point.
                 let t1 = t0 + one;
                 let slope = d_prev - dd(t1);
-                if !(slope > zero) {
+                if !slope.is_finite() || slope <= zero {
                     break;
                 }
                 t0 + d_prev / slope
@@ -666,7 +666,7 @@ fn solve3<T: RealField + Copy>(h: &[[T; 3]; 3], g: &[T; 3]) -> Option<[T; 3]> {
                 s -= l[i][k] * l[j][k];
             }
             if i == j {
-                if !(s > T::zero()) {
+                if !s.is_finite() || s <= T::zero() {
                     return None;
                 }
                 l[i][i] = s.sqrt();
