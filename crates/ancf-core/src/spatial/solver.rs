@@ -1214,7 +1214,9 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     /// equilibrium, and its tangent is regular.
     pub fn tip_pressure_jacobian(&self) -> Option<TipPressureJacobian<T>> {
         let w = &self.work;
-        if self.last.is_none() || !self.check_stability || !w.lu_valid {
+        // `h_at_last`: the kept factors (and the tip Jacobians of the same tangent pass) are
+        // those of the tangent at the last equilibrium.
+        if self.last.is_none() || !self.check_stability || !w.lu_valid || !w.h_at_last {
             return None;
         }
         let n = self.model.dof();
@@ -1230,7 +1232,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 let mut dq = [zero; D];
                 dq[col(i, 0, 0)] = ch.angle_rad.sin() * tau;
                 dq[col(i, 1, 0)] = -ch.angle_rad.cos() * tau;
-                lu_solve(&w.lu, &w.piv, &mut dq, n);
+                factor_solve(w, &mut dq, n);
                 for a in 0..3 {
                     let (mut dr, mut dt) = (zero, zero);
                     for k in 0..n {
