@@ -24,3 +24,28 @@ pub const INVERSE_STEP_M: (f64, f64) = (3e-3, 2e-3);
 pub const ATLAS_TARGET_CASE: usize = 4;
 /// Atlas grid: pressures per section (9 × 9 = 81 entries).
 pub const ATLAS_PER_SECTION: usize = 9;
+
+// --- Spatial arm (the two paper sections with three chambers each, src/spatial_arm.rs) ---
+
+/// Cold spatial forward solves: chamber pressures (kPa, section 1's chambers at 0°, 120°,
+/// 240°, then section 2's) and the payload at the tip (kg).
+pub const SPATIAL_COLD: [([f64; 6], f64); 3] = [
+    // One chamber at the limit: section 1 bends in the x–z plane, section 2 follows.
+    ([200.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0.0),
+    // Out of plane: the sections bend towards different sides, the tip leaves every
+    // coordinate plane.
+    ([0.0, 150.0, 0.0, 0.0, 0.0, 120.0], 0.0),
+    // All six chambers, 30 g at the tip.
+    ([120.0, 0.0, 60.0, 20.0, 180.0, 40.0], 0.03),
+];
+/// The spatial warm step starts from this cold case ...
+pub const SPATIAL_WARM_FROM: usize = 2;
+/// ... and changes its pressures by this much, kPa (1 kPa on two chambers).
+pub const SPATIAL_WARM_STEP_KPA: [f64; 6] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+/// The spatial inverse (payload of this cold case, limits 200 kPa) first aims cold, from zero
+/// pressure, at the f64 tip of this cold case ...
+pub const SPATIAL_INVERSE_CASE: usize = 2;
+/// ... then takes one warm tracking step with the target moved by this much, m.
+pub const SPATIAL_INVERSE_STEP_M: [f64; 3] = [2e-3, -1e-3, 1e-3];
+/// Pressure limit of every chamber for the inverse, kPa.
+pub const SPATIAL_LIMIT_KPA: f64 = 200.0;

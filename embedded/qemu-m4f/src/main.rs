@@ -31,6 +31,8 @@ use panic_semihosting as _;
 
 mod cases;
 use cases::*;
+mod spatial;
+mod spatial_arm;
 
 /// One f64 reference solution (computed on the host by build.rs).
 struct Ref {
@@ -440,6 +442,9 @@ fn main() -> ! {
         core::mem::size_of::<Solution<f32, N>>(),
         core::mem::size_of::<Atlas<f32, 81>>()
     );
+
+    // (5) The spatial arm (src/spatial.rs).
+    spatial::run(&mut checks, &clock);
 
     hprintln!(
         "checks: {} passed; {} failed; {} ignored",
