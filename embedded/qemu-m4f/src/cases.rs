@@ -29,7 +29,7 @@ pub const ATLAS_PER_SECTION: usize = 9;
 
 /// Cold spatial forward solves: chamber pressures (kPa, section 1's chambers at 0°, 120°,
 /// 240°, then section 2's) and the payload at the tip (kg).
-pub const SPATIAL_COLD: [([f64; 6], f64); 3] = [
+pub const SPATIAL_COLD: [([f64; 6], f64); 4] = [
     // One chamber at the limit: section 1 bends in the x–z plane, section 2 follows.
     ([200.0, 0.0, 0.0, 0.0, 0.0, 0.0], 0.0),
     // Out of plane: the sections bend towards different sides, the tip leaves every
@@ -37,7 +37,19 @@ pub const SPATIAL_COLD: [([f64; 6], f64); 3] = [
     ([0.0, 150.0, 0.0, 0.0, 0.0, 120.0], 0.0),
     // All six chambers, 30 g at the tip.
     ([120.0, 0.0, 60.0, 20.0, 180.0, 40.0], 0.03),
+    // No pressure, 30 g: hangs straight down, tip exactly at (0, 0, -0.3056) m.
+    ([0.0; 6], 0.03),
 ];
+/// This cold case bends in the x–z plane only (chamber 1 at 0° makes a moment about y; the
+/// base frame and gravity are exact in f32), so its tip's y must be 0 whatever the precision.
+pub const SPATIAL_IN_PLANE_CASE: usize = 0;
+/// This cold case hangs straight: its tip must be at (0, 0, -SPATIAL_LENGTH_M) (closed form).
+pub const SPATIAL_STRAIGHT_CASE: usize = 3;
+/// Length of the spatial arm, m (two 0.1528 m sections, no plates).
+pub const SPATIAL_LENGTH_M: f64 = 2.0 * 0.1528;
+/// Limit for the closed-form checks, m: f32 resolves 0.3 m to 3e-8 m, the solver's residual
+/// test leaves far less than 1e-6 m on a straight or planar arm.
+pub const SPATIAL_EXACT_TOL_M: f64 = 1e-6;
 /// The spatial warm step starts from this cold case ...
 pub const SPATIAL_WARM_FROM: usize = 2;
 /// ... and changes its pressures by this much, kPa (1 kPa on two chambers).

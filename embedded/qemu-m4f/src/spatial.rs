@@ -145,6 +145,7 @@ impl core::fmt::Display for Label<'_> {
 /// Cold solves, then the warm step from one of them.
 #[inline(never)]
 fn forward(checks: &mut Checks, clock: &Clock, stack: &mut StackMarks, worst: &mut f64) {
+    stack.note("spatial forward's frame (a solver)", stack_depth_here());
     let mut cold_stack = 0;
     for (k, ((p, m), r)) in SPATIAL_COLD.iter().zip(SPATIAL_COLD_REF.iter()).enumerate() {
         let mut solver = match spatial_arm::<f32>(*m) {
@@ -163,6 +164,27 @@ fn forward(checks: &mut Checks, clock: &Clock, stack: &mut StackMarks, worst: &m
             payload_kg: *m,
         };
         let cold = report_forward(checks, label, run.value, r, run.insns, worst);
+        if let (Some(s), SPATIAL_IN_PLANE_CASE) = (&cold, k) {
+            let y = s.tip.position_m.y;
+            checks.check(
+                (y as f64).abs() <= SPATIAL_EXACT_TOL_M,
+                format_args!(
+                    "spatial in-plane case stays in the x-z plane: tip y {:.2e} m (limit {:.0e} m)",
+                    y, SPATIAL_EXACT_TOL_M
+                ),
+            );
+        }
+        if let (Some(s), SPATIAL_STRAIGHT_CASE) = (&cold, k) {
+            let d = distance(&s.tip.position_m, &[0.0, 0.0, -SPATIAL_LENGTH_M]);
+            checks.check(
+                d <= SPATIAL_EXACT_TOL_M,
+                format_args!(
+                    "spatial arm hangs straight: tip |d| {:.2e} m from (0, 0, -{:.4}) m (limit \
+                     {:.0e} m)",
+                    d, SPATIAL_LENGTH_M, SPATIAL_EXACT_TOL_M
+                ),
+            );
+        }
         if k != SPATIAL_WARM_FROM {
             continue;
         }
@@ -219,6 +241,10 @@ fn inverse(checks: &mut Checks, clock: &Clock, stack: &mut StackMarks, worst: &m
             return;
         }
     };
+    stack.note(
+        "spatial inverse's frame (a SpatialInverse)",
+        stack_depth_here(),
+    );
     for (k, (r, target)) in SPATIAL_INVERSE_REF
         .iter()
         .zip(SPATIAL_INVERSE_TARGET_M.iter())
