@@ -8,8 +8,8 @@
 
 use ancf_core::nalgebra::{ComplexField, Vector3};
 use ancf_core::{
-    SpatialError, SpatialInverse, SpatialInverseError, SpatialInverseSolution, SpatialSolution,
-    SpatialSolver,
+    SpatialError, SpatialInverse, SpatialInverseError, SpatialInverseSolution, SpatialRobot,
+    SpatialSolution, SpatialSolver,
 };
 use cortex_m_semihosting::hprintln;
 
@@ -148,13 +148,14 @@ fn forward(checks: &mut Checks, clock: &Clock, stack: &mut StackMarks, worst: &m
     stack.note("spatial forward's frame (a solver)", stack_depth_here());
     let mut cold_stack = 0;
     for (k, ((p, m), r)) in SPATIAL_COLD.iter().zip(SPATIAL_COLD_REF.iter()).enumerate() {
-        let mut solver = match spatial_arm::<f32>(*m) {
-            Ok(robot) => SpatialSolver::new(robot),
+        let robot = match spatial_arm::<f32>(*m) {
+            Ok(robot) => robot,
             Err(e) => {
                 checks.check(false, format_args!("spatial arm: {e}"));
                 return;
             }
         };
+        let mut solver = SpatialSolver::new(robot);
         let pf = f32s(p);
         let run = measure(clock, || solver.solve_cold(&pf));
         cold_stack = cold_stack.max(run.stack_bytes);
@@ -231,10 +232,12 @@ fn forward(checks: &mut Checks, clock: &Clock, stack: &mut StackMarks, worst: &m
 #[inline(never)]
 fn inverse(checks: &mut Checks, clock: &Clock, stack: &mut StackMarks, worst: &mut f64) {
     let (_, m) = SPATIAL_COLD[SPATIAL_INVERSE_CASE];
-    let mut inv = match spatial_arm::<f32>(m)
+    // Borrowed inside the Result rather than moved out of it: one 20 KB copy less in this
+    // frame.
+    let mut made = spatial_arm::<f32>(m)
         .map_err(SpatialInverseError::from)
-        .and_then(|r| SpatialInverse::new(r, &[SPATIAL_LIMIT_KPA as f32; 6]))
-    {
+        .and_then(|r| SpatialInverse::new(r, &[SPATIAL_LIMIT_KPA as f32; 6]));
+    let inv = match &mut made {
         Ok(inv) => inv,
         Err(e) => {
             checks.check(false, format_args!("spatial inverse: {e}"));
