@@ -8,8 +8,8 @@
 
 use ancf_core::nalgebra::{ComplexField, Vector3};
 use ancf_core::{
-    SpatialError, SpatialInverse, SpatialInverseError, SpatialInverseSolution, SpatialRobot,
-    SpatialSolution, SpatialSolver,
+    SpatialError, SpatialInverse, SpatialInverseError, SpatialInverseSolution, SpatialSolution,
+    SpatialSolver,
 };
 use cortex_m_semihosting::hprintln;
 
