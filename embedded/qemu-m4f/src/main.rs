@@ -5,7 +5,9 @@
 //! (`inverse_from`), an 81-entry atlas (81 more cold solves over the pressure box) and an
 //! atlas-seeded cold inverse, and compares every result with the `f64` solution that
 //! build.rs computed on the host with the same ancf-core (so the references are never stale).
-//! Tips must agree within 1e-4 m. Prints one line per check and exits through semihosting
+//! Then the same for the spatial arm (src/spatial.rs: two sections with three chambers
+//! each; cold solves in and out of plane and with a payload, a warm step, a cold and a warm
+//! `SpatialInverse` step, plus two closed-form checks). Tips must agree within 1e-4 m. Prints one line per check and exits through semihosting
 //! with success only when no check failed; a panic or a fault exits with failure too. Run
 //! it with `bash scripts/test-embedded.sh` (or `cargo run --release` from this directory).
 //!
@@ -51,7 +53,11 @@ include!(concat!(env!("OUT_DIR"), "/reference.rs"));
 
 /// Node capacity: the paper robot has 4 + 4 elements, 9 nodes.
 const N: usize = 9;
-/// Largest accepted distance between an f32 tip and its f64 reference, m.
+/// Largest accepted distance between an f32 tip and its f64 reference, m. The f32 forward
+/// solves land within ~1e-6 m (f32 resolves the 0.3 m arm to 3e-8 m; the residual test
+/// scales with √ε); the f32 inverses stop within their tolerance 0.1 √ε L ≈ 1e-5 m of the
+/// target, so 1e-4 m leaves a 10× margin while a 0.1 kPa pressure error (≈ 1e-4 m of tip)
+/// already fails.
 const TIP_TOL_M: f64 = 1e-4;
 /// Largest accepted difference between f32 and f64 inverse pressures, Pa. The tip moves by
 /// about 1.5 µm per Pa at most over the pressure box (≈ 0.3 m of travel over 200 kPa), so

@@ -3,8 +3,10 @@
 //! step — against the `f64` answers that build.rs computed on the host.
 //!
 //! Each part runs in its own never-inlined function, so their solvers (a `SpatialSolver<f32>`
-//! holds ~16 KB of matrices; a `SpatialInverse` holds one and keeps a copy while it solves)
-//! share the same stack region one after the other instead of all living in one frame.
+//! is 18.8 KB, mostly 36 × 36 matrices; a `SpatialInverse` holds one and keeps a copy while
+//! it solves) use the same stack region one after the other instead of all living in one
+//! frame. Everything is on the stack (no heap, no statics), so the stack high-water mark is
+//! the RAM the spatial solver needs.
 
 use ancf_core::nalgebra::{ComplexField, Vector3};
 use ancf_core::{
@@ -37,8 +39,10 @@ include!(concat!(env!("OUT_DIR"), "/spatial_reference.rs"));
 /// The tip moves about 1.5 mm per kPa (≈ 0.3 m over 200 kPa), so 0.1 kPa is the same order
 /// as the 1e-4 m tip tolerance, as for the planar inverse (100 Pa).
 pub const SPATIAL_PRESSURE_TOL_KPA: f64 = 0.1;
-/// A budget the spatial checks' stack must stay within: what a Cortex-M4F part with
-/// 128 KiB of RAM (e.g. STM32F401/F411, nRF52832 has 64) can spare for it.
+/// A budget the spatial checks' stack must stay within (counted from the top of the stack,
+/// so with main's 14.5 KB frame of planar results): what a Cortex-M4F part with 128 KiB of
+/// RAM (e.g. STM32F411) can spare. A 64 KiB part is too small for the inverse (see the
+/// stack report at the end of the run).
 pub const SPATIAL_STACK_BUDGET_BYTES: usize = 96 * 1024;
 
 /// Distance between an f32 point and an f64 one, m (in f64).
@@ -208,8 +212,7 @@ fn forward(checks: &mut Checks, clock: &Clock, stack: &mut StackMarks, worst: &m
             p_kpa: &q,
             payload_kg: *m,
         };
-        let warm_iterations = run.value.as_ref().map(|s| s.iterations).ok();
-        report_forward(
+        let warm = report_forward(
             checks,
             label,
             run.value,
@@ -217,13 +220,15 @@ fn forward(checks: &mut Checks, clock: &Clock, stack: &mut StackMarks, worst: &m
             run.insns,
             worst,
         );
-        checks.check(
-            warm_iterations.is_some_and(|it| it < s0.iterations),
-            format_args!(
-                "spatial warm step iterations {:?} < cold {}",
-                warm_iterations, s0.iterations
-            ),
-        );
+        if let Some(w) = warm {
+            checks.check(
+                w.iterations < s0.iterations,
+                format_args!(
+                    "spatial warm step takes fewer iterations than cold: {} < {}",
+                    w.iterations, s0.iterations
+                ),
+            );
+        }
     }
     stack.note("spatial cold solve", cold_stack);
 }
