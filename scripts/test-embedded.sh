@@ -4,11 +4,12 @@
 #
 # Builds embedded/qemu-m4f (its own Cargo package and workspace, target dir
 # embedded/qemu-m4f/target) for thumbv7em-none-eabihf and runs it under QEMU's mps2-an386
-# machine with semihosting. The binary compares every f32 result with the f64 solution
-# that its build script computed on the host with the same ancf-core, prints one line per
-# check and exits non-zero if any failed. Installs what it needs on a fresh machine (the
-# rustup target; qemu-system-arm through apt). Without apt the binary is still built, but
-# not run.
+# machine with semihosting: the planar paper robot and the spatial two-section,
+# three-chamber arm, forward and inverse. The binary compares every f32 result with the f64
+# solution that its build script computed on the host with the same ancf-core, prints one
+# line per check and exits non-zero if any failed. Installs what it needs on a fresh
+# machine (the rustup target; qemu-system-arm through apt). Without apt the binary is still
+# built, but not run.
 #
 # Ends with one line in the form of cargo's test summaries, so scripts/test.sh counts the
 # checks: "test result: ok. N passed; 0 failed; ..." (the build is one of the N).
