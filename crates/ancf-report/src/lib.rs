@@ -17,6 +17,7 @@
 //! | identify flexural | [`identify::FlexuralRequest`] | [`identify::identify_flexural`] | [`identify::FlexuralReport`] |
 //! | identify chambers | [`identify::ChambersRequest`] | [`identify::identify_chambers`] | [`identify::ChambersReport`] |
 //! | follow | [`follow::FollowRequest`] | [`follow::follow`] (rows streamed; [`feedback::Controller`], [`twin::Twin`]) | [`follow::FollowRow`] per row, [`follow::FollowSummary`] |
+//! | spatial inverse, track | [`spatial_track::SpatialTrackRequest`] | [`spatial::SpatialModel::inverse`], [`spatial_track::spatial_track`] (rows streamed) | [`spatial_track::SpatialTrackRow`] per row, [`spatial_track::SpatialTrackSummary`] |
 //! | calibrate | [`calibrate::CalibrateRequest`] | [`calibrate::calibrate`] | [`calibrate::report::CalibrationReport`] |
 //!
 //! Commands over many points hand each row to a callback as it is computed and keep only
@@ -58,6 +59,7 @@ pub mod provenance;
 pub mod replay;
 pub mod robot;
 pub mod spatial;
+pub mod spatial_track;
 pub mod status;
 pub mod target_stream;
 pub mod track;

@@ -1,0 +1,370 @@
+//! Spatial inverse and track (`ancf inverse` / `ancf track` on a `dimensions = 3` robot
+//! file): tip targets `[x, y, z]` in, one pressure per chamber out, by the core's
+//! [`SpatialInverse`] (least `Σ (p/p_max)²` with `0 ≤ p ≤ p_max`).
+//!
+//! A track solves its points in order, each warm-started from the previous answer (the
+//! core keeps the last solved point across an unreachable one), so consecutive pressures
+//! are continuous along a continuous trajectory. Rows are handed to a callback as they are
+//! solved; only totals are kept. Separate from the planar [`crate::track`], whose keys and
+//! output stay exactly as they are.
+
+use std::path::Path;
+use std::time::Instant;
+
+use ancf_core::nalgebra::Vector3;
+use ancf_core::{SpatialInverse, SpatialInverseError};
+use serde::Serialize;
+
+use crate::csv::Table;
+use crate::error::{Error, ErrorKind, Result};
+use crate::input::{check_payload, num, Names};
+use crate::micros;
+use crate::spatial::{spatial_error, SpatialModel};
+
+/// The header a spatial trajectory CSV should have (`t_s` optional).
+pub const SPATIAL_TRAJECTORY_HEADER: &str = "x_m,y_m,z_m";
+
+/// How many unreachable lines the summary lists.
+pub const FIRST_UNREACHABLE: usize = 5;
+
+/// One tip target of a spatial trajectory.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SpatialTarget {
+    /// Line in the input (1-based; 0 for targets not read from a file).
+    pub line: usize,
+    /// Time of the point, s, if the trajectory has a `t_s` column.
+    pub t_s: Option<f64>,
+    /// Tip target `[x, y, z]`, m (global frame).
+    pub target_m: [f64; 3],
+}
+
+/// A spatial trajectory: its label and targets, all checked before any is solved (a bad
+/// file changes nothing).
+#[derive(Clone, Debug)]
+pub struct SpatialTrajectory {
+    /// The path as given.
+    pub label: String,
+    /// Columns not used (neither `x_m, y_m, z_m` nor `t_s`).
+    pub ignored_columns: Vec<String>,
+    /// The targets, in order.
+    pub points: Vec<SpatialTarget>,
+}
+
+impl SpatialTrajectory {
+    /// Reads a CSV with columns `x_m,y_m,z_m` (m) and an optional `t_s` (s).
+    pub fn read(path: &Path) -> Result<Self> {
+        let table = Table::read_expecting(path, SPATIAL_TRAJECTORY_HEADER)?;
+        Self::from_table(&table)
+    }
+
+    /// The targets of a parsed table.
+    pub fn from_table(table: &Table) -> Result<Self> {
+        let cols = [
+            table.require("x_m")?,
+            table.require("y_m")?,
+            table.require("z_m")?,
+        ];
+        let t_col = table.column("t_s");
+        let mut points = Vec::with_capacity(table.rows.len());
+        let mut last_t: Option<f64> = None;
+        for row in &table.rows {
+            let target_m = [
+                table.number(row, cols[0])?,
+                table.number(row, cols[1])?,
+                table.number(row, cols[2])?,
+            ];
+            let t_s = match t_col {
+                Some(c) => table.optional_number(row, c)?,
+                None => None,
+            };
+            if let (Some(t), Some(prev)) = (t_s, last_t) {
+                if t < prev {
+                    return Err(Error::invalid(format!(
+                        "{}:{}: t_s: {} s is before the previous point's {} s (times must not decrease)",
+                        table.label,
+                        row.line,
+                        num(t),
+                        num(prev)
+                    )));
+                }
+            }
+            last_t = t_s.or(last_t);
+            points.push(SpatialTarget {
+                line: row.line,
+                t_s,
+                target_m,
+            });
+        }
+        if points.is_empty() {
+            return Err(Error::invalid(format!(
+                "{}: no points (expected rows under the header {SPATIAL_TRAJECTORY_HEADER})",
+                table.label
+            )));
+        }
+        let ignored_columns = table
+            .columns
+            .iter()
+            .filter(|c| !matches!(c.as_str(), "x_m" | "y_m" | "z_m" | "t_s"))
+            .cloned()
+            .collect();
+        Ok(SpatialTrajectory {
+            label: table.label.clone(),
+            ignored_columns,
+            points,
+        })
+    }
+}
+
+/// What became of one target.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpatialStatus {
+    /// Reached within the tolerance.
+    Ok,
+    /// No pressures within the limits reach it (from this branch).
+    Unreachable,
+    /// The solve failed on the way (singular tangent, no equilibrium).
+    Failed,
+}
+
+impl SpatialStatus {
+    /// The label of the status column.
+    pub fn label(&self) -> &'static str {
+        match self {
+            SpatialStatus::Ok => "ok",
+            SpatialStatus::Unreachable => "unreachable",
+            SpatialStatus::Failed => "failed",
+        }
+    }
+}
+
+/// One solved (or refused) target: the row of `ancf track` on a spatial robot.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpatialTrackRow {
+    /// The target.
+    #[serde(flatten)]
+    pub target: SpatialTarget,
+    /// Whether it was reached.
+    pub status: SpatialStatus,
+    /// One pressure per chamber, section by section, kPa (each in `[0, p_max]`); `None`
+    /// when not reached.
+    pub pressures_kpa: Option<Vec<f64>>,
+    /// The tip at those pressures, m; `None` when not reached.
+    pub tip_m: Option<[f64; 3]>,
+    /// Tip-to-target distance, m (for an unreachable point, the closest reached).
+    pub distance_m: Option<f64>,
+    /// Why the point was not reached (one line); `None` when ok.
+    pub reason: Option<String>,
+    /// Forward solves taken.
+    pub forward_solves: usize,
+    /// Solve time, µs.
+    pub solve_us: f64,
+}
+
+/// Totals of a spatial track (the `summary` of `--json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SpatialTrackSummary {
+    /// Always 3.
+    pub dimensions: u32,
+    /// The trajectory file.
+    pub trajectory: String,
+    /// The robot file.
+    pub robot: String,
+    /// Payload, kg.
+    pub payload_kg: f64,
+    /// Points.
+    pub points: usize,
+    /// Points reached.
+    pub ok: usize,
+    /// Points out of reach.
+    pub unreachable: usize,
+    /// Points whose solve failed.
+    pub failed: usize,
+    /// Input lines of the first few points not reached.
+    pub first_not_ok_lines: Vec<usize>,
+    /// Largest pressure commanded, kPa (`None` if no point was reached).
+    pub max_pressure_kpa: Option<f64>,
+    /// Largest tip-to-target distance of the points reached, m.
+    pub max_distance_m: Option<f64>,
+    /// Mean solve time per point, µs.
+    pub mean_solve_us: f64,
+    /// Largest solve time of a point, µs.
+    pub max_solve_us: f64,
+}
+
+/// A spatial inverse or track.
+#[derive(Clone, Debug)]
+pub struct SpatialTrackRequest<'a> {
+    /// The robot.
+    pub model: &'a SpatialModel,
+    /// The targets.
+    pub points: &'a [SpatialTarget],
+    /// The trajectory's label (for the summary).
+    pub trajectory: String,
+    /// Mass at the tip, kg.
+    pub payload_kg: f64,
+    /// How messages name the inputs.
+    pub names: Names,
+}
+
+/// The core's inverse for this robot and payload, with the file's pressure limits.
+fn inverse_for(model: &SpatialModel, payload_kg: f64, names: Names) -> Result<SpatialInverse<f64>> {
+    check_payload(payload_kg, names)?;
+    let robot = model
+        .spec
+        .robot
+        .with_payload(payload_kg)
+        .map_err(spatial_error)?;
+    SpatialInverse::new(robot, &model.spec.chamber_limits_kpa())
+        .map_err(|e| Error::invalid(e.to_string()))
+}
+
+/// Solves one target on `inv` into a row. Pressures above a limit are never reported
+/// as reached (the core bounds them; this is checked again, since they are commanded).
+fn solve_row(inv: &mut SpatialInverse<f64>, target: SpatialTarget) -> Result<SpatialTrackRow> {
+    let [x, y, z] = target.target_m;
+    if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+        return Err(Error::invalid(format!(
+            "target_m: ({}, {}, {}) m is not finite",
+            num(x),
+            num(y),
+            num(z)
+        )));
+    }
+    let start = Instant::now();
+    let result = inv.solve(Vector3::new(x, y, z));
+    let solve_us = micros(start.elapsed());
+    let mut row = SpatialTrackRow {
+        target,
+        status: SpatialStatus::Ok,
+        pressures_kpa: None,
+        tip_m: None,
+        distance_m: None,
+        reason: None,
+        forward_solves: 0,
+        solve_us,
+    };
+    match result {
+        Ok(sol) => {
+            let p = sol.pressures_kpa();
+            let within = p
+                .iter()
+                .zip(inv.limits_kpa())
+                .all(|(v, max)| v.is_finite() && *v >= 0.0 && v <= max);
+            let t = sol.equilibrium.tip.position_m;
+            let tip = [t.x, t.y, t.z];
+            if !within || !tip.iter().all(|v| v.is_finite()) {
+                inv.reset();
+                row.status = SpatialStatus::Failed;
+                row.reason = Some("the solve left the pressure limits".into());
+            } else {
+                row.pressures_kpa = Some(p.iter().map(|v| v + 0.0).collect());
+                row.tip_m = Some(tip);
+                row.distance_m = Some(sol.distance_m);
+                row.forward_solves = sol.forward_solves;
+            }
+        }
+        Err(SpatialInverseError::Unreachable { distance_m }) => {
+            row.status = SpatialStatus::Unreachable;
+            row.distance_m = distance_m.is_finite().then_some(distance_m);
+            row.reason = Some(SpatialInverseError::Unreachable { distance_m }.to_string());
+        }
+        Err(SpatialInverseError::InvalidTarget) => {
+            return Err(Error::invalid(
+                SpatialInverseError::InvalidTarget.to_string(),
+            ))
+        }
+        Err(e) => {
+            row.status = SpatialStatus::Failed;
+            row.reason = Some(e.to_string());
+        }
+    }
+    Ok(row)
+}
+
+impl SpatialModel {
+    /// The pressures that put the tip at one target, solved cold. An unreachable target is
+    /// an error of kind [`ErrorKind::Unreachable`] with the closest distance.
+    pub fn inverse(
+        &self,
+        target_m: [f64; 3],
+        payload_kg: f64,
+        names: Names,
+    ) -> Result<SpatialTrackRow> {
+        let mut inv = inverse_for(self, payload_kg, names)?;
+        let row = solve_row(
+            &mut inv,
+            SpatialTarget {
+                line: 0,
+                t_s: None,
+                target_m,
+            },
+        )?;
+        match row.status {
+            SpatialStatus::Ok => Ok(row),
+            SpatialStatus::Unreachable => Err(Error::new(
+                ErrorKind::Unreachable,
+                row.reason.unwrap_or_default(),
+            )),
+            SpatialStatus::Failed => Err(Error::new(
+                ErrorKind::NoEquilibrium,
+                row.reason.unwrap_or_default(),
+            )),
+        }
+    }
+}
+
+/// Tracks the targets in order, warm-started point to point; each row goes to `on_row` as
+/// it is solved. Unreachable points are rows (status), not errors; the next point starts
+/// from the last one reached.
+pub fn spatial_track<E: From<Error>>(
+    req: &SpatialTrackRequest<'_>,
+    mut on_row: impl FnMut(&SpatialTrackRow) -> std::result::Result<(), E>,
+) -> std::result::Result<SpatialTrackSummary, E> {
+    let mut inv = inverse_for(req.model, req.payload_kg, req.names)?;
+    let mut s = SpatialTrackSummary {
+        dimensions: 3,
+        trajectory: req.trajectory.clone(),
+        robot: req.model.label.clone(),
+        payload_kg: req.payload_kg,
+        points: 0,
+        ok: 0,
+        unreachable: 0,
+        failed: 0,
+        first_not_ok_lines: Vec::new(),
+        max_pressure_kpa: None,
+        max_distance_m: None,
+        mean_solve_us: 0.0,
+        max_solve_us: 0.0,
+    };
+    let mut total_us = 0.0;
+    for &target in req.points {
+        let row = solve_row(&mut inv, target)?;
+        s.points += 1;
+        total_us += row.solve_us;
+        s.max_solve_us = s.max_solve_us.max(row.solve_us);
+        match row.status {
+            SpatialStatus::Ok => {
+                s.ok += 1;
+                let pmax = row
+                    .pressures_kpa
+                    .as_deref()
+                    .unwrap_or_default()
+                    .iter()
+                    .fold(0.0f64, |a, v| a.max(*v));
+                s.max_pressure_kpa = Some(s.max_pressure_kpa.map_or(pmax, |m| m.max(pmax)));
+                if let Some(d) = row.distance_m {
+                    s.max_distance_m = Some(s.max_distance_m.map_or(d, |m| m.max(d)));
+                }
+            }
+            SpatialStatus::Unreachable => s.unreachable += 1,
+            SpatialStatus::Failed => s.failed += 1,
+        }
+        if row.status != SpatialStatus::Ok && s.first_not_ok_lines.len() < FIRST_UNREACHABLE {
+            s.first_not_ok_lines.push(row.target.line);
+        }
+        on_row(&row)?;
+    }
+    s.mean_solve_us = total_us / s.points.max(1) as f64;
+    Ok(s)
+}
