@@ -21,6 +21,7 @@ pub mod identify;
 pub mod output;
 pub mod plot;
 pub mod replay;
+pub mod spatial_track;
 /// Robot files (the `ancf-robot-file` crate, shared with the Python module).
 pub use ancf_robot_file as robot_file;
 pub mod track;

@@ -8,7 +8,8 @@ use std::process::ExitCode;
 
 use ancf_cli::common::emit;
 use ancf_cli::{
-    calibrate, device, forward, identify, one_line_error, replay, robot_file, track, workspace,
+    calibrate, device, forward, identify, one_line_error, replay, robot_file, spatial_track, track,
+    workspace,
 };
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
@@ -30,6 +31,8 @@ enum Command {
     Forward(forward::ForwardArgs),
     /// Robot files.
     Robot(RobotFileArgs),
+    /// Chamber pressures that put a spatial robot's tip at one target (least pressure).
+    Inverse(spatial_track::InverseArgs),
     /// Feedforward pressures along a trajectory of tip targets (inverse statics, point by point).
     Track(track::TrackArgs),
     /// Predicted tip path of a pressure sequence (forward statics, warm-started row by row).
@@ -74,6 +77,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Forward(args) => forward::run(args),
+        Command::Inverse(args) => spatial_track::run_inverse(args),
         Command::Track(args) => track::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Workspace(args) => workspace::run(args),

@@ -188,6 +188,11 @@ fn svg_title(s: &TrackSummary) -> String {
 /// stderr (the summary goes to stdout when the CSV goes to a file). Fails (after writing everything) on unreachable points and branch jumps
 /// unless they are allowed.
 pub fn run(args: TrackArgs) -> Result<()> {
+    if let Some(path) = args.robot.robot.clone() {
+        if ancf_robot_file::spatial::file_dimensions(&path)? == 3 {
+            return crate::spatial_track::run_track(args, &path);
+        }
+    }
     let robot = args.robot.load()?;
     ancf_report::input::check_payload(args.payload_kg, Names::Flags)?;
     let mut files = Files::new([Some(args.trajectory.as_path()), args.robot.robot.as_deref()]);
