@@ -1,0 +1,287 @@
+//! `ancf inverse` and `ancf track` on spatial robot files: round trips through the
+//! independent forward command (`ancf forward --json` at the reported pressures puts the tip
+//! on the target), the pressure limits, unreachable rows, and the refusals.
+
+mod common;
+use common::{ancf, scratch, stderr, stdout, write_scratch};
+
+use serde_json::Value;
+
+fn example() -> String {
+    format!(
+        "{}/../../examples/robots/spatial-three-chamber.toml",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+fn circle() -> String {
+    format!(
+        "{}/../../examples/trajectories/spatial-circle.csv",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+fn json(args: &[&str]) -> Value {
+    let o = ancf(args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    serde_json::from_str(&stdout(&o)).unwrap()
+}
+
+fn vec3(v: &Value) -> [f64; 3] {
+    let a = v.as_array().unwrap();
+    [0, 1, 2].map(|i| a[i].as_f64().unwrap())
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// The tip of `ancf forward` at these pressures (the independent forward path).
+fn forward_tip(p: &[f64]) -> [f64; 3] {
+    let list = p.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+    let v = json(&[
+        "forward",
+        "--robot",
+        &example(),
+        &format!("--pressures-kpa={list}"),
+        "--json",
+    ]);
+    vec3(&v["tip_m"])
+}
+
+fn target_flag(t: [f64; 3]) -> String {
+    format!("--target-m={},{},{}", t[0], t[1], t[2])
+}
+
+#[test]
+fn inverse_round_trip_through_forward() {
+    // Targets made by the forward command at known pressures (two at the 200 kPa limit).
+    for p in [
+        [60.0, 0.0, 20.0, 0.0, 80.0, 0.0],
+        [0.0, 150.0, 0.0, 40.0, 0.0, 90.0],
+        [200.0, 0.0, 0.0, 200.0, 0.0, 0.0],
+    ] {
+        let target = forward_tip(&p);
+        let v = json(&[
+            "inverse",
+            "--robot",
+            &example(),
+            &target_flag(target),
+            "--json",
+        ]);
+        assert_eq!(v["status"], "ok");
+        let q: Vec<f64> = v["pressures_kpa"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(q.len(), 6);
+        for x in &q {
+            assert!(
+                (0.0..=200.0).contains(x),
+                "pressure {x} kPa outside [0, 200]"
+            );
+        }
+        let reported = vec3(&v["tip_m"]);
+        assert!(dist(reported, target) < 1e-9, "{reported:?} vs {target:?}");
+        // Independent: the forward command at the inverse's pressures.
+        let again = forward_tip(&q);
+        assert!(dist(again, target) < 1e-9, "{again:?} vs {target:?}");
+        // Least pressure: never more criterion than the pressures that made the target.
+        let crit = |v: &[f64]| v.iter().map(|x| (x / 200.0) * (x / 200.0)).sum::<f64>();
+        assert!(crit(&q) <= crit(&p) + 1e-9, "{q:?} vs {p:?}");
+    }
+}
+
+#[test]
+fn track_circle_on_target_within_limits() {
+    let out = scratch("spatial-circle-pressures.csv");
+    let _ = std::fs::remove_file(&out);
+    let o = ancf(&[
+        "track",
+        &circle(),
+        "--robot",
+        &example(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("37 ok, 0 unreachable, 0 failed"));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("# ancf track: spatial robot"));
+    assert_eq!(
+        lines.next().unwrap(),
+        "t_s,x_m,y_m,z_m,p1_kpa,p2_kpa,p3_kpa,p4_kpa,p5_kpa,p6_kpa,tip_x_m,tip_y_m,tip_z_m,status,forward_solves"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f[13], "ok");
+            f[..13].iter().map(|x| x.parse().unwrap()).collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), 37);
+    for (i, r) in rows.iter().enumerate() {
+        let target = [r[1], r[2], r[3]];
+        // The input circle itself (radius 0.04 m at z = -0.29 m).
+        assert!(((r[1].hypot(r[2])) - 0.04).abs() < 1e-6 && r[3] == -0.29);
+        for p in &r[4..10] {
+            assert!((0.0..=200.0).contains(p), "row {i}: {p} kPa");
+        }
+        assert!(dist([r[10], r[11], r[12]], target) < 1e-9);
+        // Every fourth row through the independent forward command.
+        if i % 4 == 0 {
+            assert!(dist(forward_tip(&r[4..10]), target) < 1e-9, "row {i}");
+        }
+    }
+}
+
+#[test]
+fn unreachable_rows_are_reported_and_fail_unless_allowed() {
+    let traj = write_scratch(
+        "spatial-unreachable.csv",
+        "x_m,y_m,z_m\n0.02,0,-0.295\n0.3,0,0\n0.021,0,-0.295\n",
+    );
+    let o = ancf(&["track", traj.to_str().unwrap(), "--robot", &example()]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(
+        err.contains(":3: target (0.3, 0, 0) m: unreachable"),
+        "{err}"
+    );
+    assert!(
+        err.lines()
+            .last()
+            .unwrap()
+            .contains("1 point of 3 not reached (lines 3)"),
+        "{err}"
+    );
+    let csv = stdout(&o);
+    let rows: Vec<&str> = csv.lines().skip(2).collect();
+    assert_eq!(rows.len(), 3);
+    assert!(rows[1].ends_with(",,,,,,,,,unreachable,0"), "{}", rows[1]);
+    assert!(
+        rows[2].contains(",ok,"),
+        "the point after is solved: {}",
+        rows[2]
+    );
+
+    let v = json(&[
+        "track",
+        traj.to_str().unwrap(),
+        "--robot",
+        &example(),
+        "--json",
+        "--allow-unreachable",
+    ]);
+    assert_eq!(v["summary"]["unreachable"], 1);
+    assert_eq!(v["summary"]["ok"], 2);
+    assert_eq!(v["summary"]["first_not_ok_lines"][0], 3);
+    assert!(v["points"][1]["pressures_kpa"].is_null());
+    assert!(v["points"][1]["distance_m"].as_f64().unwrap() > 0.01);
+}
+
+#[test]
+fn refusals_are_one_line_and_write_nothing() {
+    let out = scratch("spatial-refused.csv");
+    let _ = std::fs::remove_file(&out);
+    let bad_traj = write_scratch("spatial-bad.csv", "x_m,y_m\n0.02,0\n");
+    let nan_traj = write_scratch("spatial-nan.csv", "x_m,y_m,z_m\n0.02,0,nan\n");
+    let circle = circle();
+    let example = example();
+    let outs = out.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![
+                "track",
+                &circle,
+                "--robot",
+                &example,
+                "--base-angle-deg=-90",
+                "-o",
+                outs,
+            ],
+            "--base-angle-deg is for planar robots",
+        ),
+        (
+            vec![
+                "track", &circle, "--robot", &example, "--svg", "x.svg", "-o", outs,
+            ],
+            "--svg is for planar robots",
+        ),
+        (
+            vec![
+                "track",
+                &circle,
+                "--robot",
+                &example,
+                "--allow-branch-jumps",
+                "-o",
+                outs,
+            ],
+            "--allow-branch-jumps is for planar robots",
+        ),
+        (
+            vec![
+                "track",
+                bad_traj.to_str().unwrap(),
+                "--robot",
+                &example,
+                "-o",
+                outs,
+            ],
+            "missing column \"z_m\"",
+        ),
+        (
+            vec![
+                "track",
+                nan_traj.to_str().unwrap(),
+                "--robot",
+                &example,
+                "-o",
+                outs,
+            ],
+            "z_m: \"nan\" is not a finite number",
+        ),
+        (
+            vec![
+                "track",
+                &circle,
+                "--robot",
+                &example,
+                "--payload-kg=-1",
+                "-o",
+                outs,
+            ],
+            "payload",
+        ),
+        (
+            vec!["inverse", "--robot", &example, "--target-m=0.01,0"],
+            "--target-m: 2 values given; a spatial target is x,y,z in m",
+        ),
+        (
+            vec!["inverse", "--robot", &example, "--target-m=0.01,0,inf"],
+            "--target-m: the target must be finite, m",
+        ),
+        (
+            vec!["inverse", "--target-m=0.01,0,-0.29"],
+            "ancf inverse needs --robot FILE of a spatial robot",
+        ),
+    ];
+    for (args, want) in cases {
+        let o = ancf(&args);
+        assert!(!o.status.success(), "{args:?}");
+        let err = stderr(&o);
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    let o = ancf(&["inverse", "--robot", &example, "--target-m=0.3,0,0"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("out of reach"), "{}", stderr(&o));
+}
