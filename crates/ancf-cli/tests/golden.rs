@@ -112,6 +112,33 @@ const CASES: &[Case] = &[
         ],
         files: &[],
     },
+    // Spatial track (issue 14 item 5): the summary (pressure to 0.1 kPa) and a refusal; the
+    // full-digit pressure CSV is checked against `ancf forward` in tests/spatial_track.rs
+    // instead, so that a faster spatial solver agreeing to 1e-9 m keeps these.
+    Case {
+        name: "track-spatial-circle-file",
+        args: &[
+            "track",
+            "examples/trajectories/spatial-circle.csv",
+            "--robot",
+            "examples/robots/spatial-three-chamber.toml",
+            "-o",
+            "$OUT/spatial-circle-pressures.csv",
+        ],
+        files: &[],
+    },
+    Case {
+        name: "track-spatial-circle-base-angle-refused",
+        args: &[
+            "track",
+            "examples/trajectories/spatial-circle.csv",
+            "--robot",
+            "examples/robots/spatial-three-chamber.toml",
+            "--base-angle-deg",
+            "0",
+        ],
+        files: &[],
+    },
     Case {
         name: "forward-paper-with-plates",
         args: &[
