@@ -37,7 +37,9 @@ __all__ = [
     "RigStatus",
     "Robot",
     "SpatialForwardResult",
+    "SpatialInverseResult",
     "SpatialRobot",
+    "SpatialTrackResult",
     "Tracker",
     "TrackResult",
     "UnreachableError",
@@ -251,6 +253,64 @@ class SpatialRobot:
         """The equilibrium under one pressure per chamber, section by section (kPa, ≥ 0, at
         most the limit), with ``payload_kg`` at the tip. ValueError for bad input,
         ConvergenceError without an equilibrium."""
+    def inverse(self, target_m: _ArrayLike, payload_kg: float = 0.0) -> SpatialInverseResult:
+        """The least-pressure (``Σ (p/p_max)²``) chamber pressures that put the tip at
+        ``target_m`` (x, y, z, m). ValueError for bad input, UnreachableError out of reach,
+        ConvergenceError if the solve fails."""
+    def track(self, targets_m: _ArrayLike, payload_kg: float = 0.0) -> SpatialTrackResult:
+        """Tracks (m, 3) tip targets in m in order, warm-started point to point; unreachable
+        points are NaN rows with their status. ValueError for bad input."""
+
+@final
+class SpatialInverseResult:
+    """The answer of ``SpatialRobot.inverse``."""
+
+    @property
+    def pressures_kpa(self) -> _F64:
+        """One pressure per chamber, kPa, shape (chambers,)."""
+    @property
+    def tip_m(self) -> _F64:
+        """Tip reached, m, shape (3,)."""
+    @property
+    def target_m(self) -> _F64:
+        """The target, m, shape (3,)."""
+    @property
+    def distance_m(self) -> float:
+        """Tip-to-target distance, m."""
+    @property
+    def forward_solves(self) -> int:
+        """Forward solves taken."""
+    def to_dict(self) -> dict[str, Any]:
+        """The keys of ``ancf inverse --json``."""
+
+@final
+class SpatialTrackResult:
+    """The answer of ``SpatialRobot.track`` (NaN rows where a point was not reached)."""
+
+    @property
+    def pressures_kpa(self) -> _F64:
+        """Pressures per point, kPa, shape (m, chambers)."""
+    @property
+    def tip_m(self) -> _F64:
+        """Tip reached per point, m, shape (m, 3)."""
+    @property
+    def targets_m(self) -> _F64:
+        """The targets, m, shape (m, 3)."""
+    @property
+    def status(self) -> list[str]:
+        """Per point: "ok", "unreachable" or "failed"."""
+    @property
+    def reachable(self) -> npt.NDArray[np.bool_]:
+        """Whether each point was reached, shape (m,)."""
+    @property
+    def distance_m(self) -> _F64:
+        """Tip-to-target distance per point, m, shape (m,)."""
+    @property
+    def unreachable(self) -> int:
+        """Points not reached."""
+    def to_dict(self) -> dict[str, Any]:
+        """``points`` and ``summary``: the keys of ``ancf track --json``."""
+    def __len__(self) -> int: ...
 
 @final
 class SpatialForwardResult:

@@ -480,6 +480,8 @@ fn _ancf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<results::PyForwardResult>()?;
     m.add_class::<spatial::PySpatialRobot>()?;
     m.add_class::<spatial::PySpatialForwardResult>()?;
+    m.add_class::<spatial::PySpatialInverseResult>()?;
+    m.add_class::<spatial::PySpatialTrackResult>()?;
     m.add_class::<results::PyInverseResult>()?;
     m.add_class::<track::PyTrackResult>()?;
     m.add_class::<results::PyJacobian>()?;

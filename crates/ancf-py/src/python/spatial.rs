@@ -1,16 +1,49 @@
-//! `ancf.SpatialRobot`: a spatial robot file's robot (`dimensions = 3`) and its forward
-//! solve; what `Robot.from_toml` returns for such a file.
+//! `ancf.SpatialRobot`: a spatial robot file's robot (`dimensions = 3`), its forward solve,
+//! and its inverse and track (`ancf_report::spatial_track`, as `ancf inverse` / `ancf track`);
+//! what `Robot.from_toml` returns for such a file.
 
 use std::path::{Path, PathBuf};
 
-use numpy::{PyArray1, PyArray2};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike2};
 use pyo3::prelude::*;
 
 use ancf_report::spatial::{SpatialForward, SpatialForwardRequest, SpatialModel};
-use ancf_report::Names;
+use ancf_report::spatial_track::{
+    spatial_track, SpatialStatus, SpatialTarget, SpatialTrackRequest, SpatialTrackRow,
+    SpatialTrackSummary,
+};
+use ancf_report::{Error, Names};
 use ancf_robot_file::spatial::parse_spatial_robot;
 
-use super::{array, floats, py_err, to_py, PayloadKg};
+use super::{array, floats, py_err, to_py, value_err, PayloadKg};
+
+/// An (m, 3) float64 array of tip targets, m (finite).
+fn points3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 3]>> {
+    let shape_err = |detail: String| {
+        value_err(format!(
+            "{name} must be an (m, 3) array of tip positions (x, y, z), m: {detail}"
+        ))
+    };
+    if obj.cast::<pyo3::types::PyString>().is_ok() {
+        return Err(shape_err("got a string".into()));
+    }
+    let a = obj
+        .extract::<PyArrayLike2<'_, f64, AllowTypeChange>>()
+        .map_err(|e| shape_err(e.value(obj.py()).to_string()))?;
+    let view = a.as_array();
+    if view.ncols() != 3 || view.nrows() == 0 {
+        return Err(shape_err(format!("got shape {:?}", view.shape())));
+    }
+    let pts: Vec<[f64; 3]> = view
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2]])
+        .collect();
+    if let Some(i) = pts.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
+        return Err(shape_err(format!("row {i} is not finite")));
+    }
+    Ok(pts)
+}
 
 /// A spatial multi-section robot (sections with three or more chambers bending in 3-D and
 /// twisting), validated. `Robot.from_toml` / `Robot.from_toml_str` return one for a robot
@@ -100,6 +133,83 @@ impl PySpatialRobot {
         };
         let out = py.detach(|| self.model.forward(&req)).map_err(py_err)?;
         Ok(PySpatialForwardResult { out })
+    }
+
+    /// Inverse statics of one target: the pressures (one per chamber, kPa, each in
+    /// `[0, max]`) with the least `Σ (p/p_max)²` that put the tip at `target_m` (x, y, z in
+    /// m), solved from zero pressure. Raises ValueError for bad input, UnreachableError if no
+    /// pressures within the limits reach it, ConvergenceError if the solve fails.
+    #[pyo3(
+        signature = (target_m, payload_kg=PayloadKg(0.0)),
+        text_signature = "($self, target_m, payload_kg=0.0)"
+    )]
+    fn inverse(
+        &self,
+        py: Python<'_>,
+        target_m: &Bound<'_, PyAny>,
+        payload_kg: PayloadKg,
+    ) -> PyResult<PySpatialInverseResult> {
+        let t = floats(target_m, "target_m")?;
+        let target: [f64; 3] = match t.as_slice() {
+            [x, y, z] if t.iter().all(|v| v.is_finite()) => [*x, *y, *z],
+            [_, _, _] => return Err(value_err("target_m must be finite (x, y, z in m)".into())),
+            _ => {
+                return Err(value_err(format!(
+                    "target_m must be 3 numbers (x, y, z in m), got {}",
+                    t.len()
+                )))
+            }
+        };
+        let row = py
+            .detach(|| self.model.inverse(target, payload_kg.0, Names::Keys))
+            .map_err(py_err)?;
+        Ok(PySpatialInverseResult { row })
+    }
+
+    /// Tracks tip targets `targets_m` (shape (m, 3), m) in order, each point warm-started
+    /// from the last one reached. Unreachable points are NaN rows with their status, not
+    /// errors. Raises ValueError for bad input.
+    #[pyo3(
+        signature = (targets_m, payload_kg=PayloadKg(0.0)),
+        text_signature = "($self, targets_m, payload_kg=0.0)"
+    )]
+    fn track(
+        &self,
+        py: Python<'_>,
+        targets_m: &Bound<'_, PyAny>,
+        payload_kg: PayloadKg,
+    ) -> PyResult<PySpatialTrackResult> {
+        let points: Vec<SpatialTarget> = points3(targets_m, "targets_m")?
+            .into_iter()
+            .map(|target_m| SpatialTarget {
+                line: 0,
+                t_s: None,
+                target_m,
+            })
+            .collect();
+        let chambers = self.model.spec.chamber_limits_kpa().len();
+        let (rows, summary) = py
+            .detach(|| {
+                let req = SpatialTrackRequest {
+                    model: &self.model,
+                    points: &points,
+                    trajectory: "targets_m".into(),
+                    payload_kg: payload_kg.0,
+                    names: Names::Keys,
+                };
+                let mut rows = Vec::with_capacity(points.len());
+                let summary = spatial_track::<Error>(&req, |r| {
+                    rows.push(r.clone());
+                    Ok(())
+                })?;
+                Ok::<_, Error>((rows, summary))
+            })
+            .map_err(py_err)?;
+        Ok(PySpatialTrackResult {
+            rows,
+            summary,
+            chambers,
+        })
     }
 
     fn __repr__(&self) -> String {
@@ -201,6 +311,163 @@ impl PySpatialForwardResult {
             } else {
                 "False"
             },
+        )
+    }
+}
+
+/// The answer of `SpatialRobot.inverse`.
+#[pyclass(name = "SpatialInverseResult", module = "ancf", frozen)]
+pub struct PySpatialInverseResult {
+    row: SpatialTrackRow,
+}
+
+#[pymethods]
+impl PySpatialInverseResult {
+    /// One pressure per chamber, section by section, kPa, shape (chambers,).
+    #[getter]
+    fn pressures_kpa<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let p = self.row.pressures_kpa.clone().unwrap_or_default();
+        array(py, [p.len()], &p)
+    }
+
+    /// Tip reached, m, shape (3,).
+    #[getter]
+    fn tip_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array(py, [3], &self.row.tip_m.unwrap_or_default())
+    }
+
+    /// The target, m, shape (3,).
+    #[getter]
+    fn target_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array(py, [3], &self.row.target.target_m)
+    }
+
+    /// Tip-to-target distance, m.
+    #[getter]
+    fn distance_m(&self) -> f64 {
+        self.row.distance_m.unwrap_or(0.0)
+    }
+
+    /// Forward solves taken.
+    #[getter]
+    fn forward_solves(&self) -> usize {
+        self.row.forward_solves
+    }
+
+    /// The report as a dict (the keys of `ancf inverse --json` on a spatial robot).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.row)
+    }
+
+    fn __repr__(&self) -> String {
+        let p = self.row.pressures_kpa.clone().unwrap_or_default();
+        let p: Vec<String> = p.iter().map(|v| format!("{v:.3}")).collect();
+        format!("SpatialInverseResult(pressures_kpa=[{}])", p.join(", "))
+    }
+}
+
+/// The answer of `SpatialRobot.track`: per-point arrays (NaN rows where not reached).
+#[pyclass(name = "SpatialTrackResult", module = "ancf", frozen)]
+pub struct PySpatialTrackResult {
+    rows: Vec<SpatialTrackRow>,
+    summary: SpatialTrackSummary,
+    chambers: usize,
+}
+
+impl PySpatialTrackResult {
+    fn flat(&self, width: usize, f: impl Fn(&SpatialTrackRow) -> Option<Vec<f64>>) -> Vec<f64> {
+        let mut v = Vec::with_capacity(self.rows.len() * width);
+        for r in &self.rows {
+            match f(r) {
+                Some(x) => v.extend(x),
+                None => v.extend(std::iter::repeat_n(f64::NAN, width)),
+            }
+        }
+        v
+    }
+}
+
+#[pymethods]
+impl PySpatialTrackResult {
+    /// Pressures per point, kPa, shape (m, chambers); NaN rows where not reached.
+    #[getter]
+    fn pressures_kpa<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let v = self.flat(self.chambers, |r| r.pressures_kpa.clone());
+        array(py, [self.rows.len(), self.chambers], &v)
+    }
+
+    /// Tip reached per point, m, shape (m, 3); NaN rows where not reached.
+    #[getter]
+    fn tip_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let v = self.flat(3, |r| r.tip_m.map(|t| t.to_vec()));
+        array(py, [self.rows.len(), 3], &v)
+    }
+
+    /// The targets, m, shape (m, 3).
+    #[getter]
+    fn targets_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let v = self.flat(3, |r| Some(r.target.target_m.to_vec()));
+        array(py, [self.rows.len(), 3], &v)
+    }
+
+    /// Status per point: "ok", "unreachable" or "failed".
+    #[getter]
+    fn status(&self) -> Vec<&'static str> {
+        self.rows.iter().map(|r| r.status.label()).collect()
+    }
+
+    /// Whether each point was reached, shape (m,).
+    #[getter]
+    fn reachable<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        let v: Vec<bool> = self
+            .rows
+            .iter()
+            .map(|r| r.status == SpatialStatus::Ok)
+            .collect();
+        PyArray1::from_vec(py, v)
+    }
+
+    /// Tip-to-target distance per point, m (for an unreachable point the closest reached;
+    /// NaN where unknown), shape (m,).
+    #[getter]
+    fn distance_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v = self.flat(1, |r| r.distance_m.map(|d| vec![d]));
+        array(py, [self.rows.len()], &v)
+    }
+
+    /// Points not reached.
+    #[getter]
+    fn unreachable(&self) -> usize {
+        self.summary.unreachable + self.summary.failed
+    }
+
+    /// The report as a dict: `points` (rows) and `summary`, the keys of
+    /// `ancf track --json` on a spatial robot.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        #[derive(serde::Serialize)]
+        struct Out<'a> {
+            points: &'a [SpatialTrackRow],
+            summary: &'a SpatialTrackSummary,
+        }
+        to_py(
+            py,
+            &Out {
+                points: &self.rows,
+                summary: &self.summary,
+            },
+        )
+    }
+
+    fn __len__(&self) -> usize {
+        self.rows.len()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "SpatialTrackResult({} points, {} ok, {} not reached)",
+            self.rows.len(),
+            self.summary.ok,
+            self.unreachable()
         )
     }
 }
