@@ -126,6 +126,11 @@ fn track_circle_on_target_within_limits() {
         })
         .collect();
     assert_eq!(rows.len(), 37);
+    // The lap closes: the last target is the first one, so are the pressures (least
+    // pressure, not a saddle of the criterion).
+    for j in 4..10 {
+        assert!((rows[0][j] - rows[36][j]).abs() < 1e-6, "chamber {}", j - 3);
+    }
     for (i, r) in rows.iter().enumerate() {
         let target = [r[1], r[2], r[3]];
         // The input circle itself (radius 0.04 m at z = -0.29 m).
@@ -134,6 +139,11 @@ fn track_circle_on_target_within_limits() {
             assert!((0.0..=200.0).contains(p), "row {i}: {p} kPa");
         }
         assert!(dist([r[10], r[11], r[12]], target) < 1e-9);
+        // Continuity (the warm start): 10° of the circle moves no chamber by 15 kPa.
+        if i > 0 {
+            let step = (4..10).fold(0.0f64, |m, j| m.max((r[j] - rows[i - 1][j]).abs()));
+            assert!(step < 15.0, "row {i}: {step} kPa step");
+        }
         // Every fourth row through the independent forward command.
         if i % 4 == 0 {
             assert!(dist(forward_tip(&r[4..10]), target) < 1e-9, "row {i}");

@@ -40,7 +40,9 @@ def test_inverse_round_trip(robot):
 
 
 def test_track_circle_round_trip_and_cli(robot):
-    rows = np.loadtxt(CIRCLE, delimiter=",", comments="#", skiprows=4)
+    lines = [l for l in CIRCLE.read_text().splitlines() if l and not l.startswith("#")]
+    assert lines[0] == "t_s,x_m,y_m,z_m"
+    rows = np.array([[float(v) for v in l.split(",")] for l in lines[1:]])
     targets = rows[:, 1:4]
     t = robot.track(targets)
     assert len(t) == 37 and t.unreachable == 0
