@@ -368,3 +368,43 @@ pub fn spatial_track<E: From<Error>>(
     s.mean_solve_us = total_us / s.points.max(1) as f64;
     Ok(s)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<SpatialTrajectory> {
+        SpatialTrajectory::from_table(&Table::parse_expecting(
+            text,
+            "t.csv",
+            SPATIAL_TRAJECTORY_HEADER,
+        )?)
+    }
+
+    #[test]
+    fn trajectory_columns_times_and_refusals() {
+        let t = parse("# c\nz_m,x_m,y_m,t_s,note\n-0.29,0.01,0.02,0.5,a\n-0.28,0.03,0.04,,b\n")
+            .unwrap();
+        assert_eq!(t.ignored_columns, vec!["note".to_string()]);
+        assert_eq!(t.points.len(), 2);
+        assert_eq!(t.points[0].target_m, [0.01, 0.02, -0.29]);
+        assert_eq!(t.points[0].t_s, Some(0.5));
+        assert_eq!((t.points[1].t_s, t.points[1].line), (None, 4));
+        let e = parse("x_m,y_m\n0,0\n").unwrap_err();
+        assert!(
+            e.message.contains("missing column \"z_m\""),
+            "{}",
+            e.message
+        );
+        let e = parse("x_m,y_m,z_m,t_s\n0,0,0,1\n0,0,0,0.5\n").unwrap_err();
+        assert!(
+            e.message.contains("t.csv:3: t_s: 0.5 s is before"),
+            "{}",
+            e.message
+        );
+        let e = parse("x_m,y_m,z_m\n").unwrap_err();
+        assert!(e.message.contains("no points"), "{}", e.message);
+        let e = parse("x_m,y_m,z_m\n0,0,inf\n").unwrap_err();
+        assert!(e.message.contains("z_m"), "{}", e.message);
+    }
+}
