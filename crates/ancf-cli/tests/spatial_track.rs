@@ -128,8 +128,8 @@ fn track_circle_on_target_within_limits() {
     assert_eq!(rows.len(), 37);
     // The lap closes: the last target is the first one, so are the pressures (least
     // pressure, not a saddle of the criterion).
-    for j in 4..10 {
-        assert!((rows[0][j] - rows[36][j]).abs() < 1e-6, "chamber {}", j - 3);
+    for (j, (a, b)) in rows[0][4..10].iter().zip(&rows[36][4..10]).enumerate() {
+        assert!((a - b).abs() < 1e-6, "chamber {}", j + 1);
     }
     for (i, r) in rows.iter().enumerate() {
         let target = [r[1], r[2], r[3]];
