@@ -81,7 +81,11 @@ pub fn run_inverse(args: InverseArgs) -> Result<()> {
         return emit(&json_line(&row)?);
     }
     let p = row.pressures_kpa.clone().unwrap_or_default();
-    let tip = row.tip_m.unwrap_or_default();
+    // No "-0.000000" for a coordinate that is zero to the printed digits.
+    let tip = row
+        .tip_m
+        .unwrap_or_default()
+        .map(|v| if v.abs() < 5e-7 { 0.0 } else { v });
     let mut o = String::new();
     let _ = writeln!(
         o,
