@@ -12,6 +12,7 @@
 //! curvature `û = K⁻¹ M`, `K = diag(EI, EI, GJ)`.
 
 mod inverse;
+mod magnus;
 mod robot;
 mod solver;
 

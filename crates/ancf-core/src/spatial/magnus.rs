@@ -1,0 +1,360 @@
+//! Building blocks for an exp-based fourth-order Magnus link (issue 14): the closed-form
+//! `exp` of SO(3) and SE(3), the SO(3) left Jacobian `J(ω)` (the `dexp` of the chain's
+//! variations) and its directional derivative, and the two-point Gauss–Legendre Magnus
+//! generator of one link of the Kirchhoff chain `R' = R [u]ₓ`, `r' = R e₃`.
+//!
+//! Not yet wired into [`super::solver`]: the chain there is still Yoshida's triple jump of
+//! Cayley steps. These functions are tested on their own (against a fine RK4 integration of
+//! the same ODE, the closed-form arc and finite differences) so the solver can be moved onto
+//! them; the exact Hessian also needs the second derivative of `J`, not here yet.
+//!
+//! One link of length `h` with body strain `u(s)` sampled at the Gauss points
+//! `s± = h/2 (1 ± 1/√3)` is the SE(3) twist `ξ = (u, e₃)` integrated by the fourth-order Magnus
+//! step `Ω = h/2 (ξ₋ + ξ₊) + √3/12 h² [ξ₋, ξ₊]`, with the se(3) bracket
+//! `[(u₁, v₁), (u₂, v₂)] = (u₁ × u₂, u₁ × v₂ − u₂ × v₁)`; the link's transform is
+//! `exp(Ω)`: rotation `exp([Ω_u]ₓ)`, position increment `J(Ω_u) Ω_v` in the link's start
+//! frame. A constant strain (a circular arc or helix) is integrated exactly.
+#![cfg_attr(not(test), allow(dead_code))]
+
+use nalgebra::{Matrix3, RealField, Vector3};
+
+use crate::scalar::c;
+
+/// Below this `θ²` the coefficient functions use their Taylor series: the closed forms lose
+/// digits to cancellation (`θ − sin θ`, and more so their derivatives) for small angles.
+const SERIES_BELOW: f64 = 1.0;
+/// Series terms: the first omitted one is below `1/19! < 10⁻¹⁶` at `θ² < 1`.
+const SERIES_TERMS: usize = 8;
+
+/// `1/n!` for `n ≤ 2·SERIES_TERMS + 4`.
+fn inv_factorial(n: usize) -> f64 {
+    let mut f = 1.0;
+    for k in 2..=n {
+        f *= k as f64;
+    }
+    1.0 / f
+}
+
+/// The coefficients of `exp` and `J` at `θ² = x`: `a = sin θ / θ`, `b = (1 − cos θ)/θ²`,
+/// `c = (θ − sin θ)/θ³`, and of their derivatives `b₁ = b'(θ)/θ = (a − 2b)/θ²`,
+/// `c₁ = c'(θ)/θ = (b − 3c)/θ²`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Coefficients<T> {
+    /// `sin θ / θ`.
+    pub a: T,
+    /// `(1 − cos θ) / θ²`.
+    pub b: T,
+    /// `(θ − sin θ) / θ³`.
+    pub c: T,
+    /// `b'(θ) / θ`.
+    pub b1: T,
+    /// `c'(θ) / θ`.
+    pub c1: T,
+}
+
+/// [`Coefficients`] of the rotation vector `w`.
+pub(crate) fn coefficients<T: RealField + Copy>(w: &Vector3<T>) -> Coefficients<T> {
+    let x = w.norm_squared();
+    if x < c::<T>(SERIES_BELOW) {
+        // Horner from the highest term; signs alternate with k.
+        let (mut a, mut b, mut cc, mut b1, mut c1) =
+            (T::zero(), T::zero(), T::zero(), T::zero(), T::zero());
+        for k in (0..SERIES_TERMS).rev() {
+            let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+            a = a * x + c::<T>(s * inv_factorial(2 * k + 1));
+            b = b * x + c::<T>(s * inv_factorial(2 * k + 2));
+            cc = cc * x + c::<T>(s * inv_factorial(2 * k + 3));
+            b1 = b1 * x - c::<T>(s * (inv_factorial(2 * k + 3) - 2.0 * inv_factorial(2 * k + 4)));
+            c1 = c1 * x - c::<T>(s * (inv_factorial(2 * k + 4) - 3.0 * inv_factorial(2 * k + 5)));
+        }
+        Coefficients {
+            a,
+            b,
+            c: cc,
+            b1,
+            c1,
+        }
+    } else {
+        let t = x.sqrt();
+        let s = t.sin();
+        let half = (t * c::<T>(0.5)).sin();
+        let a = s / t;
+        // 1 − cos θ = 2 sin²(θ/2), without cancellation.
+        let b = c::<T>(2.0) * half * half / x;
+        let cc = (T::one() - a) / x;
+        Coefficients {
+            a,
+            b,
+            c: cc,
+            b1: (a - c::<T>(2.0) * b) / x,
+            c1: (b - c::<T>(3.0) * cc) / x,
+        }
+    }
+}
+
+/// `exp([w]ₓ) = I + a [w]ₓ + b [w]ₓ²` (Rodrigues).
+pub(crate) fn exp_so3<T: RealField + Copy>(w: &Vector3<T>) -> Matrix3<T> {
+    let k = coefficients(w);
+    let p = w.cross_matrix();
+    Matrix3::identity() + p * k.a + p * p * k.b
+}
+
+/// The left Jacobian `J(w) = I + b [w]ₓ + c [w]ₓ² = ∫₀¹ exp(t [w]ₓ) dt`:
+/// `exp([w + δw]ₓ) = exp([J(w) δw]ₓ) exp([w]ₓ)` to first order, and `exp([w]ₓ) = I +
+/// [w]ₓ J(w)`. Its transpose `J(−w)` is the right (body-frame) Jacobian.
+pub(crate) fn left_jacobian<T: RealField + Copy>(w: &Vector3<T>) -> Matrix3<T> {
+    let k = coefficients(w);
+    let p = w.cross_matrix();
+    Matrix3::identity() + p * k.b + p * p * k.c
+}
+
+/// The derivative of [`left_jacobian`] at `w` in the direction `v`:
+/// `b₁ (w·v) [w]ₓ + b [v]ₓ + c₁ (w·v) [w]ₓ² + c ([v]ₓ[w]ₓ + [w]ₓ[v]ₓ)`.
+pub(crate) fn left_jacobian_derivative<T: RealField + Copy>(
+    w: &Vector3<T>,
+    v: &Vector3<T>,
+) -> Matrix3<T> {
+    let k = coefficients(w);
+    let (p, q) = (w.cross_matrix(), v.cross_matrix());
+    let wv = w.dot(v);
+    p * (k.b1 * wv) + q * k.b + p * p * (k.c1 * wv) + (q * p + p * q) * k.c
+}
+
+/// The SE(3) exponential of the twist `(ω, v)`: rotation `exp([ω]ₓ)` and translation
+/// `J(ω) v`.
+pub(crate) fn exp_se3<T: RealField + Copy>(
+    omega: &Vector3<T>,
+    v: &Vector3<T>,
+) -> (Matrix3<T>, Vector3<T>) {
+    let k = coefficients(omega);
+    let p = omega.cross_matrix();
+    let pp = p * p;
+    let rot = Matrix3::identity() + p * k.a + pp * k.b;
+    let jac = Matrix3::identity() + p * k.b + pp * k.c;
+    (rot, jac * v)
+}
+
+/// The fourth-order Magnus generator `(Ω_u, Ω_v)` of one link of length `h` whose strain is
+/// `u₋`, `u₊` at its Gauss points `h/2 (1 ∓ 1/√3)`; the tangent is `e₃` throughout (an
+/// inextensible, unsheared rod).
+pub(crate) fn magnus_link<T: RealField + Copy>(
+    u_minus: &Vector3<T>,
+    u_plus: &Vector3<T>,
+    h: T,
+) -> (Vector3<T>, Vector3<T>) {
+    let half = h * c::<T>(0.5);
+    // √3 / 12.
+    let k = h * h * c::<T>(0.144_337_567_297_406_43);
+    let e3 = Vector3::z();
+    let omega_u = (u_minus + u_plus) * half + u_minus.cross(u_plus) * k;
+    let omega_v = e3 * h + (u_minus - u_plus).cross(&e3) * k;
+    (omega_u, omega_v)
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+
+    use super::*;
+
+    type V = Vector3<f64>;
+    type M = Matrix3<f64>;
+
+    /// The matrix exponential by its power series (independent of Rodrigues).
+    fn exp_series(w: &V) -> M {
+        let p = w.cross_matrix();
+        let mut term = M::identity();
+        let mut sum = M::identity();
+        for k in 1..60 {
+            term = term * p / k as f64;
+            sum += term;
+        }
+        sum
+    }
+
+    /// `∫₀¹ exp(t[w]ₓ) dt` by the series `Σ [w]ₓᵏ/(k+1)!`.
+    fn jac_series(w: &V) -> M {
+        let p = w.cross_matrix();
+        let mut term = M::identity();
+        let mut sum = M::identity();
+        for k in 1..60 {
+            term = term * p / (k + 1) as f64;
+            sum += term;
+        }
+        sum
+    }
+
+    const VECTORS: [[f64; 3]; 6] = [
+        [0.0, 0.0, 0.0],
+        [1e-9, -2e-9, 3e-9],
+        [0.01, 0.02, -0.03],
+        [0.3, -0.5, 0.7],
+        [0.6, 0.5, 0.4],
+        [1.5, -2.0, 0.5],
+    ];
+
+    #[test]
+    fn exp_and_jacobian_match_power_series_on_both_sides_of_the_series_switch() {
+        for w in VECTORS.iter().map(|v| V::new(v[0], v[1], v[2])) {
+            let e = (exp_so3(&w) - exp_series(&w)).amax();
+            let j = (left_jacobian(&w) - jac_series(&w)).amax();
+            assert!(e < 1e-14 && j < 1e-14, "w = {w:?}: exp {e:e}, J {j:e}");
+            let r = exp_so3(&w);
+            assert!((r.transpose() * r - M::identity()).amax() < 1e-14);
+            // exp = I + [w]ₓ J.
+            assert!((r - M::identity() - w.cross_matrix() * left_jacobian(&w)).amax() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn left_jacobian_is_the_derivative_of_exp_by_finite_differences() {
+        let h = 1e-6;
+        for w in VECTORS.iter().map(|v| V::new(v[0], v[1], v[2])) {
+            let jac = left_jacobian(&w);
+            for i in 0..3 {
+                let mut d = V::zeros();
+                d[i] = h;
+                // (exp(w + d) − exp(w − d)) exp(w)ᵀ / 2h = [J eᵢ]ₓ.
+                let fd =
+                    (exp_so3(&(w + d)) - exp_so3(&(w - d))) * exp_so3(&w).transpose() / (2.0 * h);
+                let want = jac.column(i).into_owned().cross_matrix();
+                assert!((fd - want).amax() < 1e-8, "w = {w:?}, i = {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn jacobian_derivative_matches_finite_differences_of_the_jacobian() {
+        let h = 1e-6;
+        let v = V::new(0.3, -0.7, 0.2);
+        for w in VECTORS.iter().map(|v| V::new(v[0], v[1], v[2])) {
+            let fd = (left_jacobian(&(w + v * h)) - left_jacobian(&(w - v * h))) / (2.0 * h);
+            let err = (left_jacobian_derivative(&w, &v) - fd).amax();
+            assert!(err < 1e-8, "w = {w:?}: {err:e}");
+        }
+        // Either side of the series switch agrees with the closed form to rounding.
+        let below = V::new(0.0, 0.0, 0.999_999_99);
+        let above = V::new(0.0, 0.0, 1.000_000_01);
+        let (kb, ka) = (coefficients(&below), coefficients(&above));
+        for (x, y) in [
+            (kb.a, ka.a),
+            (kb.b, ka.b),
+            (kb.c, ka.c),
+            (kb.b1, ka.b1),
+            (kb.c1, ka.c1),
+        ] {
+            assert!((x - y).abs() < 1e-7, "{x} vs {y}");
+        }
+    }
+
+    /// `(R, r)` of the rod `R' = R[u]ₓ`, `r' = R e₃` over `[0, L]` by RK4 with `n` steps.
+    fn rk4(u: &dyn Fn(f64) -> V, l: f64, n: usize) -> (M, V) {
+        let f = |s: f64, rot: &M| -> (M, V) { (rot * u(s).cross_matrix(), rot * V::z()) };
+        let (mut rot, mut r) = (M::identity(), V::zeros());
+        let h = l / n as f64;
+        for i in 0..n {
+            let s = i as f64 * h;
+            let (k1, l1) = f(s, &rot);
+            let (k2, l2) = f(s + h / 2.0, &(rot + k1 * (h / 2.0)));
+            let (k3, l3) = f(s + h / 2.0, &(rot + k2 * (h / 2.0)));
+            let (k4, l4) = f(s + h, &(rot + k3 * h));
+            rot += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+            r += (l1 + l2 * 2.0 + l3 * 2.0 + l4) * (h / 6.0);
+        }
+        (rot, r)
+    }
+
+    /// The same rod by `n` Magnus links.
+    fn magnus(u: &dyn Fn(f64) -> V, l: f64, n: usize) -> (M, V) {
+        let (mut rot, mut r) = (M::identity(), V::zeros());
+        let h = l / n as f64;
+        let g = 0.5 / 3f64.sqrt();
+        for i in 0..n {
+            let s = i as f64 * h;
+            let (wu, wv) = magnus_link(&u(s + h * (0.5 - g)), &u(s + h * (0.5 + g)), h);
+            let (dr, dp) = exp_se3(&wu, &wv);
+            r += rot * dp;
+            rot *= dr;
+        }
+        (rot, r)
+    }
+
+    #[test]
+    fn constant_strain_is_exact_a_full_circle_closes() {
+        // 360° in 4 links (90° each): back at the start, frame unturned.
+        let l = 0.3;
+        let k = 2.0 * core::f64::consts::PI / l;
+        let u = |_: f64| V::new(k, 0.0, 0.0);
+        let (rot, r) = magnus(&u, l, 4);
+        assert!(r.norm() < 1e-15, "{r:?}");
+        assert!((rot - M::identity()).amax() < 1e-14);
+        // A helix (constant strain (κ, 0, τ)) in 3 links against RK4.
+        let (kappa, tau) = (10.0, 4.0);
+        let u = |_: f64| V::new(kappa, 0.0, tau);
+        let (rot, r) = magnus(&u, l, 3);
+        let (rot_ref, r_ref) = rk4(&u, l, 4000);
+        assert!((r - r_ref).norm() < 1e-13 && (rot - rot_ref).amax() < 1e-12);
+    }
+
+    #[test]
+    fn polynomial_strain_converges_at_fourth_order_to_the_rk4_reference() {
+        // A cubic strain like the solver's Legendre series, bending ~2 turns in 3-D.
+        let l = 0.25;
+        let u = |s: f64| {
+            let x = 2.0 * s / l - 1.0;
+            V::new(
+                20.0 + 8.0 * x - 6.0 * x * x,
+                -10.0 + 5.0 * x * x * x,
+                3.0 - 4.0 * x,
+            )
+        };
+        let (rot_ref, r_ref) = rk4(&u, l, 20_000);
+        let err = |n: usize| {
+            let (rot, r) = magnus(&u, l, n);
+            (r - r_ref).norm() + l * (rot - rot_ref).amax()
+        };
+        let (e8, e16, e32) = (err(8), err(16), err(32));
+        // Halving the link divides the error by ~16.
+        for (a, b) in [(e8, e16), (e16, e32)] {
+            let ratio = a / b;
+            assert!(
+                (12.0..20.0).contains(&ratio),
+                "ratio {ratio} ({a:e} → {b:e})"
+            );
+        }
+        // 16 links (the size the solver would use) are well inside 1e-3 L.
+        assert!(e16 < 1e-4 * l, "{e16:e}");
+        // Against today's chain (8 links of Yoshida's triple jump of Cayley steps, 48 joint
+        // rotations): 16 exps are more accurate.
+        let e_cayley = {
+            let (rot, r) = cayley_chain(&u, l, 8);
+            (r - r_ref).norm() + l * (rot - rot_ref).amax()
+        };
+        std::println!("magnus 8/16/32: {e8:e} {e16:e} {e32:e}; cayley-yoshida 8: {e_cayley:e}");
+        assert!(e16 < e_cayley, "{e16:e} vs {e_cayley:e}");
+    }
+
+    /// The solver's present chain: `n` links, each Yoshida's triple jump of the Cayley
+    /// half-turn / straight / half-turn step.
+    fn cayley_chain(u: &dyn Fn(f64) -> V, l: f64, n: usize) -> (M, V) {
+        let cay = |p: &V| {
+            let h = p.cross_matrix();
+            M::identity() + (h + h * h * 0.5) * (4.0 / (4.0 + p.norm_squared()))
+        };
+        let g1 = 1.0 / (2.0 - 2f64.powf(1.0 / 3.0));
+        let g2 = 1.0 - 2.0 * g1;
+        let (mut rot, mut r) = (M::identity(), V::zeros());
+        let h = l / n as f64;
+        for i in 0..n {
+            let mut s = i as f64 * h;
+            for len in [g1 * h, g2 * h, g1 * h] {
+                let turn = cay(&(u(s + len / 2.0) * (len / 2.0)));
+                rot *= turn;
+                r += rot * V::z() * len;
+                rot *= turn;
+                s += len;
+            }
+        }
+        (rot, r)
+    }
+}
