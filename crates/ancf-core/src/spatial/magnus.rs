@@ -50,6 +50,10 @@ pub(crate) struct Coefficients<T> {
     pub b1: T,
     /// `c'(θ) / θ`.
     pub c1: T,
+    /// `b₁'(θ) / θ = (a₁ − 4b₁)/θ²` with `a₁ = a'(θ)/θ = (cos θ − a)/θ²`.
+    pub b2: T,
+    /// `c₁'(θ) / θ = (b₁ − 5c₁)/θ²`.
+    pub c2: T,
 }
 
 /// [`Coefficients`] of the rotation vector `w`.
@@ -59,6 +63,8 @@ pub(crate) fn coefficients<T: RealField + Copy>(w: &Vector3<T>) -> Coefficients<
         // Horner from the highest term; signs alternate with k.
         let (mut a, mut b, mut cc, mut b1, mut c1) =
             (T::zero(), T::zero(), T::zero(), T::zero(), T::zero());
+        // d/dθ / θ = 2 d/dx of a series in x = θ².
+        let (mut b2, mut c2) = (T::zero(), T::zero());
         for k in (0..SERIES_TERMS).rev() {
             let s = if k % 2 == 0 { 1.0 } else { -1.0 };
             a = a * x + c::<T>(s * inv_factorial(2 * k + 1));
@@ -66,6 +72,11 @@ pub(crate) fn coefficients<T: RealField + Copy>(w: &Vector3<T>) -> Coefficients<
             cc = cc * x + c::<T>(s * inv_factorial(2 * k + 3));
             b1 = b1 * x - c::<T>(s * (inv_factorial(2 * k + 3) - 2.0 * inv_factorial(2 * k + 4)));
             c1 = c1 * x - c::<T>(s * (inv_factorial(2 * k + 4) - 3.0 * inv_factorial(2 * k + 5)));
+            let m = 2.0 * (k + 1) as f64;
+            b2 = b2 * x
+                + c::<T>(m * s * (inv_factorial(2 * k + 5) - 2.0 * inv_factorial(2 * k + 6)));
+            c2 = c2 * x
+                + c::<T>(m * s * (inv_factorial(2 * k + 6) - 3.0 * inv_factorial(2 * k + 7)));
         }
         Coefficients {
             a,
@@ -73,6 +84,8 @@ pub(crate) fn coefficients<T: RealField + Copy>(w: &Vector3<T>) -> Coefficients<
             c: cc,
             b1,
             c1,
+            b2,
+            c2,
         }
     } else {
         let t = x.sqrt();
@@ -82,12 +95,17 @@ pub(crate) fn coefficients<T: RealField + Copy>(w: &Vector3<T>) -> Coefficients<
         // 1 − cos θ = 2 sin²(θ/2), without cancellation.
         let b = c::<T>(2.0) * half * half / x;
         let cc = (T::one() - a) / x;
+        let a1 = (t.cos() - a) / x;
+        let b1 = (a - c::<T>(2.0) * b) / x;
+        let c1 = (b - c::<T>(3.0) * cc) / x;
         Coefficients {
             a,
             b,
             c: cc,
-            b1: (a - c::<T>(2.0) * b) / x,
-            c1: (b - c::<T>(3.0) * cc) / x,
+            b1,
+            c1,
+            b2: (a1 - c::<T>(4.0) * b1) / x,
+            c2: (b1 - c::<T>(5.0) * c1) / x,
         }
     }
 }
@@ -118,6 +136,26 @@ pub(crate) fn left_jacobian_derivative<T: RealField + Copy>(
     let (p, q) = (w.cross_matrix(), v.cross_matrix());
     let wv = w.dot(v);
     p * (k.b1 * wv) + q * k.b + p * p * (k.c1 * wv) + (q * p + p * q) * k.c
+}
+
+/// The second derivative of [`left_jacobian`] at `w` in the directions `v` and `z` (the
+/// tangent of a chain whose residual uses [`left_jacobian_derivative`]).
+pub(crate) fn left_jacobian_second_derivative<T: RealField + Copy>(
+    w: &Vector3<T>,
+    v: &Vector3<T>,
+    z: &Vector3<T>,
+) -> Matrix3<T> {
+    let k = coefficients(w);
+    let (p, q, r) = (w.cross_matrix(), v.cross_matrix(), z.cross_matrix());
+    let (wv, wz, zv) = (w.dot(v), w.dot(z), z.dot(v));
+    let pp = p * p;
+    p * (k.b2 * wz * wv + k.b1 * zv)
+        + r * (k.b1 * wv)
+        + q * (k.b1 * wz)
+        + pp * (k.c2 * wz * wv + k.c1 * zv)
+        + (r * p + p * r) * (k.c1 * wv)
+        + (q * p + p * q) * (k.c1 * wz)
+        + (q * r + r * q) * k.c
 }
 
 /// The SE(3) exponential of the twist `(ω, v)`: rotation `exp([ω]ₓ)` and translation
@@ -232,6 +270,15 @@ mod tests {
             let err = (left_jacobian_derivative(&w, &v) - fd).amax();
             assert!(err < 1e-8, "w = {w:?}: {err:e}");
         }
+        // The second derivative against differences of the first.
+        let z = V::new(-0.4, 0.1, 0.9);
+        for w in VECTORS.iter().map(|v| V::new(v[0], v[1], v[2])) {
+            let fd = (left_jacobian_derivative(&(w + z * h), &v)
+                - left_jacobian_derivative(&(w - z * h), &v))
+                / (2.0 * h);
+            let err = (left_jacobian_second_derivative(&w, &v, &z) - fd).amax();
+            assert!(err < 1e-8, "w = {w:?}: second {err:e}");
+        }
         // Either side of the series switch agrees with the closed form to rounding.
         let below = V::new(0.0, 0.0, 0.999_999_99);
         let above = V::new(0.0, 0.0, 1.000_000_01);
@@ -242,6 +289,8 @@ mod tests {
             (kb.c, ka.c),
             (kb.b1, ka.b1),
             (kb.c1, ka.c1),
+            (kb.b2, ka.b2),
+            (kb.c2, ka.c2),
         ] {
             assert!((x - y).abs() < 1e-7, "{x} vs {y}");
         }
