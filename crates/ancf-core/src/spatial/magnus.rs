@@ -26,7 +26,8 @@ const SERIES_BELOW: f64 = 1.0;
 /// Series terms: the first omitted one is below `1/19! < 10⁻¹⁶` at `θ² < 1`.
 const SERIES_TERMS: usize = 8;
 
-/// `1/n!` for `n ≤ 2·SERIES_TERMS + 4`.
+/// `1/n!`.
+#[cfg(test)]
 fn inv_factorial(n: usize) -> f64 {
     let mut f = 1.0;
     for k in 2..=n {
@@ -34,6 +35,60 @@ fn inv_factorial(n: usize) -> f64 {
     }
     1.0 / f
 }
+
+// Taylor coefficients in `x = θ²` (exact rationals rounded; checked against `1/n!` in the
+// tests): `a = Σ (−1)ᵏ xᵏ/(2k+1)!`, `b = Σ (−1)ᵏ xᵏ/(2k+2)!`, `c = Σ (−1)ᵏ xᵏ/(2k+3)!`,
+// `b₁ = (a − 2b)/x`, `c₁ = (b − 3c)/x`.
+const A_SERIES: [f64; SERIES_TERMS] = [
+    1.0,
+    -0.16666666666666666,
+    0.008333333333333333,
+    -0.0001984126984126984,
+    2.7557319223985893e-06,
+    -2.505210838544172e-08,
+    1.6059043836821613e-10,
+    -7.647163731819816e-13,
+];
+const B_SERIES: [f64; SERIES_TERMS] = [
+    0.5,
+    -0.041666666666666664,
+    0.001388888888888889,
+    -2.48015873015873e-05,
+    2.755731922398589e-07,
+    -2.08767569878681e-09,
+    1.1470745597729725e-11,
+    -4.779477332387385e-14,
+];
+const C_SERIES: [f64; SERIES_TERMS] = [
+    0.16666666666666666,
+    -0.008333333333333333,
+    0.0001984126984126984,
+    -2.7557319223985893e-06,
+    2.505210838544172e-08,
+    -1.6059043836821613e-10,
+    7.647163731819816e-13,
+    -2.8114572543455206e-15,
+];
+const B1_SERIES: [f64; SERIES_TERMS] = [
+    -0.08333333333333333,
+    0.005555555555555556,
+    -0.00014880952380952382,
+    2.204585537918871e-06,
+    -2.08767569878681e-08,
+    1.376489471727567e-10,
+    -6.691268265342339e-13,
+    2.499073114973796e-15,
+];
+const C1_SERIES: [f64; SERIES_TERMS] = [
+    -0.016666666666666666,
+    0.0007936507936507937,
+    -1.6534391534391536e-05,
+    2.0041686708353376e-07,
+    -1.6059043836821615e-09,
+    9.17659647818378e-12,
+    -3.936040156083729e-14,
+    1.3153016394598927e-16,
+];
 
 /// The coefficients of `exp` and `J` at `θ² = x`: `a = sin θ / θ`, `b = (1 − cos θ)/θ²`,
 /// `c = (θ − sin θ)/θ³`, and of their derivatives `b₁ = b'(θ)/θ = (a − 2b)/θ²`,
@@ -50,63 +105,67 @@ pub(crate) struct Coefficients<T> {
     pub b1: T,
     /// `c'(θ) / θ`.
     pub c1: T,
-    /// `b₁'(θ) / θ = (a₁ − 4b₁)/θ²` with `a₁ = a'(θ)/θ = (cos θ − a)/θ²`.
-    pub b2: T,
-    /// `c₁'(θ) / θ = (b₁ − 5c₁)/θ²`.
-    pub c2: T,
 }
 
-/// [`Coefficients`] of the rotation vector `w`.
+/// `Σ tableₖ xᵏ` by Horner.
+#[inline(always)]
+fn series<T: RealField + Copy>(table: &[f64; SERIES_TERMS], x: T) -> T {
+    let mut acc = T::zero();
+    for &t in table.iter().rev() {
+        acc = acc * x + c::<T>(t);
+    }
+    acc
+}
+
+/// [`Coefficients`] of the rotation vector `w` (inlined: a caller that reads only `a, b, c`
+/// does not pay for the derivatives).
+#[inline(always)]
 pub(crate) fn coefficients<T: RealField + Copy>(w: &Vector3<T>) -> Coefficients<T> {
     let x = w.norm_squared();
     if x < c::<T>(SERIES_BELOW) {
-        // Horner from the highest term; signs alternate with k.
-        let (mut a, mut b, mut cc, mut b1, mut c1) =
-            (T::zero(), T::zero(), T::zero(), T::zero(), T::zero());
-        // d/dθ / θ = 2 d/dx of a series in x = θ².
-        let (mut b2, mut c2) = (T::zero(), T::zero());
-        for k in (0..SERIES_TERMS).rev() {
-            let s = if k % 2 == 0 { 1.0 } else { -1.0 };
-            a = a * x + c::<T>(s * inv_factorial(2 * k + 1));
-            b = b * x + c::<T>(s * inv_factorial(2 * k + 2));
-            cc = cc * x + c::<T>(s * inv_factorial(2 * k + 3));
-            b1 = b1 * x - c::<T>(s * (inv_factorial(2 * k + 3) - 2.0 * inv_factorial(2 * k + 4)));
-            c1 = c1 * x - c::<T>(s * (inv_factorial(2 * k + 4) - 3.0 * inv_factorial(2 * k + 5)));
-            let m = 2.0 * (k + 1) as f64;
-            b2 = b2 * x
-                + c::<T>(m * s * (inv_factorial(2 * k + 5) - 2.0 * inv_factorial(2 * k + 6)));
-            c2 = c2 * x
-                + c::<T>(m * s * (inv_factorial(2 * k + 6) - 3.0 * inv_factorial(2 * k + 7)));
-        }
         Coefficients {
-            a,
-            b,
-            c: cc,
-            b1,
-            c1,
-            b2,
-            c2,
+            a: series(&A_SERIES, x),
+            b: series(&B_SERIES, x),
+            c: series(&C_SERIES, x),
+            b1: series(&B1_SERIES, x),
+            c1: series(&C1_SERIES, x),
         }
     } else {
         let t = x.sqrt();
-        let s = t.sin();
         let half = (t * c::<T>(0.5)).sin();
-        let a = s / t;
+        let a = t.sin() / t;
         // 1 − cos θ = 2 sin²(θ/2), without cancellation.
         let b = c::<T>(2.0) * half * half / x;
         let cc = (T::one() - a) / x;
-        let a1 = (t.cos() - a) / x;
-        let b1 = (a - c::<T>(2.0) * b) / x;
-        let c1 = (b - c::<T>(3.0) * cc) / x;
         Coefficients {
             a,
             b,
             c: cc,
-            b1,
-            c1,
-            b2: (a1 - c::<T>(4.0) * b1) / x,
-            c2: (b1 - c::<T>(5.0) * c1) / x,
+            b1: (a - c::<T>(2.0) * b) / x,
+            c1: (b - c::<T>(3.0) * cc) / x,
         }
+    }
+}
+
+/// `b₂ = b₁'(θ)/θ = (a₁ − 4b₁)/θ²` (with `a₁ = a'(θ)/θ = (cos θ − a)/θ²`) and
+/// `c₂ = c₁'(θ)/θ = (b₁ − 5c₁)/θ²` of the second derivative of `J`.
+fn second_coefficients<T: RealField + Copy>(w: &Vector3<T>, k: &Coefficients<T>) -> (T, T) {
+    let x = w.norm_squared();
+    if x < c::<T>(SERIES_BELOW) {
+        // d/dθ / θ = 2 d/dx of a series in x.
+        let (mut b2, mut c2) = (T::zero(), T::zero());
+        for j in (1..SERIES_TERMS).rev() {
+            let m = c::<T>(2.0 * j as f64);
+            b2 = b2 * x + m * c::<T>(B1_SERIES[j]);
+            c2 = c2 * x + m * c::<T>(C1_SERIES[j]);
+        }
+        (b2, c2)
+    } else {
+        let a1 = (x.sqrt().cos() - k.a) / x;
+        (
+            (a1 - c::<T>(4.0) * k.b1) / x,
+            (k.b1 - c::<T>(5.0) * k.c1) / x,
+        )
     }
 }
 
@@ -146,13 +205,14 @@ pub(crate) fn left_jacobian_second_derivative<T: RealField + Copy>(
     z: &Vector3<T>,
 ) -> Matrix3<T> {
     let k = coefficients(w);
+    let (b2, c2) = second_coefficients(w, &k);
     let (p, q, r) = (w.cross_matrix(), v.cross_matrix(), z.cross_matrix());
     let (wv, wz, zv) = (w.dot(v), w.dot(z), z.dot(v));
     let pp = p * p;
-    p * (k.b2 * wz * wv + k.b1 * zv)
+    p * (b2 * wz * wv + k.b1 * zv)
         + r * (k.b1 * wv)
         + q * (k.b1 * wz)
-        + pp * (k.c2 * wz * wv + k.c1 * zv)
+        + pp * (c2 * wz * wv + k.c1 * zv)
         + (r * p + p * r) * (k.c1 * wv)
         + (q * p + p * q) * (k.c1 * wz)
         + (q * r + r * q) * k.c
@@ -245,6 +305,31 @@ mod tests {
     }
 
     #[test]
+    fn series_tables_are_the_factorial_series() {
+        for k in 0..SERIES_TERMS {
+            let sg = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let f = inv_factorial;
+            let want = [
+                sg * f(2 * k + 1),
+                sg * f(2 * k + 2),
+                sg * f(2 * k + 3),
+                -sg * (f(2 * k + 3) - 2.0 * f(2 * k + 4)),
+                -sg * (f(2 * k + 4) - 3.0 * f(2 * k + 5)),
+            ];
+            let got = [
+                A_SERIES[k],
+                B_SERIES[k],
+                C_SERIES[k],
+                B1_SERIES[k],
+                C1_SERIES[k],
+            ];
+            for (g, w) in got.iter().zip(want) {
+                assert!((g - w).abs() <= 1e-15 * w.abs(), "k = {k}: {g} vs {w}");
+            }
+        }
+    }
+
+    #[test]
     fn left_jacobian_is_the_derivative_of_exp_by_finite_differences() {
         let h = 1e-6;
         for w in VECTORS.iter().map(|v| V::new(v[0], v[1], v[2])) {
@@ -289,8 +374,14 @@ mod tests {
             (kb.c, ka.c),
             (kb.b1, ka.b1),
             (kb.c1, ka.c1),
-            (kb.b2, ka.b2),
-            (kb.c2, ka.c2),
+            (
+                second_coefficients(&below, &kb).0,
+                second_coefficients(&above, &ka).0,
+            ),
+            (
+                second_coefficients(&below, &kb).1,
+                second_coefficients(&above, &ka).1,
+            ),
         ] {
             assert!((x - y).abs() < 1e-7, "{x} vs {y}");
         }
@@ -329,14 +420,16 @@ mod tests {
     }
 
     #[test]
-    fn constant_strain_is_exact_a_full_circle_closes() {
-        // 360° in 4 links (90° each): back at the start, frame unturned.
-        let l = 0.3;
-        let k = 2.0 * core::f64::consts::PI / l;
+    fn constant_strain_is_exact_on_an_arc_and_a_helix() {
+        // 5 rad (286°, not closing on itself) in 4 links against the circle
+        // `r = ((cos φ − 1)/κ, sin φ/κ)` in the `e₂, e₃` plane, `φ = κ s`.
+        let (l, phi) = (0.3, 5.0);
+        let k = phi / l;
         let u = |_: f64| V::new(k, 0.0, 0.0);
         let (rot, r) = magnus(&u, l, 4);
-        assert!(r.norm() < 1e-15, "{r:?}");
-        assert!((rot - M::identity()).amax() < 1e-14);
+        let want = V::new(0.0, (phi.cos() - 1.0) / k, phi.sin() / k);
+        assert!((r - want).norm() < 1e-15, "{r:?} vs {want:?}");
+        assert!((rot - exp_series(&V::new(phi, 0.0, 0.0))).amax() < 1e-14);
         // A helix (constant strain (κ, 0, τ)) in 3 links against RK4.
         let (kappa, tau) = (10.0, 4.0);
         let u = |_: f64| V::new(kappa, 0.0, tau);
@@ -376,16 +469,43 @@ mod tests {
         // Against today's chain (8 links of Yoshida's triple jump of Cayley steps, 48 joint
         // rotations): 16 exps are more accurate.
         let e_cayley = {
-            let (rot, r) = cayley_chain(&u, l, 8);
+            let (rot, r) = cayley_chain(&u, l, 8, false);
             (r - r_ref).norm() + l * (rot - rot_ref).amax()
         };
         std::println!("magnus 8/16/32: {e8:e} {e16:e} {e32:e}; cayley-yoshida 8: {e_cayley:e}");
         assert!(e16 < e_cayley, "{e16:e} vs {e_cayley:e}");
     }
 
+    #[test]
+    fn chain_comparison_printout() {
+        let l = 0.25;
+        let k = 5.0 / l;
+        let arc = |_: f64| V::new(k, 0.0, 0.0);
+        let poly = |s: f64| {
+            let x = 2.0 * s / l - 1.0;
+            V::new(
+                20.0 + 8.0 * x - 6.0 * x * x,
+                -10.0 + 5.0 * x * x * x,
+                3.0 - 4.0 * x,
+            )
+        };
+        for (name, u) in [("arc", &arc as &dyn Fn(f64) -> V), ("poly", &poly)] {
+            let (rr, pr) = rk4(u, l, 20_000);
+            for n in [4, 8, 16] {
+                let e = |(rot, r): (M, V)| (r - pr).norm() / l + (rot - rr).amax();
+                std::println!(
+                    "{name} n={n}: cayley {:e} exp-joints {:e} magnus {:e}",
+                    e(cayley_chain(u, l, n, false)),
+                    e(cayley_chain(u, l, n, true)),
+                    e(magnus(u, l, n))
+                );
+            }
+        }
+    }
+
     /// The solver's present chain: `n` links, each Yoshida's triple jump of the Cayley
     /// half-turn / straight / half-turn step.
-    fn cayley_chain(u: &dyn Fn(f64) -> V, l: f64, n: usize) -> (M, V) {
+    fn cayley_chain(u: &dyn Fn(f64) -> V, l: f64, n: usize, use_exp: bool) -> (M, V) {
         let cay = |p: &V| {
             let h = p.cross_matrix();
             M::identity() + (h + h * h * 0.5) * (4.0 / (4.0 + p.norm_squared()))
@@ -397,7 +517,8 @@ mod tests {
         for i in 0..n {
             let mut s = i as f64 * h;
             for len in [g1 * h, g2 * h, g1 * h] {
-                let turn = cay(&(u(s + len / 2.0) * (len / 2.0)));
+                let psi = u(s + len / 2.0) * (len / 2.0);
+                let turn = if use_exp { exp_so3(&psi) } else { cay(&psi) };
                 rot *= turn;
                 r += rot * V::z() * len;
                 rot *= turn;
