@@ -138,10 +138,10 @@ fn the_cases_file_round_trips() {
 }
 
 /// Cases where our solver misses the target today, with the bound it must stay within (so
-/// the test fails if it gets worse, and if it starts meeting the target, to drop the entry):
-/// the full-circle arc (κ = 41 rad/m), whose 45° per link is too coarse for the 8-link
-/// fourth-order chain (the strain itself is exact: constant curvature is the `P₀` mode).
-const KNOWN_EXCEEDANCES: [(&str, f64); 1] = [("arc 360°", 1.5e-3)];
+/// the test fails if it gets worse, and if it starts meeting the target, to drop the entry).
+/// None today: the full-circle arc (1.4·10⁻³ L with the Cayley joints) met it once the
+/// chain's joints turned by the exact `exp` of their rotation vector.
+const KNOWN_EXCEEDANCES: [(&str, f64); 0] = [];
 
 /// The target: our solver's tip within 10⁻³ of the length of the exact answer on
 /// every applicable case with a stable exact equilibrium (an unstable one may rightly be

@@ -243,8 +243,8 @@ fn text_report_and_svg() {
     assert_eq!(r["dimensions"], 3);
     assert_eq!(
         r["backbone_m"].as_array().unwrap().len(),
-        2 + 2 * 8,
-        "clamp, base plate end, 8 link ends per section (no plates)"
+        2 + 2 * ancf_core::SPATIAL_LINKS,
+        "clamp, base plate end, every link end of each section (no plates)"
     );
     // The backbone's last point is the tip.
     assert_eq!(vec3(r["backbone_m"].as_array().unwrap().last().unwrap()), t);
@@ -380,10 +380,11 @@ fn plates_are_drawn_and_listed() {
         svg.to_str().unwrap(),
     ]);
     let b = r["backbone_m"].as_array().unwrap();
-    // Clamp, base plate end, 8 links, section 1's plate end, 8 links.
-    assert_eq!(b.len(), 2 + 8 + 1 + 8);
+    // Clamp, base plate end, section 1's links, its plate end, section 2's links.
+    let links = ancf_core::SPATIAL_LINKS;
+    assert_eq!(b.len(), 2 + links + 1 + links);
     // The plate is straight along the section's end tangent, 0.011 m long.
-    let (p9, p10) = (vec3(&b[9]), vec3(&b[10]));
+    let (p9, p10) = (vec3(&b[1 + links]), vec3(&b[2 + links]));
     let d = ((0..3).map(|k| (p10[k] - p9[k]).powi(2)).sum::<f64>()).sqrt();
     assert!((d - 0.011).abs() < 1e-12, "{d}");
     let s = std::fs::read_to_string(&svg).unwrap();

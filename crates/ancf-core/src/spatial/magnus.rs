@@ -3,10 +3,11 @@
 //! variations) and its directional derivative, and the two-point Gauss–Legendre Magnus
 //! generator of one link of the Kirchhoff chain `R' = R [u]ₓ`, `r' = R e₃`.
 //!
-//! Not yet wired into [`super::solver`]: the chain there is still Yoshida's triple jump of
-//! Cayley steps. These functions are tested on their own (against a fine RK4 integration of
-//! the same ODE, the closed-form arc and finite differences) so the solver can be moved onto
-//! them; the exact Hessian also needs the second derivative of `J`, not here yet.
+//! [`super::solver`] uses [`exp_so3`] and [`coefficients`] (its joints turn by `exp`); the
+//! Magnus link itself is not wired in yet: its position increment `J(Ω_u) Ω_v` is not a
+//! straight run, so the solver's joint recursion would need its derivatives (both `J`
+//! derivatives are here, tested). Everything is tested on its own against a fine RK4
+//! integration of the same ODE, the closed-form arc and finite differences.
 //!
 //! One link of length `h` with body strain `u(s)` sampled at the Gauss points
 //! `s± = h/2 (1 ± 1/√3)` is the SE(3) twist `ξ = (u, e₃)` integrated by the fourth-order Magnus

@@ -8,34 +8,38 @@
 //! only the `P₀` coefficients with the constant force `M l`. The kinematics is a chain of
 //! [`SPATIAL_LINKS`] links per section, each integrated by Yoshida's triple jump (sub-steps of
 //! `γ₁h, γ₂h, γ₁h`, `γ₁ = 1/(2 − 2^{1/3})`, `γ₂ = 1 − 2γ₁ < 0`, `h = l / SPATIAL_LINKS`) of
-//! a symmetric second-order step: a sub-step of length `ℓ` turns by the Cayley rotation of
-//! `ψ = (ℓ/2) u(s_m)` (`s_m` its middle) at its start, runs straight for `ℓ`, and turns by
+//! a symmetric second-order step: a sub-step of length `ℓ` turns by the rotation `exp([ψ]ₓ)`
+//! of `ψ = (ℓ/2) u(s_m)` (`s_m` its middle) at its start, runs straight for `ℓ`, and turns by
 //! the same `ψ` at its end. Together a fourth-order Lie-group integrator of `R' = R [u]ₓ`,
 //! `r' = R e₃`. Each sub-step's weight (`ρ g ℓ`, negative on the backward one: the
 //! quadrature of the same composition, also fourth order) acts at its middle; plates are
 //! rigid transforms with their weight at their middle; payload and tip force act at the tip.
 //!
 //! The residual is the exact gradient of that discrete energy: every joint rotation does the
-//! virtual work `(R D(ψ) δψ) · m` with `m` the moment of the distal loads about the joint and
-//! `D(ψ) = (I + ½[ψ]ₓ) / (1 + ¼|ψ|²)` the Cayley map's left-trivialised derivative. The
+//! virtual work `(R J(ψ) δψ) · m` with `m` the moment of the distal loads about the joint and
+//! `J(ψ) = I + b [ψ]ₓ + c [ψ]ₓ²` the exponential's left Jacobian (`super::magnus`). The
 //! tangent is its exact derivative (so the symmetric energy Hessian): a forward recursion of
 //! the joints' rotation and position Jacobians, with the distal loads' moment and its
 //! derivative taken as totals minus prefix sums (two forward passes, no stored history).
-//! Cayley rather than `exp` because its derivative's derivative is rational and short.
+//! `exp` rather than the Cayley map (used before): its rotation is exact for a constant strain,
+//! which made the chain 6× more accurate on the paper robot at 8 links, so 6 links now beat
+//! the old 8 at 16 % fewer instructions; the tangent needs only `J` and its first derivative
+//! (`ψ` is linear in the coefficients).
 
 use nalgebra::{Matrix3, RealField, Vector3};
 
+use super::magnus::{coefficients, exp_so3};
 use super::robot::{
     SpatialError, SpatialRobot, SpatialSection, MAX_SPATIAL_DOF, MAX_SPATIAL_SECTIONS,
     SPATIAL_DOF_PER_SECTION, SPATIAL_MODES,
 };
 use crate::scalar::c;
 
-/// Links per section of the kinematic chain (the integrator's steps, three sub-steps each):
-/// Worst tip error against the exact rod over the test cases: 6.8·10⁻⁴ m at 4 links,
-/// 5.6·10⁻⁵ m (1.6·10⁻⁴ L) at 8, 2.9·10⁻⁵ m at 16 (the fourth-order gain stops there:
-/// another error, probably the 4-mode truncation, takes over).
-pub const SPATIAL_LINKS: usize = 8;
+/// Links per section of the kinematic chain (the integrator's steps, three sub-steps each).
+/// With `exp` joints, the worst tip error over the peer cases is 4.3·10⁻⁴ L at 6 links (the
+/// Cayley joints at 8: 1.4·10⁻³ L); on the paper robot 7.8·10⁻⁵ L (Cayley at 8:
+/// 1.3·10⁻⁴ L), on weightless arcs 7.3·10⁻⁷ m (8.0·10⁻⁶ m). 4 links miss 10⁻³ L.
+pub const SPATIAL_LINKS: usize = 6;
 /// Most backbone samples of a [`SpatialSolution`]: the clamp, the base plate's end, every
 /// link end and every plate end.
 pub const MAX_SPATIAL_NODES: usize = 2 + MAX_SPATIAL_SECTIONS * (SPATIAL_LINKS + 1);
@@ -137,13 +141,6 @@ struct Work<T> {
 
 fn hat<T: RealField + Copy>(v: &Vector3<T>) -> Matrix3<T> {
     v.cross_matrix()
-}
-
-/// The Cayley rotation `I + 4/(4 + |ψ|²) ([ψ]ₓ + ½[ψ]ₓ²)`.
-fn cayley<T: RealField + Copy>(psi: &Vector3<T>) -> Matrix3<T> {
-    let p = hat(psi);
-    let k = c::<T>(4.0) / (c::<T>(4.0) + psi.norm_squared());
-    Matrix3::identity() + (p + p * p * c::<T>(0.5)) * k
 }
 
 /// Sub-steps per link: Yoshida's triple jump of the symmetric second-order step.
@@ -453,7 +450,7 @@ impl<T: RealField + Copy> Model<T> {
                         }
                     }
                     let psi = u * hh;
-                    let turn = cayley(&psi);
+                    let turn = exp_so3(&psi);
                     let mut acc = ([[zero; D]; 3], Matrix3::zeros());
                     // Two joints: at the link's start, then at its end.
                     for joint in 0..2 {
@@ -577,10 +574,12 @@ impl<T: RealField + Copy> Model<T> {
         jac: bool,
         acc: &mut (Jac<T>, Matrix3<T>),
     ) {
-        let half = c::<T>(0.5);
-        let den = T::one() + psi.norm_squared() * c::<T>(0.25);
+        let k = coefficients(psi);
+        let ph = hat(psi);
+        // J(ψ) = I + b [ψ]ₓ + c [ψ]ₓ², the exponential's left Jacobian.
+        let jl = Matrix3::identity() + ph * k.b + ph * ph * k.c;
         let wv = rot.transpose() * m_p;
-        let cv = (wv + wv.cross(psi) * half) / den;
+        let cv = jl.transpose() * wv;
         let base = sec * SPATIAL_DOF_PER_SECTION;
         for comp in 0..3 {
             for k in 0..SPATIAL_MODES {
@@ -590,9 +589,11 @@ impl<T: RealField + Copy> Model<T> {
         if !jac {
             return;
         }
-        let ph = hat(psi) * half;
-        let dcdpsi = (hat(&wv) * half - cv * psi.transpose() * half) / den;
-        let y = (Matrix3::identity() - ph) / den * rot.transpose();
+        // ∂(J(ψ)ᵀ w)/∂ψ, from the derivative of J (`magnus::left_jacobian_derivative`).
+        let pw = psi.cross(&wv);
+        let dcdpsi = (psi.cross(&pw) * k.c1 - pw * k.b1) * psi.transpose() + hat(&wv) * k.b
+            - (ph * hat(&wv) + hat(&pw)) * k.c;
+        let y = jl.transpose() * rot.transpose();
         let mh = hat(&m_p);
         let fh = hat(&f_p);
         // Z = Y ([m]ₓ jt + [F]ₓ jr − a_b) + ∂c/∂ψ (h/2) Φ, summed over the sub-step's two
@@ -617,8 +618,8 @@ impl<T: RealField + Copy> Model<T> {
                 }
             }
         }
-        // δθ after the joint = δθ before + R D(ψ) (h/2) Φ δq.
-        let rd = rot * (Matrix3::identity() + ph) / den;
+        // δθ after the joint = δθ before + R J(ψ) (h/2) Φ δq.
+        let rd = rot * jl;
         for cp in 0..3 {
             for k in 0..SPATIAL_MODES {
                 let s = hh * pk[k];
@@ -660,9 +661,11 @@ impl<T: RealField + Copy> Model<T> {
                     }
                 }
                 let psi = u * hh;
-                let turn = cayley(&psi);
-                let den = T::one() + psi.norm_squared() * c::<T>(0.25);
-                let dlt = (Matrix3::identity() - hat(&psi) * half) / den;
+                let turn = exp_so3(&psi);
+                let k = coefficients(&psi);
+                let ph = hat(&psi);
+                // J(ψ)ᵀ = I − b [ψ]ₓ + c [ψ]ₓ².
+                let dlt = Matrix3::identity() - ph * k.b + ph * ph * k.c;
                 // Both joints share `ψ` and the Legendre weights: sum their coefficients,
                 // then spread them over the sub-step's rows once.
                 let mut ys = Matrix3::zeros();
@@ -859,7 +862,7 @@ impl<T: RealField + Copy> Model<T> {
                         u[comp] += q[col(i, comp, k)] * pk[k];
                     }
                 }
-                let turn = cayley(&(u * h * half));
+                let turn = exp_so3(&(u * h * half));
                 rot *= turn;
                 let t = rot * e3;
                 acc += g.dot(&(r + t * h * half)) * s.linear_density_kg_m * h;
