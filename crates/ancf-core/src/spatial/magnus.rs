@@ -478,7 +478,7 @@ mod tests {
     }
 
     #[test]
-    fn chain_comparison_printout() {
+    fn magnus_beats_exp_joints_beats_cayley_joints_at_equal_links() {
         let l = 0.25;
         let k = 5.0 / l;
         let arc = |_: f64| V::new(k, 0.0, 0.0);
@@ -494,12 +494,14 @@ mod tests {
             let (rr, pr) = rk4(u, l, 20_000);
             for n in [4, 8, 16] {
                 let e = |(rot, r): (M, V)| (r - pr).norm() / l + (rot - rr).amax();
-                std::println!(
-                    "{name} n={n}: cayley {:e} exp-joints {:e} magnus {:e}",
+                let (cay, ex, mag) = (
                     e(cayley_chain(u, l, n, false)),
                     e(cayley_chain(u, l, n, true)),
-                    e(magnus(u, l, n))
+                    e(magnus(u, l, n)),
                 );
+                std::println!("{name} n={n}: cayley {cay:e} exp-joints {ex:e} magnus {mag:e}");
+                // At equal links: exp joints beat Cayley joints, and Magnus beats both.
+                assert!(mag < ex && ex < cay, "{name} n={n}");
             }
         }
     }
