@@ -52,9 +52,9 @@ fn two_arcs(k1: f64, l1: f64, k2: f64, l2: f64) -> (f64, f64) {
 }
 
 /// Tip error bound against the arcs, m: the strains are exact (constant curvature is the
-/// `P₀` mode), what is left is the solver's chain of 8 links per section (fourth-order
-/// Yoshida steps; `spatial-formulation.md` reports up to 8·10⁻⁶ m on weightless arcs).
-/// Measured here: 6.1·10⁻⁶ m.
+/// `P₀` mode), what is left is the solver's kinematic chain (`ancf_core::SPATIAL_LINKS`
+/// links per section, joints turning by the exact `exp`; `spatial-formulation.md` reports
+/// 7.3·10⁻⁷ m at worst on weightless arcs, 8·10⁻⁶ m with the earlier Cayley chain).
 const ARC_BOUND_M: f64 = 2e-5;
 
 #[test]
@@ -153,8 +153,8 @@ coefficient_m3 = 1.51e-6
 /// target each formulation meets against the exact rod. The difference is the two
 /// discretisations': the planar ANCF model (4 cubic elements per section, the paper's
 /// element energy, a stiff-but-finite EA) against the spatial strain model (P₀…P₃ Legendre
-/// strains, 8 links per section, inextensible). Measured: 1.0·10⁻⁴ m (3.3·10⁻⁴ L), at
-/// −120/180 kPa with 30 g.
+/// strains, `SPATIAL_LINKS` links per section, inextensible). Measured with the earlier
+/// 8-link Cayley chain: 1.0·10⁻⁴ m (3.3·10⁻⁴ L), at −120/180 kPa with 30 g.
 const PLANAR_BOUND_M: f64 = 1e-3 * 0.3056;
 
 #[test]
