@@ -15,11 +15,10 @@ mod common;
 use std::f64::consts::FRAC_PI_2;
 
 use ancf_core::{
-    Atlas, Base, Config, Formulation, Load, PointStatus, Robot, Section, Solver, Target, Tracker,
+    Atlas, Base, Formulation, Load, PointStatus, Robot, Section, Solver, Target, Tracker,
 };
-use nalgebra::DMatrix;
 
-use common::{dense, gradient_of, with_coord, Rng};
+use common::{gradient_fd_error, perturbed, tangent_fd_error, Rng};
 
 const N: usize = 17;
 
@@ -69,47 +68,13 @@ fn gradient_and_tangent_match_finite_differences() {
             .load_from_pressures_pa(&[150e3, -120e3])
             .unwrap()
             .with_payload_kg(0.02);
-        let n = solver.node_count();
-        let mut nodes = solver.arcs(load.torques_n_m()).nodes().to_vec();
-        for v in nodes.iter_mut().skip(1) {
-            v[0] += rng.range(-2e-3, 2e-3);
-            v[1] += rng.range(-2e-3, 2e-3);
-            v[2] = v[2] * rng.range(0.9, 1.1) + rng.range(-0.1, 0.1);
-            v[3] = v[3] * rng.range(0.9, 1.1) + rng.range(-0.1, 0.1);
-        }
-        let q = Config::<f64, N>::from_nodes(&nodes).unwrap();
-        let scale = |i: usize| if i < 2 { 0.04 } else { 1.0 };
-        let g = gradient_of(&solver, &q, &load);
-        let (mut gerr, mut gs) = (0.0f64, 0.0f64);
-        for k in 0..n {
-            for i in 0..4 {
-                let h = 1e-6 * scale(i);
-                let fd = (solver.energy(&with_coord(&q, k, i, h), &load)
-                    - solver.energy(&with_coord(&q, k, i, -h), &load))
-                    / (2.0 * h);
-                gerr = gerr.max((fd - g[k][i]).abs());
-                gs = gs.max(g[k][i].abs());
-            }
-        }
+        let q = perturbed(&solver.arcs(load.torques_n_m()), &mut rng);
+        let (gerr, gs) = gradient_fd_error(&solver, &q, &load);
         assert!(
             gerr <= 1e-6 * gs,
             "{stiffening} {plates}: gradient {gerr:e} of {gs:e}"
         );
-        let kd = dense(&solver.tangent(&q, &load));
-        let mut fd = DMatrix::zeros(4 * (n - 1), 4 * (n - 1));
-        for j in 1..n {
-            for i in 0..4 {
-                let h = 1e-6 * scale(i);
-                let gp = gradient_of(&solver, &with_coord(&q, j, i, h), &load);
-                let gm = gradient_of(&solver, &with_coord(&q, j, i, -h), &load);
-                for r in 1..n {
-                    for c in 0..4 {
-                        fd[(4 * (r - 1) + c, 4 * (j - 1) + i)] = (gp[r][c] - gm[r][c]) / (2.0 * h);
-                    }
-                }
-            }
-        }
-        let (kerr, ks) = ((&kd - &fd).amax(), kd.amax());
+        let (kerr, ks) = tangent_fd_error(&solver, &q, &load);
         assert!(
             kerr <= 1e-6 * ks,
             "{stiffening} {plates}: tangent {kerr:e} of {ks:e}"

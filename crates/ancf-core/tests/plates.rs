@@ -15,10 +15,9 @@ mod common;
 
 use std::f64::consts::FRAC_PI_2;
 
-use ancf_core::{Atlas, Base, Config, Load, Robot, Section, Solver, Target};
-use nalgebra::DMatrix;
+use ancf_core::{Atlas, Base, Load, Robot, Section, Solver, Target};
 
-use common::{dense, gradient_of, with_coord, Rng};
+use common::{dense, gradient_fd_error, perturbed, tangent_fd_error, Rng};
 
 const N: usize = 17;
 
@@ -71,54 +70,19 @@ fn gradient_and_tangent_match_finite_differences() {
         ("soft with heavy plates", soft),
     ] {
         let solver = Solver::<f64, N>::new(&robot).unwrap();
-        let n = solver.node_count();
         for trial in 0..3 {
-            let base = solver.arcs(load.torques_n_m());
-            let mut nodes = base.nodes().to_vec();
-            for v in nodes.iter_mut().skip(1) {
-                v[0] += rng.range(-2e-3, 2e-3);
-                v[1] += rng.range(-2e-3, 2e-3);
-                v[2] = v[2] * rng.range(0.9, 1.1) + rng.range(-0.1, 0.1);
-                v[3] = v[3] * rng.range(0.9, 1.1) + rng.range(-0.1, 0.1);
-            }
-            let q = Config::<f64, N>::from_nodes(&nodes).unwrap();
-            let scale = |i: usize| if i < 2 { 0.04 } else { 1.0 };
-            let g = gradient_of(&solver, &q, &load);
-            let (mut gerr, mut gscale) = (0.0f64, 0.0f64);
-            for k in 0..n {
-                for i in 0..4 {
-                    let h = 1e-6 * scale(i);
-                    let fd = (solver.energy(&with_coord(&q, k, i, h), &load)
-                        - solver.energy(&with_coord(&q, k, i, -h), &load))
-                        / (2.0 * h);
-                    gerr = gerr.max((fd - g[k][i]).abs());
-                    gscale = gscale.max(g[k][i].abs());
-                }
-            }
+            let q = perturbed(&solver.arcs(load.torques_n_m()), &mut rng);
+            let (gerr, gscale) = gradient_fd_error(&solver, &q, &load);
             assert!(
                 gerr <= 1e-6 * gscale,
                 "{name} {trial}: gradient {gerr:e} of {gscale:e}"
             );
-            let kd = dense(&solver.tangent(&q, &load));
-            let mut fd = DMatrix::zeros(4 * (n - 1), 4 * (n - 1));
-            for j in 1..n {
-                for i in 0..4 {
-                    let h = 1e-6 * scale(i);
-                    let gp = gradient_of(&solver, &with_coord(&q, j, i, h), &load);
-                    let gm = gradient_of(&solver, &with_coord(&q, j, i, -h), &load);
-                    for r in 1..n {
-                        for c in 0..4 {
-                            fd[(4 * (r - 1) + c, 4 * (j - 1) + i)] =
-                                (gp[r][c] - gm[r][c]) / (2.0 * h);
-                        }
-                    }
-                }
-            }
-            let (kerr, kscale) = ((&kd - &fd).amax(), kd.amax());
+            let (kerr, kscale) = tangent_fd_error(&solver, &q, &load);
             assert!(
                 kerr <= 1e-6 * kscale,
                 "{name} {trial}: tangent {kerr:e} of {kscale:e}"
             );
+            let kd = dense(&solver.tangent(&q, &load));
             assert!((&kd - kd.transpose()).amax() <= 1e-12 * kscale);
         }
     }

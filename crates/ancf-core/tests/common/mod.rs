@@ -91,3 +91,68 @@ pub fn dense<const N: usize>(k: &BlockTridiag<f64, N>) -> DMatrix<f64> {
     }
     d
 }
+
+/// `q` moved at random away from equilibrium, the clamped first node kept: positions by up
+/// to ±2 mm, slopes scaled by 0.9–1.1 and shifted by up to ±0.1 (for derivative checks).
+pub fn perturbed<const N: usize>(q: &Config<f64, N>, rng: &mut Rng) -> Config<f64, N> {
+    let mut nodes = q.nodes().to_vec();
+    for v in nodes.iter_mut().skip(1) {
+        v[0] += rng.range(-2e-3, 2e-3);
+        v[1] += rng.range(-2e-3, 2e-3);
+        v[2] = v[2] * rng.range(0.9, 1.1) + rng.range(-0.1, 0.1);
+        v[3] = v[3] * rng.range(0.9, 1.1) + rng.range(-0.1, 0.1);
+    }
+    Config::from_nodes(&nodes).unwrap()
+}
+
+/// The central-difference step of node coordinate `i` (positions in m, slopes unitless).
+fn fd_step(i: usize) -> f64 {
+    1e-6 * if i < 2 { 0.04 } else { 1.0 }
+}
+
+/// The analytic gradient against central differences of the energy: the largest
+/// difference and the largest gradient entry (the scale to compare it with).
+pub fn gradient_fd_error<const N: usize>(
+    solver: &Solver<f64, N>,
+    q: &Config<f64, N>,
+    load: &Load<f64>,
+) -> (f64, f64) {
+    let g = gradient_of(solver, q, load);
+    let (mut err, mut scale) = (0.0f64, 0.0f64);
+    for (k, gk) in g.iter().enumerate() {
+        for i in 0..4 {
+            let h = fd_step(i);
+            let fd = (solver.energy(&with_coord(q, k, i, h), load)
+                - solver.energy(&with_coord(q, k, i, -h), load))
+                / (2.0 * h);
+            err = err.max((fd - gk[i]).abs());
+            scale = scale.max(gk[i].abs());
+        }
+    }
+    (err, scale)
+}
+
+/// The analytic tangent (written out dense) against central differences of the gradient,
+/// the clamped first node left out: the largest difference and the largest tangent entry.
+pub fn tangent_fd_error<const N: usize>(
+    solver: &Solver<f64, N>,
+    q: &Config<f64, N>,
+    load: &Load<f64>,
+) -> (f64, f64) {
+    let n = solver.node_count();
+    let kd = dense(&solver.tangent(q, load));
+    let mut fd = DMatrix::zeros(4 * (n - 1), 4 * (n - 1));
+    for j in 1..n {
+        for i in 0..4 {
+            let h = fd_step(i);
+            let gp = gradient_of(solver, &with_coord(q, j, i, h), load);
+            let gm = gradient_of(solver, &with_coord(q, j, i, -h), load);
+            for r in 1..n {
+                for c in 0..4 {
+                    fd[(4 * (r - 1) + c, 4 * (j - 1) + i)] = (gp[r][c] - gm[r][c]) / (2.0 * h);
+                }
+            }
+        }
+    }
+    ((&kd - &fd).amax(), kd.amax())
+}
