@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 mod common;
-use common::{ancf, scratch, stderr, stdout, write_scratch};
+use common::{ancf, json, scratch, stderr, stdout, write_scratch};
 
 fn write_robot(name: &str, text: &str) -> PathBuf {
     write_scratch(name, text)
@@ -14,12 +14,6 @@ fn default_robot_text() -> String {
     let o = ancf(&["robot", "--print-default"]);
     assert!(o.status.success(), "{}", stderr(&o));
     stdout(&o)
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let o = ancf(args);
-    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
-    serde_json::from_str(&stdout(&o)).expect("--json prints one JSON object")
 }
 
 /// Fails with exit code 1, one `error:` line on stderr mentioning each of `needles`.

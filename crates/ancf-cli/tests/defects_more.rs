@@ -3,11 +3,7 @@
 //! give one quantity in one unit (identify's residuals in mm beside its mm table).
 
 mod common;
-use common::{ancf, stderr, stdout, write_scratch};
-
-fn example(path: &str) -> String {
-    format!("{}/../../examples/{path}", env!("CARGO_MANIFEST_DIR"))
-}
+use common::{ancf, example, stderr, stdout, write_scratch};
 
 #[test]
 fn send_asks_an_empty_pressure_file_for_the_pressure_columns() {

@@ -5,16 +5,10 @@
 use std::path::PathBuf;
 
 mod common;
-use common::{ancf, scratch, stderr, stdout, write_scratch};
+use common::{ancf, json, scratch, stderr, stdout, write_scratch};
 
 fn write(name: &str, text: &str) -> String {
     write_scratch(name, text).display().to_string()
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let o = ancf(args);
-    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
-    serde_json::from_str(&stdout(&o)).expect("--json prints one JSON object")
 }
 
 /// Fails with exit code 1, one `error:` line on stderr mentioning each of `needles`.

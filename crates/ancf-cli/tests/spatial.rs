@@ -3,34 +3,17 @@
 //! robot, and the refusals.
 
 mod common;
-use common::{ancf, stderr, stdout, write_scratch};
-
-use serde_json::Value;
+use common::{ancf, json, stderr, stdout, vec3, write_scratch};
 
 fn example() -> String {
-    format!(
-        "{}/../../examples/robots/spatial-three-chamber.toml",
-        env!("CARGO_MANIFEST_DIR")
-    )
+    common::example("robots/spatial-three-chamber.toml")
 }
 
 fn paper() -> String {
-    format!(
-        "{}/../../examples/robots/paper.toml",
-        env!("CARGO_MANIFEST_DIR")
-    )
+    common::example("robots/paper.toml")
 }
 
-fn json(args: &[&str]) -> Value {
-    let o = ancf(args);
-    assert!(o.status.success(), "{}", stderr(&o));
-    serde_json::from_str(&stdout(&o)).unwrap()
-}
-
-fn vec3(v: &Value) -> [f64; 3] {
-    let a = v.as_array().unwrap();
-    [0, 1, 2].map(|i| a[i].as_f64().unwrap())
-}
+use serde_json::Value;
 
 /// Tip of two arcs in one plane (curvatures `k1`, `k2` over lengths `l1`, `l2`), in the
 /// plane's coordinates: `(u, w)`, `u` along the bending direction, `w` along the base

@@ -3,33 +3,14 @@
 //! on the target), the pressure limits, unreachable rows, and the refusals.
 
 mod common;
-use common::{ancf, scratch, stderr, stdout, write_scratch};
-
-use serde_json::Value;
+use common::{ancf, json, scratch, stderr, stdout, vec3, write_scratch};
 
 fn example() -> String {
-    format!(
-        "{}/../../examples/robots/spatial-three-chamber.toml",
-        env!("CARGO_MANIFEST_DIR")
-    )
+    common::example("robots/spatial-three-chamber.toml")
 }
 
 fn circle() -> String {
-    format!(
-        "{}/../../examples/trajectories/spatial-circle.csv",
-        env!("CARGO_MANIFEST_DIR")
-    )
-}
-
-fn json(args: &[&str]) -> Value {
-    let o = ancf(args);
-    assert!(o.status.success(), "{}", stderr(&o));
-    serde_json::from_str(&stdout(&o)).unwrap()
-}
-
-fn vec3(v: &Value) -> [f64; 3] {
-    let a = v.as_array().unwrap();
-    [0, 1, 2].map(|i| a[i].as_f64().unwrap())
+    common::example("trajectories/spatial-circle.csv")
 }
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {

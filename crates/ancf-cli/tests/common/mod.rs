@@ -38,3 +38,21 @@ pub fn write_scratch(name: &str, text: &str) -> PathBuf {
     std::fs::write(&p, text).expect("scratch file written");
     p
 }
+
+/// A file under the repository's `examples/` folder (`robots/paper.toml`, …).
+pub fn example(path: &str) -> String {
+    format!("{}/../../examples/{path}", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs `ancf` with `args`, which must succeed and print one JSON object, and parses it.
+pub fn json(args: &[&str]) -> serde_json::Value {
+    let o = ancf(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    serde_json::from_str(&stdout(&o)).expect("--json prints one JSON object")
+}
+
+/// A JSON array of three numbers as `[x, y, z]`.
+pub fn vec3(v: &serde_json::Value) -> [f64; 3] {
+    let a = v.as_array().unwrap();
+    [0, 1, 2].map(|i| a[i].as_f64().unwrap())
+}
