@@ -16,7 +16,9 @@ use ancf_core::{
     ActuationError, Atlas, Base, Load, PointStatus, Robot, Section, Solver, Target, Tracker,
 };
 
-use common::{gradient_fd_error, perturbed, tangent_fd_error, Rng};
+use common::{
+    assert_actuation_jacobian_matches_fd, gradient_fd_error, perturbed, tangent_fd_error, Rng,
+};
 
 const N: usize = 17;
 
@@ -210,36 +212,7 @@ fn actuation_jacobian_matches_finite_differences_of_forward_solves() {
     for angle in [-std::f64::consts::FRAC_PI_2, 0.0] {
         let robot = nonlinear(angle);
         let solver = Solver::<f64, N>::new(&robot).unwrap();
-        let p = [130e3, -70e3];
-        let load = robot
-            .load_from_pressures_pa(&p)
-            .unwrap()
-            .with_payload_kg(0.03);
-        let sol = solver.solve(&load).unwrap();
-        let jac = solver.actuation_jacobian(&sol).unwrap();
-        for i in 0..2 {
-            let h = 50.0; // Pa
-            let tip = |d: f64| {
-                let mut pp = p;
-                pp[i] += d;
-                let l = robot
-                    .load_from_pressures_pa(&pp)
-                    .unwrap()
-                    .with_payload_kg(0.03);
-                solver.solve_from(&sol, &l).unwrap().tip()
-            };
-            let (a, b) = (tip(h), tip(-h));
-            let slope = robot.sections()[i].torque_slope_n_m_per_pa(p[i]);
-            let fd = [(a.x_m - b.x_m) / (2.0 * h), (a.y_m - b.y_m) / (2.0 * h)];
-            for r in 0..2 {
-                let an = jac.tip[r][i] * slope;
-                assert!(
-                    (an - fd[r]).abs() < 1e-5 * an.abs().max(1e-9),
-                    "angle {angle}, section {i}, row {r}: {an:e} vs {fd:e}",
-                    fd = fd[r]
-                );
-            }
-        }
+        assert_actuation_jacobian_matches_fd(&robot, &solver, &format!("angle {angle}"));
     }
 }
 

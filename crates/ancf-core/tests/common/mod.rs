@@ -156,3 +156,42 @@ pub fn tangent_fd_error<const N: usize>(
     }
     ((&kd - &fd).amax(), kd.amax())
 }
+
+/// The actuation Jacobian (per N·m, times the chamber curve's slope per Pa) against central
+/// differences (±50 Pa) of warm forward solves at 130 / −70 kPa with 30 g, away from P = 0
+/// (the kink of the chamber selection and of |P|); `what` names the case in a failure.
+pub fn assert_actuation_jacobian_matches_fd<const N: usize>(
+    robot: &ancf_core::Robot<f64>,
+    solver: &Solver<f64, N>,
+    what: &str,
+) {
+    let p = [130e3, -70e3];
+    let load = robot
+        .load_from_pressures_pa(&p)
+        .unwrap()
+        .with_payload_kg(0.03);
+    let sol = solver.solve(&load).unwrap();
+    let jac = solver.actuation_jacobian(&sol).unwrap();
+    for i in 0..2 {
+        let h = 50.0; // Pa
+        let tip = |d: f64| {
+            let mut pp = p;
+            pp[i] += d;
+            let l = robot
+                .load_from_pressures_pa(&pp)
+                .unwrap()
+                .with_payload_kg(0.03);
+            solver.solve_from(&sol, &l).unwrap().tip()
+        };
+        let (a, b) = (tip(h), tip(-h));
+        let slope = robot.sections()[i].torque_slope_n_m_per_pa(p[i]);
+        let fd = [(a.x_m - b.x_m) / (2.0 * h), (a.y_m - b.y_m) / (2.0 * h)];
+        for (r, fd) in fd.into_iter().enumerate() {
+            let an = jac.tip[r][i] * slope;
+            assert!(
+                (an - fd).abs() < 1e-5 * an.abs().max(1e-9),
+                "{what}, section {i}, row {r}: {an:e} vs {fd:e}"
+            );
+        }
+    }
+}
