@@ -165,11 +165,13 @@ def test_workspace_releases_the_gil(robot):
 
 
 def test_ctrl_c_stops_the_workspace(robot):
+    # The timer starts inside `pytest.raises`: under heavy load an interrupt delivered
+    # before the block was entered would escape it and fail the test for the wrong reason.
     timer = threading.Timer(0.1, _thread.interrupt_main)
-    timer.start()
     t0 = time.perf_counter()
     try:
         with pytest.raises(KeyboardInterrupt):
+            timer.start()
             robot.workspace(samples=5_000_000)  # minutes, were it not stopped
     finally:
         timer.cancel()
