@@ -3,7 +3,7 @@
 //! The binary (`src/main.rs`) only parses arguments and dispatches. The commands' requests,
 //! runs and JSON reports are the `ancf-report` crate, shared with the Python module; each
 //! module here adds a command's flags, text output, plots and files:
-//! [`forward`], [`track`], [`replay`], [`workspace`], [`identify`], [`calibrate`],
+//! [`forward`], [`inverse`] (planar; spatial in [`spatial_track`]), [`track`], [`replay`], [`workspace`], [`identify`], [`calibrate`],
 //! [`device`] (`send`, `device`: the pressure rig) and [`follow`] (live control: targets
 //! streamed in, solved warm and sent as they arrive, with optional model-based feedback from
 //! measured tips and a digital twin of a different arm to try it on without hardware; the
@@ -18,6 +18,7 @@ pub mod device;
 pub mod follow;
 pub mod forward;
 pub mod identify;
+pub mod inverse;
 pub mod output;
 pub mod plot;
 pub mod replay;

@@ -31,7 +31,7 @@ enum Command {
     Forward(forward::ForwardArgs),
     /// Robot files.
     Robot(RobotFileArgs),
-    /// Chamber pressures that put a spatial robot's tip at one target (least pressure).
+    /// Pressures that put the tip at one target: x,y (planar robot) or x,y,z (spatial robot).
     Inverse(spatial_track::InverseArgs),
     /// Feedforward pressures along a trajectory of tip targets (inverse statics, point by point).
     Track(track::TrackArgs),

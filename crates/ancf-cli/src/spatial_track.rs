@@ -27,10 +27,11 @@ use crate::track::TrackArgs;
 #[derive(clap::Args, Debug)]
 #[command(next_display_order = 1)]
 pub struct InverseArgs {
-    /// Tip target x,y,z, m (global frame), e.g. --target-m=0.05,0,-0.28.
+    /// Tip target, m: x,y,z for a spatial robot (global frame), e.g.
+    /// --target-m=0.05,0,-0.28; x,y for a planar one, e.g. --target-m=0.05,-0.28.
     #[arg(
         long = "target-m",
-        value_name = "X,Y,Z",
+        value_name = "X,Y[,Z]",
         value_delimiter = ',',
         allow_hyphen_values = true,
         num_args = 1,
@@ -51,16 +52,26 @@ pub struct InverseArgs {
     /// Print one JSON object instead of the text report.
     #[arg(long)]
     pub json: bool,
+    /// Planar 3-section robots: the tip angle to reach too, rad.
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    pub target_angle_rad: Option<f64>,
+    /// Planar robots: every distinct stable solution (smallest largest relative pressure
+    /// first), not only the first.
+    #[arg(long)]
+    pub all: bool,
 }
 
 /// Runs `ancf inverse` (spatial robots): the least-pressure chamber pressures that put the
 /// tip at the target, as text or JSON.
 pub fn run_inverse(args: InverseArgs) -> Result<()> {
     let Some(path) = args.robot.robot.clone() else {
-        bail!("ancf inverse needs --robot FILE of a spatial robot (dimensions = 3); for a planar robot use ancf track with a one-point trajectory");
+        return crate::inverse::run_planar(args);
     };
     if ancf_robot_file::spatial::file_dimensions(&path)? != 3 {
-        bail!("ancf inverse is for spatial robots (dimensions = 3); for a planar robot use ancf track with a one-point trajectory");
+        return crate::inverse::run_planar(args);
+    }
+    if args.target_angle_rad.is_some() || args.all {
+        bail!("--target-angle-rad and --all are for planar robots; a spatial inverse gives the least-pressure solution of an x,y,z target");
     }
     if args.robot.base_angle_deg.is_some() {
         bail!("--base-angle-deg is for planar robots; a spatial robot's base orientation is its file's [base] orientation_quaternion or orientation_zyx_deg");
@@ -68,7 +79,7 @@ pub fn run_inverse(args: InverseArgs) -> Result<()> {
     let target: [f64; 3] = match args.target_m.as_slice() {
         [x, y, z] => [*x, *y, *z],
         v => bail!(
-            "--target-m: {} values given; a spatial target is x,y,z in m",
+            "--target-m: {} values given; a spatial target is x,y,z in m (this robot has dimensions = 3)",
             v.len()
         ),
     };

@@ -261,7 +261,7 @@ fn refusals_are_one_line_and_write_nothing() {
         ),
         (
             vec!["inverse", "--target-m=0.01,0,-0.29"],
-            "ancf inverse needs --robot FILE of a spatial robot",
+            "this robot is planar (dimensions = 2): its target is x,y in m",
         ),
     ];
     for (args, want) in cases {

@@ -1,12 +1,16 @@
-//! Inverse statics (Python `Robot.inverse`, `Robot.inverse_all`): signed pressures that put
-//! the tip at a target, cold from the model's atlas or warm from a previous equilibrium.
+//! Inverse statics (Python `Robot.inverse`, `Robot.inverse_all`, `ancf inverse` on a planar
+//! robot): signed pressures that put the tip at a target, cold from the model's atlas or
+//! warm from a previous equilibrium. [`Inverse::report`] is the JSON of `ancf inverse` and
+//! Python's `InverseResult.to_dict()`.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use ancf_core::{InverseError, Load, Target, MAX_SECTIONS};
+use serde::Serialize;
 
 use crate::error::{Error, ErrorKind, Result};
+use crate::forward::report_nodes;
 use crate::input::{check_payload, Names};
 use crate::model::{InvSol, Model, Sol};
 
@@ -75,6 +79,64 @@ pub struct Inverse {
     pub payload_kg: f64,
     /// Time of the solve alone (atlas builds excluded).
     pub solve_time: Duration,
+}
+
+impl Inverse {
+    /// The report: `ancf inverse --json` on a planar robot and `InverseResult.to_dict()`,
+    /// keyed as the Python result's attributes.
+    pub fn report(&self) -> InverseReport {
+        let s = &self.solution.solution;
+        let tip = s.tip();
+        InverseReport {
+            dimensions: 2,
+            pressures_kpa: self
+                .solution
+                .pressures_pa()
+                .iter()
+                .map(|p| p / 1e3 + 0.0)
+                .collect(),
+            torques_n_m: self.solution.torques_n_m().to_vec(),
+            tip_m: [tip.x_m, tip.y_m],
+            tip_angle_rad: tip.angle_rad,
+            nodes: report_nodes(&self.model, s),
+            payload_kg: self.payload_kg,
+            base_angle_deg: self.model.base_angle_deg(),
+            iterations: s.iterations,
+            residual: s.residual,
+            stable: s.stable,
+            solve_time_s: self.solve_time.as_secs_f64(),
+        }
+    }
+}
+
+/// The report of a planar inverse solve (its keys are a contract: the attributes of
+/// Python's `InverseResult`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct InverseReport {
+    /// Always 2 (tells it from a spatial inverse's row, which has 3).
+    pub dimensions: u32,
+    /// Signed pressures, kPa (+ chamber 1, − chamber 2), one per section.
+    pub pressures_kpa: Vec<f64>,
+    /// Section torques, N·m.
+    pub torques_n_m: Vec<f64>,
+    /// Tip position reached `[x, y]`, m.
+    pub tip_m: [f64; 2],
+    /// Tip direction, rad, in (−π, π].
+    pub tip_angle_rad: f64,
+    /// `[x, y, x', y']` per node, base first (m, m, 1, 1).
+    pub nodes: Vec<[f64; 4]>,
+    /// Payload, kg.
+    pub payload_kg: f64,
+    /// Base angle used, degrees.
+    pub base_angle_deg: f64,
+    /// Newton iterations (of the last solve).
+    pub iterations: usize,
+    /// Infinity norm of the energy gradient at the free nodes.
+    pub residual: f64,
+    /// Whether the equilibrium is stable.
+    pub stable: bool,
+    /// Time of the solve alone, s (atlas builds excluded).
+    pub solve_time_s: f64,
 }
 
 /// An inverse error: the core's message ("unreachable: …" says it all), prefixed with

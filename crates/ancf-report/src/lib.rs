@@ -10,7 +10,7 @@
 //! | command | request | run | report |
 //! |---|---|---|---|
 //! | forward | [`forward::ForwardRequest`] | [`Model::forward`] | [`forward::ForwardReport`] |
-//! | inverse | [`inverse::InverseRequest`] | [`Model::inverse`], [`Model::inverse_all`] | — |
+//! | inverse | [`inverse::InverseRequest`] | [`Model::inverse`], [`Model::inverse_all`] | [`inverse::InverseReport`] |
 //! | track | [`track::TrackRequest`], [`track::TrackBatch`] | [`track::track`] (rows streamed), [`Tracker::track_batch`] | [`track::TrackRowReport`] per row, [`track::TrackSummary`] |
 //! | replay | [`replay::ReplayRequest`] | [`replay::replay`] (rows streamed) | [`replay::ReplayRowReport`] per row, [`replay::ReplaySummary`] |
 //! | workspace | [`workspace::WorkspaceRequest`] | [`Model::workspace`] (samples streamed) | [`workspace::WorkspaceReport`] |
