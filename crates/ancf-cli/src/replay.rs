@@ -26,7 +26,9 @@ use crate::common::{count, emit, progress, Files, JsonRows, Notes, RobotArgs, Si
 )]
 pub struct ReplayArgs {
     /// Pressure sequence: the CSV `ancf track` writes, or any CSV with columns
-    /// p1_kpa..pS_kpa (optional payload_kg, x_m,y_m targets, status).
+    /// p1_kpa..pS_kpa (optional payload_kg, x_m,y_m targets, status); for a spatial robot
+    /// p1_kpa..pN_kpa, one per chamber (optional t_s, payload_kg, tip_x_m,tip_y_m,tip_z_m
+    /// or x_m,y_m,z_m to compare with).
     #[arg(value_name = "PRESSURES.csv")]
     pub pressures: PathBuf,
     /// Payload of rows without a payload_kg value, kg.
@@ -157,6 +159,11 @@ fn to_text(s: &ReplaySummary) -> String {
 /// Runs `ancf replay`: the report goes to `-o` or stdout; notes and, when the report goes to
 /// stdout as CSV, the summary go to stderr.
 pub fn run(args: ReplayArgs) -> Result<()> {
+    if let Some(path) = args.robot.robot.clone() {
+        if ancf_robot_file::spatial::file_dimensions(&path)? == 3 {
+            return crate::spatial_replay::run(args, &path);
+        }
+    }
     let robot = args.robot.load()?;
     let mut files = Files::new([Some(args.pressures.as_path()), args.robot.robot.as_deref()]);
     let what = if args.json { "JSON report" } else { "CSV" };

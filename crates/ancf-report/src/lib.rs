@@ -18,6 +18,7 @@
 //! | identify chambers | [`identify::ChambersRequest`] | [`identify::identify_chambers`] | [`identify::ChambersReport`] |
 //! | follow | [`follow::FollowRequest`] | [`follow::follow`] (rows streamed; [`feedback::Controller`], [`twin::Twin`]) | [`follow::FollowRow`] per row, [`follow::FollowSummary`] |
 //! | spatial inverse, track | [`spatial_track::SpatialTrackRequest`] | [`spatial::SpatialModel::inverse`], [`spatial_track::spatial_track`] (rows streamed) | [`spatial_track::SpatialTrackRow`] per row, [`spatial_track::SpatialTrackSummary`] |
+//! | spatial replay | [`spatial_replay::SpatialPressureFile`] | [`spatial_replay::spatial_replay_file`] (rows streamed; [`spatial_replay::SpatialReplayer`]) | [`spatial_replay::SpatialReplayRowReport`] per row, [`spatial_replay::SpatialReplaySummary`] |
 //! | calibrate | [`calibrate::CalibrateRequest`] | [`calibrate::calibrate`] | [`calibrate::report::CalibrationReport`] |
 //!
 //! Commands over many points hand each row to a callback as it is computed and keep only
@@ -59,6 +60,7 @@ pub mod provenance;
 pub mod replay;
 pub mod robot;
 pub mod spatial;
+pub mod spatial_replay;
 pub mod spatial_track;
 pub mod status;
 pub mod target_stream;

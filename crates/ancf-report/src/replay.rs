@@ -227,9 +227,9 @@ pub fn pressure_rows(t: &Table, sections: usize) -> Result<Vec<PressureRow>> {
     Ok(rows)
 }
 
-/// Where a pressure file's text comes from.
+/// Where a pressure file's text comes from (shared with [`crate::spatial_replay`]).
 #[derive(Clone, Debug)]
-enum Source {
+pub(crate) enum Source {
     /// A file, read line by line (twice).
     File(std::path::PathBuf),
     /// Standard input, held (it cannot be read twice).
@@ -343,7 +343,8 @@ impl PressureFile {
     }
 }
 
-fn visit_source(
+/// Visits the rows of a pressure file's source, line by line.
+pub(crate) fn visit_source(
     source: &Source,
     label: &str,
     example: &str,
