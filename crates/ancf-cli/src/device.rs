@@ -75,6 +75,10 @@ pub struct LinkArgs {
     /// `disconnect-at=4` (the n-th write), `drop=0.01`, `corrupt=0.01`, `seed=7`.
     #[arg(long, value_name = "SPEC", hide = true)]
     pub mock_faults: Option<String>,
+    /// Channels (regulators) of the --mock board, 1-8; default: the robot's sections, or a
+    /// spatial robot's chambers (one regulator each).
+    #[arg(long, value_name = "N")]
+    pub mock_channels: Option<u8>,
 }
 
 /// Arguments of `ancf send`.
@@ -84,7 +88,8 @@ pub struct SendArgs {
     #[allow(missing_docs)]
     pub link: LinkArgs,
     /// Pressure sequence: the CSV `ancf track` writes, or any CSV with columns p1_kpa..pS_kpa
-    /// (signed kPa: + chamber 1, - chamber 2) and optionally status.
+    /// (signed kPa: + chamber 1, - chamber 2) and optionally status; for a spatial robot
+    /// (--robot with dimensions = 3) p1_kpa..pN_kpa, one per chamber and board channel, ≥ 0.
     #[arg(value_name = "PRESSURES.csv")]
     pub pressures: PathBuf,
     /// Rows per second.
@@ -221,7 +226,7 @@ impl RobotLimits {
 /// fit a `Duration`.
 const MAX_HOLD_S: f64 = 365.0 * 86_400.0;
 /// Slowest `--rate-hz`: one row a minute.
-const MIN_RATE_HZ: f64 = 1.0 / 60.0;
+pub(crate) const MIN_RATE_HZ: f64 = 1.0 / 60.0;
 /// Longest `--boot-wait-ms` and `--reply-timeout-ms`, ms.
 const MAX_WAIT_MS: u64 = 60_000;
 /// Most `--attempts`.
@@ -230,7 +235,7 @@ const MAX_ATTEMPTS: u32 = 100;
 const WATCHDOG_MS: std::ops::RangeInclusive<u16> = 50..=5000;
 
 /// Range checks of the link's numbers, before anything is opened.
-fn check_link(link: &LinkArgs) -> Result<()> {
+pub(crate) fn check_link(link: &LinkArgs) -> Result<()> {
     if !(1..=MAX_ATTEMPTS).contains(&link.attempts) {
         bail!(
             "--attempts must be 1 to {MAX_ATTEMPTS} (got {})",
@@ -264,14 +269,14 @@ fn check_link(link: &LinkArgs) -> Result<()> {
 
 /// A client that, if a panic unwinds past it (pressure may be applied), vents the rig and
 /// says so on stderr; ordinary ends go through [`PanicVent::into_inner`].
-struct PanicVent(Option<Client<Box<dyn Transport>>>);
+pub(crate) struct PanicVent(pub(crate) Option<Client<Box<dyn Transport>>>);
 
 impl PanicVent {
-    fn client(&mut self) -> Result<&mut Client<Box<dyn Transport>>> {
+    pub(crate) fn client(&mut self) -> Result<&mut Client<Box<dyn Transport>>> {
         self.0.as_mut().context("the link is closed")
     }
 
-    fn into_inner(mut self) -> Result<Client<Box<dyn Transport>>> {
+    pub(crate) fn into_inner(mut self) -> Result<Client<Box<dyn Transport>>> {
         self.0.take().context("the link is closed")
     }
 }
@@ -287,10 +292,22 @@ impl Drop for PanicVent {
     }
 }
 
-/// Opens the link and handshakes; the client has the robot's limits.
-fn connect(link: &LinkArgs, robot: &RobotLimits) -> Result<(Client<Box<dyn Transport>>, String)> {
+/// Opens the link (the port, or a mock board of `channels` channels unless
+/// `--mock-channels` says otherwise) without handshaking.
+pub(crate) fn open_transport(
+    link: &LinkArgs,
+    channels: usize,
+) -> Result<(Box<dyn Transport>, String)> {
     check_link(link)?;
-    let (transport, label): (Box<dyn Transport>, String) = match (&link.port, link.mock) {
+    let channels = match link.mock_channels {
+        Some(n) if (1..=ancf_hw::MAX_SECTIONS as u8).contains(&n) => n,
+        Some(n) => bail!(
+            "--mock-channels must be 1 to {} (the protocol's channels; got {n})",
+            ancf_hw::MAX_SECTIONS
+        ),
+        None => channels.clamp(1, ancf_hw::MAX_SECTIONS) as u8,
+    };
+    let opened: (Box<dyn Transport>, String) = match (&link.port, link.mock) {
         (Some(port), false) => {
             let t =
                 SerialTransport::open(port, link.baud, Duration::from_millis(link.boot_wait_ms))?;
@@ -302,7 +319,7 @@ fn connect(link: &LinkArgs, robot: &RobotLimits) -> Result<(Client<Box<dyn Trans
                 None => FaultPlan::default(),
             };
             let device = DeviceConfig {
-                sections: robot.robot.sections().len() as u8,
+                sections: channels,
                 ..DeviceConfig::default()
             };
             let (t, _handle) = SimLink::new(SimOptions {
@@ -316,20 +333,31 @@ fn connect(link: &LinkArgs, robot: &RobotLimits) -> Result<(Client<Box<dyn Trans
         // clap's ArgGroup guarantees exactly one.
         _ => bail!("give exactly one of --port and --mock"),
     };
-    let config = ClientConfig {
+    Ok(opened)
+}
+
+/// The client's settings from the flags, with these per-section limits.
+pub(crate) fn client_config(link: &LinkArgs, section_limits_pa: Option<Vec<f64>>) -> ClientConfig {
+    ClientConfig {
         reply_timeout: Duration::from_millis(link.reply_timeout_ms),
         attempts: link.attempts,
         watchdog_ms: link.watchdog_ms,
-        section_limits_pa: Some(robot.limits_pa()),
+        section_limits_pa,
         vent_on_drop: true,
-    };
+    }
+}
+
+/// Opens the link and handshakes; the client has the robot's limits.
+fn connect(link: &LinkArgs, robot: &RobotLimits) -> Result<(Client<Box<dyn Transport>>, String)> {
+    let (transport, label) = open_transport(link, robot.robot.sections().len())?;
+    let config = client_config(link, Some(robot.limits_pa()));
     let client =
         Client::connect(transport, config).with_context(|| format!("{label}: handshake"))?;
     Ok((client, label))
 }
 
 /// Vents and ends the session; says how that went, for the last message.
-fn vent_note(client: Client<Box<dyn Transport>>) -> String {
+pub(crate) fn vent_note(client: Client<Box<dyn Transport>>) -> String {
     let watchdog = client.info().watchdog_ms;
     match client.close() {
         Ok(()) => "the rig was vented".into(),
@@ -340,9 +368,9 @@ fn vent_note(client: Client<Box<dyn Transport>>) -> String {
 }
 
 /// One row to send.
-struct Planned {
-    line: usize,
-    pressures: Pressures,
+pub(crate) struct Planned {
+    pub(crate) line: usize,
+    pub(crate) pressures: Pressures,
 }
 
 /// What `ancf send` reports.
@@ -374,7 +402,7 @@ pub struct SendReport {
     pub vented: bool,
 }
 
-fn ms(d: Option<Duration>) -> Option<f64> {
+pub(crate) fn ms(d: Option<Duration>) -> Option<f64> {
     d.map(|d| d.as_secs_f64() * 1e3)
 }
 
@@ -438,6 +466,11 @@ pub fn run_send(args: SendArgs) -> Result<()> {
         );
     }
     check_link(&args.link)?;
+    if let Some(path) = args.link.robot.clone() {
+        if ancf_robot_file::spatial::file_dimensions(&path)? == 3 {
+            return crate::spatial_send::run_send(args, &path);
+        }
+    }
     let robot = RobotLimits::load(&args.link)?;
     // A file without a header is asked for the pressure columns, as replay asks.
     let table = Table::read_expecting(
@@ -472,10 +505,26 @@ pub fn run_send(args: SendArgs) -> Result<()> {
     if let Some(note) = note {
         eprintln!("{note}");
     }
+    let counts = (rows.len(), skipped);
+    stream_and_report(guard, &planned, &args, &table.label, target, counts)
+}
+
+/// Streams the planned rows (every one checked), vents, and prints the report: the end of
+/// `ancf send` for planar and spatial robots alike. `counts` is the file's rows and the
+/// rows skipped.
+pub(crate) fn stream_and_report(
+    mut guard: PanicVent,
+    planned: &[Planned],
+    args: &SendArgs,
+    label: &str,
+    target: String,
+    (rows, skipped): (usize, usize),
+) -> Result<()> {
+    let client = guard.client()?;
     let period = Duration::from_secs_f64(1.0 / args.rate_hz);
     let bar = progress(planned.len());
     let t0 = client.now();
-    let (sent, late, failure) = stream(client, &planned, (t0, period), &table.label, &bar);
+    let (sent, late, failure) = stream(client, planned, (t0, period), label, &bar);
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
@@ -492,9 +541,9 @@ pub fn run_send(args: SendArgs) -> Result<()> {
     }
     vent.map_err(|e| anyhow!("{target}: every row was sent, but the vent at the end failed: {e}"))?;
     let report = SendReport {
-        file: table.label.clone(),
+        file: label.to_string(),
         target,
-        rows: rows.len(),
+        rows,
         sent,
         skipped,
         late,
@@ -513,7 +562,7 @@ pub fn run_send(args: SendArgs) -> Result<()> {
 }
 
 /// A progress bar of `rows` rows on stderr when it is a terminal.
-fn progress(rows: usize) -> Option<ProgressBar> {
+pub(crate) fn progress(rows: usize) -> Option<ProgressBar> {
     std::io::stderr().is_terminal().then(|| {
         let bar = ProgressBar::with_draw_target(Some(rows as u64), ProgressDrawTarget::stderr());
         if let Ok(style) =
@@ -527,7 +576,7 @@ fn progress(rows: usize) -> Option<ProgressBar> {
 
 /// Sends the rows at their times (row `k` at `t0 + k × period`, the last held for its period
 /// too): rows sent, rows late, and why it stopped early, if it did.
-fn stream(
+pub(crate) fn stream(
     client: &mut Client<Box<dyn Transport>>,
     planned: &[Planned],
     (t0, period): (Duration, Duration),
@@ -576,7 +625,7 @@ fn stream(
     (sent, late, failure)
 }
 
-fn send_text(r: &SendReport) -> String {
+pub(crate) fn send_text(r: &SendReport) -> String {
     let mut s = format!(
         "sent {} of {} to {} at {} Hz in {:.2} s: every setpoint acknowledged",
         count(r.sent, "row"),

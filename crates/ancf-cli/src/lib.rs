@@ -23,6 +23,7 @@ pub mod output;
 pub mod plot;
 pub mod replay;
 pub mod spatial_replay;
+pub mod spatial_send;
 pub mod spatial_track;
 /// Robot files (the `ancf-robot-file` crate, shared with the Python module).
 pub use ancf_robot_file as robot_file;

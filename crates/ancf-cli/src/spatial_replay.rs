@@ -114,13 +114,13 @@ fn to_text(s: &SpatialReplaySummary) -> String {
     o
 }
 
-/// Checks the file's `# ancf track:` line against this run's robot and payload: an error
-/// on a mismatch unless `--allow-mismatch`; a note for a file without the line (or with a
-/// planar one, which is refused).
-fn check_origin(
+/// Checks the file's `# ancf track:` line against this run's robot and (for a replay)
+/// payload: an error on a mismatch unless `--allow-mismatch`; a note for a file without
+/// the line. A planar track's line is refused.
+pub(crate) fn check_origin(
     t: &ancf_report::csv::Table,
     model: &SpatialModel,
-    payload_kg: f64,
+    payload_kg: Option<f64>,
     allow: bool,
 ) -> Result<Option<String>> {
     let label = &t.label;
@@ -149,7 +149,7 @@ fn check_origin(
         why.push(format!("robot {robot}, not {}", model.label));
     }
     let per_row = t.column("payload_kg").is_some();
-    if !per_row && mass.to_bits() != payload_kg.to_bits() {
+    if let Some(payload_kg) = payload_kg.filter(|m| !per_row && m.to_bits() != mass.to_bits()) {
         why.push(format!(
             "payload {} kg, not {} kg (--payload-kg)",
             num(mass),
@@ -165,7 +165,12 @@ fn check_origin(
             "warning: {label} was computed for {why} (--allow-mismatch)"
         )))
     } else {
-        bail!("{label} was computed for {why}: give the robot and payload it was computed for, or --allow-mismatch to use it anyway")
+        let what = if payload_kg.is_some() {
+            "the robot and payload"
+        } else {
+            "the robot"
+        };
+        bail!("{label} was computed for {why}: give {what} it was computed for, or --allow-mismatch to use it anyway")
     }
 }
 
@@ -189,7 +194,7 @@ pub fn run(args: ReplayArgs, path: &Path) -> Result<()> {
     }
     let mut origin = None;
     let file = SpatialPressureFile::open(&args.pressures, &model, |t| {
-        origin = check_origin(t, &model, args.payload_kg, args.allow_mismatch)
+        origin = check_origin(t, &model, Some(args.payload_kg), args.allow_mismatch)
             .map_err(|e| ancf_report::Error::invalid(crate::one_line_error(&e)))?;
         Ok(())
     })?;

@@ -116,6 +116,14 @@ pub enum ClientError {
         /// Sections of the robot.
         robot: usize,
     },
+    /// The device drives fewer channels (regulators) than the spatial robot has chambers
+    /// ([`Client::connect_channels`]); nothing was sent.
+    TooFewChannels {
+        /// Channels of the device.
+        device: u8,
+        /// Chambers of the robot (one regulator each).
+        chambers: usize,
+    },
     /// A different number of pressures than sections.
     WrongCount {
         /// Values given.
@@ -191,6 +199,10 @@ impl fmt::Display for ClientError {
             ClientError::SectionCount { device, robot } => write!(
                 f,
                 "the device drives {device} sections but the robot has {robot}"
+            ),
+            ClientError::TooFewChannels { device, chambers } => write!(
+                f,
+                "the device drives {device} channels but the robot has {chambers} chambers (one regulator each); nothing was sent"
             ),
             ClientError::WrongCount { given, sections } => write!(
                 f,
@@ -351,6 +363,35 @@ impl<T: Transport> Client<T> {
                 });
             }
         }
+        Ok(client)
+    }
+
+    /// Handshakes for a spatial robot, one regulator per chamber: the device must drive at
+    /// least `chamber_limits_pa.len()` channels (protocol sections), else
+    /// [`ClientError::TooFewChannels`] (the device is vented; no pressure was sent). The
+    /// chambers are channels `1..=N` with these limits, Pa; the device's channels beyond
+    /// them get a limit of 0, so only zero (vented) can be commanded there and every
+    /// command is a whole one. `config.section_limits_pa` is replaced.
+    pub fn connect_channels(
+        link: T,
+        mut config: ClientConfig,
+        chamber_limits_pa: &[f64],
+    ) -> Result<Client<T>, ClientError> {
+        config.section_limits_pa = None;
+        let mut client = Client::connect(link, config)?;
+        let channels = client.info.sections as usize;
+        if chamber_limits_pa.is_empty() || channels < chamber_limits_pa.len() {
+            let device = client.info.sections;
+            // Vents, acknowledged or not (then the device's watchdog vents it).
+            let _ = client.close();
+            return Err(ClientError::TooFewChannels {
+                device,
+                chambers: chamber_limits_pa.len(),
+            });
+        }
+        let mut limits = chamber_limits_pa.to_vec();
+        limits.resize(channels, 0.0);
+        client.config.section_limits_pa = Some(limits);
         Ok(client)
     }
 

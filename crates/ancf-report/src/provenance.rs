@@ -147,7 +147,19 @@ pub fn check(
             "note: {label} has no `{PREFIX}` line, so whether its pressures were computed for this robot and base angle cannot be checked"
         )));
     };
-    let theirs = theirs?;
+    let theirs = theirs.map_err(|e| {
+        // A spatial track's line (no hash): say which robot it is for.
+        match table
+            .first_comment
+            .as_deref()
+            .and_then(crate::spatial_replay::spatial_track_origin)
+        {
+            Some((robot, _)) => Error::invalid(format!(
+                "{label} was computed by ancf track for the spatial robot {robot}: give that robot file (dimensions = 3) as --robot"
+            )),
+            None => e,
+        }
+    })?;
     match theirs.mismatch(ours) {
         None => Ok(None),
         Some(why) if allow_mismatch => Ok(Some(format!(
