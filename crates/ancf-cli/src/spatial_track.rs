@@ -21,6 +21,7 @@ use anyhow::{bail, Result};
 use crate::common::{
     commit_all, count, emit, join, json_line, progress, Files, JsonRows, Notes, RobotArgs, Sink,
 };
+use crate::plot::spatial_track::{svg_title, SpatialSketch};
 use crate::track::TrackArgs;
 
 /// Arguments of `ancf inverse`.
@@ -204,9 +205,6 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
     if args.robot.base_angle_deg.is_some() {
         bail!("--base-angle-deg is for planar robots; a spatial robot's base orientation is its file's [base] orientation_quaternion or orientation_zyx_deg");
     }
-    if args.svg.is_some() {
-        bail!("--svg is for planar robots (no spatial track drawing yet)");
-    }
     if args.allow_branch_jumps {
         bail!("--allow-branch-jumps is for planar robots; a spatial track has no branch jumps (each point is warm-started from the last one reached)");
     }
@@ -218,6 +216,10 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
         "pressure CSV"
     };
     let main = files.output_or_stdout(args.output.as_deref(), what)?;
+    let svg_out = match &args.svg {
+        Some(p) => Some(files.output(p, "SVG file")?),
+        None => None,
+    };
     let trajectory = SpatialTrajectory::read(&args.trajectory)?;
     for c in &trajectory.ignored_columns {
         eprintln!(
@@ -244,6 +246,10 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
         true => (None, Some(JsonRows::start(Sink::new(main), "points")?)),
         false => (Some(Sink::new(main).with_head(head)), None),
     };
+    let mut sketch = args
+        .svg
+        .as_ref()
+        .map(|_| SpatialSketch::new(trajectory.points.iter().map(|p| p.target_m)));
     let mut notes = Notes::default();
     let bar = progress(
         trajectory.points.len() as u64,
@@ -274,6 +280,9 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
         if let Some(j) = json.as_mut() {
             j.row(row)?;
         }
+        if let Some(s) = sketch.as_mut() {
+            s.add(row.target.target_m, row.tip_m);
+        }
         Ok(())
     })?;
     if let Some(b) = &bar {
@@ -287,7 +296,14 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
         (None, Some(j)) => j.finish(&summary)?,
         (None, None) => unreachable!("track writes the CSV or the JSON"),
     };
-    commit_all([Some(main)])?;
+    let svg_out = match (svg_out, sketch) {
+        (Some(mut out), Some(sketch)) => {
+            out.write_str(&sketch.svg(&svg_title(&summary)))?;
+            Some(out)
+        }
+        _ => None,
+    };
+    commit_all([Some(main), svg_out])?;
     if !args.json {
         match &args.output {
             Some(p) if !crate::output::is_dash(p) => emit(&to_text(&summary))?,

@@ -1,6 +1,6 @@
 //! SVG drawings for a person to look at: [`backbone`] (`ancf forward --svg`), [`trajectory`]
-//! (`ancf track --svg`) and [`workspace`] (`ancf workspace --svg`), and the helpers they
-//! share (here).
+//! (`ancf track --svg`), [`spatial`] and [`spatial_track`] (the same two for spatial
+//! robots) and [`workspace`] (`ancf workspace --svg`), and the helpers they share (here).
 //!
 //! Drawn with plotters' SVG backend only: text becomes `<text>` elements rendered by the
 //! viewer, so no font crate is compiled in (plotters' built-in "naive" font only estimates
@@ -17,6 +17,7 @@ use plotters::prelude::*;
 pub mod backbone;
 pub mod calibration;
 pub mod spatial;
+pub mod spatial_track;
 pub mod trajectory;
 pub mod workspace;
 

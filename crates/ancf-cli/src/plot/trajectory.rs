@@ -598,24 +598,42 @@ fn extent(points: impl Iterator<Item = (f64, f64)>) -> f64 {
 /// Most points of one drawn path (a path that goes round many times keeps every k-th).
 const MAX_PATH: usize = 5_000;
 
+/// A point of a drawn path: planar `(x, y)` or spatial `[x, y, z]`, m.
+pub(crate) trait PathPoint: Copy {
+    /// The distance to `other`, m.
+    fn distance(&self, other: &Self) -> f64;
+}
+
+impl PathPoint for (f64, f64) {
+    fn distance(&self, o: &Self) -> f64 {
+        (self.0 - o.0).hypot(self.1 - o.1)
+    }
+}
+
+impl PathPoint for [f64; 3] {
+    fn distance(&self, o: &Self) -> f64 {
+        ((self[0] - o[0]).powi(2) + (self[1] - o[1]).powi(2) + (self[2] - o[2]).powi(2)).sqrt()
+    }
+}
+
 /// A polyline with gaps (`None`), thinned as it streams in: points closer than `step` to
 /// the last one kept merge (the last point of each run is always kept), and when more than
 /// [`MAX_PATH`] remain every other one goes and from then on only every k-th is kept
 /// (k doubling each time). Memory stays under [`MAX_PATH`] points.
 #[derive(Debug)]
-struct PathThinner {
+pub(crate) struct PathThinner<P = (f64, f64)> {
     step: f64,
-    out: Vec<Option<(f64, f64)>>,
+    out: Vec<Option<P>>,
     points: usize,
-    last_kept: Option<(f64, f64)>,
+    last_kept: Option<P>,
     /// The latest point not written (written if its run ends with it).
-    pending: Option<(f64, f64)>,
+    pending: Option<P>,
     stride: usize,
     merged: usize,
 }
 
-impl PathThinner {
-    fn new(step: f64) -> Self {
+impl<P: PathPoint> PathThinner<P> {
+    pub(crate) fn new(step: f64) -> Self {
         PathThinner {
             step,
             out: Vec::new(),
@@ -627,12 +645,12 @@ impl PathThinner {
         }
     }
 
-    fn push(&mut self, p: Option<(f64, f64)>) {
+    pub(crate) fn push(&mut self, p: Option<P>) {
         match p {
             Some(p) => {
                 let far = self
                     .last_kept
-                    .is_none_or(|(x, y)| (p.0 - x).hypot(p.1 - y) >= self.step);
+                    .is_none_or(|k| p.distance(&k) >= self.step);
                 if !far {
                     self.pending = Some(p);
                     return;
@@ -688,7 +706,7 @@ impl PathThinner {
         }
     }
 
-    fn finish(mut self) -> Vec<Option<(f64, f64)>> {
+    pub(crate) fn finish(mut self) -> Vec<Option<P>> {
         self.flush();
         self.out
     }
@@ -696,15 +714,25 @@ impl PathThinner {
 
 /// Markers of one kind, thinned as they stream in to at most [`MAX_MARKERS`] (every other
 /// one goes when full, then every k-th is kept).
-#[derive(Debug, Default)]
-struct Markers {
-    points: Vec<(f64, f64)>,
+#[derive(Debug)]
+pub(crate) struct Markers<P = (f64, f64)> {
+    pub(crate) points: Vec<P>,
     seen: usize,
     stride: usize,
 }
 
-impl Markers {
-    fn push(&mut self, p: (f64, f64)) {
+impl<P> Default for Markers<P> {
+    fn default() -> Self {
+        Markers {
+            points: Vec::new(),
+            seen: 0,
+            stride: 0,
+        }
+    }
+}
+
+impl<P: Copy> Markers<P> {
+    pub(crate) fn push(&mut self, p: P) {
         let stride = self.stride.max(1);
         if self.seen % stride == 0 {
             self.points.push(p);
