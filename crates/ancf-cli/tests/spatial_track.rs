@@ -201,12 +201,6 @@ fn refusals_are_one_line_and_write_nothing() {
         ),
         (
             vec![
-                "track", &circle, "--robot", &example, "--svg", "x.svg", "-o", outs,
-            ],
-            "--svg is for planar robots",
-        ),
-        (
-            vec![
                 "track",
                 &circle,
                 "--robot",

@@ -49,7 +49,11 @@ impl SpatialSketch {
                 .fold(f64::NEG_INFINITY, f64::max)
         });
         let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
-        let step = if extent.is_finite() { extent / 1000.0 } else { 0.0 };
+        let step = if extent.is_finite() {
+            extent / 1000.0
+        } else {
+            0.0
+        };
         SpatialSketch {
             targets: PathThinner::new(step),
             reached: PathThinner::new(step),

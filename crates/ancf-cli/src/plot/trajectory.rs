@@ -648,9 +648,7 @@ impl<P: PathPoint> PathThinner<P> {
     pub(crate) fn push(&mut self, p: Option<P>) {
         match p {
             Some(p) => {
-                let far = self
-                    .last_kept
-                    .is_none_or(|k| p.distance(&k) >= self.step);
+                let far = self.last_kept.is_none_or(|k| p.distance(&k) >= self.step);
                 if !far {
                     self.pending = Some(p);
                     return;
