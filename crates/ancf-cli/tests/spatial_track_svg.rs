@@ -144,8 +144,11 @@ fn axes(name: &str) -> (usize, usize) {
     }
 }
 
-/// The CSV's rows: target and tip (`None` where not reached).
-fn csv_rows(path: &std::path::Path) -> Vec<([f64; 3], Option<[f64; 3]>)> {
+/// A CSV row: target and tip (`None` where not reached).
+type Row = ([f64; 3], Option<[f64; 3]>);
+
+/// The CSV's rows.
+fn csv_rows(path: &std::path::Path) -> Vec<Row> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines().skip(1);
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -162,11 +165,7 @@ fn csv_rows(path: &std::path::Path) -> Vec<([f64; 3], Option<[f64; 3]>)> {
         .collect()
 }
 
-fn run_track(
-    traj: &str,
-    name: &str,
-    extra: &[&str],
-) -> (String, Vec<([f64; 3], Option<[f64; 3]>)>) {
+fn run_track(traj: &str, name: &str, extra: &[&str]) -> (String, Vec<Row>) {
     let csv = scratch(&format!("{name}-pressures.csv"));
     let svg = scratch(&format!("{name}.svg"));
     let mut args = vec![

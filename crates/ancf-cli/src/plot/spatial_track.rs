@@ -103,9 +103,8 @@ impl SpatialSketch {
                 views.width() / 2.0,
                 escape("dashed: targets; red: tip reached (inverse statics); rings: targets not reached; green: first target")
             )?;
-            for k in 0..PROJECTIONS.len() {
+            for (k, &(h, v, name)) in PROJECTIONS.iter().enumerate() {
                 views.frame(&mut o, k)?;
-                let (h, v, name) = PROJECTIONS[k];
                 let (cx, cy) = views.centre_px(k);
                 writeln!(
                     o,

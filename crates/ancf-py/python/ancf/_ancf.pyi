@@ -260,6 +260,12 @@ class SpatialRobot:
     def track(self, targets_m: _ArrayLike, payload_kg: float = 0.0) -> SpatialTrackResult:
         """Tracks (m, 3) tip targets in m in order, warm-started point to point; unreachable
         points are NaN rows with their status. ValueError for bad input."""
+    def replay(
+        self, pressures_kpa: _ArrayLike, payload_kg: float | _ArrayLike = 0.0
+    ) -> SpatialReplayResult:
+        """Replays (m, chambers) pressures in kPa in order, warm-started row to row (a row of
+        NaN only is skipped); ``payload_kg`` one mass or one per row. Every row is checked
+        first: ValueError for bad input (a negative pressure, one above its limit)."""
 
 @final
 class SpatialInverseResult:
@@ -310,6 +316,32 @@ class SpatialTrackResult:
         """Points not reached."""
     def to_dict(self) -> dict[str, Any]:
         """``points`` and ``summary``: the keys of ``ancf track --json``."""
+    def __len__(self) -> int: ...
+
+@final
+class SpatialReplayResult:
+    """The answer of ``SpatialRobot.replay`` (NaN rows where nothing was solved)."""
+
+    @property
+    def tip_m(self) -> _F64:
+        """Replayed tip per row, m, shape (m, 3)."""
+    @property
+    def tip_quaternion(self) -> _F64:
+        """Replayed tip orientation per row, (w, x, y, z), shape (m, 4)."""
+    @property
+    def stable(self) -> npt.NDArray[np.bool_]:
+        """Whether each row's equilibrium is stable (full spatial tangent), shape (m,)."""
+    @property
+    def status(self) -> list[str]:
+        """Per row: "ok", "unstable: …", "skipped: …" or "failed: …"."""
+    @property
+    def ok(self) -> npt.NDArray[np.bool_]:
+        """Whether each row was solved onto a stable equilibrium, shape (m,)."""
+    @property
+    def unstable(self) -> int:
+        """Rows solved onto an unstable equilibrium."""
+    def to_dict(self) -> dict[str, Any]:
+        """``points`` and ``summary``: the keys of ``ancf replay --json``."""
     def __len__(self) -> int: ...
 
 @final
@@ -426,6 +458,8 @@ class InverseResult:
     @property
     def solve_time_s(self) -> float:
         """Time of the Rust solve alone, s (atlas builds excluded)."""
+    def to_dict(self) -> dict[str, Any]:
+        """The keys of ``ancf inverse --json`` on a planar robot (these attributes)."""
     def actuation_jacobian(self) -> ActuationJacobian: ...
 
 @final

@@ -25,6 +25,7 @@ mod results;
 mod rig;
 mod robot;
 mod spatial;
+mod spatial_replay;
 mod track;
 mod workspace;
 
@@ -482,6 +483,7 @@ fn _ancf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<spatial::PySpatialForwardResult>()?;
     m.add_class::<spatial::PySpatialInverseResult>()?;
     m.add_class::<spatial::PySpatialTrackResult>()?;
+    m.add_class::<spatial_replay::PySpatialReplayResult>()?;
     m.add_class::<results::PyInverseResult>()?;
     m.add_class::<track::PyTrackResult>()?;
     m.add_class::<results::PyJacobian>()?;

@@ -673,6 +673,12 @@ impl PyInverseResult {
         self.out.solve_time.as_secs_f64()
     }
 
+    /// The report as a dict (the keys of `ancf inverse --json` on a planar robot: this
+    /// result's attributes).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.out.report())
+    }
+
     /// The actuation Jacobian at this equilibrium.
     fn actuation_jacobian(&self, py: Python<'_>) -> PyResult<PyJacobian> {
         let out = py

@@ -212,6 +212,24 @@ impl PySpatialRobot {
         })
     }
 
+    /// Replays chamber pressures `pressures_kpa` (shape (m, chambers), kPa, each in
+    /// `[0, max]`; a row of NaN only, as `track` gives where not reached, is skipped) in
+    /// order, each row warm-started from the last equilibrium (as `ancf replay`);
+    /// `payload_kg` one mass or one per row. Every row is checked before the first is
+    /// solved: raises ValueError for bad input; a row without equilibrium is a status.
+    #[pyo3(
+        signature = (pressures_kpa, payload_kg=super::PayloadArg::All(0.0)),
+        text_signature = "($self, pressures_kpa, payload_kg=0.0)"
+    )]
+    fn replay(
+        &self,
+        py: Python<'_>,
+        pressures_kpa: &Bound<'_, PyAny>,
+        payload_kg: super::PayloadArg,
+    ) -> PyResult<super::spatial_replay::PySpatialReplayResult> {
+        super::spatial_replay::replay(py, &self.model, pressures_kpa, payload_kg)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "SpatialRobot({} sections, {} chambers, {:.4} m)",
