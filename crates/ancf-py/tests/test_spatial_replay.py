@@ -55,7 +55,7 @@ def test_to_dict_is_the_cli_json(robot, tmp_path):
     p = np.array([[100, 0, 0, 0, 50, 0], [60, 0, 20, 0, 80, 0]], float)
     f = tmp_path / "p.csv"
     f.write_text("p1_kpa,p2_kpa,p3_kpa,p4_kpa,p5_kpa,p6_kpa\n"
-                 + "\n".join(",".join(repr(v) for v in row) for row in p) + "\n")
+                 + "\n".join(",".join(repr(float(v)) for v in row) for row in p) + "\n")
     out = subprocess.run([str(ANCF), "replay", str(f), "--robot", str(EXAMPLE), "--json"],
                          check=True, capture_output=True, text=True).stdout
     cli = json.loads(out)

@@ -38,6 +38,7 @@ __all__ = [
     "Robot",
     "SpatialForwardResult",
     "SpatialInverseResult",
+    "SpatialReplayResult",
     "SpatialRobot",
     "SpatialTrackResult",
     "Tracker",
