@@ -270,6 +270,35 @@ fn unreachable_targets_are_ringed_and_break_the_path() {
             "{}: broken at the far point",
             p.name
         );
+        assert!(p.circles("reached").is_empty());
+    }
+    // A reached point alone between unreachable ones is a dot, where its tip is.
+    let traj = write_scratch(
+        "svg-lonely.csv",
+        "x_m,y_m,z_m
+0.04,0,-0.29
+0.3,0,0
+0.0,0.04,-0.28
+0.3,0.1,0
+",
+    );
+    let (svg, rows) = run_track(
+        traj.to_str().unwrap(),
+        "svg-lonely",
+        &["--allow-unreachable"],
+    );
+    assert_well_formed(&svg);
+    for p in panels(&svg) {
+        let (h, v) = axes(&p.name);
+        let tol = 0.0051 / p.scale + 1e-12;
+        assert!(p.polylines("reached").is_empty(), "{}", p.name);
+        assert_eq!(p.circles("unreachable").len(), 2, "{}", p.name);
+        let dots = p.circles("reached");
+        assert_eq!(dots.len(), 2, "{}", p.name);
+        for (dot, row) in dots.iter().zip([&rows[0], &rows[2]]) {
+            let t = row.1.expect("reached");
+            assert!((dot.0 - t[h]).abs() <= tol && (dot.1 - t[v]).abs() <= tol);
+        }
     }
 }
 

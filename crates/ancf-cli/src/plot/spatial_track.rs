@@ -119,14 +119,21 @@ impl SpatialSketch {
                     )?;
                 }
                 for run in &runs {
-                    writeln!(
-                        o,
-                        r#"<polyline class="reached" points="{}" fill="none" stroke="rgb({},{},{})" stroke-width="2"/>"#,
-                        views.points_attr(k, run),
-                        TIP_COLOUR.0,
-                        TIP_COLOUR.1,
-                        TIP_COLOUR.2
-                    )?;
+                    let (r, g, b) = (TIP_COLOUR.0, TIP_COLOUR.1, TIP_COLOUR.2);
+                    if let [p] = run.as_slice() {
+                        // A run of one point (between unreachable ones) as a dot.
+                        let (a, c) = views.map(k, p);
+                        writeln!(
+                            o,
+                            r#"<circle class="reached" cx="{a:.2}" cy="{c:.2}" r="2" fill="rgb({r},{g},{b})"/>"#
+                        )?;
+                    } else {
+                        writeln!(
+                            o,
+                            r#"<polyline class="reached" points="{}" fill="none" stroke="rgb({r},{g},{b})" stroke-width="2"/>"#,
+                            views.points_attr(k, run)
+                        )?;
+                    }
                 }
                 for m in marks {
                     let (a, b) = views.map(k, m);
