@@ -139,6 +139,36 @@ const CASES: &[Case] = &[
         ],
         files: &[],
     },
+    // Planar inverse (issue 14, the spatial arm through the toolkit: `ancf inverse` reads
+    // planar robots too) and the refusal of a target of the wrong size.
+    Case {
+        name: "inverse-planar-text",
+        args: &["inverse", "--target-m=0.05,-0.28", "--payload-kg", "0.03"],
+        files: &[],
+    },
+    Case {
+        name: "inverse-planar-three-section-all-json",
+        args: &[
+            "inverse",
+            "--robot",
+            "examples/robots/three-section.toml",
+            "--target-m=0.0184,-0.455",
+            "--target-angle-rad=-1.405",
+            "--all",
+            "--json",
+        ],
+        files: &[],
+    },
+    Case {
+        name: "inverse-spatial-two-values-refused",
+        args: &[
+            "inverse",
+            "--robot",
+            "examples/robots/spatial-three-chamber.toml",
+            "--target-m=0.05,-0.28",
+        ],
+        files: &[],
+    },
     Case {
         name: "forward-paper-with-plates",
         args: &[
