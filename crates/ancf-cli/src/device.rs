@@ -137,7 +137,8 @@ pub enum DeviceAction {
     /// Set pressures and hold them (keeping the board's watchdog fed) for --hold-s seconds
     /// or until Ctrl-C, then vent.
     Set {
-        /// Signed pressure per section, kPa (+ feeds chamber 1, - chamber 2), e.g. 100,-50.
+        /// Signed pressure per section, kPa (+ feeds chamber 1, - chamber 2), e.g. 100,-50;
+        /// for a spatial robot one pressure ≥ 0 per chamber.
         #[arg(
             long,
             value_name = "P1,P2,...",
@@ -788,10 +789,31 @@ fn phase_words(phase: &str, target_kpa: f64) -> String {
 
 /// Runs `ancf device`.
 pub fn run_device(args: DeviceArgs) -> Result<()> {
+    if let Some(path) = args.link.robot.clone() {
+        if ancf_robot_file::spatial::file_dimensions(&path)? == 3 {
+            return crate::spatial_send::run_device(args, &path);
+        }
+    }
     let robot = RobotLimits::load(&args.link)?;
-    match args.action {
+    device_action(
+        args.action,
+        || connect(&args.link, &robot),
+        |p| robot.check(p, "--pressures-kpa: "),
+    )
+}
+
+/// Runs an `ancf device` action on the client `connect` makes; `check` refuses pressures
+/// for `set` before connecting. `set`'s pressures are padded with zeros to the board's
+/// channels (a spatial robot's chambers on a board with more channels; a planar client
+/// has exactly as many).
+pub(crate) fn device_action(
+    action: DeviceAction,
+    connect: impl Fn() -> Result<(Client<Box<dyn Transport>>, String)>,
+    check: impl Fn(&[f64]) -> Result<()>,
+) -> Result<()> {
+    match action {
         DeviceAction::Status { json } => {
-            let (mut client, target) = connect(&args.link, &robot)?;
+            let (mut client, target) = connect()?;
             let status = client
                 .status()
                 .with_context(|| format!("{target}: status"))?;
@@ -806,7 +828,7 @@ pub fn run_device(args: DeviceArgs) -> Result<()> {
             }
         }
         DeviceAction::Vent => {
-            let (client, target) = connect(&args.link, &robot)?;
+            let (client, target) = connect()?;
             client.close().with_context(|| format!("{target}: vent"))?;
             emit(&format!("{target}: vented\n"))
         }
@@ -823,14 +845,16 @@ pub fn run_device(args: DeviceArgs) -> Result<()> {
                 ),
                 None => Duration::MAX,
             };
-            robot.check(&pressures_kpa, "--pressures-kpa: ")?;
+            check(&pressures_kpa)?;
             install_interrupt()?;
-            let (client, target) = connect(&args.link, &robot)?;
+            let (client, target) = connect()?;
             let mut guard = PanicVent(Some(client));
             let client = guard.client()?;
+            let mut command = pressures_kpa.clone();
+            command.resize(command.len().max(client.info().sections as usize), 0.0);
             let t0 = client.now();
             let held = client
-                .set_pressures_kpa(&pressures_kpa)
+                .set_pressures_kpa(&command)
                 .map_err(|e| held_error(e, "set"))
                 .and_then(|_| {
                     eprintln!(

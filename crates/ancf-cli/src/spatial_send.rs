@@ -18,8 +18,8 @@ use ancf_report::spatial_replay::{SpatialPressureColumns, SpatialPressureRow};
 use anyhow::{anyhow, bail, Result};
 
 use crate::device::{
-    client_config, install_interrupt, open_transport, stream_and_report, PanicVent, Planned,
-    SendArgs,
+    client_config, device_action, install_interrupt, open_transport, stream_and_report, DeviceArgs,
+    PanicVent, Planned, SendArgs,
 };
 use crate::spatial_replay::check_origin;
 
@@ -117,4 +117,32 @@ pub fn run_send(args: SendArgs, path: &Path) -> Result<()> {
         target,
         (rows.len(), skipped),
     )
+}
+
+/// Runs `ancf device` with a spatial robot: the board must drive at least the robot's
+/// chambers (else it is vented and refused before anything is set); `set` takes one
+/// pressure `≥ 0` per chamber, each within its limit, the channels beyond held at zero.
+pub fn run_device(args: DeviceArgs, path: &Path) -> Result<()> {
+    let model = SpatialModel::load(path)?;
+    let limits_pa: Vec<f64> = model
+        .spec
+        .chamber_limits_kpa()
+        .iter()
+        .map(|k| k * 1e3)
+        .collect();
+    let connect = || {
+        let (transport, target) = open_transport(&args.link, limits_pa.len())?;
+        let client =
+            Client::connect_channels(transport, client_config(&args.link, None), &limits_pa)
+                .map_err(|e| match e {
+                    ClientError::TooFewChannels { .. } => anyhow!("{target}: {e}"),
+                    e => anyhow!("{target}: handshake: {e}"),
+                })?;
+        Ok((client, target))
+    };
+    let check = |p: &[f64]| {
+        ancf_report::spatial_replay::check_pressures(&model, p, ancf_report::Names::Flags)
+            .map_err(|e| anyhow!("{e}"))
+    };
+    device_action(args.action, connect, check)
 }

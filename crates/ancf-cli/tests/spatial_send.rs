@@ -276,3 +276,79 @@ fn bad_pressures_are_refused_before_connecting() {
         &["--base-angle-deg is for planar robots"],
     );
 }
+
+#[test]
+fn device_set_and_status_with_a_spatial_robot() {
+    let vd = board(8, 2000);
+    let port = vd.path().to_string();
+    let r = robot();
+    let link = [
+        "--port",
+        port.as_str(),
+        "--boot-wait-ms",
+        "0",
+        "--robot",
+        r.as_str(),
+    ];
+    let mut args = vec!["device"];
+    args.extend_from_slice(&link);
+    args.extend(["set", "--pressures-kpa=10,0,20.5,0,0,30", "--hold-s", "0.2"]);
+    let o = ancf(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("held for"), "{}", stdout(&o));
+    {
+        let st = vd.state();
+        let accepted: Vec<Vec<i16>> = st
+            .recorder
+            .accepted
+            .iter()
+            .map(|(_, p)| p.as_slice().to_vec())
+            .collect();
+        assert_eq!(accepted, [vec![100, 0, 205, 0, 0, 300, 0, 0]]);
+        assert!((0..8).all(|i| st.device.target_hpa(i) == 0), "vented");
+    }
+    let mut args = vec!["device"];
+    args.extend_from_slice(&link);
+    args.push("status");
+    let o = ancf(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("sections: 8"), "{}", stdout(&o));
+    // Refused before connecting: a negative pressure, a wrong count.
+    for (p, want) in [
+        ("--pressures-kpa=10,0,-1,0,0,0", "chamber 3 has -1 kPa"),
+        (
+            "--pressures-kpa=10,0",
+            "2 values given for a spatial robot with 6 chambers",
+        ),
+    ] {
+        let mut args = vec!["device"];
+        args.extend_from_slice(&link);
+        args.extend(["set", p, "--hold-s", "0"]);
+        assert_fails(&args, &[want]);
+    }
+    assert_eq!(
+        vd.state().recorder.accepted.len(),
+        1,
+        "nothing more was set"
+    );
+    // Too few channels: refused after the handshake, nothing set.
+    let small = board(2, 2000);
+    let port = small.path().to_string();
+    assert_fails(
+        &[
+            "device",
+            "--port",
+            &port,
+            "--boot-wait-ms",
+            "0",
+            "--robot",
+            &r,
+            "set",
+            "--pressures-kpa=10,0,0,0,0,0",
+            "--hold-s",
+            "0",
+        ],
+        &["drives 2 channels", "6 chambers"],
+    );
+    assert!(small.state().recorder.accepted.is_empty());
+}

@@ -274,7 +274,7 @@ impl RobotFile {
             // A spatial file read where only planar robots are: say so, not "unknown key".
             Ok(3) => RobotFileError::Invalid {
                 path: None,
-                message: "this is a spatial robot file (dimensions = 3); this command reads planar robots only (forward, inverse, track, replay and send read spatial ones)".into(),
+                message: "this is a spatial robot file (dimensions = 3); this command reads planar robots only (forward, inverse, track, replay, send and device read spatial ones)".into(),
             },
             Err(d) => d,
             Ok(_) => e,
