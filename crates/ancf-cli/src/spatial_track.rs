@@ -21,16 +21,18 @@ use anyhow::{bail, Result};
 use crate::common::{
     commit_all, count, emit, join, json_line, progress, Files, JsonRows, Notes, RobotArgs, Sink,
 };
+use crate::plot::spatial_track::{svg_title, SpatialSketch};
 use crate::track::TrackArgs;
 
 /// Arguments of `ancf inverse`.
 #[derive(clap::Args, Debug)]
 #[command(next_display_order = 1)]
 pub struct InverseArgs {
-    /// Tip target x,y,z, m (global frame), e.g. --target-m=0.05,0,-0.28.
+    /// Tip target, m: x,y,z for a spatial robot (global frame), e.g.
+    /// --target-m=0.05,0,-0.28; x,y for a planar one, e.g. --target-m=0.05,-0.28.
     #[arg(
         long = "target-m",
-        value_name = "X,Y,Z",
+        value_name = "X,Y[,Z]",
         value_delimiter = ',',
         allow_hyphen_values = true,
         num_args = 1,
@@ -51,16 +53,26 @@ pub struct InverseArgs {
     /// Print one JSON object instead of the text report.
     #[arg(long)]
     pub json: bool,
+    /// Planar 3-section robots: the tip angle to reach too, rad.
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    pub target_angle_rad: Option<f64>,
+    /// Planar robots: every distinct stable solution (smallest largest relative pressure
+    /// first), not only the first.
+    #[arg(long)]
+    pub all: bool,
 }
 
 /// Runs `ancf inverse` (spatial robots): the least-pressure chamber pressures that put the
 /// tip at the target, as text or JSON.
 pub fn run_inverse(args: InverseArgs) -> Result<()> {
     let Some(path) = args.robot.robot.clone() else {
-        bail!("ancf inverse needs --robot FILE of a spatial robot (dimensions = 3); for a planar robot use ancf track with a one-point trajectory");
+        return crate::inverse::run_planar(args);
     };
     if ancf_robot_file::spatial::file_dimensions(&path)? != 3 {
-        bail!("ancf inverse is for spatial robots (dimensions = 3); for a planar robot use ancf track with a one-point trajectory");
+        return crate::inverse::run_planar(args);
+    }
+    if args.target_angle_rad.is_some() || args.all {
+        bail!("--target-angle-rad and --all are for planar robots; a spatial inverse gives the least-pressure solution of an x,y,z target");
     }
     if args.robot.base_angle_deg.is_some() {
         bail!("--base-angle-deg is for planar robots; a spatial robot's base orientation is its file's [base] orientation_quaternion or orientation_zyx_deg");
@@ -68,7 +80,7 @@ pub fn run_inverse(args: InverseArgs) -> Result<()> {
     let target: [f64; 3] = match args.target_m.as_slice() {
         [x, y, z] => [*x, *y, *z],
         v => bail!(
-            "--target-m: {} values given; a spatial target is x,y,z in m",
+            "--target-m: {} values given; a spatial target is x,y,z in m (this robot has dimensions = 3)",
             v.len()
         ),
     };
@@ -193,9 +205,6 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
     if args.robot.base_angle_deg.is_some() {
         bail!("--base-angle-deg is for planar robots; a spatial robot's base orientation is its file's [base] orientation_quaternion or orientation_zyx_deg");
     }
-    if args.svg.is_some() {
-        bail!("--svg is for planar robots (no spatial track drawing yet)");
-    }
     if args.allow_branch_jumps {
         bail!("--allow-branch-jumps is for planar robots; a spatial track has no branch jumps (each point is warm-started from the last one reached)");
     }
@@ -207,6 +216,10 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
         "pressure CSV"
     };
     let main = files.output_or_stdout(args.output.as_deref(), what)?;
+    let svg_out = match &args.svg {
+        Some(p) => Some(files.output(p, "SVG file")?),
+        None => None,
+    };
     let trajectory = SpatialTrajectory::read(&args.trajectory)?;
     for c in &trajectory.ignored_columns {
         eprintln!(
@@ -233,6 +246,10 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
         true => (None, Some(JsonRows::start(Sink::new(main), "points")?)),
         false => (Some(Sink::new(main).with_head(head)), None),
     };
+    let mut sketch = args
+        .svg
+        .as_ref()
+        .map(|_| SpatialSketch::new(trajectory.points.iter().map(|p| p.target_m)));
     let mut notes = Notes::default();
     let bar = progress(
         trajectory.points.len() as u64,
@@ -263,6 +280,9 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
         if let Some(j) = json.as_mut() {
             j.row(row)?;
         }
+        if let Some(s) = sketch.as_mut() {
+            s.add(row.target.target_m, row.tip_m);
+        }
         Ok(())
     })?;
     if let Some(b) = &bar {
@@ -276,7 +296,14 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
         (None, Some(j)) => j.finish(&summary)?,
         (None, None) => unreachable!("track writes the CSV or the JSON"),
     };
-    commit_all([Some(main)])?;
+    let svg_out = match (svg_out, sketch) {
+        (Some(mut out), Some(sketch)) => {
+            out.write_str(&sketch.svg(&svg_title(&summary)))?;
+            Some(out)
+        }
+        _ => None,
+    };
+    commit_all([Some(main), svg_out])?;
     if !args.json {
         match &args.output {
             Some(p) if !crate::output::is_dash(p) => emit(&to_text(&summary))?,

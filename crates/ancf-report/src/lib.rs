@@ -10,7 +10,7 @@
 //! | command | request | run | report |
 //! |---|---|---|---|
 //! | forward | [`forward::ForwardRequest`] | [`Model::forward`] | [`forward::ForwardReport`] |
-//! | inverse | [`inverse::InverseRequest`] | [`Model::inverse`], [`Model::inverse_all`] | — |
+//! | inverse | [`inverse::InverseRequest`] | [`Model::inverse`], [`Model::inverse_all`] | [`inverse::InverseReport`] |
 //! | track | [`track::TrackRequest`], [`track::TrackBatch`] | [`track::track`] (rows streamed), [`Tracker::track_batch`] | [`track::TrackRowReport`] per row, [`track::TrackSummary`] |
 //! | replay | [`replay::ReplayRequest`] | [`replay::replay`] (rows streamed) | [`replay::ReplayRowReport`] per row, [`replay::ReplaySummary`] |
 //! | workspace | [`workspace::WorkspaceRequest`] | [`Model::workspace`] (samples streamed) | [`workspace::WorkspaceReport`] |
@@ -18,6 +18,7 @@
 //! | identify chambers | [`identify::ChambersRequest`] | [`identify::identify_chambers`] | [`identify::ChambersReport`] |
 //! | follow | [`follow::FollowRequest`] | [`follow::follow`] (rows streamed; [`feedback::Controller`], [`twin::Twin`]) | [`follow::FollowRow`] per row, [`follow::FollowSummary`] |
 //! | spatial inverse, track | [`spatial_track::SpatialTrackRequest`] | [`spatial::SpatialModel::inverse`], [`spatial_track::spatial_track`] (rows streamed) | [`spatial_track::SpatialTrackRow`] per row, [`spatial_track::SpatialTrackSummary`] |
+//! | spatial replay | [`spatial_replay::SpatialPressureFile`] | [`spatial_replay::spatial_replay_file`] (rows streamed; [`spatial_replay::SpatialReplayer`]) | [`spatial_replay::SpatialReplayRowReport`] per row, [`spatial_replay::SpatialReplaySummary`] |
 //! | calibrate | [`calibrate::CalibrateRequest`] | [`calibrate::calibrate`] | [`calibrate::report::CalibrationReport`] |
 //!
 //! Commands over many points hand each row to a callback as it is computed and keep only
@@ -59,6 +60,7 @@ pub mod provenance;
 pub mod replay;
 pub mod robot;
 pub mod spatial;
+pub mod spatial_replay;
 pub mod spatial_track;
 pub mod status;
 pub mod target_stream;
