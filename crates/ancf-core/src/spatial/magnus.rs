@@ -150,7 +150,7 @@ pub(crate) fn coefficients<T: RealField + Copy>(w: &Vector3<T>) -> Coefficients<
 
 /// `b₂ = b₁'(θ)/θ = (a₁ − 4b₁)/θ²` (with `a₁ = a'(θ)/θ = (cos θ − a)/θ²`) and
 /// `c₂ = c₁'(θ)/θ = (b₁ − 5c₁)/θ²` of the second derivative of `J`.
-fn second_coefficients<T: RealField + Copy>(w: &Vector3<T>, k: &Coefficients<T>) -> (T, T) {
+pub(crate) fn second_coefficients<T: RealField + Copy>(w: &Vector3<T>, k: &Coefficients<T>) -> (T, T) {
     let x = w.norm_squared();
     if x < c::<T>(SERIES_BELOW) {
         // d/dθ / θ = 2 d/dx of a series in x.

@@ -28,7 +28,7 @@
 
 use nalgebra::{Matrix3, RealField, Vector3};
 
-use super::magnus::{coefficients, exp_so3};
+use super::magnus::{coefficients, magnus_link, second_coefficients};
 use super::robot::{
     SpatialError, SpatialRobot, SpatialSection, MAX_SPATIAL_DOF, MAX_SPATIAL_SECTIONS,
     SPATIAL_DOF_PER_SECTION, SPATIAL_MODES,
@@ -45,6 +45,8 @@ pub const SPATIAL_LINKS: usize = 6;
 pub const MAX_SPATIAL_NODES: usize = 2 + MAX_SPATIAL_SECTIONS * (SPATIAL_LINKS + 1);
 
 const D: usize = MAX_SPATIAL_DOF;
+/// Most links of a chain.
+const LINKS: usize = MAX_SPATIAL_SECTIONS * SPATIAL_LINKS;
 /// Newton iterations a load step may take before it is halved: a step that needs more has
 /// probably left the branch.
 const PATH_ITERATIONS: usize = 12;
@@ -109,7 +111,7 @@ impl<T: RealField + Copy> SpatialSolution<T> {
 
 /// Scratch of one evaluation: totals, prefix sums and Jacobians.
 #[derive(Clone, Debug)]
-struct Work<T> {
+struct Work<T: RealField + Copy> {
     /// The factors of `h_last` (see [`factor`]) and the LU's row swaps, kept for chord steps
     /// and warm starts.
     lu: Mat<T>,
@@ -137,25 +139,47 @@ struct Work<T> {
     a_b: Jac<T>,
     jt: Jac<T>,
     jr: Jac<T>,
+    /// The links of the last kinematics pass (at `totals`' point).
+    links: [LinkRec<T>; LINKS],
 }
 
 fn hat<T: RealField + Copy>(v: &Vector3<T>) -> Matrix3<T> {
     v.cross_matrix()
 }
 
-/// Sub-steps per link: Yoshida's triple jump of the symmetric second-order step.
-const SUBSTEPS: usize = 3;
+/// `√3 / 12`, the weight of the Magnus generator's commutator.
+const SQRT3_12: f64 = 0.144_337_567_297_406_43;
 
-/// Sub-step `j` of the chain: its length as a fraction of the section (negative for the
-/// middle, backward sub-step) and the Legendre `P₀…P₃` at its middle.
-fn substep<T: RealField + Copy>(j: usize) -> (T, [T; SPATIAL_MODES]) {
-    // 1 / (2 − 2^{1/3}).
-    let g1 = 1.0 / (2.0 - 1.259_921_049_894_873_2);
-    let g2 = 1.0 - 2.0 * g1;
-    let (link, sub) = (j / SUBSTEPS, j % SUBSTEPS);
-    let (len, mid) = [(g1, 0.5 * g1), (g2, g1 + 0.5 * g2), (g1, 1.0 - 0.5 * g1)][sub];
+/// The Legendre `P₀…P₃` at link `j`'s two Gauss points `h/2 (1 ∓ 1/√3)` (section-relative).
+fn gauss<T: RealField + Copy>(j: usize) -> ([T; SPATIAL_MODES], [T; SPATIAL_MODES]) {
     let n = SPATIAL_LINKS as f64;
-    (c(len / n), legendre(2.0 * (link as f64 + mid) / n - 1.0))
+    // 1 / (2√3).
+    let off = 0.288_675_134_594_812_9;
+    let at = |x: f64| legendre(2.0 * (j as f64 + x) / n - 1.0);
+    (at(0.5 - off), at(0.5 + off))
+}
+
+/// One link's stored kinematics (a residual pass leaves them for the tangent at the same
+/// point).
+#[derive(Clone, Copy, Debug)]
+struct LinkRec<T: RealField + Copy> {
+    /// The frame at the link's start.
+    rot0: Matrix3<T>,
+    /// `P = R₀ J(Ω_u)` and `Q = R₀ D`, `D δω = (∂J/∂ω)[δω] Ω_v`.
+    p: Matrix3<T>,
+    q: Matrix3<T>,
+    /// Start and end positions, and the tangent at the end.
+    r0: Vector3<T>,
+    r1: Vector3<T>,
+    t1: Vector3<T>,
+    /// The Magnus generator `(Ω_u, Ω_v)` and the strain at the Gauss points.
+    om: Vector3<T>,
+    ov: Vector3<T>,
+    um: Vector3<T>,
+    up: Vector3<T>,
+    /// The prefix sums `ΣF`, `Σ p × F` of the loads before the link's end.
+    f_b: Vector3<T>,
+    s_b: Vector3<T>,
 }
 
 /// Legendre `P₀…P₃` at `x ∈ [−1, 1]`.
@@ -193,16 +217,7 @@ pub struct SpatialSolver<T: RealField + Copy> {
 #[derive(Clone, Debug)]
 struct Model<T: RealField + Copy> {
     robot: SpatialRobot<T>,
-    sub: [(T, [T; SPATIAL_MODES]); SUBSTEPS * SPATIAL_LINKS],
-}
-
-/// What one chain pass does besides the kinematics.
-#[derive(Clone, Copy, PartialEq)]
-enum Pass {
-    /// Load totals only.
-    Totals,
-    /// Residual and tangent.
-    Tangent,
+    gauss: [([T; SPATIAL_MODES], [T; SPATIAL_MODES]); SPATIAL_LINKS],
 }
 
 impl<T: RealField + Copy> SpatialSolver<T> {
@@ -211,7 +226,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         SpatialSolver {
             model: Model {
                 robot,
-                sub: core::array::from_fn(substep),
+                gauss: core::array::from_fn(gauss),
             },
             work: Model::work(),
             last: None,
@@ -362,36 +377,33 @@ impl<T: RealField + Copy> Model<T> {
         q
     }
 
-    /// One pass along the chain at strain `q` with the loads scaled by `lam`. `totals` are
-    /// `(ΣF, Σ r × F)` of all loads (from a [`Pass::Totals`] pass); `record` receives the
+    /// The kinematics at `q`, loads scaled by `lam`: every link's Magnus transform, the
+    /// frames, and the prefix load sums before each link's end, into `w.links`; returns the
+    /// load totals `(ΣF, Σ r × F)` and the load potential `Σ f · p`. `record` receives the
     /// backbone.
-    #[allow(clippy::too_many_arguments)]
     // Not inlined, so that callgrind counts each pass apart (one call per evaluation).
     #[inline(never)]
-    fn pass(
+    fn kinematics(
         &self,
         q: &[T; D],
         lam: T,
-        pass: Pass,
-        totals: (Vector3<T>, Vector3<T>),
         w: &mut Work<T>,
         mut record: Option<&mut SpatialSolution<T>>,
-    ) -> (Vector3<T>, Vector3<T>) {
+    ) -> (Vector3<T>, Vector3<T>, T) {
         let robot = &self.robot;
-        let n = self.dof();
-        let jac = pass == Pass::Tangent;
-        let zero = T::zero();
         let half = c::<T>(0.5);
         let e3 = Vector3::z();
         let g = robot.gravity_m_s2 * lam;
-        let (f_tot, s_tot) = totals;
-        let mut f_b = Vector3::zeros();
-        let mut s_b = Vector3::zeros();
-        if jac {
-            w.a_b = [[zero; D]; 3];
-            w.jt = [[zero; D]; 3];
-            w.jr = [[zero; D]; 3];
-            w.csum = [[zero; 3]; D];
+        // The prefix sums `(ΣF, Σ p × F, Σ F · p)` of the loads so far.
+        let mut acc = (Vector3::zeros(), Vector3::zeros(), T::zero());
+        fn load<T: RealField + Copy>(
+            acc: &mut (Vector3<T>, Vector3<T>, T),
+            p: Vector3<T>,
+            f: Vector3<T>,
+        ) {
+            acc.0 += f;
+            acc.1 += p.cross(&f);
+            acc.2 += f.dot(&p);
         }
         let mut rot = robot.base_rotation;
         let mut r = robot.base_position_m;
@@ -407,313 +419,299 @@ impl<T: RealField + Copy> Model<T> {
         push(&mut record, r, rot);
         r += rot * e3 * robot.base_offset_m;
         push(&mut record, r, rot);
-
-        // A dead load `f` at `p`, whose position Jacobian is `jr − d [t]ₓ jt`.
-        let load = |w: &mut Work<T>,
-                    na: usize,
-                    f_b: &mut Vector3<T>,
-                    s_b: &mut Vector3<T>,
-                    p: Vector3<T>,
-                    f: Vector3<T>,
-                    t: Vector3<T>,
-                    d: T| {
-            *f_b += f;
-            *s_b += p.cross(&f);
-            if jac {
-                // a_b −= [f]ₓ (jr − d [t]ₓ jt), column by column.
-                for j in 0..na {
-                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-                    let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
-                    let dp = jr - t.cross(&jt) * d;
-                    let v = f.cross(&dp);
-                    for a in 0..3 {
-                        w.a_b[a][j] -= v[a];
-                    }
-                }
-            }
-        };
-
         for (i, s) in robot.sections().iter().enumerate() {
             let base = i * SPATIAL_DOF_PER_SECTION;
-            // Columns of later sections are zero up to here.
-            let na = base + SPATIAL_DOF_PER_SECTION;
+            let h = s.length_m / c::<T>(SPATIAL_LINKS as f64);
+            let weight = g * (s.linear_density_kg_m * h);
+            let sixth = h / c::<T>(6.0);
+            // Euler–Maclaurin: half weights at the section's ends, moved inwards by h/6 along
+            // the tangent (the −h²/12 (r'(l) − r'(0)) correction of the trapezoid rule).
+            load(&mut acc, r + rot * e3 * sixth, weight * half);
             for link in 0..SPATIAL_LINKS {
-                for sub in 0..SUBSTEPS {
-                    let (frac, pk) = &self.sub[link * SUBSTEPS + sub];
-                    let h = s.length_m * *frac;
-                    let hh = h * half;
-                    let weight = g * (s.linear_density_kg_m * h);
-                    let mut u = Vector3::zeros();
-                    for comp in 0..3 {
-                        for k in 0..SPATIAL_MODES {
-                            u[comp] += q[base + comp * SPATIAL_MODES + k] * pk[k];
-                        }
+                let (pm, pp) = &self.gauss[link];
+                let mut um = Vector3::zeros();
+                let mut up = Vector3::zeros();
+                for comp in 0..3 {
+                    for k in 0..SPATIAL_MODES {
+                        let x = q[base + comp * SPATIAL_MODES + k];
+                        um[comp] += x * pm[k];
+                        up[comp] += x * pp[k];
                     }
-                    let psi = u * hh;
-                    let turn = exp_so3(&psi);
-                    let mut acc = ([[zero; D]; 3], Matrix3::zeros());
-                    // Two joints: at the link's start, then at its end.
-                    for joint in 0..2 {
-                        if pass != Pass::Totals {
-                            self.joint(
-                                w,
-                                na,
-                                i,
-                                pk,
-                                hh,
-                                &psi,
-                                &rot,
-                                &r,
-                                f_tot - f_b,
-                                (s_tot - s_b) - r.cross(&(f_tot - f_b)),
-                                jac,
-                                &mut acc,
-                            );
-                        }
-                        rot *= turn;
-                        if joint == 0 {
-                            let t = rot * e3;
-                            load(w, na, &mut f_b, &mut s_b, r + t * hh, weight, t, hh);
-                            r += t * h;
-                            if jac {
-                                for j in 0..na {
-                                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-                                    let v = t.cross(&jt) * h;
-                                    for a in 0..3 {
-                                        w.jr[a][j] -= v[a];
-                                    }
-                                }
-                            }
-                        }
-                    }
-                    if jac {
-                        let (z, ysum) = &acc;
-                        for comp in 0..3 {
-                            for k in 0..SPATIAL_MODES {
-                                let row = base + comp * SPATIAL_MODES + k;
-                                let sk = hh * pk[k];
-                                for j in 0..na {
-                                    w.h[row][j] -= sk * z[comp][j];
-                                }
-                                for a in 0..3 {
-                                    w.csum[row][a] += sk * ysum[(comp, a)];
-                                }
-                            }
-                        }
-                    }
+                }
+                let (om, ov) = magnus_link(&um, &up, h);
+                let k = coefficients(&om);
+                let p = hat(&om);
+                let pp2 = p * p;
+                let jl = Matrix3::identity() + p * k.b + pp2 * k.c;
+                let turn = Matrix3::identity() + p * k.a + pp2 * k.b;
+                // D δω = (∂J/∂ω)[δω] Ω_v, the position increment's derivative in Ω_u.
+                let wv = om.cross(&ov);
+                let wwv = om.cross(&wv);
+                let dm = (wv * k.b1 + wwv * k.c1) * om.transpose() - hat(&ov) * k.b
+                    + (om * ov.transpose() - ov * om.transpose() * c::<T>(2.0)
+                        + Matrix3::identity() * om.dot(&ov))
+                        * k.c;
+                let r0 = r;
+                r += rot * (jl * ov);
+                let rec = &mut w.links[i * SPATIAL_LINKS + link];
+                rec.rot0 = rot;
+                rec.p = rot * jl;
+                rec.q = rot * dm;
+                rec.r0 = r0;
+                rec.r1 = r;
+                rec.om = om;
+                rec.ov = ov;
+                rec.um = um;
+                rec.up = up;
+                rec.f_b = acc.0;
+                rec.s_b = acc.1;
+                rot *= turn;
+                let t = rot * e3;
+                rec.t1 = t;
+                if link + 1 < SPATIAL_LINKS {
+                    load(&mut acc, r, weight);
+                } else {
+                    load(&mut acc, r - t * sixth, weight * half);
                 }
                 push(&mut record, r, rot);
             }
             let t = rot * e3;
-            if s.plate_length_m > zero {
-                let dh = s.plate_length_m * half;
-                load(
-                    w,
-                    na,
-                    &mut f_b,
-                    &mut s_b,
-                    r + t * dh,
-                    g * s.plate_mass_kg,
-                    t,
-                    dh,
-                );
+            load(&mut acc, r + t * (s.plate_length_m * half), g * s.plate_mass_kg);
+            if s.plate_length_m > T::zero() {
                 r += t * s.plate_length_m;
-                if jac {
-                    for j in 0..na {
-                        let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-                        let v = t.cross(&jt) * s.plate_length_m;
-                        for a in 0..3 {
-                            w.jr[a][j] -= v[a];
-                        }
-                    }
-                }
                 push(&mut record, r, rot);
-            } else if s.plate_mass_kg > zero {
-                load(w, na, &mut f_b, &mut s_b, r, g * s.plate_mass_kg, t, zero);
             }
         }
-        let tip_f = g * robot.payload_kg + robot.tip_force_n * lam;
-        load(w, n, &mut f_b, &mut s_b, r, tip_f, Vector3::zeros(), zero);
+        load(&mut acc, r, g * robot.payload_kg + robot.tip_force_n * lam);
         if let Some(sol) = record {
             sol.tip = SpatialPose {
                 position_m: r,
                 rotation: rot,
             };
         }
-        if jac {
-            // The part of every joint's distal moment derivative that needs all loads.
-            for a in 0..n {
-                for b in 0..n {
-                    let mut acc = zero;
-                    for k in 0..3 {
-                        acc += w.csum[a][k] * w.a_b[k][b];
+        acc
+    }
+
+    /// The load part of the residual from the stored links and the totals: link `k`'s
+    /// transform `exp(Ω)` turns the distal loads by `R₀ J(Ω_u) δΩ_u` about its end and moves
+    /// them by `R₀ δ(J(Ω_u) Ω_v)`, so it does the virtual work `c_u · δΩ_u + c_v · δΩ_v` with
+    /// `c_u = Pᵀ M + Qᵀ F`, `c_v = Pᵀ F` (`P = R₀ J`, `Q = R₀ D`, `F`, `M` the distal force
+    /// and its moment about the link's end).
+    fn residual_links(&self, f_tot: Vector3<T>, s_tot: Vector3<T>, w: &mut Work<T>) {
+        let half = c::<T>(0.5);
+        let e3 = Vector3::<T>::z();
+        for (i, s) in self.robot.sections().iter().enumerate() {
+            let base = i * SPATIAL_DOF_PER_SECTION;
+            let h = s.length_m / c::<T>(SPATIAL_LINKS as f64);
+            let hh = h * half;
+            let kk = h * h * c::<T>(SQRT3_12);
+            for link in 0..SPATIAL_LINKS {
+                let rec = &w.links[i * SPATIAL_LINKS + link];
+                let (pm, pp) = &self.gauss[link];
+                let f_d = f_tot - rec.f_b;
+                let m_d = (s_tot - rec.s_b) - rec.r1.cross(&f_d);
+                let cu = rec.p.tr_mul(&m_d) + rec.q.tr_mul(&f_d);
+                let cv = rec.p.tr_mul(&f_d);
+                let ev = e3.cross(&cv) * kk;
+                let wm = cu * hh + rec.up.cross(&cu) * kk + ev;
+                let wp = cu * hh - rec.um.cross(&cu) * kk - ev;
+                for comp in 0..3 {
+                    for k in 0..SPATIAL_MODES {
+                        w.g[base + comp * SPATIAL_MODES + k] -= pm[k] * wm[comp] + pp[k] * wp[comp];
                     }
-                    w.h[a][b] -= acc;
-                }
-            }
-        }
-        (f_b, s_b)
-    }
-
-    /// One joint of section `sec`: rotation `ψ` after the frame `rot` at `r`, distal force
-    /// `f_p` and moment `m_p` about `r`. Adds its virtual work to the residual and, with
-    /// `jac`, its derivative to the tangent, then carries the rotation Jacobian across it.
-    #[allow(clippy::too_many_arguments)]
-    fn joint(
-        &self,
-        w: &mut Work<T>,
-        n: usize,
-        sec: usize,
-        pk: &[T; SPATIAL_MODES],
-        hh: T,
-        psi: &Vector3<T>,
-        rot: &Matrix3<T>,
-        _r: &Vector3<T>,
-        f_p: Vector3<T>,
-        m_p: Vector3<T>,
-        jac: bool,
-        acc: &mut (Jac<T>, Matrix3<T>),
-    ) {
-        let k = coefficients(psi);
-        let ph = hat(psi);
-        // J(ψ) = I + b [ψ]ₓ + c [ψ]ₓ², the exponential's left Jacobian.
-        let jl = Matrix3::identity() + ph * k.b + ph * ph * k.c;
-        let wv = rot.transpose() * m_p;
-        let cv = jl.transpose() * wv;
-        let base = sec * SPATIAL_DOF_PER_SECTION;
-        for comp in 0..3 {
-            for k in 0..SPATIAL_MODES {
-                w.g[base + comp * SPATIAL_MODES + k] -= hh * pk[k] * cv[comp];
-            }
-        }
-        if !jac {
-            return;
-        }
-        // ∂(J(ψ)ᵀ w)/∂ψ, from the derivative of J (`magnus::left_jacobian_derivative`).
-        let pw = psi.cross(&wv);
-        let dcdpsi = (psi.cross(&pw) * k.c1 - pw * k.b1) * psi.transpose() + hat(&wv) * k.b
-            - (ph * hat(&wv) + hat(&pw)) * k.c;
-        let y = jl.transpose() * rot.transpose();
-        let mh = hat(&m_p);
-        let fh = hat(&f_p);
-        // Z = Y ([m]ₓ jt + [F]ₓ jr − a_b) + ∂c/∂ψ (h/2) Φ, summed over the sub-step's two
-        // joints (same `ψ`, same rows) into `acc` with `Y`, and spread by the caller.
-        let (z, ysum) = acc;
-        *ysum += y;
-        for j in 0..n {
-            let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-            let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
-            let ab = Vector3::new(w.a_b[0][j], w.a_b[1][j], w.a_b[2][j]);
-            let x = mh * jt + fh * jr - ab;
-            let v = y * x;
-            for a in 0..3 {
-                z[a][j] += v[a];
-            }
-        }
-        for cp in 0..3 {
-            for k in 0..SPATIAL_MODES {
-                let s = hh * pk[k];
-                for a in 0..3 {
-                    z[a][base + cp * SPATIAL_MODES + k] += dcdpsi[(a, cp)] * s;
-                }
-            }
-        }
-        // δθ after the joint = δθ before + R J(ψ) (h/2) Φ δq.
-        let rd = rot * jl;
-        for cp in 0..3 {
-            for k in 0..SPATIAL_MODES {
-                let s = hh * pk[k];
-                let j = base + cp * SPATIAL_MODES + k;
-                for a in 0..3 {
-                    w.jt[a][j] += rd[(a, cp)] * s;
                 }
             }
         }
     }
 
-    /// The load part of the residual in one pass: each joint's distal moment
-    /// `m = (S − S_b) − r × (F − F_b)` is linear in the unknown totals `F = ΣF`,
-    /// `S = Σ r × F`, so their coefficients are summed along the way and multiplied out at
-    /// the end. Same numbers as the two passes of the tangent, to rounding.
+    /// The tangent's load part, from the stored links and the totals: a forward recursion of
+    /// the frames' rotation and position Jacobians `jt`, `jr` and of the prefix moment's
+    /// derivative `a_b`; the distal moment's derivative is the totals' (`csum · a_b` at the
+    /// end) less the prefix's.
     // Not inlined, so that callgrind counts each pass apart (one call per evaluation).
     #[inline(never)]
-    fn residual_pass(&self, q: &[T; D], lam: T, w: &mut Work<T>) {
+    fn tangent_links(&self, lam: T, f_tot: Vector3<T>, s_tot: Vector3<T>, w: &mut Work<T>) {
         let robot = &self.robot;
         let n = self.dof();
+        let zero = T::zero();
         let half = c::<T>(0.5);
         let e3 = Vector3::z();
         let g = robot.gravity_m_s2 * lam;
-        let (mut f_b, mut s_b) = (Vector3::zeros(), Vector3::<T>::zeros());
-        // Coefficients of S and of F in the generalised forces.
-        let mut gs = [[T::zero(); 3]; D];
-        let mut gf = [[T::zero(); 3]; D];
-        let mut rot = robot.base_rotation;
-        let mut r = robot.base_position_m + rot * e3 * robot.base_offset_m;
-        for (i, sec) in robot.sections().iter().enumerate() {
+        w.a_b = [[zero; D]; 3];
+        w.jt = [[zero; D]; 3];
+        w.jr = [[zero; D]; 3];
+        w.csum = [[zero; 3]; D];
+        // A dead load `f` at `p = r + d t`, whose position Jacobian is `jr − d [t]ₓ jt`.
+        let load = |w: &mut Work<T>, na: usize, f: Vector3<T>, t: Vector3<T>, d: T| {
+            for j in 0..na {
+                let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
+                let v = f.cross(&(jr - t.cross(&jt) * d));
+                for a in 0..3 {
+                    w.a_b[a][j] -= v[a];
+                }
+            }
+        };
+        for (i, s) in robot.sections().iter().enumerate() {
             let base = i * SPATIAL_DOF_PER_SECTION;
-            for &(frac, ref pk) in self.sub.iter() {
-                let h = sec.length_m * frac;
-                let hh = h * half;
-                let mut u = Vector3::zeros();
+            let na = base + SPATIAL_DOF_PER_SECTION;
+            let h = s.length_m / c::<T>(SPATIAL_LINKS as f64);
+            let hh = h * half;
+            let kk = h * h * c::<T>(SQRT3_12);
+            let weight = g * (s.linear_density_kg_m * h);
+            let sixth = h / c::<T>(6.0);
+            let t0 = w.links[i * SPATIAL_LINKS].rot0 * e3;
+            load(w, na, weight * half, t0, sixth);
+            for link in 0..SPATIAL_LINKS {
+                let rec = w.links[i * SPATIAL_LINKS + link];
+                let (pm, pp) = &self.gauss[link];
+                let f_d = f_tot - rec.f_b;
+                let m_d = (s_tot - rec.s_b) - rec.r1.cross(&f_d);
+                let cu = rec.p.tr_mul(&m_d) + rec.q.tr_mul(&f_d);
+                let cv = rec.p.tr_mul(&f_d);
+                let ev = e3.cross(&cv) * kk;
+                let wm = cu * hh + rec.up.cross(&cu) * kk + ev;
+                let wp = cu * hh - rec.um.cross(&cu) * kk - ev;
                 for comp in 0..3 {
                     for k in 0..SPATIAL_MODES {
-                        u[comp] += q[base + comp * SPATIAL_MODES + k] * pk[k];
+                        w.g[base + comp * SPATIAL_MODES + k] -= pm[k] * wm[comp] + pp[k] * wp[comp];
                     }
                 }
-                let psi = u * hh;
-                let turn = exp_so3(&psi);
-                let k = coefficients(&psi);
-                let ph = hat(&psi);
-                // J(ψ)ᵀ = I − b [ψ]ₓ + c [ψ]ₓ².
-                let dlt = Matrix3::identity() - ph * k.b + ph * ph * k.c;
-                // Both joints share `ψ` and the Legendre weights: sum their coefficients,
-                // then spread them over the sub-step's rows once.
-                let mut ys = Matrix3::zeros();
-                let mut yrs = Matrix3::zeros();
-                let mut ks = Vector3::zeros();
-                for joint in 0..2 {
-                    let y = dlt * rot.transpose();
-                    yrs += y * hat(&r);
-                    ks += y * (r.cross(&f_b) - s_b);
-                    ys += y;
-                    rot *= turn;
-                    if joint == 0 {
-                        let t = rot * e3;
-                        let f = g * (sec.linear_density_kg_m * h);
-                        f_b += f;
-                        s_b += (r + t * hh).cross(&f);
-                        r += t * h;
-                    }
-                }
+                // The local second derivatives (in the link's start frame): of `Jᵀ w` and
+                // `Dᵀ f` in Ω_u (`mu`), of `Dᵀ f` in Ω_v (`gv = lfᵀ`), of `Jᵀ f` in Ω_u (`lf`).
+                let wl = rec.rot0.tr_mul(&m_d);
+                let fl = rec.rot0.tr_mul(&f_d);
+                let (om, ov) = (rec.om, rec.ov);
+                let k = coefficients(&om);
+                let (b2, c2) = second_coefficients(&om, &k);
+                let ph = hat(&om);
+                let jt_of = |x: &Vector3<T>| {
+                    let px = om.cross(x);
+                    (om.cross(&px) * k.c1 - px * k.b1) * om.transpose() + hat(x) * k.b
+                        - (ph * hat(x) + hat(&px)) * k.c
+                };
+                let lw = jt_of(&wl);
+                let lf = jt_of(&fl);
+                let gv = lf.transpose();
+                // E = ∇²φ of φ(ω) = f · J(ω) v (symmetric).
+                let nv = ov.cross(&fl);
+                let alpha = om.dot(&nv);
+                let (wf, wvd, fv) = (om.dot(&fl), om.dot(&ov), fl.dot(&ov));
+                let beta = wvd * wf - om.norm_squared() * fv;
+                let gb = ov * wf + fl * wvd - om * (fv * c::<T>(2.0));
+                let two = c::<T>(2.0);
+                let e = om * om.transpose() * (b2 * alpha + c2 * beta)
+                    + (om * nv.transpose() + nv * om.transpose()) * k.b1
+                    + Matrix3::identity() * (k.b1 * alpha + k.c1 * beta)
+                    + (om * gb.transpose() + gb * om.transpose()) * k.c1
+                    + (ov * fl.transpose() + fl * ov.transpose() - Matrix3::identity() * (fv * two))
+                        * k.c;
+                let mu = lw + e;
+                // The own columns' δΩ_u, δΩ_v per unit coefficient.
+                let mut du = [Vector3::zeros(); SPATIAL_DOF_PER_SECTION];
+                let mut dv = [Vector3::zeros(); SPATIAL_DOF_PER_SECTION];
                 for comp in 0..3 {
-                    for k in 0..SPATIAL_MODES {
-                        let row = base + comp * SPATIAL_MODES + k;
-                        let sk = hh * pk[k];
-                        w.g[row] -= sk * ks[comp];
-                        for a in 0..3 {
-                            gs[row][a] += sk * ys[(comp, a)];
-                            gf[row][a] -= sk * yrs[(comp, a)];
+                    let ec = Vector3::ith(comp, T::one());
+                    let bm = ec * hh - rec.up.cross(&ec) * kk;
+                    let bp = ec * hh + rec.um.cross(&ec) * kk;
+                    let ve = e3.cross(&ec) * kk;
+                    for m in 0..SPATIAL_MODES {
+                        du[comp * SPATIAL_MODES + m] = bm * pm[m] + bp * pp[m];
+                        dv[comp * SPATIAL_MODES + m] = -ve * (pm[m] - pp[m]);
+                    }
+                }
+                // δr₁ = δr₀ + δθ₀ × (r₁ − r₀) + P δΩ_v + Q δΩ_u.
+                let dr = rec.r1 - rec.r0;
+                for j in 0..na {
+                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                    let mut v = jt.cross(&dr);
+                    if j >= base {
+                        v += rec.p * dv[j - base] + rec.q * du[j - base];
+                    }
+                    for a in 0..3 {
+                        w.jr[a][j] += v[a];
+                    }
+                }
+                for j in 0..na {
+                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                    let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
+                    let ab = Vector3::new(w.a_b[0][j], w.a_b[1][j], w.a_b[2][j]);
+                    let xm = m_d.cross(&jt) + f_d.cross(&jr) - ab;
+                    let xf = f_d.cross(&jt);
+                    let mut vu = rec.p.tr_mul(&xm) + rec.q.tr_mul(&xf);
+                    let mut vv = rec.p.tr_mul(&xf);
+                    let mut xm_ = Vector3::zeros();
+                    let mut xp_ = Vector3::zeros();
+                    if j >= base {
+                        let l = j - base;
+                        vu += mu * du[l] + gv * dv[l];
+                        vv += lf * du[l];
+                        // The commutator's own derivative, (δA_u)ᵀ c_u.
+                        let ex = cu.cross(&Vector3::ith(l / SPATIAL_MODES, kk));
+                        let m = l % SPATIAL_MODES;
+                        xm_ = -ex * pp[m];
+                        xp_ = ex * pm[m];
+                    }
+                    let ev = e3.cross(&vv) * kk;
+                    let wm = vu * hh + rec.up.cross(&vu) * kk + ev + xm_;
+                    let wp = vu * hh - rec.um.cross(&vu) * kk - ev + xp_;
+                    for comp in 0..3 {
+                        for k in 0..SPATIAL_MODES {
+                            w.h[base + comp * SPATIAL_MODES + k][j] -=
+                                pm[k] * wm[comp] + pp[k] * wp[comp];
                         }
                     }
                 }
+                // δθ₁ = δθ₀ + P δΩ_u.
+                for l in 0..SPATIAL_DOF_PER_SECTION {
+                    let v = rec.p * du[l];
+                    for a in 0..3 {
+                        w.jt[a][base + l] += v[a];
+                    }
+                }
+                // The distal moment's dependence on the totals: c_u ∋ Pᵀ S.
+                for a in 0..3 {
+                    let x = rec.p.row(a).transpose();
+                    let cm = x * hh + rec.up.cross(&x) * kk;
+                    let cp = x * hh - rec.um.cross(&x) * kk;
+                    for comp in 0..3 {
+                        for k in 0..SPATIAL_MODES {
+                            w.csum[base + comp * SPATIAL_MODES + k][a] +=
+                                pm[k] * cm[comp] + pp[k] * cp[comp];
+                        }
+                    }
+                }
+                let t = rec.t1;
+                if link + 1 < SPATIAL_LINKS {
+                    load(w, na, weight, t, zero);
+                } else {
+                    load(w, na, weight * half, t, -sixth);
+                }
             }
-            let t = rot * e3;
-            let f = g * sec.plate_mass_kg;
-            f_b += f;
-            s_b += (r + t * (sec.plate_length_m * half)).cross(&f);
-            r += t * sec.plate_length_m;
-        }
-        let f = g * robot.payload_kg + robot.tip_force_n * lam;
-        f_b += f;
-        s_b += r.cross(&f);
-        for row in 0..n {
-            let mut acc = T::zero();
-            for a in 0..3 {
-                acc += gs[row][a] * s_b[a] + gf[row][a] * f_b[a];
+            let t = w.links[i * SPATIAL_LINKS + SPATIAL_LINKS - 1].t1;
+            load(w, na, g * s.plate_mass_kg, t, s.plate_length_m * half);
+            if s.plate_length_m > zero {
+                for j in 0..na {
+                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                    let v = t.cross(&jt) * s.plate_length_m;
+                    for a in 0..3 {
+                        w.jr[a][j] -= v[a];
+                    }
+                }
             }
-            w.g[row] -= acc;
         }
-        w.totals = Some((*q, lam, f_b, s_b));
+        let tip_f = g * robot.payload_kg + robot.tip_force_n * lam;
+        load(w, n, tip_f, Vector3::zeros(), zero);
+        // The part of every link's distal moment derivative that needs all loads.
+        for a in 0..n {
+            for b in 0..n {
+                let mut acc = zero;
+                for k in 0..3 {
+                    acc += w.csum[a][k] * w.a_b[k][b];
+                }
+                w.h[a][b] -= acc;
+            }
+        }
     }
 
     /// Residual (and with `tangent` the tangent) at `q`, loads scaled by `lam`.
@@ -732,18 +730,21 @@ impl<T: RealField + Copy> Model<T> {
             for row in w.h[..n].iter_mut() {
                 row[..n].fill(zero);
             }
-            // The load totals of the residual just evaluated at this point (Newton refreshes
-            // the tangent where it has the residual), else a pass for them.
-            let totals = match w.totals {
-                Some((tq, tl, f, s)) if tl == lam && tq[..n] == q[..n] => (f, s),
-                _ => {
-                    let none = (Vector3::zeros(), Vector3::zeros());
-                    self.pass(q, lam, Pass::Totals, none, w, None)
-                }
-            };
-            self.pass(q, lam, Pass::Tangent, totals, w, None);
+        }
+        // The links stored by the residual just evaluated at this point (Newton refreshes the
+        // tangent where it has the residual), else a kinematics pass for them.
+        let (f, s) = match w.totals {
+            Some((tq, tl, f, s)) if tangent && tl == lam && tq[..n] == q[..n] => (f, s),
+            _ => {
+                let (f, s, _) = self.kinematics(q, lam, w, None);
+                w.totals = Some((*q, lam, f, s));
+                (f, s)
+            }
+        };
+        if tangent {
+            self.tangent_links(lam, f, s, w);
         } else {
-            self.residual_pass(q, lam, w);
+            self.residual_links(f, s, w);
         }
         for (i, s) in self.robot.sections().iter().enumerate() {
             let k = [s.ei_n_m2, s.ei_n_m2, s.gj_n_m2];
@@ -761,7 +762,6 @@ impl<T: RealField + Copy> Model<T> {
                 }
             }
         }
-        let _ = n;
     }
 
     fn work() -> Work<T> {
@@ -784,6 +784,20 @@ impl<T: RealField + Copy> Model<T> {
             a_b: [[zero; D]; 3],
             jt: [[zero; D]; 3],
             jr: [[zero; D]; 3],
+            links: [LinkRec {
+                rot0: Matrix3::zeros(),
+                p: Matrix3::zeros(),
+                q: Matrix3::zeros(),
+                r0: Vector3::zeros(),
+                r1: Vector3::zeros(),
+                t1: Vector3::zeros(),
+                om: Vector3::zeros(),
+                ov: Vector3::zeros(),
+                um: Vector3::zeros(),
+                up: Vector3::zeros(),
+                f_b: Vector3::zeros(),
+                s_b: Vector3::zeros(),
+            }; LINKS],
         }
     }
 
@@ -844,36 +858,10 @@ impl<T: RealField + Copy> Model<T> {
         Ok(e)
     }
 
-    /// `Σ f · r` over the dead loads at full load.
+    /// `Σ f · p` over the dead loads at full load.
     fn load_potential(&self, q: &[T; D]) -> T {
-        let robot = &self.robot;
-        let half = c::<T>(0.5);
-        let e3 = Vector3::z();
-        let g = robot.gravity_m_s2;
-        let mut rot = robot.base_rotation;
-        let mut r = robot.base_position_m + rot * e3 * robot.base_offset_m;
-        let mut acc = T::zero();
-        for (i, s) in robot.sections().iter().enumerate() {
-            for &(frac, ref pk) in self.sub.iter() {
-                let h = s.length_m * frac;
-                let mut u = Vector3::zeros();
-                for comp in 0..3 {
-                    for k in 0..SPATIAL_MODES {
-                        u[comp] += q[col(i, comp, k)] * pk[k];
-                    }
-                }
-                let turn = exp_so3(&(u * h * half));
-                rot *= turn;
-                let t = rot * e3;
-                acc += g.dot(&(r + t * h * half)) * s.linear_density_kg_m * h;
-                r += t * h;
-                rot *= turn;
-            }
-            let t = rot * e3;
-            acc += g.dot(&(r + t * s.plate_length_m * half)) * s.plate_mass_kg;
-            r += t * s.plate_length_m;
-        }
-        acc + (g * robot.payload_kg + robot.tip_force_n).dot(&r)
+        let mut w = Self::work();
+        self.kinematics(q, T::one(), &mut w, None).2
     }
 
     /// Newton at load factor `lam` from `q`; the iteration count on convergence. A chord
@@ -1061,8 +1049,8 @@ impl<T: RealField + Copy> Model<T> {
             iterations,
             residual_n_m: residual,
         };
-        let none = (Vector3::zeros(), Vector3::zeros());
-        self.pass(&q, T::one(), Pass::Totals, none, w, Some(&mut sol));
+        let (f, s, _) = self.kinematics(&q, T::one(), w, Some(&mut sol));
+        w.totals = Some((q, T::one(), f, s));
         sol
     }
 }
