@@ -314,6 +314,9 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             w.lu_valid = false;
             w.h_at_last = false;
             q = model.unloaded(&m);
+            // The previous point of the path: the next step starts from the secant's
+            // extrapolation, not from the last point.
+            let (mut q_prev, mut lam_prev) = (q, T::zero());
             let mut lam = T::zero();
             let mut dl = c::<T>(0.25);
             let mut guard = 0;
@@ -325,6 +328,12 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 }
                 let next = (lam + dl).min(T::one());
                 let mut trial = q;
+                if lam > T::zero() {
+                    let f = (next - lam) / (lam - lam_prev);
+                    for j in 0..model.dof() {
+                        trial[j] += (q[j] - q_prev[j]) * f;
+                    }
+                }
                 match model.newton(
                     &mut trial,
                     &m,
@@ -336,6 +345,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 ) {
                     Some(it) => {
                         iterations += it;
+                        (q_prev, lam_prev) = (q, lam);
                         q = trial;
                         lam = next;
                         dl *= c(1.5);
