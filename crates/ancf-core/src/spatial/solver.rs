@@ -617,54 +617,70 @@ impl<T: RealField + Copy> Model<T> {
                     + (ov * fl.transpose() + fl * ov.transpose() - Matrix3::identity() * (fv * two))
                         * k.c;
                 let mu = lw + e;
-                // The own columns' δΩ_u, δΩ_v per unit coefficient.
-                let mut du = [Vector3::zeros(); SPATIAL_DOF_PER_SECTION];
-                let mut dv = [Vector3::zeros(); SPATIAL_DOF_PER_SECTION];
+                // Each link's rows take `Φ₋ᵀ w₋ + Φ₊ᵀ w₊` with `w± = B±ᵀ c_u ± k [e₃]ₓ c_v`
+                // (`B₋ᵀ = h/2 + k [u₊]ₓ`, `B₊ᵀ = h/2 − k [u₋]ₓ`); folded into 3 × 3 matrices
+                // so that a column costs six products: `w± = T± δθ + R± δr₁ − K± δs_b`.
+                let pt = rec.p.transpose();
+                let qt = rec.q.transpose();
+                let e3k = hat(&e3) * kk;
+                let eye = Matrix3::identity() * hh;
+                let bm = eye + hat(&rec.up) * kk;
+                let bp = eye - hat(&rec.um) * kk;
+                let (km, kp) = (bm * pt, bp * pt);
+                let (lm, lp) = (bm * qt + e3k * pt, bp * qt - e3k * pt);
+                let (mh, fh) = (hat(&m_d), hat(&f_d));
+                let (tm, tp) = (km * mh + lm * fh, kp * mh + lp * fh);
+                let (rm, rp) = (km * fh, kp * fh);
+                // The own columns: δΩ_u, δΩ_v per unit coefficient, the local second
+                // derivatives' share of `w±`, and the commutator's own `(δA_u)ᵀ c_u`.
+                // Everything of column (comp, m) is `P₋ₘ x₋ + P₊ₘ x₊` of per-component vectors:
+                // δΩ_u = P₋ₘ B₋e + P₊ₘ B₊e, δΩ_v = −k (P₋ₘ − P₊ₘ) e₃ × e.
+                // Per own column: δθ₁'s and δr₁'s own parts, and the `w±` shares.
+                let mut own = [[Vector3::zeros(); 4]; SPATIAL_DOF_PER_SECTION];
                 for comp in 0..3 {
                     let ec = Vector3::ith(comp, T::one());
-                    let bm = ec * hh - rec.up.cross(&ec) * kk;
-                    let bp = ec * hh + rec.um.cross(&ec) * kk;
+                    let b_m = ec * hh - rec.up.cross(&ec) * kk;
+                    let b_p = ec * hh + rec.um.cross(&ec) * kk;
                     let ve = e3.cross(&ec) * kk;
+                    let ex = cu.cross(&ec) * kk;
+                    // The local second derivatives applied to (δΩ_u, δΩ_v) at P₋ = 1 and at
+                    // P₊ = 1: `vu = μ δΩ_u + G δΩ_v`, `vv = L_f δΩ_u`.
+                    let gve = gv * ve;
+                    let (vu_m, vu_p) = (mu * b_m - gve, mu * b_p + gve);
+                    let (vv_m, vv_p) = (e3k * (lf * b_m), e3k * (lf * b_p));
+                    let basis = [
+                        (rec.p * b_m, rec.p * b_p),
+                        (rec.q * b_m - rec.p * ve, rec.q * b_p + rec.p * ve),
+                        (bm * vu_m + vv_m, bm * vu_p + vv_p - ex),
+                        (bp * vu_m - vv_m + ex, bp * vu_p - vv_p),
+                    ];
                     for m in 0..SPATIAL_MODES {
-                        du[comp * SPATIAL_MODES + m] = bm * pm[m] + bp * pp[m];
-                        dv[comp * SPATIAL_MODES + m] = -ve * (pm[m] - pp[m]);
+                        let l = comp * SPATIAL_MODES + m;
+                        for (o, (x_m, x_p)) in own[l].iter_mut().zip(&basis) {
+                            *o = x_m * pm[m] + x_p * pp[m];
+                        }
                     }
                 }
-                // δr₁ = δr₀ + δθ₀ × (r₁ − r₀) + P δΩ_v + Q δΩ_u.
+                // δr₁ = δr₀ + δθ₀ × (r₁ − r₀) + P δΩ_v + Q δΩ_u; δθ₁ = δθ₀ + P δΩ_u.
                 let dr = rec.r1 - rec.r0;
                 for j in 0..na {
                     let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-                    let mut v = jt.cross(&dr);
+                    let mut jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]) + jt.cross(&dr);
+                    let ab = Vector3::new(w.a_b[0][j], w.a_b[1][j], w.a_b[2][j]);
+                    let (mut wm, mut wp) = (Vector3::zeros(), Vector3::zeros());
                     if j >= base {
-                        v += rec.p * dv[j - base] + rec.q * du[j - base];
+                        let [dt, dr_own, own_m, own_p] = own[j - base];
+                        jr += dr_own;
+                        (wm, wp) = (own_m, own_p);
+                        for a in 0..3 {
+                            w.jt[a][j] += dt[a];
+                        }
                     }
                     for a in 0..3 {
-                        w.jr[a][j] += v[a];
+                        w.jr[a][j] = jr[a];
                     }
-                }
-                for j in 0..na {
-                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-                    let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
-                    let ab = Vector3::new(w.a_b[0][j], w.a_b[1][j], w.a_b[2][j]);
-                    let xm = m_d.cross(&jt) + f_d.cross(&jr) - ab;
-                    let xf = f_d.cross(&jt);
-                    let mut vu = rec.p.tr_mul(&xm) + rec.q.tr_mul(&xf);
-                    let mut vv = rec.p.tr_mul(&xf);
-                    let mut xm_ = Vector3::zeros();
-                    let mut xp_ = Vector3::zeros();
-                    if j >= base {
-                        let l = j - base;
-                        vu += mu * du[l] + gv * dv[l];
-                        vv += lf * du[l];
-                        // The commutator's own derivative, (δA_u)ᵀ c_u.
-                        let ex = cu.cross(&Vector3::ith(l / SPATIAL_MODES, kk));
-                        let m = l % SPATIAL_MODES;
-                        xm_ = -ex * pp[m];
-                        xp_ = ex * pm[m];
-                    }
-                    let ev = e3.cross(&vv) * kk;
-                    let wm = vu * hh + rec.up.cross(&vu) * kk + ev + xm_;
-                    let wp = vu * hh - rec.um.cross(&vu) * kk - ev + xp_;
+                    wm += tm * jt + rm * jr - km * ab;
+                    wp += tp * jt + rp * jr - kp * ab;
                     for comp in 0..3 {
                         for k in 0..SPATIAL_MODES {
                             w.h[base + comp * SPATIAL_MODES + k][j] -=
@@ -672,22 +688,12 @@ impl<T: RealField + Copy> Model<T> {
                         }
                     }
                 }
-                // δθ₁ = δθ₀ + P δΩ_u.
-                for l in 0..SPATIAL_DOF_PER_SECTION {
-                    let v = rec.p * du[l];
-                    for a in 0..3 {
-                        w.jt[a][base + l] += v[a];
-                    }
-                }
                 // The distal moment's dependence on the totals: c_u ∋ Pᵀ S.
-                for a in 0..3 {
-                    let x = rec.p.row(a).transpose();
-                    let cm = x * hh + rec.up.cross(&x) * kk;
-                    let cp = x * hh - rec.um.cross(&x) * kk;
-                    for comp in 0..3 {
-                        for k in 0..SPATIAL_MODES {
+                for comp in 0..3 {
+                    for k in 0..SPATIAL_MODES {
+                        for a in 0..3 {
                             w.csum[base + comp * SPATIAL_MODES + k][a] +=
-                                pm[k] * cm[comp] + pp[k] * cp[comp];
+                                pm[k] * km[(comp, a)] + pp[k] * kp[(comp, a)];
                         }
                     }
                 }
@@ -1177,6 +1183,8 @@ fn ldl_factor<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
         }
     }
     let mut negative = 0;
+    // Only the lower triangle is updated (and read by `factor_solve`): half the work.
+    let mut colk = [T::zero(); D];
     for k in 0..n {
         let d = a[k][k];
         if d == T::zero() || !d.is_finite() {
@@ -1186,11 +1194,13 @@ fn ldl_factor<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
             negative += 1;
         }
         for i in k + 1..n {
-            let f = a[i][k] / d;
+            colk[i] = a[i][k];
+        }
+        for i in k + 1..n {
+            let f = colk[i] / d;
             if f != T::zero() {
-                for j in k + 1..n {
-                    let v = a[k][j];
-                    a[i][j] -= f * v;
+                for (x, c) in a[i][k + 1..i + 1].iter_mut().zip(&colk[k + 1..i + 1]) {
+                    *x -= f * *c;
                 }
             }
             a[i][k] = f;
