@@ -551,9 +551,10 @@ impl<T: RealField + Copy> Model<T> {
         w.jt = [[zero; D]; 3];
         w.jr = [[zero; D]; 3];
         w.csum = [[zero; 3]; D];
-        // A dead load `f` at `p = r + d t`, whose position Jacobian is `jr − d [t]ₓ jt`.
-        let load = |w: &mut Work<T>, na: usize, f: Vector3<T>, t: Vector3<T>, d: T| {
-            for j in 0..na {
+        // A dead load `f` at `p = r + d t`, whose position Jacobian is `jr − d [t]ₓ jt`, on
+        // columns `lo..na`.
+        let load = |w: &mut Work<T>, lo: usize, na: usize, f: Vector3<T>, t: Vector3<T>, d: T| {
+            for j in lo..na {
                 let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
                 let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
                 let v = f.cross(&(jr - t.cross(&jt) * d));
@@ -570,8 +571,13 @@ impl<T: RealField + Copy> Model<T> {
             let kk = h * h * c::<T>(SQRT3_12);
             let weight = g * (s.linear_density_kg_m * h);
             let sixth = h / c::<T>(6.0);
+            // Within the section, the earlier sections' columns move rigidly:
+            // `δp = δr_s + δθ × (p − r_s)`. Their load sums are kept as `ΣF` and
+            // `Σ [f]ₓ [p − r_s]ₓ` and applied at the section's end.
+            let r_s = w.links[i * SPATIAL_LINKS].r0;
             let t0 = w.links[i * SPATIAL_LINKS].rot0 * e3;
-            load(w, na, weight * half, t0, sixth);
+            let mut f_sec = weight * half;
+            let mut m_sec = hat(&f_sec) * hat(&(t0 * sixth));
             for link in 0..SPATIAL_LINKS {
                 let rec = w.links[i * SPATIAL_LINKS + link];
                 let (pm, pp) = &self.gauss[link];
@@ -662,19 +668,18 @@ impl<T: RealField + Copy> Model<T> {
                     }
                 }
                 // δr₁ = δr₀ + δθ₀ × (r₁ − r₀) + P δΩ_v + Q δΩ_u; δθ₁ = δθ₀ + P δΩ_u.
+                // Only the own columns: the rows' earlier-section columns are the transpose
+                // of the earlier rows' later-section columns (the Hessian is symmetric), which
+                // come whole from the totals' term at the end.
                 let dr = rec.r1 - rec.r0;
-                for j in 0..na {
+                for j in base..na {
                     let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-                    let mut jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]) + jt.cross(&dr);
+                    let [dt, dr_own, mut wm, mut wp] = own[j - base];
+                    let jr =
+                        Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]) + jt.cross(&dr) + dr_own;
                     let ab = Vector3::new(w.a_b[0][j], w.a_b[1][j], w.a_b[2][j]);
-                    let (mut wm, mut wp) = (Vector3::zeros(), Vector3::zeros());
-                    if j >= base {
-                        let [dt, dr_own, own_m, own_p] = own[j - base];
-                        jr += dr_own;
-                        (wm, wp) = (own_m, own_p);
-                        for a in 0..3 {
-                            w.jt[a][j] += dt[a];
-                        }
+                    for a in 0..3 {
+                        w.jt[a][j] += dt[a];
                     }
                     for a in 0..3 {
                         w.jr[a][j] = jr[a];
@@ -698,16 +703,23 @@ impl<T: RealField + Copy> Model<T> {
                     }
                 }
                 let t = rec.t1;
-                if link + 1 < SPATIAL_LINKS {
-                    load(w, na, weight, t, zero);
+                let (f, d) = if link + 1 < SPATIAL_LINKS {
+                    (weight, zero)
                 } else {
-                    load(w, na, weight * half, t, -sixth);
-                }
+                    (weight * half, -sixth)
+                };
+                load(w, base, na, f, t, d);
+                f_sec += f;
+                m_sec += hat(&f) * hat(&(rec.r1 + t * d - r_s));
             }
-            let t = w.links[i * SPATIAL_LINKS + SPATIAL_LINKS - 1].t1;
-            load(w, na, g * s.plate_mass_kg, t, s.plate_length_m * half);
+            let last = w.links[i * SPATIAL_LINKS + SPATIAL_LINKS - 1];
+            let t = last.t1;
+            let f = g * s.plate_mass_kg;
+            load(w, base, na, f, t, s.plate_length_m * half);
+            f_sec += f;
+            m_sec += hat(&f) * hat(&(last.r1 + t * (s.plate_length_m * half) - r_s));
             if s.plate_length_m > zero {
-                for j in 0..na {
+                for j in base..na {
                     let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
                     let v = t.cross(&jt) * s.plate_length_m;
                     for a in 0..3 {
@@ -715,17 +727,37 @@ impl<T: RealField + Copy> Model<T> {
                     }
                 }
             }
+            // The earlier sections' columns across the whole section at once.
+            let span = last.r1 + t * s.plate_length_m - r_s;
+            for j in 0..base {
+                let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
+                let v = f_sec.cross(&jr) - m_sec * jt;
+                let r = jr + jt.cross(&span);
+                for a in 0..3 {
+                    w.a_b[a][j] -= v[a];
+                    w.jr[a][j] = r[a];
+                }
+            }
         }
         let tip_f = g * robot.payload_kg + robot.tip_force_n * lam;
-        load(w, n, tip_f, Vector3::zeros(), zero);
-        // The part of every link's distal moment derivative that needs all loads.
+        load(w, 0, n, tip_f, Vector3::zeros(), zero);
+        // The part of every link's distal moment derivative that needs all loads, on and
+        // above the diagonal blocks; the blocks below are their transposes.
         for a in 0..n {
-            for b in 0..n {
+            let sec = a / SPATIAL_DOF_PER_SECTION;
+            for b in sec * SPATIAL_DOF_PER_SECTION..n {
                 let mut acc = zero;
                 for k in 0..3 {
                     acc += w.csum[a][k] * w.a_b[k][b];
                 }
                 w.h[a][b] -= acc;
+            }
+        }
+        for a in SPATIAL_DOF_PER_SECTION..n {
+            let sec = a / SPATIAL_DOF_PER_SECTION;
+            for b in 0..sec * SPATIAL_DOF_PER_SECTION {
+                w.h[a][b] = w.h[b][a];
             }
         }
     }
