@@ -52,12 +52,13 @@ const LINKS: usize = MAX_SPATIAL_SECTIONS * SPATIAL_LINKS;
 const PATH_ITERATIONS: usize = 12;
 /// A chord step (kept factorisation with Broyden's update) must shrink the residual by this
 /// factor, or the tangent is refreshed: slower contraction costs more residuals than a new
-/// tangent (one tangent ≈ 5 residuals). 0.2 took fewer instructions per cold solve than 0.1
-/// or 0.5 on the bench's arms.
-const CHORD_CONTRACTION: f64 = 0.2;
+/// tangent. With the Magnus chain a tangent costs about 7 residuals (it was 5), and 0.5 took
+/// 0.85 M instructions per cold solve on the bench's arms against 0.95 M at 0.2.
+const CHORD_CONTRACTION: f64 = 0.5;
 /// Relative step tolerance of the intermediate load steps of a cold solve (the final one uses
-/// `√ε · 10⁻²`).
-const LOOSE_TOLERANCE: f64 = 1e2;
+/// `√ε · 10⁻²`): `√ε · 10⁴ ≈ 1.5·10⁻⁴` is enough to start the next step on the branch (0.79 M
+/// instructions per cold solve against 0.85 M at 10²; the branch tests pass).
+const LOOSE_TOLERANCE: f64 = 1e4;
 /// Most Broyden steps kept on one factorisation before it is used plain again.
 const BROYDEN_STEPS: usize = 8;
 type Jac<T> = [[T; D]; 3];
