@@ -169,9 +169,10 @@ struct LinkRec<T: RealField + Copy> {
     /// `P = R₀ J(Ω_u)` and `Q = R₀ D`, `D δω = (∂J/∂ω)[δω] Ω_v`.
     p: Matrix3<T>,
     q: Matrix3<T>,
-    /// Start and end positions, and the tangent at the end.
+    /// Start and end positions, the frame at the end and its tangent.
     r0: Vector3<T>,
     r1: Vector3<T>,
+    rot1: Matrix3<T>,
     t1: Vector3<T>,
     /// The Magnus generator `(Ω_u, Ω_v)` and the strain at the Gauss points.
     om: Vector3<T>,
@@ -478,6 +479,7 @@ impl<T: RealField + Copy> Model<T> {
                 rec.s_b = acc.1;
                 rot *= turn;
                 let t = rot * e3;
+                rec.rot1 = rot;
                 rec.t1 = t;
                 if link + 1 < SPATIAL_LINKS {
                     load(&mut acc, r, weight);
@@ -839,6 +841,7 @@ impl<T: RealField + Copy> Model<T> {
                 q: Matrix3::zeros(),
                 r0: Vector3::zeros(),
                 r1: Vector3::zeros(),
+                rot1: Matrix3::zeros(),
                 t1: Vector3::zeros(),
                 om: Vector3::zeros(),
                 ov: Vector3::zeros(),
@@ -1098,9 +1101,48 @@ impl<T: RealField + Copy> Model<T> {
             iterations,
             residual_n_m: residual,
         };
-        let (f, s, _) = self.kinematics(&q, T::one(), w, Some(&mut sol));
-        w.totals = Some((q, T::one(), f, s));
+        match w.totals {
+            // The links at `q` are stored (Newton's last residual or the tangent was there):
+            // the backbone is theirs, no pass needed.
+            Some((tq, tl, _, _)) if tl == T::one() && tq[..n] == q[..n] => {
+                self.backbone(w, &mut sol)
+            }
+            _ => {
+                let (f, s, _) = self.kinematics(&q, T::one(), w, Some(&mut sol));
+                w.totals = Some((q, T::one(), f, s));
+            }
+        }
         sol
+    }
+
+    /// The backbone of [`Model::kinematics`] from its stored links (same nodes, same numbers).
+    fn backbone(&self, w: &Work<T>, sol: &mut SpatialSolution<T>) {
+        let robot = &self.robot;
+        let mut push = |r: Vector3<T>, rot: Matrix3<T>| {
+            sol.nodes[sol.node_count] = SpatialPose {
+                position_m: r,
+                rotation: rot,
+            };
+            sol.node_count += 1;
+        };
+        let (mut r, mut rot) = (robot.base_position_m, robot.base_rotation);
+        push(r, rot);
+        r += rot * Vector3::z() * robot.base_offset_m;
+        push(r, rot);
+        for (i, s) in robot.sections().iter().enumerate() {
+            for rec in &w.links[i * SPATIAL_LINKS..(i + 1) * SPATIAL_LINKS] {
+                (r, rot) = (rec.r1, rec.rot1);
+                push(r, rot);
+            }
+            if s.plate_length_m > T::zero() {
+                r += rot * Vector3::z() * s.plate_length_m;
+                push(r, rot);
+            }
+        }
+        sol.tip = SpatialPose {
+            position_m: r,
+            rotation: rot,
+        };
     }
 }
 
