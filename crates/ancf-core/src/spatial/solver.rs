@@ -453,7 +453,8 @@ impl<T: RealField + Copy> Model<T> {
                 let (om, ov) = magnus_link(&um, &up, h);
                 let k = coefficients(&om);
                 let p = hat(&om);
-                let pp2 = p * p;
+                // [ω]ₓ² = ω ωᵀ − |ω|² I, cheaper than the product.
+                let pp2 = om * om.transpose() - Matrix3::identity() * om.norm_squared();
                 let jl = Matrix3::identity() + p * k.b + pp2 * k.c;
                 let turn = Matrix3::identity() + p * k.a + pp2 * k.b;
                 // D δω = (∂J/∂ω)[δω] Ω_v, the position increment's derivative in Ω_u.
