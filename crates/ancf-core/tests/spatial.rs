@@ -358,6 +358,8 @@ fn solve_cost() {
         let mut solver = SpatialSolver::new(bench_arm(base));
         let mut next = p;
         next[0] += 1.0;
+        // `kept`: as the bench, the stability check off from the first (cold) solve on.
+        solver.set_check_stability(case != "kept");
         solver.solve(&p).unwrap();
         let t = std::time::Instant::now();
         let mut it = 0;
@@ -368,11 +370,9 @@ fn solve_cost() {
                 it = solver.solve(&p).unwrap().iterations;
                 solver.solve(&p).unwrap();
             } else {
-                // `kept`: the stability from the last factorised tangent.
-                solver.set_check_stability(case != "kept");
                 // One warm 1 kPa step per solve (there and back).
                 it = solver.solve(&next).unwrap().iterations;
-                solver.solve(&p).unwrap();
+                it += solver.solve(&p).unwrap().iterations;
             }
         }
         let per =

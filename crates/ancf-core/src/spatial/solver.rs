@@ -55,6 +55,9 @@ const PATH_ITERATIONS: usize = 12;
 /// tangent. With the Magnus chain a tangent costs about 7 residuals (it was 5), and 0.5 took
 /// 0.85 M instructions per cold solve on the bench's arms against 0.95 M at 0.2.
 const CHORD_CONTRACTION: f64 = 0.5;
+/// A kept chord step that shrank the residual by less than this factor refreshes the tangent
+/// at its new point for the next step.
+const CHORD_REFRESH: f64 = 0.1;
 /// Relative step tolerance of the intermediate load steps of a cold solve (the final one uses
 /// `√ε · 10⁻²`): `√ε · 10⁴ ≈ 1.5·10⁻⁴` is enough to start the next step on the branch (0.79 M
 /// instructions per cold solve against 0.85 M at 10²; the branch tests pass).
@@ -947,6 +950,9 @@ impl<T: RealField + Copy> Model<T> {
         let sections = self.robot.sections();
         let kmin = sections.iter().fold(kq(&sections[0]), |a, s| a.min(kq(s)));
         let small = |r: T, q: &[T; D]| r <= tol * kmin * (T::one() + norm(q));
+        // A warm start (from the last equilibrium) refreshes a slowly contracting tangent
+        // early; the load path keeps it for the next load step.
+        let warm = start.is_some();
         match start {
             Some(g) => w.g = *g,
             None => self.evaluate(q, m, lam, false, w),
@@ -1049,6 +1055,10 @@ impl<T: RealField + Copy> Model<T> {
                 nb = 0;
             }
             *q = trial;
+            if warm && !fresh && r1 > r0 * c(CHORD_REFRESH) {
+                // Kept, but contracting slowly: the next step refreshes the tangent here.
+                w.lu_valid = false;
+            }
             r0 = r1;
             if smax * alpha <= tol * (T::one() + norm(q)) || small(r1, q) {
                 return Some(it + 1);
