@@ -3,11 +3,12 @@
 //! variations) and its directional derivative, and the two-point Gauss–Legendre Magnus
 //! generator of one link of the Kirchhoff chain `R' = R [u]ₓ`, `r' = R e₃`.
 //!
-//! [`super::solver`] uses [`exp_so3`] and [`coefficients`] (its joints turn by `exp`); the
-//! Magnus link itself is not wired in yet: its position increment `J(Ω_u) Ω_v` is not a
-//! straight run, so the solver's joint recursion would need its derivatives (both `J`
-//! derivatives are here, tested). Everything is tested on its own against a fine RK4
-//! integration of the same ODE, the closed-form arc and finite differences.
+//! [`super::solver`]'s chain is made of these links: it uses [`magnus_link`],
+//! [`coefficients`] and [`second_coefficients`] (the tangent needs `J`'s second derivative
+//! through the position increment `J(Ω_u) Ω_v`). Everything is tested on its own against a
+//! fine RK4 integration of the same ODE, the closed-form arc and finite differences; the
+//! solver's residual and tangent are checked against finite differences in
+//! `tests/spatial.rs`.
 //!
 //! One link of length `h` with body strain `u(s)` sampled at the Gauss points
 //! `s± = h/2 (1 ± 1/√3)` is the SE(3) twist `ξ = (u, e₃)` integrated by the fourth-order Magnus
@@ -150,7 +151,10 @@ pub(crate) fn coefficients<T: RealField + Copy>(w: &Vector3<T>) -> Coefficients<
 
 /// `b₂ = b₁'(θ)/θ = (a₁ − 4b₁)/θ²` (with `a₁ = a'(θ)/θ = (cos θ − a)/θ²`) and
 /// `c₂ = c₁'(θ)/θ = (b₁ − 5c₁)/θ²` of the second derivative of `J`.
-pub(crate) fn second_coefficients<T: RealField + Copy>(w: &Vector3<T>, k: &Coefficients<T>) -> (T, T) {
+pub(crate) fn second_coefficients<T: RealField + Copy>(
+    w: &Vector3<T>,
+    k: &Coefficients<T>,
+) -> (T, T) {
     let x = w.norm_squared();
     if x < c::<T>(SERIES_BELOW) {
         // d/dθ / θ = 2 d/dx of a series in x.

@@ -6,25 +6,32 @@
 //! `k < SPATIAL_MODES`. The elastic energy `½ ∫ (u − û)ᵀ K (u − û) ds` is integrated exactly
 //! (Legendre orthogonality: `∫ Pⱼ Pₖ ds = l δⱼₖ / (2k + 1)`), so a chamber moment `M` loads
 //! only the `P₀` coefficients with the constant force `M l`. The kinematics is a chain of
-//! [`SPATIAL_LINKS`] links per section, each integrated by Yoshida's triple jump (sub-steps of
-//! `γ₁h, γ₂h, γ₁h`, `γ₁ = 1/(2 − 2^{1/3})`, `γ₂ = 1 − 2γ₁ < 0`, `h = l / SPATIAL_LINKS`) of
-//! a symmetric second-order step: a sub-step of length `ℓ` turns by the rotation `exp([ψ]ₓ)`
-//! of `ψ = (ℓ/2) u(s_m)` (`s_m` its middle) at its start, runs straight for `ℓ`, and turns by
-//! the same `ψ` at its end. Together a fourth-order Lie-group integrator of `R' = R [u]ₓ`,
-//! `r' = R e₃`. Each sub-step's weight (`ρ g ℓ`, negative on the backward one: the
-//! quadrature of the same composition, also fourth order) acts at its middle; plates are
-//! rigid transforms with their weight at their middle; payload and tip force act at the tip.
+//! [`SPATIAL_LINKS`] links per section (`h = l / SPATIAL_LINKS`), each one SE(3) exponential:
+//! the fourth-order Magnus step of `R' = R [u]ₓ`, `r' = R e₃` with the strain at the link's
+//! two Gauss points, `Ω_u = h/2 (u₋ + u₊) + √3 h²/12 u₋ × u₊`,
+//! `Ω_v = h e₃ + √3 h²/12 (u₋ − u₊) × e₃` (`super::magnus`); the link turns by
+//! `exp([Ω_u]ₓ)` and moves by `R J(Ω_u) Ω_v`, exact for a constant strain. The distributed
+//! weight is the Euler–Maclaurin rule on the link ends (fourth order): `ρ g h` at every inner
+//! link end, half of it at the section's two ends, moved inwards by `h/6` along the tangent
+//! (the `−h²/12 (r'(l) − r'(0))` correction). Plates are rigid transforms with their weight at
+//! their middle; payload and tip force act at the tip.
 //!
-//! The residual is the exact gradient of that discrete energy: every joint rotation does the
-//! virtual work `(R J(ψ) δψ) · m` with `m` the moment of the distal loads about the joint and
-//! `J(ψ) = I + b [ψ]ₓ + c [ψ]ₓ²` the exponential's left Jacobian (`super::magnus`). The
-//! tangent is its exact derivative (so the symmetric energy Hessian): a forward recursion of
-//! the joints' rotation and position Jacobians, with the distal loads' moment and its
-//! derivative taken as totals minus prefix sums (two forward passes, no stored history).
-//! `exp` rather than the Cayley map (used before): its rotation is exact for a constant strain,
-//! which made the chain 6× more accurate on the paper robot at 8 links, so 6 links now beat
-//! the old 8 at 16 % fewer instructions; the tangent needs only `J` and its first derivative
-//! (`ψ` is linear in the coefficients).
+//! The residual is the exact gradient of that discrete energy: a link's variation turns the
+//! distal loads by `R J δΩ_u` about its end and moves them by `R (J δΩ_v + D δΩ_u)`
+//! (`D δω = (∂J/∂ω)[δω] Ω_v`), so it does the virtual work `c_u · δΩ_u + c_v · δΩ_v` with
+//! `c_u = Jᵀ Rᵀ M + Dᵀ Rᵀ F`, `c_v = Jᵀ Rᵀ F` (`F`, `M` the distal force and its moment about
+//! the link's end, the load totals less the prefix sums). The tangent is its exact derivative
+//! (the symmetric energy Hessian): a forward recursion of the frames' rotation and position
+//! Jacobians plus, per link, the local second derivatives (`∂(Jᵀw)/∂ω`, the Hessian of
+//! `f · J(ω) v`, and the commutator's own `∂²Ω_u/∂q²`). Within a section the earlier sections'
+//! columns move rigidly, so they are updated once at its end, and the block of a section's rows
+//! and earlier columns is the transpose of the earlier rows' later columns, which come whole
+//! from the load totals' term. A residual pass stores the links (`Work::links`), and the
+//! tangent and the backbone at the same point reuse them.
+//!
+//! Against the previous chain (Yoshida's triple jump of `exp` joints, 36 joints per section)
+//! this takes 6 `exp`s per section and is more accurate: the worst tip over the peer cases
+//! 6.2·10⁻⁵ L instead of 4.3·10⁻⁴ L (`docs/spatial-formulation.md`, "Implementation status").
 
 use nalgebra::{Matrix3, RealField, Vector3};
 
@@ -35,10 +42,11 @@ use super::robot::{
 };
 use crate::scalar::c;
 
-/// Links per section of the kinematic chain (the integrator's steps, three sub-steps each).
-/// With `exp` joints, the worst tip error over the peer cases is 4.3·10⁻⁴ L at 6 links (the
-/// Cayley joints at 8: 1.4·10⁻³ L); on the paper robot 7.8·10⁻⁵ L (Cayley at 8:
-/// 1.3·10⁻⁴ L), on weightless arcs 7.3·10⁻⁷ m (8.0·10⁻⁶ m). 4 links miss 10⁻³ L.
+/// Links per section of the kinematic chain (one fourth-order Magnus step each). At 6 links the
+/// worst tip error over the peer cases is 6.2·10⁻⁵ L (the `exp`-joint chain at 6: 4.3·10⁻⁴ L),
+/// on the paper robot 5.0·10⁻⁵ L, on weightless arcs 10⁻¹⁴ m (exact for a constant strain).
+/// 5 links gave 9.4·10⁻⁵ L on the peer cases for 11 % fewer instructions; 4 links failed the
+/// warm-against-cold test. 6 keeps the backbone's node count of the earlier chain.
 pub const SPATIAL_LINKS: usize = 6;
 /// Most backbone samples of a [`SpatialSolution`]: the clamp, the base plate's end, every
 /// link end and every plate end.
@@ -493,7 +501,11 @@ impl<T: RealField + Copy> Model<T> {
                 push(&mut record, r, rot);
             }
             let t = rot * e3;
-            load(&mut acc, r + t * (s.plate_length_m * half), g * s.plate_mass_kg);
+            load(
+                &mut acc,
+                r + t * (s.plate_length_m * half),
+                g * s.plate_mass_kg,
+            );
             if s.plate_length_m > T::zero() {
                 r += t * s.plate_length_m;
                 push(&mut record, r, rot);
@@ -627,7 +639,8 @@ impl<T: RealField + Copy> Model<T> {
                     + (om * nv.transpose() + nv * om.transpose()) * k.b1
                     + Matrix3::identity() * (k.b1 * alpha + k.c1 * beta)
                     + (om * gb.transpose() + gb * om.transpose()) * k.c1
-                    + (ov * fl.transpose() + fl * ov.transpose() - Matrix3::identity() * (fv * two))
+                    + (ov * fl.transpose() + fl * ov.transpose()
+                        - Matrix3::identity() * (fv * two))
                         * k.c;
                 let mu = lw + e;
                 // Each link's rows take `Φ₋ᵀ w₋ + Φ₊ᵀ w₊` with `w± = B±ᵀ c_u ± k [e₃]ₓ c_v`
