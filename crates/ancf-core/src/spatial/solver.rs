@@ -331,6 +331,9 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             // extrapolation, not from the last point.
             let (mut q_prev, mut lam_prev) = (q, T::zero());
             let mut lam = T::zero();
+            // With the secant start, a first step of 0.4 took 7 % fewer instructions per cold
+            // solve and 0.5 still passed the branch tests, but 0.6 jumped to the tipped-over
+            // branch of the `GJ = EI/3` arm: 0.25 keeps a margin of more than 2×.
             let mut dl = c::<T>(0.25);
             let mut guard = 0;
             while lam < T::one() {
