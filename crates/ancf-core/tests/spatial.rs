@@ -42,13 +42,58 @@ fn strain(n: usize) -> Vec<f64> {
 
 const P: [f64; 6] = [150.0, 20.0, 0.0, 80.0, 200.0, 10.0];
 
+/// Three sections: the third's rows see two earlier sections' columns (moved rigidly through
+/// it and filled by symmetry in the tangent).
+fn three_sections() -> SpatialRobot<f64> {
+    let g = general();
+    let s3 = SpatialSection::new(0.12, 0.015, 0.011)
+        .with_density(0.4)
+        .with_plate(0.008, 0.006)
+        .with_chamber(0.2, 1.1e-6)
+        .with_chamber(2.3, 1.0e-6)
+        .with_chamber(4.1, 1.2e-6);
+    let sections = [g.sections()[0], g.sections()[1], s3];
+    let h = (0.5f64).sqrt();
+    SpatialRobot::new(&sections, [h, 0.3, h, 0.1])
+        .unwrap()
+        .with_base_offset(0.011)
+        .unwrap()
+        .with_gravity(Vector3::new(1.0, -3.0, -9.0))
+        .unwrap()
+        .with_payload(0.03)
+        .unwrap()
+        .with_tip_force(Vector3::new(0.05, 0.1, -0.02))
+        .unwrap()
+}
+
+const P3: [f64; 9] = [150.0, 20.0, 0.0, 80.0, 200.0, 10.0, 30.0, 0.0, 120.0];
+
 #[test]
 fn residual_is_the_energy_gradient() {
-    let solver = SpatialSolver::new(general());
+    gradient_check(&SpatialSolver::new(general()), &P);
+}
+
+#[test]
+fn three_sections_residual_is_the_energy_gradient() {
+    gradient_check(&SpatialSolver::new(three_sections()), &P3);
+}
+
+#[test]
+fn tangent_is_the_residual_derivative_and_symmetric() {
+    tangent_check(&SpatialSolver::new(general()), &P);
+}
+
+#[test]
+fn three_sections_tangent_is_the_residual_derivative_and_symmetric() {
+    tangent_check(&SpatialSolver::new(three_sections()), &P3);
+}
+
+/// The residual against central differences of the energy.
+fn gradient_check(solver: &SpatialSolver<f64>, pressures: &[f64]) {
     let n = solver.robot().dof();
     let q = strain(n);
     let mut g = vec![0.0; n];
-    solver.residual(&P, &q, &mut g, None).unwrap();
+    solver.residual(pressures, &q, &mut g, None).unwrap();
     let mut worst = 0.0f64;
     let scale = g.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     for j in 0..n {
@@ -57,21 +102,23 @@ fn residual_is_the_energy_gradient() {
         qp[j] += d;
         let mut qm = q.clone();
         qm[j] -= d;
-        let fd = (solver.energy(&P, &qp).unwrap() - solver.energy(&P, &qm).unwrap()) / (2.0 * d);
+        let fd = (solver.energy(pressures, &qp).unwrap() - solver.energy(pressures, &qm).unwrap())
+            / (2.0 * d);
         worst = worst.max((fd - g[j]).abs());
     }
-    println!("gradient vs FD of the energy: {worst:.2e} of {scale:.2e}");
+    println!("{n} unknowns, gradient vs FD of the energy: {worst:.2e} of {scale:.2e}");
     assert!(worst < 1e-7 * scale, "{worst} {scale}");
 }
 
-#[test]
-fn tangent_is_the_residual_derivative_and_symmetric() {
-    let solver = SpatialSolver::new(general());
+/// The tangent against central differences of the residual, and its symmetry.
+fn tangent_check(solver: &SpatialSolver<f64>, pressures: &[f64]) {
     let n = solver.robot().dof();
     let q = strain(n);
     let mut g = vec![0.0; n];
     let mut h = vec![[0.0; MAX_SPATIAL_DOF]; n];
-    solver.residual(&P, &q, &mut g, Some(&mut h)).unwrap();
+    solver
+        .residual(pressures, &q, &mut g, Some(&mut h))
+        .unwrap();
     let scale = h
         .iter()
         .flat_map(|r| r[..n].iter())
@@ -83,8 +130,8 @@ fn tangent_is_the_residual_derivative_and_symmetric() {
         qp[j] += d;
         qm[j] -= d;
         let (mut gp, mut gm) = (vec![0.0; n], vec![0.0; n]);
-        solver.residual(&P, &qp, &mut gp, None).unwrap();
-        solver.residual(&P, &qm, &mut gm, None).unwrap();
+        solver.residual(pressures, &qp, &mut gp, None).unwrap();
+        solver.residual(pressures, &qm, &mut gm, None).unwrap();
         for i in 0..n {
             let fd = (gp[i] - gm[i]) / (2.0 * d);
             worst = worst.max((fd - h[i][j]).abs());
@@ -96,7 +143,9 @@ fn tangent_is_the_residual_derivative_and_symmetric() {
             asym = asym.max((h[i][j] - h[j][i]).abs());
         }
     }
-    println!("tangent vs FD: {worst:.2e}, asymmetry {asym:.2e}, of {scale:.2e}");
+    // The blocks below the diagonal blocks are copied from above (the Hessian's symmetry):
+    // the finite differences check them, the asymmetry only the diagonal blocks.
+    println!("{n} unknowns, tangent vs FD: {worst:.2e}, asymmetry {asym:.2e}, of {scale:.2e}");
     assert!(worst < 1e-6 * scale, "{worst} {scale}");
     assert!(asym < 1e-11 * scale, "{asym} {scale}");
 }
