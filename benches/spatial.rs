@@ -3,7 +3,8 @@
 //! three chambers each (GJ = EI/1.5, plates, 0.5 kg/m), hanging and horizontal. A cold solve
 //! (load path from the weightless shape) and a warm one after a 1 kPa step on one chamber.
 //! The warm cases time two solves (there and back). Targets (issue 14): cold ≤ 100 µs,
-//! warm ≤ 20 µs. `cargo bench --bench spatial`.
+//! warm ≤ 20 µs per solve; with the Magnus chain 50–58 µs cold and 12.8–13.0 µs per warm solve
+//! (docs/spatial-formulation.md, "Implementation status"). `cargo bench --bench spatial`.
 
 use std::hint::black_box;
 
