@@ -6,56 +6,70 @@
 //! `k < SPATIAL_MODES`. The elastic energy `½ ∫ (u − û)ᵀ K (u − û) ds` is integrated exactly
 //! (Legendre orthogonality: `∫ Pⱼ Pₖ ds = l δⱼₖ / (2k + 1)`), so a chamber moment `M` loads
 //! only the `P₀` coefficients with the constant force `M l`. The kinematics is a chain of
-//! [`SPATIAL_LINKS`] links per section, each integrated by Yoshida's triple jump (sub-steps of
-//! `γ₁h, γ₂h, γ₁h`, `γ₁ = 1/(2 − 2^{1/3})`, `γ₂ = 1 − 2γ₁ < 0`, `h = l / SPATIAL_LINKS`) of
-//! a symmetric second-order step: a sub-step of length `ℓ` turns by the rotation `exp([ψ]ₓ)`
-//! of `ψ = (ℓ/2) u(s_m)` (`s_m` its middle) at its start, runs straight for `ℓ`, and turns by
-//! the same `ψ` at its end. Together a fourth-order Lie-group integrator of `R' = R [u]ₓ`,
-//! `r' = R e₃`. Each sub-step's weight (`ρ g ℓ`, negative on the backward one: the
-//! quadrature of the same composition, also fourth order) acts at its middle; plates are
-//! rigid transforms with their weight at their middle; payload and tip force act at the tip.
+//! [`SPATIAL_LINKS`] links per section (`h = l / SPATIAL_LINKS`), each one SE(3) exponential:
+//! the fourth-order Magnus step of `R' = R [u]ₓ`, `r' = R e₃` with the strain at the link's
+//! two Gauss points, `Ω_u = h/2 (u₋ + u₊) + √3 h²/12 u₋ × u₊`,
+//! `Ω_v = h e₃ + √3 h²/12 (u₋ − u₊) × e₃` (`super::magnus`); the link turns by
+//! `exp([Ω_u]ₓ)` and moves by `R J(Ω_u) Ω_v`, exact for a constant strain. The distributed
+//! weight is the Euler–Maclaurin rule on the link ends (fourth order): `ρ g h` at every inner
+//! link end, half of it at the section's two ends, moved inwards by `h/6` along the tangent
+//! (the `−h²/12 (r'(l) − r'(0))` correction). Plates are rigid transforms with their weight at
+//! their middle; payload and tip force act at the tip.
 //!
-//! The residual is the exact gradient of that discrete energy: every joint rotation does the
-//! virtual work `(R J(ψ) δψ) · m` with `m` the moment of the distal loads about the joint and
-//! `J(ψ) = I + b [ψ]ₓ + c [ψ]ₓ²` the exponential's left Jacobian (`super::magnus`). The
-//! tangent is its exact derivative (so the symmetric energy Hessian): a forward recursion of
-//! the joints' rotation and position Jacobians, with the distal loads' moment and its
-//! derivative taken as totals minus prefix sums (two forward passes, no stored history).
-//! `exp` rather than the Cayley map (used before): its rotation is exact for a constant strain,
-//! which made the chain 6× more accurate on the paper robot at 8 links, so 6 links now beat
-//! the old 8 at 16 % fewer instructions; the tangent needs only `J` and its first derivative
-//! (`ψ` is linear in the coefficients).
+//! The residual is the exact gradient of that discrete energy: a link's variation turns the
+//! distal loads by `R J δΩ_u` about its end and moves them by `R (J δΩ_v + D δΩ_u)`
+//! (`D δω = (∂J/∂ω)[δω] Ω_v`), so it does the virtual work `c_u · δΩ_u + c_v · δΩ_v` with
+//! `c_u = Jᵀ Rᵀ M + Dᵀ Rᵀ F`, `c_v = Jᵀ Rᵀ F` (`F`, `M` the distal force and its moment about
+//! the link's end, the load totals less the prefix sums). The tangent is its exact derivative
+//! (the symmetric energy Hessian): a forward recursion of the frames' rotation and position
+//! Jacobians plus, per link, the local second derivatives (`∂(Jᵀw)/∂ω`, the Hessian of
+//! `f · J(ω) v`, and the commutator's own `∂²Ω_u/∂q²`). Within a section the earlier sections'
+//! columns move rigidly, so they are updated once at its end, and the block of a section's rows
+//! and earlier columns is the transpose of the earlier rows' later columns, which come whole
+//! from the load totals' term. A residual pass stores the links (`Work::links`), and the
+//! tangent and the backbone at the same point reuse them.
+//!
+//! Against the previous chain (Yoshida's triple jump of `exp` joints, 36 joints per section)
+//! this takes 6 `exp`s per section and is more accurate: the worst tip over the peer cases
+//! 6.2·10⁻⁵ L instead of 4.3·10⁻⁴ L (`docs/spatial-formulation.md`, "Implementation status").
 
 use nalgebra::{Matrix3, RealField, Vector3};
 
-use super::magnus::{coefficients, exp_so3};
+use super::magnus::{coefficients, magnus_link, second_coefficients};
 use super::robot::{
     SpatialError, SpatialRobot, SpatialSection, MAX_SPATIAL_DOF, MAX_SPATIAL_SECTIONS,
     SPATIAL_DOF_PER_SECTION, SPATIAL_MODES,
 };
 use crate::scalar::c;
 
-/// Links per section of the kinematic chain (the integrator's steps, three sub-steps each).
-/// With `exp` joints, the worst tip error over the peer cases is 4.3·10⁻⁴ L at 6 links (the
-/// Cayley joints at 8: 1.4·10⁻³ L); on the paper robot 7.8·10⁻⁵ L (Cayley at 8:
-/// 1.3·10⁻⁴ L), on weightless arcs 7.3·10⁻⁷ m (8.0·10⁻⁶ m). 4 links miss 10⁻³ L.
+/// Links per section of the kinematic chain (one fourth-order Magnus step each). At 6 links the
+/// worst tip error over the peer cases is 6.2·10⁻⁵ L (the `exp`-joint chain at 6: 4.3·10⁻⁴ L),
+/// on the paper robot 5.0·10⁻⁵ L, on weightless arcs 10⁻¹⁴ m (exact for a constant strain).
+/// 5 links gave 9.4·10⁻⁵ L on the peer cases for 11 % fewer instructions; 4 links failed the
+/// warm-against-cold test. 6 keeps the backbone's node count of the earlier chain.
 pub const SPATIAL_LINKS: usize = 6;
 /// Most backbone samples of a [`SpatialSolution`]: the clamp, the base plate's end, every
 /// link end and every plate end.
 pub const MAX_SPATIAL_NODES: usize = 2 + MAX_SPATIAL_SECTIONS * (SPATIAL_LINKS + 1);
 
 const D: usize = MAX_SPATIAL_DOF;
+/// Most links of a chain.
+const LINKS: usize = MAX_SPATIAL_SECTIONS * SPATIAL_LINKS;
 /// Newton iterations a load step may take before it is halved: a step that needs more has
 /// probably left the branch.
 const PATH_ITERATIONS: usize = 12;
 /// A chord step (kept factorisation with Broyden's update) must shrink the residual by this
 /// factor, or the tangent is refreshed: slower contraction costs more residuals than a new
-/// tangent (one tangent ≈ 5 residuals). 0.2 took fewer instructions per cold solve than 0.1
-/// or 0.5 on the bench's arms.
-const CHORD_CONTRACTION: f64 = 0.2;
+/// tangent. With the Magnus chain a tangent costs about 7 residuals (it was 5), and 0.5 took
+/// 0.85 M instructions per cold solve on the bench's arms against 0.95 M at 0.2.
+const CHORD_CONTRACTION: f64 = 0.5;
+/// A kept chord step that shrank the residual by less than this factor refreshes the tangent
+/// at its new point for the next step.
+const CHORD_REFRESH: f64 = 0.1;
 /// Relative step tolerance of the intermediate load steps of a cold solve (the final one uses
-/// `√ε · 10⁻²`).
-const LOOSE_TOLERANCE: f64 = 1e2;
+/// `√ε · 10⁻²`): `√ε · 10⁴ ≈ 1.5·10⁻⁴` is enough to start the next step on the branch (0.79 M
+/// instructions per cold solve against 0.85 M at 10²; the branch tests pass).
+const LOOSE_TOLERANCE: f64 = 1e4;
 /// Most Broyden steps kept on one factorisation before it is used plain again.
 const BROYDEN_STEPS: usize = 8;
 type Jac<T> = [[T; D]; 3];
@@ -109,7 +123,7 @@ impl<T: RealField + Copy> SpatialSolution<T> {
 
 /// Scratch of one evaluation: totals, prefix sums and Jacobians.
 #[derive(Clone, Debug)]
-struct Work<T> {
+struct Work<T: RealField + Copy> {
     /// The factors of `h_last` (see [`factor`]) and the LU's row swaps, kept for chord steps
     /// and warm starts.
     lu: Mat<T>,
@@ -137,25 +151,48 @@ struct Work<T> {
     a_b: Jac<T>,
     jt: Jac<T>,
     jr: Jac<T>,
+    /// The links of the last kinematics pass (at `totals`' point).
+    links: [LinkRec<T>; LINKS],
 }
 
 fn hat<T: RealField + Copy>(v: &Vector3<T>) -> Matrix3<T> {
     v.cross_matrix()
 }
 
-/// Sub-steps per link: Yoshida's triple jump of the symmetric second-order step.
-const SUBSTEPS: usize = 3;
+/// `√3 / 12`, the weight of the Magnus generator's commutator.
+const SQRT3_12: f64 = 0.144_337_567_297_406_43;
 
-/// Sub-step `j` of the chain: its length as a fraction of the section (negative for the
-/// middle, backward sub-step) and the Legendre `P₀…P₃` at its middle.
-fn substep<T: RealField + Copy>(j: usize) -> (T, [T; SPATIAL_MODES]) {
-    // 1 / (2 − 2^{1/3}).
-    let g1 = 1.0 / (2.0 - 1.259_921_049_894_873_2);
-    let g2 = 1.0 - 2.0 * g1;
-    let (link, sub) = (j / SUBSTEPS, j % SUBSTEPS);
-    let (len, mid) = [(g1, 0.5 * g1), (g2, g1 + 0.5 * g2), (g1, 1.0 - 0.5 * g1)][sub];
+/// The Legendre `P₀…P₃` at link `j`'s two Gauss points `h/2 (1 ∓ 1/√3)` (section-relative).
+fn gauss<T: RealField + Copy>(j: usize) -> ([T; SPATIAL_MODES], [T; SPATIAL_MODES]) {
     let n = SPATIAL_LINKS as f64;
-    (c(len / n), legendre(2.0 * (link as f64 + mid) / n - 1.0))
+    // 1 / (2√3).
+    let off = 0.288_675_134_594_812_9;
+    let at = |x: f64| legendre(2.0 * (j as f64 + x) / n - 1.0);
+    (at(0.5 - off), at(0.5 + off))
+}
+
+/// One link's stored kinematics (a residual pass leaves them for the tangent at the same
+/// point).
+#[derive(Clone, Copy, Debug)]
+struct LinkRec<T: RealField + Copy> {
+    /// The frame at the link's start.
+    rot0: Matrix3<T>,
+    /// `P = R₀ J(Ω_u)` and `Q = R₀ D`, `D δω = (∂J/∂ω)[δω] Ω_v`.
+    p: Matrix3<T>,
+    q: Matrix3<T>,
+    /// Start and end positions, the frame at the end and its tangent.
+    r0: Vector3<T>,
+    r1: Vector3<T>,
+    rot1: Matrix3<T>,
+    t1: Vector3<T>,
+    /// The Magnus generator `(Ω_u, Ω_v)` and the strain at the Gauss points.
+    om: Vector3<T>,
+    ov: Vector3<T>,
+    um: Vector3<T>,
+    up: Vector3<T>,
+    /// The prefix sums `ΣF`, `Σ p × F` of the loads before the link's end.
+    f_b: Vector3<T>,
+    s_b: Vector3<T>,
 }
 
 /// Legendre `P₀…P₃` at `x ∈ [−1, 1]`.
@@ -193,16 +230,7 @@ pub struct SpatialSolver<T: RealField + Copy> {
 #[derive(Clone, Debug)]
 struct Model<T: RealField + Copy> {
     robot: SpatialRobot<T>,
-    sub: [(T, [T; SPATIAL_MODES]); SUBSTEPS * SPATIAL_LINKS],
-}
-
-/// What one chain pass does besides the kinematics.
-#[derive(Clone, Copy, PartialEq)]
-enum Pass {
-    /// Load totals only.
-    Totals,
-    /// Residual and tangent.
-    Tangent,
+    gauss: [([T; SPATIAL_MODES], [T; SPATIAL_MODES]); SPATIAL_LINKS],
 }
 
 impl<T: RealField + Copy> SpatialSolver<T> {
@@ -211,7 +239,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         SpatialSolver {
             model: Model {
                 robot,
-                sub: core::array::from_fn(substep),
+                gauss: core::array::from_fn(gauss),
             },
             work: Model::work(),
             last: None,
@@ -299,7 +327,13 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             w.lu_valid = false;
             w.h_at_last = false;
             q = model.unloaded(&m);
+            // The previous point of the path: the next step starts from the secant's
+            // extrapolation, not from the last point.
+            let (mut q_prev, mut lam_prev) = (q, T::zero());
             let mut lam = T::zero();
+            // With the secant start, a first step of 0.4 took 7 % fewer instructions per cold
+            // solve and 0.5 still passed the branch tests, but 0.6 jumped to the tipped-over
+            // branch of the `GJ = EI/3` arm: 0.25 keeps a margin of more than 2×.
             let mut dl = c::<T>(0.25);
             let mut guard = 0;
             while lam < T::one() {
@@ -310,6 +344,12 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 }
                 let next = (lam + dl).min(T::one());
                 let mut trial = q;
+                if lam > T::zero() {
+                    let f = (next - lam) / (lam - lam_prev);
+                    for j in 0..model.dof() {
+                        trial[j] += (q[j] - q_prev[j]) * f;
+                    }
+                }
                 match model.newton(
                     &mut trial,
                     &m,
@@ -321,6 +361,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 ) {
                     Some(it) => {
                         iterations += it;
+                        (q_prev, lam_prev) = (q, lam);
                         q = trial;
                         lam = next;
                         dl *= c(1.5);
@@ -362,36 +403,33 @@ impl<T: RealField + Copy> Model<T> {
         q
     }
 
-    /// One pass along the chain at strain `q` with the loads scaled by `lam`. `totals` are
-    /// `(ΣF, Σ r × F)` of all loads (from a [`Pass::Totals`] pass); `record` receives the
+    /// The kinematics at `q`, loads scaled by `lam`: every link's Magnus transform, the
+    /// frames, and the prefix load sums before each link's end, into `w.links`; returns the
+    /// load totals `(ΣF, Σ r × F)` and the load potential `Σ f · p`. `record` receives the
     /// backbone.
-    #[allow(clippy::too_many_arguments)]
     // Not inlined, so that callgrind counts each pass apart (one call per evaluation).
     #[inline(never)]
-    fn pass(
+    fn kinematics(
         &self,
         q: &[T; D],
         lam: T,
-        pass: Pass,
-        totals: (Vector3<T>, Vector3<T>),
         w: &mut Work<T>,
         mut record: Option<&mut SpatialSolution<T>>,
-    ) -> (Vector3<T>, Vector3<T>) {
+    ) -> (Vector3<T>, Vector3<T>, T) {
         let robot = &self.robot;
-        let n = self.dof();
-        let jac = pass == Pass::Tangent;
-        let zero = T::zero();
         let half = c::<T>(0.5);
         let e3 = Vector3::z();
         let g = robot.gravity_m_s2 * lam;
-        let (f_tot, s_tot) = totals;
-        let mut f_b = Vector3::zeros();
-        let mut s_b = Vector3::zeros();
-        if jac {
-            w.a_b = [[zero; D]; 3];
-            w.jt = [[zero; D]; 3];
-            w.jr = [[zero; D]; 3];
-            w.csum = [[zero; 3]; D];
+        // The prefix sums `(ΣF, Σ p × F, Σ F · p)` of the loads so far.
+        let mut acc = (Vector3::zeros(), Vector3::zeros(), T::zero());
+        fn load<T: RealField + Copy>(
+            acc: &mut (Vector3<T>, Vector3<T>, T),
+            p: Vector3<T>,
+            f: Vector3<T>,
+        ) {
+            acc.0 += f;
+            acc.1 += p.cross(&f);
+            acc.2 += f.dot(&p);
         }
         let mut rot = robot.base_rotation;
         let mut r = robot.base_position_m;
@@ -407,313 +445,344 @@ impl<T: RealField + Copy> Model<T> {
         push(&mut record, r, rot);
         r += rot * e3 * robot.base_offset_m;
         push(&mut record, r, rot);
-
-        // A dead load `f` at `p`, whose position Jacobian is `jr − d [t]ₓ jt`.
-        let load = |w: &mut Work<T>,
-                    na: usize,
-                    f_b: &mut Vector3<T>,
-                    s_b: &mut Vector3<T>,
-                    p: Vector3<T>,
-                    f: Vector3<T>,
-                    t: Vector3<T>,
-                    d: T| {
-            *f_b += f;
-            *s_b += p.cross(&f);
-            if jac {
-                // a_b −= [f]ₓ (jr − d [t]ₓ jt), column by column.
-                for j in 0..na {
-                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-                    let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
-                    let dp = jr - t.cross(&jt) * d;
-                    let v = f.cross(&dp);
-                    for a in 0..3 {
-                        w.a_b[a][j] -= v[a];
-                    }
-                }
-            }
-        };
-
         for (i, s) in robot.sections().iter().enumerate() {
             let base = i * SPATIAL_DOF_PER_SECTION;
-            // Columns of later sections are zero up to here.
-            let na = base + SPATIAL_DOF_PER_SECTION;
+            let h = s.length_m / c::<T>(SPATIAL_LINKS as f64);
+            let weight = g * (s.linear_density_kg_m * h);
+            let sixth = h / c::<T>(6.0);
+            // Euler–Maclaurin: half weights at the section's ends, moved inwards by h/6 along
+            // the tangent (the −h²/12 (r'(l) − r'(0)) correction of the trapezoid rule).
+            load(&mut acc, r + rot * e3 * sixth, weight * half);
             for link in 0..SPATIAL_LINKS {
-                for sub in 0..SUBSTEPS {
-                    let (frac, pk) = &self.sub[link * SUBSTEPS + sub];
-                    let h = s.length_m * *frac;
-                    let hh = h * half;
-                    let weight = g * (s.linear_density_kg_m * h);
-                    let mut u = Vector3::zeros();
-                    for comp in 0..3 {
-                        for k in 0..SPATIAL_MODES {
-                            u[comp] += q[base + comp * SPATIAL_MODES + k] * pk[k];
-                        }
+                let (pm, pp) = &self.gauss[link];
+                let mut um = Vector3::zeros();
+                let mut up = Vector3::zeros();
+                for comp in 0..3 {
+                    for k in 0..SPATIAL_MODES {
+                        let x = q[base + comp * SPATIAL_MODES + k];
+                        um[comp] += x * pm[k];
+                        up[comp] += x * pp[k];
                     }
-                    let psi = u * hh;
-                    let turn = exp_so3(&psi);
-                    let mut acc = ([[zero; D]; 3], Matrix3::zeros());
-                    // Two joints: at the link's start, then at its end.
-                    for joint in 0..2 {
-                        if pass != Pass::Totals {
-                            self.joint(
-                                w,
-                                na,
-                                i,
-                                pk,
-                                hh,
-                                &psi,
-                                &rot,
-                                &r,
-                                f_tot - f_b,
-                                (s_tot - s_b) - r.cross(&(f_tot - f_b)),
-                                jac,
-                                &mut acc,
-                            );
-                        }
-                        rot *= turn;
-                        if joint == 0 {
-                            let t = rot * e3;
-                            load(w, na, &mut f_b, &mut s_b, r + t * hh, weight, t, hh);
-                            r += t * h;
-                            if jac {
-                                for j in 0..na {
-                                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-                                    let v = t.cross(&jt) * h;
-                                    for a in 0..3 {
-                                        w.jr[a][j] -= v[a];
-                                    }
-                                }
-                            }
-                        }
-                    }
-                    if jac {
-                        let (z, ysum) = &acc;
-                        for comp in 0..3 {
-                            for k in 0..SPATIAL_MODES {
-                                let row = base + comp * SPATIAL_MODES + k;
-                                let sk = hh * pk[k];
-                                for j in 0..na {
-                                    w.h[row][j] -= sk * z[comp][j];
-                                }
-                                for a in 0..3 {
-                                    w.csum[row][a] += sk * ysum[(comp, a)];
-                                }
-                            }
-                        }
-                    }
+                }
+                let (om, ov) = magnus_link(&um, &up, h);
+                let k = coefficients(&om);
+                let p = hat(&om);
+                // [ω]ₓ² = ω ωᵀ − |ω|² I, cheaper than the product.
+                let pp2 = om * om.transpose() - Matrix3::identity() * om.norm_squared();
+                let jl = Matrix3::identity() + p * k.b + pp2 * k.c;
+                let turn = Matrix3::identity() + p * k.a + pp2 * k.b;
+                // D δω = (∂J/∂ω)[δω] Ω_v, the position increment's derivative in Ω_u.
+                let wv = om.cross(&ov);
+                let wwv = om.cross(&wv);
+                let dm = (wv * k.b1 + wwv * k.c1) * om.transpose() - hat(&ov) * k.b
+                    + (om * ov.transpose() - ov * om.transpose() * c::<T>(2.0)
+                        + Matrix3::identity() * om.dot(&ov))
+                        * k.c;
+                let r0 = r;
+                r += rot * (jl * ov);
+                let rec = &mut w.links[i * SPATIAL_LINKS + link];
+                rec.rot0 = rot;
+                rec.p = rot * jl;
+                rec.q = rot * dm;
+                rec.r0 = r0;
+                rec.r1 = r;
+                rec.om = om;
+                rec.ov = ov;
+                rec.um = um;
+                rec.up = up;
+                rec.f_b = acc.0;
+                rec.s_b = acc.1;
+                rot *= turn;
+                let t = rot * e3;
+                rec.rot1 = rot;
+                rec.t1 = t;
+                if link + 1 < SPATIAL_LINKS {
+                    load(&mut acc, r, weight);
+                } else {
+                    load(&mut acc, r - t * sixth, weight * half);
                 }
                 push(&mut record, r, rot);
             }
             let t = rot * e3;
-            if s.plate_length_m > zero {
-                let dh = s.plate_length_m * half;
-                load(
-                    w,
-                    na,
-                    &mut f_b,
-                    &mut s_b,
-                    r + t * dh,
-                    g * s.plate_mass_kg,
-                    t,
-                    dh,
-                );
+            load(
+                &mut acc,
+                r + t * (s.plate_length_m * half),
+                g * s.plate_mass_kg,
+            );
+            if s.plate_length_m > T::zero() {
                 r += t * s.plate_length_m;
-                if jac {
-                    for j in 0..na {
-                        let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-                        let v = t.cross(&jt) * s.plate_length_m;
-                        for a in 0..3 {
-                            w.jr[a][j] -= v[a];
-                        }
-                    }
-                }
                 push(&mut record, r, rot);
-            } else if s.plate_mass_kg > zero {
-                load(w, na, &mut f_b, &mut s_b, r, g * s.plate_mass_kg, t, zero);
             }
         }
-        let tip_f = g * robot.payload_kg + robot.tip_force_n * lam;
-        load(w, n, &mut f_b, &mut s_b, r, tip_f, Vector3::zeros(), zero);
+        load(&mut acc, r, g * robot.payload_kg + robot.tip_force_n * lam);
         if let Some(sol) = record {
             sol.tip = SpatialPose {
                 position_m: r,
                 rotation: rot,
             };
         }
-        if jac {
-            // The part of every joint's distal moment derivative that needs all loads.
-            for a in 0..n {
-                for b in 0..n {
-                    let mut acc = zero;
-                    for k in 0..3 {
-                        acc += w.csum[a][k] * w.a_b[k][b];
+        acc
+    }
+
+    /// The load part of the residual from the stored links and the totals: link `k`'s
+    /// transform `exp(Ω)` turns the distal loads by `R₀ J(Ω_u) δΩ_u` about its end and moves
+    /// them by `R₀ δ(J(Ω_u) Ω_v)`, so it does the virtual work `c_u · δΩ_u + c_v · δΩ_v` with
+    /// `c_u = Pᵀ M + Qᵀ F`, `c_v = Pᵀ F` (`P = R₀ J`, `Q = R₀ D`, `F`, `M` the distal force
+    /// and its moment about the link's end).
+    fn residual_links(&self, f_tot: Vector3<T>, s_tot: Vector3<T>, w: &mut Work<T>) {
+        let half = c::<T>(0.5);
+        let e3 = Vector3::<T>::z();
+        for (i, s) in self.robot.sections().iter().enumerate() {
+            let base = i * SPATIAL_DOF_PER_SECTION;
+            let h = s.length_m / c::<T>(SPATIAL_LINKS as f64);
+            let hh = h * half;
+            let kk = h * h * c::<T>(SQRT3_12);
+            for link in 0..SPATIAL_LINKS {
+                let rec = &w.links[i * SPATIAL_LINKS + link];
+                let (pm, pp) = &self.gauss[link];
+                let f_d = f_tot - rec.f_b;
+                let m_d = (s_tot - rec.s_b) - rec.r1.cross(&f_d);
+                let cu = rec.p.tr_mul(&m_d) + rec.q.tr_mul(&f_d);
+                let cv = rec.p.tr_mul(&f_d);
+                let ev = e3.cross(&cv) * kk;
+                let wm = cu * hh + rec.up.cross(&cu) * kk + ev;
+                let wp = cu * hh - rec.um.cross(&cu) * kk - ev;
+                for comp in 0..3 {
+                    for k in 0..SPATIAL_MODES {
+                        w.g[base + comp * SPATIAL_MODES + k] -= pm[k] * wm[comp] + pp[k] * wp[comp];
                     }
-                    w.h[a][b] -= acc;
-                }
-            }
-        }
-        (f_b, s_b)
-    }
-
-    /// One joint of section `sec`: rotation `ψ` after the frame `rot` at `r`, distal force
-    /// `f_p` and moment `m_p` about `r`. Adds its virtual work to the residual and, with
-    /// `jac`, its derivative to the tangent, then carries the rotation Jacobian across it.
-    #[allow(clippy::too_many_arguments)]
-    fn joint(
-        &self,
-        w: &mut Work<T>,
-        n: usize,
-        sec: usize,
-        pk: &[T; SPATIAL_MODES],
-        hh: T,
-        psi: &Vector3<T>,
-        rot: &Matrix3<T>,
-        _r: &Vector3<T>,
-        f_p: Vector3<T>,
-        m_p: Vector3<T>,
-        jac: bool,
-        acc: &mut (Jac<T>, Matrix3<T>),
-    ) {
-        let k = coefficients(psi);
-        let ph = hat(psi);
-        // J(ψ) = I + b [ψ]ₓ + c [ψ]ₓ², the exponential's left Jacobian.
-        let jl = Matrix3::identity() + ph * k.b + ph * ph * k.c;
-        let wv = rot.transpose() * m_p;
-        let cv = jl.transpose() * wv;
-        let base = sec * SPATIAL_DOF_PER_SECTION;
-        for comp in 0..3 {
-            for k in 0..SPATIAL_MODES {
-                w.g[base + comp * SPATIAL_MODES + k] -= hh * pk[k] * cv[comp];
-            }
-        }
-        if !jac {
-            return;
-        }
-        // ∂(J(ψ)ᵀ w)/∂ψ, from the derivative of J (`magnus::left_jacobian_derivative`).
-        let pw = psi.cross(&wv);
-        let dcdpsi = (psi.cross(&pw) * k.c1 - pw * k.b1) * psi.transpose() + hat(&wv) * k.b
-            - (ph * hat(&wv) + hat(&pw)) * k.c;
-        let y = jl.transpose() * rot.transpose();
-        let mh = hat(&m_p);
-        let fh = hat(&f_p);
-        // Z = Y ([m]ₓ jt + [F]ₓ jr − a_b) + ∂c/∂ψ (h/2) Φ, summed over the sub-step's two
-        // joints (same `ψ`, same rows) into `acc` with `Y`, and spread by the caller.
-        let (z, ysum) = acc;
-        *ysum += y;
-        for j in 0..n {
-            let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
-            let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
-            let ab = Vector3::new(w.a_b[0][j], w.a_b[1][j], w.a_b[2][j]);
-            let x = mh * jt + fh * jr - ab;
-            let v = y * x;
-            for a in 0..3 {
-                z[a][j] += v[a];
-            }
-        }
-        for cp in 0..3 {
-            for k in 0..SPATIAL_MODES {
-                let s = hh * pk[k];
-                for a in 0..3 {
-                    z[a][base + cp * SPATIAL_MODES + k] += dcdpsi[(a, cp)] * s;
-                }
-            }
-        }
-        // δθ after the joint = δθ before + R J(ψ) (h/2) Φ δq.
-        let rd = rot * jl;
-        for cp in 0..3 {
-            for k in 0..SPATIAL_MODES {
-                let s = hh * pk[k];
-                let j = base + cp * SPATIAL_MODES + k;
-                for a in 0..3 {
-                    w.jt[a][j] += rd[(a, cp)] * s;
                 }
             }
         }
     }
 
-    /// The load part of the residual in one pass: each joint's distal moment
-    /// `m = (S − S_b) − r × (F − F_b)` is linear in the unknown totals `F = ΣF`,
-    /// `S = Σ r × F`, so their coefficients are summed along the way and multiplied out at
-    /// the end. Same numbers as the two passes of the tangent, to rounding.
+    /// The tangent's load part, from the stored links and the totals: a forward recursion of
+    /// the frames' rotation and position Jacobians `jt`, `jr` and of the prefix moment's
+    /// derivative `a_b`; the distal moment's derivative is the totals' (`csum · a_b` at the
+    /// end) less the prefix's.
     // Not inlined, so that callgrind counts each pass apart (one call per evaluation).
     #[inline(never)]
-    fn residual_pass(&self, q: &[T; D], lam: T, w: &mut Work<T>) {
+    fn tangent_links(&self, lam: T, f_tot: Vector3<T>, s_tot: Vector3<T>, w: &mut Work<T>) {
         let robot = &self.robot;
         let n = self.dof();
+        let zero = T::zero();
         let half = c::<T>(0.5);
         let e3 = Vector3::z();
         let g = robot.gravity_m_s2 * lam;
-        let (mut f_b, mut s_b) = (Vector3::zeros(), Vector3::<T>::zeros());
-        // Coefficients of S and of F in the generalised forces.
-        let mut gs = [[T::zero(); 3]; D];
-        let mut gf = [[T::zero(); 3]; D];
-        let mut rot = robot.base_rotation;
-        let mut r = robot.base_position_m + rot * e3 * robot.base_offset_m;
-        for (i, sec) in robot.sections().iter().enumerate() {
+        w.a_b = [[zero; D]; 3];
+        w.jt = [[zero; D]; 3];
+        w.jr = [[zero; D]; 3];
+        w.csum = [[zero; 3]; D];
+        // A dead load `f` at `p = r + d t`, whose position Jacobian is `jr − d [t]ₓ jt`, on
+        // columns `lo..na`.
+        let load = |w: &mut Work<T>, lo: usize, na: usize, f: Vector3<T>, t: Vector3<T>, d: T| {
+            for j in lo..na {
+                let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
+                let v = f.cross(&(jr - t.cross(&jt) * d));
+                for a in 0..3 {
+                    w.a_b[a][j] -= v[a];
+                }
+            }
+        };
+        for (i, s) in robot.sections().iter().enumerate() {
             let base = i * SPATIAL_DOF_PER_SECTION;
-            for &(frac, ref pk) in self.sub.iter() {
-                let h = sec.length_m * frac;
-                let hh = h * half;
-                let mut u = Vector3::zeros();
+            let na = base + SPATIAL_DOF_PER_SECTION;
+            let h = s.length_m / c::<T>(SPATIAL_LINKS as f64);
+            let hh = h * half;
+            let kk = h * h * c::<T>(SQRT3_12);
+            let weight = g * (s.linear_density_kg_m * h);
+            let sixth = h / c::<T>(6.0);
+            // Within the section, the earlier sections' columns move rigidly:
+            // `δp = δr_s + δθ × (p − r_s)`. Their load sums are kept as `ΣF` and
+            // `Σ [f]ₓ [p − r_s]ₓ` and applied at the section's end.
+            let r_s = w.links[i * SPATIAL_LINKS].r0;
+            let t0 = w.links[i * SPATIAL_LINKS].rot0 * e3;
+            let mut f_sec = weight * half;
+            let mut m_sec = hat(&f_sec) * hat(&(t0 * sixth));
+            for link in 0..SPATIAL_LINKS {
+                let rec = w.links[i * SPATIAL_LINKS + link];
+                let (pm, pp) = &self.gauss[link];
+                let f_d = f_tot - rec.f_b;
+                let m_d = (s_tot - rec.s_b) - rec.r1.cross(&f_d);
+                let cu = rec.p.tr_mul(&m_d) + rec.q.tr_mul(&f_d);
+                let cv = rec.p.tr_mul(&f_d);
+                let ev = e3.cross(&cv) * kk;
+                let wm = cu * hh + rec.up.cross(&cu) * kk + ev;
+                let wp = cu * hh - rec.um.cross(&cu) * kk - ev;
                 for comp in 0..3 {
                     for k in 0..SPATIAL_MODES {
-                        u[comp] += q[base + comp * SPATIAL_MODES + k] * pk[k];
+                        w.g[base + comp * SPATIAL_MODES + k] -= pm[k] * wm[comp] + pp[k] * wp[comp];
                     }
                 }
-                let psi = u * hh;
-                let turn = exp_so3(&psi);
-                let k = coefficients(&psi);
-                let ph = hat(&psi);
-                // J(ψ)ᵀ = I − b [ψ]ₓ + c [ψ]ₓ².
-                let dlt = Matrix3::identity() - ph * k.b + ph * ph * k.c;
-                // Both joints share `ψ` and the Legendre weights: sum their coefficients,
-                // then spread them over the sub-step's rows once.
-                let mut ys = Matrix3::zeros();
-                let mut yrs = Matrix3::zeros();
-                let mut ks = Vector3::zeros();
-                for joint in 0..2 {
-                    let y = dlt * rot.transpose();
-                    yrs += y * hat(&r);
-                    ks += y * (r.cross(&f_b) - s_b);
-                    ys += y;
-                    rot *= turn;
-                    if joint == 0 {
-                        let t = rot * e3;
-                        let f = g * (sec.linear_density_kg_m * h);
-                        f_b += f;
-                        s_b += (r + t * hh).cross(&f);
-                        r += t * h;
-                    }
-                }
+                // The local second derivatives (in the link's start frame): of `Jᵀ w` and
+                // `Dᵀ f` in Ω_u (`mu`), of `Dᵀ f` in Ω_v (`gv = lfᵀ`), of `Jᵀ f` in Ω_u (`lf`).
+                let wl = rec.rot0.tr_mul(&m_d);
+                let fl = rec.rot0.tr_mul(&f_d);
+                let (om, ov) = (rec.om, rec.ov);
+                let k = coefficients(&om);
+                let (b2, c2) = second_coefficients(&om, &k);
+                let ph = hat(&om);
+                let jt_of = |x: &Vector3<T>| {
+                    let px = om.cross(x);
+                    (om.cross(&px) * k.c1 - px * k.b1) * om.transpose() + hat(x) * k.b
+                        - (ph * hat(x) + hat(&px)) * k.c
+                };
+                let lw = jt_of(&wl);
+                let lf = jt_of(&fl);
+                let gv = lf.transpose();
+                // E = ∇²φ of φ(ω) = f · J(ω) v (symmetric).
+                let nv = ov.cross(&fl);
+                let alpha = om.dot(&nv);
+                let (wf, wvd, fv) = (om.dot(&fl), om.dot(&ov), fl.dot(&ov));
+                let beta = wvd * wf - om.norm_squared() * fv;
+                let gb = ov * wf + fl * wvd - om * (fv * c::<T>(2.0));
+                let two = c::<T>(2.0);
+                let e = om * om.transpose() * (b2 * alpha + c2 * beta)
+                    + (om * nv.transpose() + nv * om.transpose()) * k.b1
+                    + Matrix3::identity() * (k.b1 * alpha + k.c1 * beta)
+                    + (om * gb.transpose() + gb * om.transpose()) * k.c1
+                    + (ov * fl.transpose() + fl * ov.transpose()
+                        - Matrix3::identity() * (fv * two))
+                        * k.c;
+                let mu = lw + e;
+                // Each link's rows take `Φ₋ᵀ w₋ + Φ₊ᵀ w₊` with `w± = B±ᵀ c_u ± k [e₃]ₓ c_v`
+                // (`B₋ᵀ = h/2 + k [u₊]ₓ`, `B₊ᵀ = h/2 − k [u₋]ₓ`); folded into 3 × 3 matrices
+                // so that a column costs six products: `w± = T± δθ + R± δr₁ − K± δs_b`.
+                let pt = rec.p.transpose();
+                let qt = rec.q.transpose();
+                let e3k = hat(&e3) * kk;
+                let eye = Matrix3::identity() * hh;
+                let bm = eye + hat(&rec.up) * kk;
+                let bp = eye - hat(&rec.um) * kk;
+                let (km, kp) = (bm * pt, bp * pt);
+                let (lm, lp) = (bm * qt + e3k * pt, bp * qt - e3k * pt);
+                let (mh, fh) = (hat(&m_d), hat(&f_d));
+                let (tm, tp) = (km * mh + lm * fh, kp * mh + lp * fh);
+                let (rm, rp) = (km * fh, kp * fh);
+                // The own columns: δΩ_u, δΩ_v per unit coefficient, the local second
+                // derivatives' share of `w±`, and the commutator's own `(δA_u)ᵀ c_u`.
+                // Everything of column (comp, m) is `P₋ₘ x₋ + P₊ₘ x₊` of per-component vectors:
+                // δΩ_u = P₋ₘ B₋e + P₊ₘ B₊e, δΩ_v = −k (P₋ₘ − P₊ₘ) e₃ × e.
+                // Per own column: δθ₁'s and δr₁'s own parts, and the `w±` shares.
+                let mut own = [[Vector3::zeros(); 4]; SPATIAL_DOF_PER_SECTION];
                 for comp in 0..3 {
-                    for k in 0..SPATIAL_MODES {
-                        let row = base + comp * SPATIAL_MODES + k;
-                        let sk = hh * pk[k];
-                        w.g[row] -= sk * ks[comp];
-                        for a in 0..3 {
-                            gs[row][a] += sk * ys[(comp, a)];
-                            gf[row][a] -= sk * yrs[(comp, a)];
+                    let ec = Vector3::ith(comp, T::one());
+                    let b_m = ec * hh - rec.up.cross(&ec) * kk;
+                    let b_p = ec * hh + rec.um.cross(&ec) * kk;
+                    let ve = e3.cross(&ec) * kk;
+                    let ex = cu.cross(&ec) * kk;
+                    // The local second derivatives applied to (δΩ_u, δΩ_v) at P₋ = 1 and at
+                    // P₊ = 1: `vu = μ δΩ_u + G δΩ_v`, `vv = L_f δΩ_u`.
+                    let gve = gv * ve;
+                    let (vu_m, vu_p) = (mu * b_m - gve, mu * b_p + gve);
+                    let (vv_m, vv_p) = (e3k * (lf * b_m), e3k * (lf * b_p));
+                    let basis = [
+                        (rec.p * b_m, rec.p * b_p),
+                        (rec.q * b_m - rec.p * ve, rec.q * b_p + rec.p * ve),
+                        (bm * vu_m + vv_m, bm * vu_p + vv_p - ex),
+                        (bp * vu_m - vv_m + ex, bp * vu_p - vv_p),
+                    ];
+                    for m in 0..SPATIAL_MODES {
+                        let l = comp * SPATIAL_MODES + m;
+                        for (o, (x_m, x_p)) in own[l].iter_mut().zip(&basis) {
+                            *o = x_m * pm[m] + x_p * pp[m];
                         }
                     }
                 }
+                // δr₁ = δr₀ + δθ₀ × (r₁ − r₀) + P δΩ_v + Q δΩ_u; δθ₁ = δθ₀ + P δΩ_u.
+                // Only the own columns: the rows' earlier-section columns are the transpose
+                // of the earlier rows' later-section columns (the Hessian is symmetric), which
+                // come whole from the totals' term at the end.
+                let dr = rec.r1 - rec.r0;
+                for j in base..na {
+                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                    let [dt, dr_own, mut wm, mut wp] = own[j - base];
+                    let jr =
+                        Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]) + jt.cross(&dr) + dr_own;
+                    let ab = Vector3::new(w.a_b[0][j], w.a_b[1][j], w.a_b[2][j]);
+                    for a in 0..3 {
+                        w.jt[a][j] += dt[a];
+                    }
+                    for a in 0..3 {
+                        w.jr[a][j] = jr[a];
+                    }
+                    wm += tm * jt + rm * jr - km * ab;
+                    wp += tp * jt + rp * jr - kp * ab;
+                    for comp in 0..3 {
+                        for k in 0..SPATIAL_MODES {
+                            w.h[base + comp * SPATIAL_MODES + k][j] -=
+                                pm[k] * wm[comp] + pp[k] * wp[comp];
+                        }
+                    }
+                }
+                // The distal moment's dependence on the totals: c_u ∋ Pᵀ S.
+                for comp in 0..3 {
+                    for k in 0..SPATIAL_MODES {
+                        for a in 0..3 {
+                            w.csum[base + comp * SPATIAL_MODES + k][a] +=
+                                pm[k] * km[(comp, a)] + pp[k] * kp[(comp, a)];
+                        }
+                    }
+                }
+                let t = rec.t1;
+                let (f, d) = if link + 1 < SPATIAL_LINKS {
+                    (weight, zero)
+                } else {
+                    (weight * half, -sixth)
+                };
+                load(w, base, na, f, t, d);
+                f_sec += f;
+                m_sec += hat(&f) * hat(&(rec.r1 + t * d - r_s));
             }
-            let t = rot * e3;
-            let f = g * sec.plate_mass_kg;
-            f_b += f;
-            s_b += (r + t * (sec.plate_length_m * half)).cross(&f);
-            r += t * sec.plate_length_m;
-        }
-        let f = g * robot.payload_kg + robot.tip_force_n * lam;
-        f_b += f;
-        s_b += r.cross(&f);
-        for row in 0..n {
-            let mut acc = T::zero();
-            for a in 0..3 {
-                acc += gs[row][a] * s_b[a] + gf[row][a] * f_b[a];
+            let last = w.links[i * SPATIAL_LINKS + SPATIAL_LINKS - 1];
+            let t = last.t1;
+            let f = g * s.plate_mass_kg;
+            load(w, base, na, f, t, s.plate_length_m * half);
+            f_sec += f;
+            m_sec += hat(&f) * hat(&(last.r1 + t * (s.plate_length_m * half) - r_s));
+            if s.plate_length_m > zero {
+                for j in base..na {
+                    let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                    let v = t.cross(&jt) * s.plate_length_m;
+                    for a in 0..3 {
+                        w.jr[a][j] -= v[a];
+                    }
+                }
             }
-            w.g[row] -= acc;
+            // The earlier sections' columns across the whole section at once.
+            let span = last.r1 + t * s.plate_length_m - r_s;
+            for j in 0..base {
+                let jt = Vector3::new(w.jt[0][j], w.jt[1][j], w.jt[2][j]);
+                let jr = Vector3::new(w.jr[0][j], w.jr[1][j], w.jr[2][j]);
+                let v = f_sec.cross(&jr) - m_sec * jt;
+                let r = jr + jt.cross(&span);
+                for a in 0..3 {
+                    w.a_b[a][j] -= v[a];
+                    w.jr[a][j] = r[a];
+                }
+            }
         }
-        w.totals = Some((*q, lam, f_b, s_b));
+        let tip_f = g * robot.payload_kg + robot.tip_force_n * lam;
+        load(w, 0, n, tip_f, Vector3::zeros(), zero);
+        // The part of every link's distal moment derivative that needs all loads, on and
+        // above the diagonal blocks; the blocks below are their transposes.
+        for a in 0..n {
+            let sec = a / SPATIAL_DOF_PER_SECTION;
+            for b in sec * SPATIAL_DOF_PER_SECTION..n {
+                let mut acc = zero;
+                for k in 0..3 {
+                    acc += w.csum[a][k] * w.a_b[k][b];
+                }
+                w.h[a][b] -= acc;
+            }
+        }
+        for a in SPATIAL_DOF_PER_SECTION..n {
+            let sec = a / SPATIAL_DOF_PER_SECTION;
+            for b in 0..sec * SPATIAL_DOF_PER_SECTION {
+                w.h[a][b] = w.h[b][a];
+            }
+        }
     }
 
     /// Residual (and with `tangent` the tangent) at `q`, loads scaled by `lam`.
@@ -732,18 +801,21 @@ impl<T: RealField + Copy> Model<T> {
             for row in w.h[..n].iter_mut() {
                 row[..n].fill(zero);
             }
-            // The load totals of the residual just evaluated at this point (Newton refreshes
-            // the tangent where it has the residual), else a pass for them.
-            let totals = match w.totals {
-                Some((tq, tl, f, s)) if tl == lam && tq[..n] == q[..n] => (f, s),
-                _ => {
-                    let none = (Vector3::zeros(), Vector3::zeros());
-                    self.pass(q, lam, Pass::Totals, none, w, None)
-                }
-            };
-            self.pass(q, lam, Pass::Tangent, totals, w, None);
+        }
+        // The links stored by the residual just evaluated at this point (Newton refreshes the
+        // tangent where it has the residual), else a kinematics pass for them.
+        let (f, s) = match w.totals {
+            Some((tq, tl, f, s)) if tangent && tl == lam && tq[..n] == q[..n] => (f, s),
+            _ => {
+                let (f, s, _) = self.kinematics(q, lam, w, None);
+                w.totals = Some((*q, lam, f, s));
+                (f, s)
+            }
+        };
+        if tangent {
+            self.tangent_links(lam, f, s, w);
         } else {
-            self.residual_pass(q, lam, w);
+            self.residual_links(f, s, w);
         }
         for (i, s) in self.robot.sections().iter().enumerate() {
             let k = [s.ei_n_m2, s.ei_n_m2, s.gj_n_m2];
@@ -761,7 +833,6 @@ impl<T: RealField + Copy> Model<T> {
                 }
             }
         }
-        let _ = n;
     }
 
     fn work() -> Work<T> {
@@ -784,6 +855,21 @@ impl<T: RealField + Copy> Model<T> {
             a_b: [[zero; D]; 3],
             jt: [[zero; D]; 3],
             jr: [[zero; D]; 3],
+            links: [LinkRec {
+                rot0: Matrix3::zeros(),
+                p: Matrix3::zeros(),
+                q: Matrix3::zeros(),
+                r0: Vector3::zeros(),
+                r1: Vector3::zeros(),
+                rot1: Matrix3::zeros(),
+                t1: Vector3::zeros(),
+                om: Vector3::zeros(),
+                ov: Vector3::zeros(),
+                um: Vector3::zeros(),
+                up: Vector3::zeros(),
+                f_b: Vector3::zeros(),
+                s_b: Vector3::zeros(),
+            }; LINKS],
         }
     }
 
@@ -844,36 +930,10 @@ impl<T: RealField + Copy> Model<T> {
         Ok(e)
     }
 
-    /// `Σ f · r` over the dead loads at full load.
+    /// `Σ f · p` over the dead loads at full load.
     fn load_potential(&self, q: &[T; D]) -> T {
-        let robot = &self.robot;
-        let half = c::<T>(0.5);
-        let e3 = Vector3::z();
-        let g = robot.gravity_m_s2;
-        let mut rot = robot.base_rotation;
-        let mut r = robot.base_position_m + rot * e3 * robot.base_offset_m;
-        let mut acc = T::zero();
-        for (i, s) in robot.sections().iter().enumerate() {
-            for &(frac, ref pk) in self.sub.iter() {
-                let h = s.length_m * frac;
-                let mut u = Vector3::zeros();
-                for comp in 0..3 {
-                    for k in 0..SPATIAL_MODES {
-                        u[comp] += q[col(i, comp, k)] * pk[k];
-                    }
-                }
-                let turn = exp_so3(&(u * h * half));
-                rot *= turn;
-                let t = rot * e3;
-                acc += g.dot(&(r + t * h * half)) * s.linear_density_kg_m * h;
-                r += t * h;
-                rot *= turn;
-            }
-            let t = rot * e3;
-            acc += g.dot(&(r + t * s.plate_length_m * half)) * s.plate_mass_kg;
-            r += t * s.plate_length_m;
-        }
-        acc + (g * robot.payload_kg + robot.tip_force_n).dot(&r)
+        let mut w = Self::work();
+        self.kinematics(q, T::one(), &mut w, None).2
     }
 
     /// Newton at load factor `lam` from `q`; the iteration count on convergence. A chord
@@ -906,6 +966,9 @@ impl<T: RealField + Copy> Model<T> {
         let sections = self.robot.sections();
         let kmin = sections.iter().fold(kq(&sections[0]), |a, s| a.min(kq(s)));
         let small = |r: T, q: &[T; D]| r <= tol * kmin * (T::one() + norm(q));
+        // A warm start (from the last equilibrium) refreshes a slowly contracting tangent
+        // early; the load path keeps it for the next load step.
+        let warm = start.is_some();
         match start {
             Some(g) => w.g = *g,
             None => self.evaluate(q, m, lam, false, w),
@@ -1008,6 +1071,10 @@ impl<T: RealField + Copy> Model<T> {
                 nb = 0;
             }
             *q = trial;
+            if warm && !fresh && r1 > r0 * c(CHORD_REFRESH) {
+                // Kept, but contracting slowly: the next step refreshes the tangent here.
+                w.lu_valid = false;
+            }
             r0 = r1;
             if smax * alpha <= tol * (T::one() + norm(q)) || small(r1, q) {
                 return Some(it + 1);
@@ -1061,9 +1128,48 @@ impl<T: RealField + Copy> Model<T> {
             iterations,
             residual_n_m: residual,
         };
-        let none = (Vector3::zeros(), Vector3::zeros());
-        self.pass(&q, T::one(), Pass::Totals, none, w, Some(&mut sol));
+        match w.totals {
+            // The links at `q` are stored (Newton's last residual or the tangent was there):
+            // the backbone is theirs, no pass needed.
+            Some((tq, tl, _, _)) if tl == T::one() && tq[..n] == q[..n] => {
+                self.backbone(w, &mut sol)
+            }
+            _ => {
+                let (f, s, _) = self.kinematics(&q, T::one(), w, Some(&mut sol));
+                w.totals = Some((q, T::one(), f, s));
+            }
+        }
         sol
+    }
+
+    /// The backbone of [`Model::kinematics`] from its stored links (same nodes, same numbers).
+    fn backbone(&self, w: &Work<T>, sol: &mut SpatialSolution<T>) {
+        let robot = &self.robot;
+        let mut push = |r: Vector3<T>, rot: Matrix3<T>| {
+            sol.nodes[sol.node_count] = SpatialPose {
+                position_m: r,
+                rotation: rot,
+            };
+            sol.node_count += 1;
+        };
+        let (mut r, mut rot) = (robot.base_position_m, robot.base_rotation);
+        push(r, rot);
+        r += rot * Vector3::z() * robot.base_offset_m;
+        push(r, rot);
+        for (i, s) in robot.sections().iter().enumerate() {
+            for rec in &w.links[i * SPATIAL_LINKS..(i + 1) * SPATIAL_LINKS] {
+                (r, rot) = (rec.r1, rec.rot1);
+                push(r, rot);
+            }
+            if s.plate_length_m > T::zero() {
+                r += rot * Vector3::z() * s.plate_length_m;
+                push(r, rot);
+            }
+        }
+        sol.tip = SpatialPose {
+            position_m: r,
+            rotation: rot,
+        };
     }
 }
 
@@ -1179,6 +1285,8 @@ fn ldl_factor<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
         }
     }
     let mut negative = 0;
+    // Only the lower triangle is updated (and read by `factor_solve`): half the work.
+    let mut colk = [T::zero(); D];
     for k in 0..n {
         let d = a[k][k];
         if d == T::zero() || !d.is_finite() {
@@ -1188,11 +1296,13 @@ fn ldl_factor<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
             negative += 1;
         }
         for i in k + 1..n {
-            let f = a[i][k] / d;
+            colk[i] = a[i][k];
+        }
+        for i in k + 1..n {
+            let f = colk[i] / d;
             if f != T::zero() {
-                for j in k + 1..n {
-                    let v = a[k][j];
-                    a[i][j] -= f * v;
+                for (x, c) in a[i][k + 1..i + 1].iter_mut().zip(&colk[k + 1..i + 1]) {
+                    *x -= f * *c;
                 }
             }
             a[i][k] = f;
