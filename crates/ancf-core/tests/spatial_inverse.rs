@@ -394,10 +394,16 @@ fn unreachable_and_bad_targets_are_refused_and_change_nothing() {
         Vector3::new(0.0, 0.0, 0.3 * l),
     ] {
         match inv.solve(target) {
-            Err(SpatialInverseError::Unreachable { distance_m }) => {
+            Err(
+                e @ SpatialInverseError::Unreachable {
+                    distance_m,
+                    angle_rad,
+                },
+            ) => {
                 println!("unreachable {target:?}: closest {distance_m:.4} m");
                 assert!(distance_m.is_finite() && distance_m > 1e-3);
-                let msg = SpatialInverseError::Unreachable { distance_m }.to_string();
+                assert_eq!(angle_rad, None);
+                let msg = e.to_string();
                 assert!(!msg.contains('\n') && msg.contains("out of reach"));
             }
             other => panic!("{target:?}: {other:?}"),

@@ -264,10 +264,10 @@ fn solve_row(inv: &mut SpatialInverse<f64>, target: SpatialTarget) -> Result<Spa
                 row.forward_solves = sol.forward_solves;
             }
         }
-        Err(SpatialInverseError::Unreachable { distance_m }) => {
+        Err(e @ SpatialInverseError::Unreachable { distance_m, .. }) => {
             row.status = SpatialStatus::Unreachable;
             row.distance_m = distance_m.is_finite().then_some(distance_m);
-            row.reason = Some(SpatialInverseError::Unreachable { distance_m }.to_string());
+            row.reason = Some(e.to_string());
         }
         Err(SpatialInverseError::InvalidTarget) => {
             return Err(Error::invalid(

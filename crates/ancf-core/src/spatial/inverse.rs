@@ -38,10 +38,13 @@ use core::fmt;
 use nalgebra::{RealField, Vector3};
 
 use super::robot::{SpatialError, SpatialRobot};
-use super::solver::{SpatialSolution, SpatialSolver, MAX_SPATIAL_PRESSURES};
+use super::solver::{SpatialSolution, SpatialSolver, TipPressureJacobian, MAX_SPATIAL_PRESSURES};
 use crate::scalar::c;
 
 const P: usize = MAX_SPATIAL_PRESSURES;
+/// Most equations of a linearised goal: three of position and two of pointing (six leaves
+/// room for a full orientation).
+const M: usize = 6;
 /// Outer (forward solve) iterations before giving up.
 const MAX_ITERATIONS: usize = 100;
 /// Dual Newton steps of one linearised problem (each piece's step is exact; this bounds
@@ -68,11 +71,16 @@ pub enum SpatialInverseError {
     },
     /// The target or the tolerance is not finite (m), or the tolerance is not positive.
     InvalidTarget,
-    /// No pressures within the limits reach the target from this branch.
+    /// No pressures within the limits reach the target (and direction) from this branch.
     Unreachable {
-        /// The closest tip-to-target distance reached, m.
+        /// The tip-to-target distance at the closest pose reached, m.
         distance_m: f64,
+        /// For a pointing solve, the angle between the tip tangent and the direction at
+        /// that pose, rad (`None` for a position-only solve).
+        angle_rad: Option<f64>,
     },
+    /// The pointing direction is zero or not finite.
+    InvalidDirection,
     /// The tangent at an equilibrium on the way is singular (no sensitivity).
     Singular,
 }
@@ -92,10 +100,24 @@ impl fmt::Display for SpatialInverseError {
             SpatialInverseError::InvalidTarget => {
                 write!(f, "the target must be finite (m) and the tolerance finite and > 0 m")
             }
-            SpatialInverseError::Unreachable { distance_m } => write!(
+            SpatialInverseError::Unreachable {
+                distance_m,
+                angle_rad: None,
+            } => write!(
                 f,
                 "target out of reach within the pressure limits: closest tip distance {distance_m:.3e} m"
             ),
+            SpatialInverseError::Unreachable {
+                distance_m,
+                angle_rad: Some(a),
+            } => write!(
+                f,
+                "pose out of reach within the pressure limits: closest tip distance {distance_m:.3e} m, direction off by {:.3e} deg",
+                a.to_degrees()
+            ),
+            SpatialInverseError::InvalidDirection => {
+                write!(f, "the pointing direction must be finite and non-zero")
+            }
             SpatialInverseError::Singular => {
                 write!(f, "singular tangent on the way to the target")
             }
@@ -118,6 +140,9 @@ pub struct SpatialInverseSolution<T: RealField + Copy> {
     pub equilibrium: SpatialSolution<T>,
     /// Tip-to-target distance, m.
     pub distance_m: T,
+    /// For a pointing solve ([`SpatialInverse::solve_pointing`]), the angle between the tip
+    /// tangent `d₃` and the direction, rad; `None` for a position-only solve.
+    pub direction_error_rad: Option<T>,
     /// The criterion `Σ (pᵢ / p_max,i)²`.
     pub objective: T,
     /// Forward solves taken (outer iterations plus line-search trials).
@@ -131,7 +156,31 @@ impl<T: RealField + Copy> SpatialInverseSolution<T> {
     }
 }
 
-/// Position inverse and tracker of a spatial arm: see the module documentation.
+/// What a solve aims at: the tip position and, for a pointing solve, the unit direction of
+/// the tip tangent.
+#[derive(Clone, Copy, Debug)]
+struct Goal<T: RealField + Copy> {
+    target: Vector3<T>,
+    direction: Option<Vector3<T>>,
+}
+
+/// How far an equilibrium's tip is from a [`Goal`].
+#[derive(Clone, Copy, Debug)]
+struct Miss<T: RealField + Copy> {
+    /// `target − tip`, m.
+    position: Vector3<T>,
+    /// The angle from the tip tangent to the direction, rad (0 without one).
+    angle: T,
+    /// The rotation vector (perpendicular to `d₃`) that turns `d₃` onto the direction.
+    rotation: Vector3<T>,
+    /// `√(|position|² + (ℓ angle)²)` with `ℓ` the arm's length, m: one number for the merit
+    /// and the tolerance (an angle counts as the tip displacement of the whole arm turning
+    /// by it about its base).
+    dist: T,
+}
+
+/// Position (and pointing) inverse and tracker of a spatial arm: see the module
+/// documentation.
 #[derive(Clone, Debug)]
 pub struct SpatialInverse<T: RealField + Copy> {
     solver: SpatialSolver<T>,
@@ -140,6 +189,8 @@ pub struct SpatialInverse<T: RealField + Copy> {
     /// The previous answer's pressures and equilibrium (the solver's state is at it).
     last: Option<([T; P], SpatialSolution<T>)>,
     tolerance_m: T,
+    /// The arm's length, m: the lever that turns a direction error into metres.
+    reach_m: T,
 }
 
 impl<T: RealField + Copy> SpatialInverse<T> {
@@ -161,17 +212,20 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             }
             limit[j] = l;
         }
-        let tolerance_m = robot.length_m() * T::default_epsilon().sqrt() * c(1e-1);
+        let reach_m = robot.length_m();
+        let tolerance_m = reach_m * T::default_epsilon().sqrt() * c(1e-1);
         Ok(SpatialInverse {
             solver: SpatialSolver::new(robot),
             limit,
             count,
             last: None,
             tolerance_m,
+            reach_m,
         })
     }
 
-    /// The tip tolerance, m (finite, > 0).
+    /// The tip tolerance, m (finite, > 0). A pointing solve counts a direction error `α`
+    /// as `L α` (`L` the arm's length) in it.
     pub fn with_tolerance(mut self, m: T) -> Result<Self, SpatialInverseError> {
         if !(m.is_finite() && m > T::zero()) {
             return Err(SpatialInverseError::InvalidTarget);
@@ -214,9 +268,42 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         if !target_m.iter().all(|x| x.is_finite()) {
             return Err(SpatialInverseError::InvalidTarget);
         }
+        self.kept(Goal {
+            target: target_m,
+            direction: None,
+        })
+    }
+
+    /// Pressures that put the tip at `target_m` (global frame, m) with its tangent `d₃` along
+    /// `direction` (any finite non-zero vector; normalised) with the least criterion: five
+    /// equations (the roll about the direction stays free), so a three-section,
+    /// three-chamber arm has four pressures to spare. Same start, bounds and contract as
+    /// [`solve`](Self::solve); an arm with fewer chambers may try, the pose may just be out
+    /// of reach ([`SpatialInverseError::Unreachable`] with the closest distance and angle).
+    pub fn solve_pointing(
+        &mut self,
+        target_m: Vector3<T>,
+        direction: Vector3<T>,
+    ) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
+        if !target_m.iter().all(|x| x.is_finite()) {
+            return Err(SpatialInverseError::InvalidTarget);
+        }
+        // Scaled by its largest entry first, so huge finite vectors normalise too.
+        let big = direction.iter().fold(T::zero(), |m, x| m.max(x.abs()));
+        if !(big.is_finite() && big > T::zero()) {
+            return Err(SpatialInverseError::InvalidDirection);
+        }
+        let u = direction / big;
+        self.kept(Goal {
+            target: target_m,
+            direction: Some(u / u.norm()),
+        })
+    }
+
+    /// Runs a solve; keeps its answer as the next start, or restores the solver on error.
+    fn kept(&mut self, goal: Goal<T>) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
         let saved = self.solver.clone();
-        let result = self.run(target_m);
-        match result {
+        match self.run(&goal) {
             Ok(sol) => {
                 self.last = Some((sol.pressures, sol.equilibrium));
                 Ok(sol)
@@ -228,15 +315,88 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         }
     }
 
-    fn run(
-        &mut self,
-        target: Vector3<T>,
-    ) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
+    /// The tip's miss of `goal` at `eq`.
+    fn miss(&self, goal: &Goal<T>, eq: &SpatialSolution<T>) -> Miss<T> {
+        let position = goal.target - eq.tip.position_m;
+        let zero = T::zero();
+        let (angle, rotation) = match goal.direction {
+            None => (zero, Vector3::zeros()),
+            Some(u) => {
+                let d3: Vector3<T> = eq.tip.rotation.column(2).into_owned();
+                let axis = d3.cross(&u);
+                let (s, cs) = (axis.norm(), d3.dot(&u));
+                let angle = s.atan2(cs);
+                let rotation = if s > T::default_epsilon() * c(1e-3) {
+                    axis * (angle / s)
+                } else if cs >= zero {
+                    Vector3::zeros()
+                } else {
+                    // Exactly opposite: any axis across d₃ turns it by π.
+                    perpendicular(&d3) * angle
+                };
+                (angle, rotation)
+            }
+        };
+        let lever = self.reach_m * angle;
+        Miss {
+            position,
+            angle,
+            rotation,
+            dist: (position.norm_squared() + lever * lever).sqrt(),
+        }
+    }
+
+    /// The linearised goal at `eq` in the scaled pressures: `A δx = e` with `A` the tip's
+    /// rows (m per unit of `p/p_max`) and, for a pointing solve, two rows of `L ∂θ/∂p`
+    /// across `d₃` (the roll about it is free); returns `(A, e, rows)`.
+    fn linearise(
+        &self,
+        goal: &Goal<T>,
+        miss: &Miss<T>,
+        eq: &SpatialSolution<T>,
+        jac: &TipPressureJacobian<T>,
+    ) -> ([[T; P]; M], [T; M], usize) {
+        let n = self.count;
+        let mut a = [[T::zero(); P]; M];
+        let mut e = [T::zero(); M];
+        for r in 0..3 {
+            for j in 0..n {
+                a[r][j] = jac.position_m_kpa[r][j] * self.limit[j];
+            }
+            e[r] = miss.position[r];
+        }
+        if goal.direction.is_none() {
+            return (a, e, 3);
+        }
+        let d3: Vector3<T> = eq.tip.rotation.column(2).into_owned();
+        let size = miss.rotation.norm();
+        let b1 = if size > T::zero() {
+            miss.rotation / size
+        } else {
+            perpendicular(&d3)
+        };
+        let b2 = d3.cross(&b1);
+        let l = self.reach_m;
+        for (k, b) in [b1, b2].iter().enumerate() {
+            for j in 0..n {
+                let dt = Vector3::new(
+                    jac.rotation_rad_kpa[0][j],
+                    jac.rotation_rad_kpa[1][j],
+                    jac.rotation_rad_kpa[2][j],
+                );
+                a[3 + k][j] = l * b.dot(&dt) * self.limit[j];
+            }
+            e[3 + k] = l * b.dot(&miss.rotation);
+        }
+        (a, e, 5)
+    }
+
+    fn run(&mut self, goal: &Goal<T>) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
         let n = self.count;
         let tol = self.tolerance_m;
         let step_tol = T::default_epsilon().sqrt() * c(1e-1);
         let reg = {
-            let l = self.solver.robot().length_m();
+            let l = self.reach_m;
             l * l * T::default_epsilon() * c(10.0)
         };
         let lim = self.limit;
@@ -254,7 +414,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             Some((p, eq)) => (p, eq, 0),
             None => ([T::zero(); P], self.solver.solve(&[T::zero(); P][..n])?, 1),
         };
-        let mut dist = (target - eq.tip.position_m).norm();
+        let mut dist = self.miss(goal, &eq).dist;
         // Penalty of the exact merit `|x|² + μ |target − tip|`: 1.5 times the multiplier's
         // size (of `|x|²`, so `2|λ|`) at each step, so the SQP step descends it. Set afresh
         // each step: one far, out-of-reach linearisation (huge `λ`) would otherwise leave a
@@ -265,24 +425,16 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 .tip_pressure_jacobian()
                 .ok_or(SpatialInverseError::Singular)?;
             let x0 = scaled(&p);
-            let mut a = [[T::zero(); P]; 3];
-            for (r, row) in a.iter_mut().enumerate() {
+            let miss = self.miss(goal, &eq);
+            let (a, e, m) = self.linearise(goal, &miss, &eq, &jac);
+            // d = e + A x₀: the linearised goal `A x = d`.
+            let mut d = e;
+            for r in 0..m {
                 for j in 0..n {
-                    row[j] = jac.position_m_kpa[r][j] * lim[j];
+                    d[r] += a[r][j] * x0[j];
                 }
             }
-            // d = e + A x₀: the linearised tip equation `A x = d`.
-            let lin = |e: Vector3<T>, x: &[T; P]| {
-                let mut d = [e.x, e.y, e.z];
-                for r in 0..3 {
-                    for j in 0..n {
-                        d[r] += a[r][j] * x[j];
-                    }
-                }
-                d
-            };
-            let e = target - eq.tip.position_m;
-            let (x, lam) = box_min_norm(&a, &lin(e, &x0), &[T::zero(); P], n, reg);
+            let (x, lam) = box_min_norm(&a, &d, m, &[T::zero(); P], n, reg);
             let mut smax = T::zero();
             for j in 0..n {
                 smax = smax.max((x[j] - x0[j]).abs());
@@ -297,11 +449,11 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                     && pred0 <= T::default_epsilon().sqrt() * c(1e-2) * (T::one() + sq(&x0)))
             {
                 if dist <= tol {
-                    return Ok(self.polish(target, p, eq, dist, solves));
+                    return Ok(self.polish(goal, p, eq, dist, solves));
                 }
-                return Err(self.unreachable(dist));
+                return Err(self.unreachable(goal, &eq));
             }
-            let lam_norm = (lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2]).sqrt();
+            let lam_norm = lam[..m].iter().fold(T::zero(), |s, v| s + *v * *v).sqrt();
             let mu = lam_norm * c(3.0);
             let f0 = sq(&x0);
             let merit0 = f0 + mu * dist;
@@ -313,7 +465,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             let slope = slope.min(T::zero());
             // The criterion's predicted decrease and the restoration radius.
             let pred = (f0 - sq(&x)).max(T::zero());
-            let near = self.solver.robot().length_m() * c(1e-2);
+            let near = self.reach_m * c(1e-2);
             // Damped: at most a quarter of each limit per step, so the path stays on its
             // branch (a tracker's neighbouring point must not jump to another minimum).
             let mut alpha = T::one().min(c::<T>(0.25) / smax);
@@ -334,11 +486,11 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                     alpha *= c(0.5);
                     continue;
                 };
-                let mut cand = (trial, next, (target - next.tip.position_m).norm());
+                let mut cand = (trial, next, self.miss(goal, &next).dist);
                 // Near the target, restore the trial onto it first (feasible SQP): then the
                 // criterion alone decides, with no Maratos effect from the tip's curvature.
                 if dist <= near {
-                    self.restore(target, &mut cand, &mut solves, reg);
+                    self.restore(goal, &mut cand, &mut solves, reg);
                 }
                 let fc = sq(&scaled(&cand.0));
                 // Once on the target, only a lower criterion on the target counts (the merit's
@@ -361,28 +513,28 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 eq = self.solver.solve(&p[..n])?;
                 solves += 1;
                 if dist <= tol {
-                    return Ok(self.polish(target, p, eq, dist, solves));
+                    return Ok(self.polish(goal, p, eq, dist, solves));
                 }
-                return Err(self.unreachable(dist));
+                return Err(self.unreachable(goal, &eq));
             }
             if dist > tol && dist <= near {
                 let mut cand = (p, eq, dist);
-                self.restore(target, &mut cand, &mut solves, reg);
+                self.restore(goal, &mut cand, &mut solves, reg);
                 (p, eq, dist) = cand;
             }
         }
         if dist <= tol {
-            return Ok(self.polish(target, p, eq, dist, solves));
+            return Ok(self.polish(goal, p, eq, dist, solves));
         }
-        Err(self.unreachable(dist))
+        Err(self.unreachable(goal, &eq))
     }
 
-    /// Newton corrections with the least change (`min |Δx|` subject to the linearised tip
-    /// equation, in the box) that put the tip of `cand` (pressures, equilibrium, distance)
-    /// on the target; each must halve the distance. Leaves the solver at `cand`.
+    /// Newton corrections with the least change (`min |Δx|` subject to the linearised goal,
+    /// in the box) that put the tip of `cand` (pressures, equilibrium, distance) on the
+    /// goal; each must halve the distance. Leaves the solver at `cand`.
     fn restore(
         &mut self,
-        target: Vector3<T>,
+        goal: &Goal<T>,
         cand: &mut ([T; P], SpatialSolution<T>, T),
         solves: &mut usize,
         reg: T,
@@ -400,24 +552,27 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             for j in 0..n {
                 xc[j] = cand.0[j] / lim[j];
             }
-            let mut a = [[T::zero(); P]; 3];
-            let e = target - cand.1.tip.position_m;
-            let mut d = [e.x, e.y, e.z];
-            for (r, row) in a.iter_mut().enumerate() {
+            let miss = self.miss(goal, &cand.1);
+            let (a, mut d, m) = self.linearise(goal, &miss, &cand.1, &jac);
+            for r in 0..m {
                 for j in 0..n {
-                    row[j] = jac.position_m_kpa[r][j] * lim[j];
-                    d[r] += row[j] * xc[j];
+                    d[r] += a[r][j] * xc[j];
                 }
             }
-            let (xs, _) = box_min_norm(&a, &d, &xc, n, reg);
+            let (xs, _) = box_min_norm(&a, &d, m, &xc, n, reg);
             let mut q = [T::zero(); P];
             for j in 0..n {
                 q[j] = (xs[j] * lim[j]).max(T::zero()).min(lim[j]);
             }
             *solves += 1;
             match self.solver.solve(&q[..n]) {
-                Ok(next) if (target - next.tip.position_m).norm() < cand.2 * c(0.5) => {
-                    *cand = (q, next, (target - next.tip.position_m).norm());
+                Ok(next) => {
+                    let d1 = self.miss(goal, &next).dist;
+                    if d1 < cand.2 * c(0.5) {
+                        *cand = (q, next, d1);
+                    } else {
+                        break;
+                    }
                 }
                 _ => break,
             }
@@ -436,7 +591,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     /// active bounds without landing on them.
     fn polish(
         &mut self,
-        target: Vector3<T>,
+        goal: &Goal<T>,
         p: [T; P],
         eq: SpatialSolution<T>,
         dist: T,
@@ -452,131 +607,163 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 snapped[j] = self.limit[j];
             }
         }
+        let _ = dist;
         if snapped[..n] != p[..n] {
             if let Ok(next) = self.solver.solve(&snapped[..n]) {
-                let d1 = (target - next.tip.position_m).norm();
-                if d1 <= self.tolerance_m {
-                    return self.answer(snapped, next, d1, solves + 1);
+                if self.miss(goal, &next).dist <= self.tolerance_m {
+                    return self.answer(goal, snapped, next, solves + 1);
                 }
             }
             // Keep the solver's state at the answer (the next solve warm-starts there).
             if let Ok(back) = self.solver.solve(&p[..n]) {
-                return self.answer(p, back, dist, solves + 2);
+                return self.answer(goal, p, back, solves + 2);
             }
         }
-        self.answer(p, eq, dist, solves)
+        self.answer(goal, p, eq, solves)
     }
 
-    fn unreachable(&self, dist: T) -> SpatialInverseError {
+    fn unreachable(&self, goal: &Goal<T>, eq: &SpatialSolution<T>) -> SpatialInverseError {
+        let miss = self.miss(goal, eq);
         SpatialInverseError::Unreachable {
-            distance_m: dist.to_subset().unwrap_or(f64::NAN),
+            distance_m: miss.position.norm().to_subset().unwrap_or(f64::NAN),
+            angle_rad: goal
+                .direction
+                .map(|_| miss.angle.to_subset().unwrap_or(f64::NAN)),
         }
     }
 
     fn answer(
         &self,
+        goal: &Goal<T>,
         p: [T; P],
         eq: SpatialSolution<T>,
-        dist: T,
         solves: usize,
     ) -> SpatialInverseSolution<T> {
+        let miss = self.miss(goal, &eq);
         SpatialInverseSolution {
             pressures: p,
             count: self.count,
             equilibrium: eq,
-            distance_m: dist,
+            distance_m: miss.position.norm(),
+            direction_error_rad: goal.direction.map(|_| miss.angle),
             objective: self.objective(&p[..self.count]),
             forward_solves: solves,
         }
     }
 }
 
-/// The least `|x − x_c|²` with `A x = d` and `0 ≤ x ≤ 1` (`A` three rows, `n ≤` [`P`]
-/// columns) and its multiplier `λ`, through the dual: `x = clamp(x_c + Aᵀλ, 0, 1)` where `λ`
-/// minimises the convex, piecewise quadratic `φ(λ) = Σ ψ((x_c + Aᵀλ)ᵢ) − dᵀλ + ½ ε |λ|²`
-/// (`ψ' = clamp`). Newton's method on the
-/// pieces with an exact line search (`φ'` along a line is piecewise linear: its root is
-/// found between the sorted breakpoints), so a step that stays in its piece is the exact
-/// minimiser. When `A x = d` has no solution in the box, `ε` makes the answer the box point
-/// nearest to it in `|A x − d|` (to `O(ε)`).
+/// A unit vector across `v` (a unit vector): `v` crossed with the axis it is least along.
+fn perpendicular<T: RealField + Copy>(v: &Vector3<T>) -> Vector3<T> {
+    let (ax, ay, az) = (v.x.abs(), v.y.abs(), v.z.abs());
+    let e = if ax <= ay && ax <= az {
+        Vector3::x()
+    } else if ay <= az {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    let w = v.cross(&e);
+    w / w.norm()
+}
+
+/// The least `|x − x_c|²` with `A x = d` and `0 ≤ x ≤ 1` (`A` its first `m ≤` [`M`] rows,
+/// `n ≤` [`P`] columns) and its multiplier `λ`, through the dual: `x = clamp(x_c + Aᵀλ, 0,
+/// 1)` where `λ` minimises the convex, piecewise quadratic
+/// `φ(λ) = Σ ψ((x_c + Aᵀλ)ᵢ) − dᵀλ + ½ ε |λ|²` (`ψ' = clamp`) — `m` unknowns however many
+/// chambers. Newton's method on the pieces with an exact line search (`φ'` along a line is
+/// piecewise linear: its root is found between the sorted breakpoints), so a step that stays
+/// in its piece is the exact minimiser. When `A x = d` has no solution in the box, `ε` makes
+/// the answer the box point nearest to it in `|A x − d|` (to `O(ε)`).
 fn box_min_norm<T: RealField + Copy>(
-    a: &[[T; P]; 3],
-    d: &[T; 3],
+    a: &[[T; P]; M],
+    d: &[T; M],
+    m: usize,
     xc: &[T; P],
     n: usize,
     reg: T,
-) -> ([T; P], [T; 3]) {
+) -> ([T; P], [T; M]) {
     let zero = T::zero();
     let one = T::one();
     let clamp = |z: T| z.max(zero).min(one);
-    let z_of = |lam: &[T; 3]| {
+    let z_of = |lam: &[T; M]| {
         let mut z = [zero; P];
         for (j, zj) in z.iter_mut().enumerate().take(n) {
-            *zj = xc[j] + a[0][j] * lam[0] + a[1][j] * lam[1] + a[2][j] * lam[2];
+            let mut v = xc[j];
+            for r in 0..m {
+                v += a[r][j] * lam[r];
+            }
+            *zj = v;
         }
         z
     };
     let free_of = |z: &[T; P]| {
-        let mut m = 0u32;
+        let mut f = 0u32;
         for (j, zj) in z.iter().enumerate().take(n) {
             // Closed: at a kink either side's curvature is a valid generalised Hessian, and
             // counting the chamber keeps the Newton matrix from collapsing to `ε I`.
             if *zj >= zero && *zj <= one {
-                m |= 1 << j;
+                f |= 1 << j;
             }
         }
-        m
+        f
     };
     // Start from the unbounded answer, `λ = (A Aᵀ + ε I)⁻¹ (d − A x_c)`: the solution
     // whenever no bound is active.
-    let mut h = [[zero; 3]; 3];
-    for (r, row) in h.iter_mut().enumerate() {
+    let mut h = [[zero; M]; M];
+    for (r, row) in h.iter_mut().enumerate().take(m) {
         row[r] = reg;
-        for (s, v) in row.iter_mut().enumerate() {
+        for (s, v) in row.iter_mut().enumerate().take(m) {
             for j in 0..n {
                 *v += a[r][j] * a[s][j];
             }
         }
     }
     let mut dc = *d;
-    for (r, v) in dc.iter_mut().enumerate() {
+    for (r, v) in dc.iter_mut().enumerate().take(m) {
         for j in 0..n {
             *v -= a[r][j] * xc[j];
         }
     }
-    let mut lam = solve3(&h, &dc).unwrap_or([zero; 3]);
+    let mut lam = solve_spd(&h, &dc, m).unwrap_or([zero; M]);
     let mut z = z_of(&lam);
     for _ in 0..QP_ITERATIONS {
         let free = free_of(&z);
         // Gradient A clamp(z) − d + ε λ and Hessian A_F A_Fᵀ + ε I of the current piece.
-        let mut g = [zero; 3];
-        let mut h = [[zero; 3]; 3];
-        for r in 0..3 {
+        let mut g = [zero; M];
+        let mut h = [[zero; M]; M];
+        for r in 0..m {
             g[r] = reg * lam[r] - d[r];
             h[r][r] = reg;
         }
         for j in 0..n {
             let x = clamp(z[j]);
-            for r in 0..3 {
+            for r in 0..m {
                 g[r] += a[r][j] * x;
             }
             if free & (1 << j) != 0 {
-                for r in 0..3 {
-                    for s in 0..3 {
+                for r in 0..m {
+                    for s in 0..m {
                         h[r][s] += a[r][j] * a[s][j];
                     }
                 }
             }
         }
-        let Some(s) = solve3(&h, &g) else { break };
+        let Some(s) = solve_spd(&h, &g, m) else { break };
         // Along λ(t) = λ − t s: z_j(t) = z_j − t w_j and −φ'(t) = D(t), nonincreasing.
         let mut w = [zero; P];
         for (j, wj) in w.iter_mut().enumerate().take(n) {
-            *wj = a[0][j] * s[0] + a[1][j] * s[1] + a[2][j] * s[2];
+            let mut v = zero;
+            for r in 0..m {
+                v += a[r][j] * s[r];
+            }
+            *wj = v;
         }
-        let sd = s[0] * d[0] + s[1] * d[1] + s[2] * d[2];
-        let sl = s[0] * lam[0] + s[1] * lam[1] + s[2] * lam[2];
-        let ss = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+        let (mut sd, mut sl, mut ss) = (zero, zero, zero);
+        for r in 0..m {
+            sd += s[r] * d[r];
+            sl += s[r] * lam[r];
+            ss += s[r] * s[r];
+        }
         let dd = |t: T| {
             let mut acc = reg * (sl - t * ss) - sd;
             for j in 0..n {
@@ -635,14 +822,14 @@ fn box_min_norm<T: RealField + Copy>(
             break;
         }
         let old = lam;
-        for r in 0..3 {
+        for r in 0..m {
             lam[r] -= s[r] * t;
         }
         z = z_of(&lam);
         // A full step that keeps the free set is the exact minimiser of this piece, hence of
         // the convex dual; a step that no longer moves λ ends the iteration too.
-        let moved = (0..3).fold(zero, |m, r| m.max((lam[r] - old[r]).abs()));
-        let size = (0..3).fold(zero, |m, r| m.max(lam[r].abs()));
+        let moved = (0..m).fold(zero, |mv, r| mv.max((lam[r] - old[r]).abs()));
+        let size = (0..m).fold(zero, |mv, r| mv.max(lam[r].abs()));
         if (free_of(&z) == free && (t - one).abs() <= c(1e-9))
             || moved <= size * T::default_epsilon()
         {
@@ -656,10 +843,11 @@ fn box_min_norm<T: RealField + Copy>(
     (x, lam)
 }
 
-/// `H⁻¹ g` for a symmetric positive definite 3×3 `H` (Cholesky); `None` if it is not.
-fn solve3<T: RealField + Copy>(h: &[[T; 3]; 3], g: &[T; 3]) -> Option<[T; 3]> {
-    let mut l = [[T::zero(); 3]; 3];
-    for i in 0..3 {
+/// `H⁻¹ g` for the leading `m × m` block of a symmetric positive definite `H` (Cholesky);
+/// `None` if it is not.
+fn solve_spd<T: RealField + Copy>(h: &[[T; M]; M], g: &[T; M], m: usize) -> Option<[T; M]> {
+    let mut l = [[T::zero(); M]; M];
+    for i in 0..m {
         for j in 0..=i {
             let mut s = h[i][j];
             for k in 0..j {
@@ -675,17 +863,17 @@ fn solve3<T: RealField + Copy>(h: &[[T; 3]; 3], g: &[T; 3]) -> Option<[T; 3]> {
             }
         }
     }
-    let mut y = [T::zero(); 3];
-    for i in 0..3 {
+    let mut y = [T::zero(); M];
+    for i in 0..m {
         let mut s = g[i];
         for k in 0..i {
             s -= l[i][k] * y[k];
         }
         y[i] = s / l[i][i];
     }
-    for i in (0..3).rev() {
+    for i in (0..m).rev() {
         let mut s = y[i];
-        for k in i + 1..3 {
+        for k in i + 1..m {
             s -= l[k][i] * y[k];
         }
         y[i] = s / l[i][i];
