@@ -191,6 +191,9 @@ pub struct SpatialInverse<T: RealField + Copy> {
     tolerance_m: T,
     /// The arm's length, m: the lever that turns a direction error into metres.
     reach_m: T,
+    /// Quasi-Newton estimate of the Hessian of the Lagrangian in the scaled pressures
+    /// (`2I` for the criterion alone), kept from point to point along a trajectory.
+    hess: [[T; P]; P],
 }
 
 impl<T: RealField + Copy> SpatialInverse<T> {
@@ -221,6 +224,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             last: None,
             tolerance_m,
             reach_m,
+            hess: identity2(),
         })
     }
 
@@ -247,6 +251,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     /// Forgets the previous point: the next solve starts from zero pressure, cold.
     pub fn reset(&mut self) {
         self.last = None;
+        self.hess = identity2();
         self.solver.reset();
     }
 
@@ -303,6 +308,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     /// Runs a solve; keeps its answer as the next start, or restores the solver on error.
     fn kept(&mut self, goal: Goal<T>) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
         let saved = self.solver.clone();
+        let hess = self.hess;
         match self.run(&goal) {
             Ok(sol) => {
                 self.last = Some((sol.pressures, sol.equilibrium));
@@ -310,6 +316,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             }
             Err(e) => {
                 self.solver = saved;
+                self.hess = hess;
                 Err(e)
             }
         }
@@ -348,7 +355,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
 
     /// The linearised goal at `eq` in the scaled pressures: `A δx = e` with `A` the tip's
     /// rows (m per unit of `p/p_max`) and, for a pointing solve, two rows of `L ∂θ/∂p`
-    /// across `d₃` (the roll about it is free); returns `(A, e, rows)`.
+    /// across `d₃` along `b₁, b₂` (the roll about it is free); returns `(A, e, rows)`.
     fn linearise(
         &self,
         goal: &Goal<T>,
@@ -356,6 +363,19 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         eq: &SpatialSolution<T>,
         jac: &TipPressureJacobian<T>,
     ) -> ([[T; P]; M], [T; M], usize) {
+        let (a, e, m, _) = self.linearise_in(goal, miss, eq, jac);
+        (a, e, m)
+    }
+
+    /// [`linearise`](Self::linearise), also returning the basis `b₁, b₂` of the direction
+    /// rows.
+    fn linearise_in(
+        &self,
+        goal: &Goal<T>,
+        miss: &Miss<T>,
+        eq: &SpatialSolution<T>,
+        jac: &TipPressureJacobian<T>,
+    ) -> ([[T; P]; M], [T; M], usize, [Vector3<T>; 2]) {
         let n = self.count;
         let mut a = [[T::zero(); P]; M];
         let mut e = [T::zero(); M];
@@ -366,7 +386,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             e[r] = miss.position[r];
         }
         if goal.direction.is_none() {
-            return (a, e, 3);
+            return (a, e, 3, [Vector3::zeros(); 2]);
         }
         let d3: Vector3<T> = eq.tip.rotation.column(2).into_owned();
         let size = miss.rotation.norm();
@@ -388,7 +408,93 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             }
             e[3 + k] = l * b.dot(&miss.rotation);
         }
-        (a, e, 5)
+        (a, e, 5, [b1, b2])
+    }
+
+    /// Damped BFGS update (Powell) of the Lagrangian's Hessian `W` (scaled pressures) from
+    /// the step `x_p → x₁`: `y = ∇ₓL(x₁, ν) − ∇ₓL(x_p, ν)` with `∇ₓL = 2x − Aᵀν`, `ν = 2λ`
+    /// the identity step's multiplier at `x₁`, and both gradients of the same functions: the
+    /// tip position and, for pointing, `wₖ · d₃` with `wₖ = bₖ × d₃(x₁)` (whose gradient at
+    /// `x₁` is the direction row `bₖ · ∂θ/∂p`). The multiplier-weighted curvature of the tip
+    /// equations is what makes the SQP's null-space iteration quadratic rather than linear.
+    #[allow(clippy::too_many_arguments)]
+    fn update_curvature(
+        &mut self,
+        xp: &[T; P],
+        jp: &TipPressureJacobian<T>,
+        d3p: &Vector3<T>,
+        x1: &[T; P],
+        a1: &[[T; P]; M],
+        m: usize,
+        basis: &[Vector3<T>; 2],
+        d3: &Vector3<T>,
+        lam: &[T; M],
+    ) {
+        let n = self.count;
+        let zero = T::zero();
+        let mut st = [zero; P];
+        let mut big = zero;
+        for j in 0..n {
+            st[j] = x1[j] - xp[j];
+            big = big.max(st[j].abs());
+        }
+        if big <= T::default_epsilon().sqrt() * c(1e-2) {
+            return;
+        }
+        let mut a0 = [[zero; P]; M];
+        for r in 0..3 {
+            for j in 0..n {
+                a0[r][j] = jp.position_m_kpa[r][j] * self.limit[j];
+            }
+        }
+        for k in 0..m.saturating_sub(3) {
+            let wk = basis[k].cross(d3);
+            let row = d3p.cross(&wk) * self.reach_m;
+            for j in 0..n {
+                a0[3 + k][j] = (row.x * jp.rotation_rad_kpa[0][j]
+                    + row.y * jp.rotation_rad_kpa[1][j]
+                    + row.z * jp.rotation_rad_kpa[2][j])
+                    * self.limit[j];
+            }
+        }
+        let two = c::<T>(2.0);
+        let mut y = [zero; P];
+        for j in 0..n {
+            let mut v = two * st[j];
+            for r in 0..m {
+                v -= two * lam[r] * (a1[r][j] - a0[r][j]);
+            }
+            y[j] = v;
+        }
+        let w = &mut self.hess;
+        let mut ws = [zero; P];
+        for i in 0..n {
+            for j in 0..n {
+                ws[i] += w[i][j] * st[j];
+            }
+        }
+        let sws = (0..n).fold(zero, |a, i| a + st[i] * ws[i]);
+        let mut sy = (0..n).fold(zero, |a, i| a + st[i] * y[i]);
+        if !(sws.is_finite() && sy.is_finite()) || sws <= zero {
+            return;
+        }
+        // Powell's damping keeps W positive definite: y is pulled towards W s when the
+        // curvature along s is small or negative.
+        if sy < c::<T>(0.2) * sws {
+            let th = c::<T>(0.8) * sws / (sws - sy);
+            for i in 0..n {
+                y[i] = th * y[i] + (T::one() - th) * ws[i];
+            }
+            sy = (0..n).fold(zero, |a, i| a + st[i] * y[i]);
+        }
+        if !(sy > zero) {
+            return;
+        }
+        for i in 0..n {
+            for j in 0..n {
+                w[i][j] += y[i] * y[j] / sy - ws[i] * ws[j] / sws;
+            }
+        }
     }
 
     fn run(&mut self, goal: &Goal<T>) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
@@ -415,6 +521,8 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             None => ([T::zero(); P], self.solver.solve(&[T::zero(); P][..n])?, 1),
         };
         let mut dist = self.miss(goal, &eq).dist;
+        // The previous iterate's scaled pressures, sensitivity and tangent (for `W`).
+        let mut prev: Option<([T; P], TipPressureJacobian<T>, Vector3<T>)> = None;
         // Penalty of the exact merit `|x|² + μ |target − tip|`: 1.5 times the multiplier's
         // size (of `|x|²`, so `2|λ|`) at each step, so the SQP step descends it. Set afresh
         // each step: one far, out-of-reach linearisation (huge `λ`) would otherwise leave a
@@ -426,7 +534,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 .ok_or(SpatialInverseError::Singular)?;
             let x0 = scaled(&p);
             let miss = self.miss(goal, &eq);
-            let (a, e, m) = self.linearise(goal, &miss, &eq, &jac);
+            let (a, e, m, basis) = self.linearise_in(goal, &miss, &eq, &jac);
             // d = e + A x₀: the linearised goal `A x = d`.
             let mut d = e;
             for r in 0..m {
@@ -434,17 +542,25 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                     d[r] += a[r][j] * x0[j];
                 }
             }
-            let (x, lam) = box_min_norm(&a, &d, m, &[T::zero(); P], n, reg);
-            let mut smax = T::zero();
+            // The step without curvature: its active set and multiplier.
+            let (xi, lam) = box_min_norm(&a, &d, m, &[T::zero(); P], n, reg);
+            let d3: Vector3<T> = eq.tip.rotation.column(2).into_owned();
+            if let Some((xp, jp, d3p)) = prev.take() {
+                self.update_curvature(&xp, &jp, &d3p, &x0, &a, m, &basis, &d3, &lam);
+            }
+            // The step with it, on that active set (the identity step if it fails).
+            let x = curved_step(&self.hess, &a, &d, m, &x0, &xi, n, reg).unwrap_or(xi);
+            let (mut smax, mut smax_i) = (T::zero(), T::zero());
             for j in 0..n {
                 smax = smax.max((x[j] - x0[j]).abs());
+                smax_i = smax_i.max((xi[j] - x0[j]).abs());
             }
-            // Converged: no step, or on the target with at most `√ε / 100` (1.5·10⁻¹⁰ in
-            // `f64`) of the criterion left to gain, i.e. pressures within ~10⁻⁵ of their
-            // limits of the optimum: the null-space iteration converges only linearly, and a
-            // regulator resolves far less.
-            let pred0 = (sq(&x0) - sq(&x)).max(T::zero());
-            if smax <= step_tol
+            // Converged (first-order measures, from the identity step): no step, or on the
+            // target with at most `√ε / 100` (1.5·10⁻¹⁰ in `f64`) of the criterion left to
+            // gain on the linearised goal, i.e. pressures within ~10⁻⁵ of their limits of
+            // the optimum; a regulator resolves far less.
+            let pred0 = (sq(&x0) - sq(&xi)).max(T::zero());
+            if smax_i <= step_tol
                 || (dist <= tol
                     && pred0 <= T::default_epsilon().sqrt() * c(1e-2) * (T::one() + sq(&x0)))
             {
@@ -504,6 +620,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 if ok {
                     (p, eq, dist) = cand;
                     accepted = true;
+                    prev = Some((x0, jac, d3));
                     break;
                 }
                 alpha *= c(0.5);
@@ -650,6 +767,127 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             forward_solves: solves,
         }
     }
+}
+
+/// `2I`: the criterion's Hessian in the scaled pressures.
+fn identity2<T: RealField + Copy>() -> [[T; P]; P] {
+    let mut w = [[T::zero(); P]; P];
+    for (i, row) in w.iter_mut().enumerate() {
+        row[i] = c(2.0);
+    }
+    w
+}
+
+/// The SQP step with curvature: the least `2x₀ᵀδ + ½ δᵀWδ` subject to `A (x₀ + δ) = d`,
+/// with the chambers that the identity step `x_b` puts on a bound held there and the
+/// others free (the KKT system of the free set through its Schur complement
+/// `A_F W_FF⁻¹ A_Fᵀ`, `m × m`). A free chamber that leaves the box is held on the bound it
+/// crosses and the system solved again. `None` with fewer free chambers than equations or
+/// a singular system.
+#[allow(clippy::too_many_arguments)]
+fn curved_step<T: RealField + Copy>(
+    w: &[[T; P]; P],
+    a: &[[T; P]; M],
+    d: &[T; M],
+    m: usize,
+    x0: &[T; P],
+    xb: &[T; P],
+    n: usize,
+    reg: T,
+) -> Option<[T; P]> {
+    let zero = T::zero();
+    let one = T::one();
+    let mut held = [false; P];
+    let mut x = *x0;
+    for j in 0..n {
+        if xb[j] <= zero || xb[j] >= one {
+            held[j] = true;
+            x[j] = xb[j].max(zero).min(one);
+        }
+    }
+    for _ in 0..=n {
+        let mut f = [0usize; P];
+        let mut nf = 0;
+        for j in 0..n {
+            if !held[j] {
+                f[nf] = j;
+                nf += 1;
+            }
+        }
+        if nf < m {
+            return None;
+        }
+        // Free chambers start at x₀: residual r = d − A x and gradient g_F = 2x₀ + W_FB δ_B.
+        let mut xs = x;
+        for &j in &f[..nf] {
+            xs[j] = x0[j];
+        }
+        let mut r = *d;
+        for (rr, row) in r.iter_mut().zip(a).take(m) {
+            for j in 0..n {
+                *rr -= row[j] * xs[j];
+            }
+        }
+        let mut wff = [[zero; P]; P];
+        let mut g = [zero; P];
+        for (u, &i) in f[..nf].iter().enumerate() {
+            for (v, &j) in f[..nf].iter().enumerate() {
+                wff[u][v] = w[i][j];
+            }
+            let mut gi = c::<T>(2.0) * x0[i];
+            for j in 0..n {
+                if held[j] {
+                    gi += w[i][j] * (xs[j] - x0[j]);
+                }
+            }
+            g[u] = gi;
+        }
+        let l = cholesky(&wff, nf)?;
+        let z = cholesky_solve(&l, &g, nf)?;
+        let mut yc = [[zero; P]; M];
+        for r_ in 0..m {
+            let mut col = [zero; P];
+            for (u, &j) in f[..nf].iter().enumerate() {
+                col[u] = a[r_][j];
+            }
+            yc[r_] = cholesky_solve(&l, &col, nf)?;
+        }
+        let mut s = [[zero; M]; M];
+        let mut rhs = [zero; M];
+        for r1 in 0..m {
+            s[r1][r1] = reg;
+            rhs[r1] = r[r1];
+            for (u, &j) in f[..nf].iter().enumerate() {
+                rhs[r1] += a[r1][j] * z[u];
+                for r2 in 0..m {
+                    s[r1][r2] += a[r1][j] * yc[r2][u];
+                }
+            }
+        }
+        let nu = solve_spd(&s, &rhs, m)?;
+        let mut out = false;
+        for (u, &j) in f[..nf].iter().enumerate() {
+            let mut dj = -z[u];
+            for r_ in 0..m {
+                dj += yc[r_][u] * nu[r_];
+            }
+            let v = x0[j] + dj;
+            if !v.is_finite() {
+                return None;
+            }
+            if v < zero || v > one {
+                held[j] = true;
+                x[j] = v.max(zero).min(one);
+                out = true;
+            } else {
+                xs[j] = v;
+            }
+        }
+        if !out {
+            return Some(xs);
+        }
+    }
+    None
 }
 
 /// A unit vector across `v` (a unit vector): `v` crossed with the axis it is least along.
@@ -843,10 +1081,10 @@ fn box_min_norm<T: RealField + Copy>(
     (x, lam)
 }
 
-/// `H⁻¹ g` for the leading `m × m` block of a symmetric positive definite `H` (Cholesky);
+/// The Cholesky factor of the leading `m × m` block of a symmetric positive definite `H`;
 /// `None` if it is not.
-fn solve_spd<T: RealField + Copy>(h: &[[T; M]; M], g: &[T; M], m: usize) -> Option<[T; M]> {
-    let mut l = [[T::zero(); M]; M];
+fn cholesky<T: RealField + Copy, const K: usize>(h: &[[T; K]; K], m: usize) -> Option<[[T; K]; K]> {
+    let mut l = [[T::zero(); K]; K];
     for i in 0..m {
         for j in 0..=i {
             let mut s = h[i][j];
@@ -863,7 +1101,16 @@ fn solve_spd<T: RealField + Copy>(h: &[[T; M]; M], g: &[T; M], m: usize) -> Opti
             }
         }
     }
-    let mut y = [T::zero(); M];
+    Some(l)
+}
+
+/// `H⁻¹ g` from the factor `L` of [`cholesky`].
+fn cholesky_solve<T: RealField + Copy, const K: usize>(
+    l: &[[T; K]; K],
+    g: &[T; K],
+    m: usize,
+) -> Option<[T; K]> {
+    let mut y = [T::zero(); K];
     for i in 0..m {
         let mut s = g[i];
         for k in 0..i {
@@ -879,4 +1126,14 @@ fn solve_spd<T: RealField + Copy>(h: &[[T; M]; M], g: &[T; M], m: usize) -> Opti
         y[i] = s / l[i][i];
     }
     y.iter().all(|v| v.is_finite()).then_some(y)
+}
+
+/// `H⁻¹ g` for the leading `m × m` block of a symmetric positive definite `H`; `None` if
+/// it is not.
+fn solve_spd<T: RealField + Copy, const K: usize>(
+    h: &[[T; K]; K],
+    g: &[T; K],
+    m: usize,
+) -> Option<[T; K]> {
+    cholesky(h, m).and_then(|l| cholesky_solve(&l, g, m))
 }
