@@ -47,6 +47,9 @@ const P: usize = MAX_SPATIAL_PRESSURES;
 const M: usize = 6;
 /// Outer (forward solve) iterations before giving up.
 const MAX_ITERATIONS: usize = 100;
+/// Intermediate goals of the continuation that retries a goal a direct solve could not
+/// reach.
+const CONTINUATION_STEPS: usize = 4;
 /// Dual Newton steps of one linearised problem (each piece's step is exact; this bounds
 /// the line-search fallback).
 const QP_ITERATIONS: usize = 40;
@@ -308,18 +311,77 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     /// Runs a solve; keeps its answer as the next start, or restores the solver on error.
     fn kept(&mut self, goal: Goal<T>) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
         let saved = self.solver.clone();
-        let hess = self.hess;
-        match self.run(&goal) {
+        let (hess, last) = (self.hess, self.last);
+        let mut result = self.run(&goal);
+        if let Err(SpatialInverseError::Unreachable { .. }) = result {
+            // Continuation: the goal approached in steps from the start's pose, each solve
+            // warm from the last (a far goal can stall where the linearised goal has no
+            // solution in the box, from a start the path avoids).
+            self.solver = saved.clone();
+            (self.hess, self.last) = (hess, last);
+            if let Some(sol) = self.continuation(&goal) {
+                result = Ok(sol);
+            }
+        }
+        match result {
             Ok(sol) => {
                 self.last = Some((sol.pressures, sol.equilibrium));
                 Ok(sol)
             }
             Err(e) => {
                 self.solver = saved;
-                self.hess = hess;
+                (self.hess, self.last) = (hess, last);
                 Err(e)
             }
         }
+    }
+
+    /// The goal reached through [`CONTINUATION_STEPS`] intermediate goals on the straight
+    /// path from the start's pose (position; direction normalised), each solved warm from
+    /// the previous; `None` if one fails. Forward solves of all steps are counted.
+    fn continuation(&mut self, goal: &Goal<T>) -> Option<SpatialInverseSolution<T>> {
+        let n = self.count;
+        let mut solves = 0;
+        let start = match self.last {
+            Some((_, eq)) => eq,
+            None => {
+                solves += 1;
+                let eq = self.solver.solve(&[T::zero(); P][..n]).ok()?;
+                self.last = Some(([T::zero(); P], eq));
+                eq
+            }
+        };
+        let r0 = start.tip.position_m;
+        let d0: Vector3<T> = start.tip.rotation.column(2).into_owned();
+        for i in 1..=CONTINUATION_STEPS {
+            let t = c::<T>(i as f64 / CONTINUATION_STEPS as f64);
+            let direction = goal.direction.and_then(|u| {
+                let v = d0 + (u - d0) * t;
+                let size = v.norm();
+                // Through the opposite direction the path has no midpoint: go straight.
+                if size > c(1e-3) {
+                    Some(v / size)
+                } else {
+                    Some(u)
+                }
+            });
+            let step = Goal {
+                target: r0 + (goal.target - r0) * t,
+                direction: if i == CONTINUATION_STEPS {
+                    goal.direction
+                } else {
+                    direction
+                },
+            };
+            let mut sol = self.run(&step).ok()?;
+            solves += sol.forward_solves;
+            if i == CONTINUATION_STEPS {
+                sol.forward_solves = solves;
+                return Some(sol);
+            }
+            self.last = Some((sol.pressures, sol.equilibrium));
+        }
+        None
     }
 
     /// The tip's miss of `goal` at `eq`.
