@@ -178,7 +178,7 @@ fn round_trip_reaches_the_tip_with_no_larger_criterion() {
     let mut rng = Rng(12345);
     let mut worst = 0.0f64;
     let mut gains = Vec::new();
-    for (name, robot) in [("hanging", hanging())] {
+    for (name, robot) in [("hanging", hanging()), ("horizontal", horizontal())] {
         for k in 0..12 {
             let p0 = random_pressures(&mut rng);
             let mut fwd = SpatialSolver::new(robot);
