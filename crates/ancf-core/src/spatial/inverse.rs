@@ -47,9 +47,11 @@ const P: usize = MAX_SPATIAL_PRESSURES;
 const M: usize = 6;
 /// Outer (forward solve) iterations before giving up.
 const MAX_ITERATIONS: usize = 100;
-/// Intermediate goals of the continuation that retries a goal a direct solve could not
-/// reach.
+/// Steps of a continuation (that retries a goal a direct solve could not reach) at its
+/// first step length; it may take four times as many.
 const CONTINUATION_STEPS: usize = 4;
+/// The shortest continuation step, as a fraction of the way.
+const CONTINUATION_MIN_STEP: f64 = 1.0 / 64.0;
 /// Dual Newton steps of one linearised problem (each piece's step is exact; this bounds
 /// the line-search fallback).
 const QP_ITERATIONS: usize = 40;
@@ -176,9 +178,8 @@ struct Miss<T: RealField + Copy> {
     angle: T,
     /// The rotation vector (perpendicular to `d₃`) that turns `d₃` onto the direction.
     rotation: Vector3<T>,
-    /// `√(|position|² + (ℓ angle)²)` with `ℓ` the arm's length, m: one number for the merit
-    /// and the tolerance (an angle counts as the tip displacement of the whole arm turning
-    /// by it about its base).
+    /// `√(|position|² + (2L angle)²)` with `L` the arm's length, m: one number for the
+    /// merit and the tolerance.
     dist: T,
 }
 
@@ -192,8 +193,12 @@ pub struct SpatialInverse<T: RealField + Copy> {
     /// The previous answer's pressures and equilibrium (the solver's state is at it).
     last: Option<([T; P], SpatialSolution<T>)>,
     tolerance_m: T,
-    /// The arm's length, m: the lever that turns a direction error into metres.
+    /// The arm's length, m.
     reach_m: T,
+    /// Twice the arm's length, m: the lever that turns a direction error into metres (so
+    /// the default tolerance, `0.1 √ε L`, holds the direction to `0.05 √ε` rad, 7.5·10⁻¹⁰
+    /// in `f64`, as tight as the position relative to the length).
+    lever_m: T,
     /// Quasi-Newton estimate of the Hessian of the Lagrangian in the scaled pressures
     /// (`2I` for the criterion alone), kept from point to point along a trajectory.
     hess: [[T; P]; P],
@@ -227,12 +232,13 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             last: None,
             tolerance_m,
             reach_m,
+            lever_m: reach_m * c(2.0),
             hess: identity2(),
         })
     }
 
     /// The tip tolerance, m (finite, > 0). A pointing solve counts a direction error `α`
-    /// as `L α` (`L` the arm's length) in it.
+    /// as `2 L α` (`L` the arm's length) in it.
     pub fn with_tolerance(mut self, m: T) -> Result<Self, SpatialInverseError> {
         if !(m.is_finite() && m > T::zero()) {
             return Err(SpatialInverseError::InvalidTarget);
@@ -298,7 +304,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         }
         // Scaled by its largest entry first, so huge finite vectors normalise too.
         let big = direction.iter().fold(T::zero(), |m, x| m.max(x.abs()));
-        if !(big.is_finite() && big > T::zero()) {
+        if !(direction.iter().all(|x| x.is_finite()) && big > T::zero()) {
             return Err(SpatialInverseError::InvalidDirection);
         }
         let u = direction / big;
@@ -336,9 +342,11 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         }
     }
 
-    /// The goal reached through [`CONTINUATION_STEPS`] intermediate goals on the straight
-    /// path from the start's pose (position; direction normalised), each solved warm from
-    /// the previous; `None` if one fails. Forward solves of all steps are counted.
+    /// The goal reached along the straight path from the start's pose (position;
+    /// direction normalised) in steps of at first a quarter of the way, halved after a step
+    /// that fails (down to [`CONTINUATION_MIN_STEP`]) and grown by half after one that
+    /// succeeds, each solved warm from the last; `None` if it stalls. Forward solves of all
+    /// steps are counted.
     fn continuation(&mut self, goal: &Goal<T>) -> Option<SpatialInverseSolution<T>> {
         let n = self.count;
         let mut solves = 0;
@@ -353,33 +361,50 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         };
         let r0 = start.tip.position_m;
         let d0: Vector3<T> = start.tip.rotation.column(2).into_owned();
-        for i in 1..=CONTINUATION_STEPS {
-            let t = c::<T>(i as f64 / CONTINUATION_STEPS as f64);
-            let direction = goal.direction.and_then(|u| {
-                let v = d0 + (u - d0) * t;
+        let (mut t, mut dt) = (T::zero(), c::<T>(0.25));
+        let mut trials = 0;
+        while trials < 4 * CONTINUATION_STEPS {
+            trials += 1;
+            let next = (t + dt).min(T::one());
+            let last_step = next >= T::one();
+            let direction = goal.direction.map(|u| {
+                let v = d0 + (u - d0) * next;
                 let size = v.norm();
                 // Through the opposite direction the path has no midpoint: go straight.
-                if size > c(1e-3) {
-                    Some(v / size)
+                if last_step || size <= c(1e-3) {
+                    u
                 } else {
-                    Some(u)
+                    v / size
                 }
             });
             let step = Goal {
-                target: r0 + (goal.target - r0) * t,
-                direction: if i == CONTINUATION_STEPS {
-                    goal.direction
+                target: if last_step {
+                    goal.target
                 } else {
-                    direction
+                    r0 + (goal.target - r0) * next
                 },
+                direction,
             };
-            let mut sol = self.run(&step).ok()?;
-            solves += sol.forward_solves;
-            if i == CONTINUATION_STEPS {
-                sol.forward_solves = solves;
-                return Some(sol);
+            let (saved, hess) = (self.solver.clone(), self.hess);
+            match self.run(&step) {
+                Ok(mut sol) => {
+                    solves += sol.forward_solves;
+                    if last_step {
+                        sol.forward_solves = solves;
+                        return Some(sol);
+                    }
+                    self.last = Some((sol.pressures, sol.equilibrium));
+                    t = next;
+                    dt *= c(1.5);
+                }
+                Err(_) => {
+                    (self.solver, self.hess) = (saved, hess);
+                    dt *= c(0.5);
+                    if dt < c(CONTINUATION_MIN_STEP) {
+                        return None;
+                    }
+                }
             }
-            self.last = Some((sol.pressures, sol.equilibrium));
         }
         None
     }
@@ -406,7 +431,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 (angle, rotation)
             }
         };
-        let lever = self.reach_m * angle;
+        let lever = self.lever_m * angle;
         Miss {
             position,
             angle,
@@ -416,7 +441,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     }
 
     /// The linearised goal at `eq` in the scaled pressures: `A δx = e` with `A` the tip's
-    /// rows (m per unit of `p/p_max`) and, for a pointing solve, two rows of `L ∂θ/∂p`
+    /// rows (m per unit of `p/p_max`) and, for a pointing solve, two rows of `2L ∂θ/∂p`
     /// across `d₃` along `b₁, b₂` (the roll about it is free); returns `(A, e, rows)`.
     fn linearise(
         &self,
@@ -458,7 +483,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             perpendicular(&d3)
         };
         let b2 = d3.cross(&b1);
-        let l = self.reach_m;
+        let l = self.lever_m;
         for (k, b) in [b1, b2].iter().enumerate() {
             for j in 0..n {
                 let dt = Vector3::new(
@@ -511,7 +536,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         }
         for k in 0..m.saturating_sub(3) {
             let wk = basis[k].cross(d3);
-            let row = d3p.cross(&wk) * self.reach_m;
+            let row = d3p.cross(&wk) * self.lever_m;
             for j in 0..n {
                 a0[3 + k][j] = (row.x * jp.rotation_rad_kpa[0][j]
                     + row.y * jp.rotation_rad_kpa[1][j]
