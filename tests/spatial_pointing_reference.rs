@@ -57,7 +57,10 @@ fn exact_pose(p: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
         .solve()
         .expect("exact rod");
     let (t, d) = (shape.tip.position_m, shape.tip.tangent());
-    (Vector3::new(t[0], t[1], t[2]), Vector3::new(d[0], d[1], d[2]))
+    (
+        Vector3::new(t[0], t[1], t[2]),
+        Vector3::new(d[0], d[1], d[2]),
+    )
 }
 
 fn length() -> f64 {
