@@ -169,6 +169,10 @@ struct Goal<T: RealField + Copy> {
     direction: Option<Vector3<T>>,
 }
 
+/// A linearised goal: the rows `A`, the residual `e`, the row count and the basis of the
+/// direction rows.
+type Linearised<T> = ([[T; P]; M], [T; M], usize, [Vector3<T>; 2]);
+
 /// How far an equilibrium's tip is from a [`Goal`].
 #[derive(Clone, Copy, Debug)]
 struct Miss<T: RealField + Copy> {
@@ -462,7 +466,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         miss: &Miss<T>,
         eq: &SpatialSolution<T>,
         jac: &TipPressureJacobian<T>,
-    ) -> ([[T; P]; M], [T; M], usize, [Vector3<T>; 2]) {
+    ) -> Linearised<T> {
         let n = self.count;
         let mut a = [[T::zero(); P]; M];
         let mut e = [T::zero(); M];
@@ -574,7 +578,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             }
             sy = (0..n).fold(zero, |a, i| a + st[i] * y[i]);
         }
-        if !(sy > zero) {
+        if !sy.is_finite() || sy <= zero {
             return;
         }
         for i in 0..n {
