@@ -7,7 +7,9 @@
 //!   perturbations along the tip's level set (re-projected by forward solves) never lower
 //!   the criterion;
 //! - bounds exact, unreachable and bad targets refused without changing the state;
-//! - a circle tracked warm: neighbouring pressures close, and the loop closes.
+//! - a circle tracked warm: neighbouring pressures close, and the loop closes;
+//! - a symmetric target from zero pressure ends on the lower, asymmetric minimum, not the
+//!   symmetric KKT point.
 //!
 //! Known gaps (left as findings): the horizontal arm's vertical circle of 1.5 cm radius
 //! stops 0.2 mm short at point 61 of 120 (the linearised step has no solution in the box:
@@ -534,4 +536,41 @@ fn single_precision_inverse() {
         .pressures_kpa()
         .iter()
         .all(|&x| (0.0..=200.0).contains(&x)));
+}
+
+/// A target on a symmetry plane of the chambers (the hanging arm's 4 cm circle at 0°,
+/// between chambers 2 and 3 of each section): from zero pressure the iteration stays on the
+/// plane and ends on the symmetric KKT point (criterion 0.180, chambers 2 and 3 equal); the
+/// cold solve's check finds the lower, asymmetric minimum (0.153), which a warm start from
+/// a neighbouring point reaches directly, and whose mirror image reaches the same target.
+#[test]
+fn symmetric_target_from_zero_pressure_finds_the_lower_minimum() {
+    let robot = hanging();
+    let straight = tip(&mut SpatialSolver::new(robot), &[0.0; 6]);
+    let centre = straight + Vector3::z() * 0.008;
+    let at = |a: f64| centre + Vector3::new(a.cos(), a.sin(), 0.0) * 0.04;
+    let target = at(0.0);
+    let cold = inverse(robot).solve(target).expect("cold");
+    let mut warm = inverse(robot);
+    warm.solve(at(0.3)).expect("neighbour");
+    let warm = warm.solve(target).expect("warm");
+    let p = cold.pressures_kpa();
+    println!(
+        "symmetric target: cold {:.4} {p:.2?} ({} solves), warm from a neighbour {:.4} {:.2?}",
+        cold.objective,
+        cold.forward_solves,
+        warm.objective,
+        warm.pressures_kpa()
+    );
+    in_bounds(p);
+    assert!((tip(&mut SpatialSolver::new(robot), p) - target).norm() <= 1e-9);
+    assert!(cold.objective <= warm.objective * (1.0 + 1e-9) + 1e-12);
+    assert!(cold.objective < 0.16, "{}", cold.objective);
+    // Not on the symmetry plane, and its mirror image is an answer too.
+    assert!(
+        (p[1] - p[2]).abs() > 1.0 && (p[4] - p[5]).abs() > 1.0,
+        "{p:?}"
+    );
+    let mirror = [p[0], p[2], p[1], p[3], p[5], p[4]];
+    assert!((tip(&mut SpatialSolver::new(robot), &mirror) - target).norm() <= 1e-9);
 }

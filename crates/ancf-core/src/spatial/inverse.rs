@@ -47,6 +47,11 @@ const P: usize = MAX_SPATIAL_PRESSURES;
 const M: usize = 6;
 /// Outer (forward solve) iterations before giving up.
 const MAX_ITERATIONS: usize = 100;
+/// The probe step of the check of a cold answer for a lower minimum, as a fraction of the
+/// limits (the hanging arm's symmetric pair of minima lie 0.16–0.26 apart).
+const SADDLE_PROBE: f64 = 0.25;
+/// Null-space directions the check probes (each both ways).
+const SADDLE_DIRECTIONS: usize = 2;
 /// Steps of a continuation (that retries a goal a direct solve could not reach) at its
 /// first step length; it may take four times as many.
 const CONTINUATION_STEPS: usize = 4;
@@ -323,6 +328,11 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         let saved = self.solver.clone();
         let (hess, last) = (self.hess, self.last);
         let mut result = self.run(&goal);
+        if let (Ok(sol), None) = (&result, last) {
+            // From zero pressure a symmetric goal keeps the iteration on the symmetry: the
+            // answer may be a saddle of the criterion on the goal's level set.
+            result = Ok(self.second_order(&goal, *sol));
+        }
         if let Err(SpatialInverseError::Unreachable { .. }) = result {
             // Continuation: the goal approached in steps from the start's pose, each solve
             // warm from the last (a far goal can stall where the linearised goal has no
@@ -344,6 +354,125 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 Err(e)
             }
         }
+    }
+
+    /// The check of a cold answer (the solver's state at it) for a lower minimum nearby:
+    /// from zero pressure a goal on a symmetry plane of the chambers keeps the iteration on
+    /// it, where the answer can be a saddle or a worse local minimum of the criterion on the
+    /// goal's level set (0.180 against 0.153 on the hanging arm's 4 cm circle at 0°). The
+    /// SQP restarts from probes a step of [`SADDLE_PROBE`] of the limits either way along
+    /// the null space of the free chambers' rows (the level set's tangent), and the first
+    /// lower answer is taken. The state is left at the answer returned.
+    fn second_order(
+        &mut self,
+        goal: &Goal<T>,
+        sol: SpatialInverseSolution<T>,
+    ) -> SpatialInverseSolution<T> {
+        let n = self.count;
+        let zero = T::zero();
+        let reg = self.reach_m * self.reach_m * T::default_epsilon() * c(10.0);
+        let Some(jac) = self.solver.tip_pressure_jacobian() else {
+            return sol;
+        };
+        let miss = self.miss(goal, &sol.equilibrium);
+        let (a, _, m) = self.linearise(goal, &miss, &sol.equilibrium, &jac);
+        let band = T::default_epsilon().sqrt();
+        let mut x = [zero; P];
+        let mut free = [false; P];
+        let mut nf = 0;
+        for j in 0..n {
+            x[j] = sol.pressures[j] / self.limit[j];
+            if x[j] > band && x[j] < T::one() - band {
+                free[j] = true;
+                nf += 1;
+            }
+        }
+        if nf <= m {
+            return sol;
+        }
+        // Orthonormal rows of A_F first, then the free unit vectors less their projections:
+        // what is left spans the null space.
+        let mut q = [[zero; P]; P];
+        let mut count = 0;
+        let candidates = (0..m)
+            .map(|r| (Some(r), 0))
+            .chain((0..n).map(|j| (None, j)));
+        for (row, j) in candidates {
+            let mut v = [zero; P];
+            match row {
+                Some(r) => {
+                    for k in 0..n {
+                        if free[k] {
+                            v[k] = a[r][k];
+                        }
+                    }
+                }
+                None if free[j] => v[j] = T::one(),
+                None => continue,
+            }
+            let size0 = v.iter().fold(zero, |s, x| s + *x * *x).sqrt();
+            for b in &q[..count] {
+                let dot = (0..n).fold(zero, |s, k| s + v[k] * b[k]);
+                for k in 0..n {
+                    v[k] -= dot * b[k];
+                }
+            }
+            let size = v.iter().fold(zero, |s, x| s + *x * *x).sqrt();
+            if size > size0 * c(1e-6) && count < P {
+                for k in 0..n {
+                    v[k] /= size;
+                }
+                q[count] = v;
+                count += 1;
+            }
+        }
+        let f_star = sol.objective;
+        let mut solves = sol.forward_solves;
+        let mut best = sol;
+        // At most [`SADDLE_DIRECTIONS`] directions, both ways; the first lower answer ends it.
+        let dirs = m.min(count)..count.min(m + SADDLE_DIRECTIONS);
+        'probes: for v in &q[dirs] {
+            for sign in [T::one(), -T::one()] {
+                let mut probe = [zero; P];
+                for j in 0..n {
+                    probe[j] = ((x[j] + v[j] * sign * c(SADDLE_PROBE))
+                        .max(zero)
+                        .min(T::one()))
+                        * self.limit[j];
+                }
+                solves += 1;
+                let Ok(eq) = self.solver.solve(&probe[..n]) else {
+                    continue;
+                };
+                // The SQP from the probe: a lower answer means the first was a saddle or a
+                // worse local minimum.
+                self.last = Some((probe, eq));
+                self.hess = identity2();
+                if let Ok(lower) = self.run(goal) {
+                    solves += lower.forward_solves;
+                    if lower.objective < best.objective - (T::one() + f_star) * c(1e-9) {
+                        best = lower;
+                        break 'probes;
+                    }
+                }
+            }
+        }
+        // The probes moved the solver's state: back to the answer (the next solve starts
+        // there), warm from next to it.
+        solves += 1;
+        match self.solver.solve(&best.pressures[..n]) {
+            Ok(eq) => {
+                best.equilibrium = eq;
+                let miss = self.miss(goal, &eq);
+                best.distance_m = miss.position.norm();
+                best.direction_error_rad = goal.direction.map(|_| miss.angle);
+            }
+            Err(_) => {
+                self.solver.reset();
+            }
+        }
+        best.forward_solves = solves;
+        best
     }
 
     /// The goal reached along the straight path from the start's pose (position;
