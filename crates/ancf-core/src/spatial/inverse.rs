@@ -370,7 +370,6 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     ) -> SpatialInverseSolution<T> {
         let n = self.count;
         let zero = T::zero();
-        let reg = self.reach_m * self.reach_m * T::default_epsilon() * c(10.0);
         let Some(jac) = self.solver.tip_pressure_jacobian() else {
             return sol;
         };
