@@ -325,7 +325,6 @@ impl<T: RealField + Copy> SpatialInverse<T> {
 
     /// Runs a solve; keeps its answer as the next start, or restores the solver on error.
     fn kept(&mut self, goal: Goal<T>) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
-        let saved = self.solver.clone();
         let (hess, last) = (self.hess, self.last);
         let mut result = self.run(&goal);
         if let (Ok(sol), None) = (&result, last) {
@@ -337,8 +336,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             // Continuation: the goal approached in steps from the start's pose, each solve
             // warm from the last (a far goal can stall where the linearised goal has no
             // solution in the box, from a start the path avoids).
-            self.solver = saved.clone();
-            (self.hess, self.last) = (hess, last);
+            self.restore_state(hess, last);
             if let Some(sol) = self.continuation(&goal) {
                 result = Ok(sol);
             }
@@ -349,11 +347,36 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 Ok(sol)
             }
             Err(e) => {
-                self.solver = saved;
-                (self.hess, self.last) = (hess, last);
+                self.restore_state(hess, last);
                 Err(e)
             }
         }
+    }
+
+    /// Puts the inverse back at a previous point (`W` and the last answer) after a solve
+    /// that failed. The solver is not copied before a solve (it is most of the inverse's
+    /// size: 19 KB in `f32`, too much stack for a microcontroller); instead its state is
+    /// restored by solving the previous answer's pressures again, warm from where the failed
+    /// solve left it, or else cold, and checked to give the same tip within the tolerance.
+    /// Should both miss (another branch), the next solve starts from zero pressure.
+    fn restore_state(&mut self, hess: [[T; P]; P], last: Option<([T; P], SpatialSolution<T>)>) {
+        self.hess = hess;
+        self.last = last;
+        let Some((p, eq)) = last else {
+            self.solver.reset();
+            return;
+        };
+        let n = self.count;
+        let tol = self.tolerance_m;
+        let same = |s: &SpatialSolution<T>| (s.tip.position_m - eq.tip.position_m).norm() <= tol;
+        if matches!(self.solver.solve(&p[..n]), Ok(s) if same(&s)) {
+            return;
+        }
+        if matches!(self.solver.solve_cold(&p[..n]), Ok(s) if same(&s)) {
+            return;
+        }
+        self.solver.reset();
+        self.last = None;
     }
 
     /// The check of a cold answer (the solver's state at it) for a lower minimum nearby:
@@ -517,7 +540,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 },
                 direction,
             };
-            let (saved, hess) = (self.solver.clone(), self.hess);
+            let (hess, last) = (self.hess, self.last);
             match self.run(&step) {
                 Ok(mut sol) => {
                     solves += sol.forward_solves;
@@ -530,7 +553,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                     dt *= c(1.5);
                 }
                 Err(_) => {
-                    (self.solver, self.hess) = (saved, hess);
+                    self.restore_state(hess, last);
                     dt *= c(0.5);
                     if dt < c(CONTINUATION_MIN_STEP) {
                         return None;
