@@ -36,6 +36,29 @@ pub struct SpatialTarget {
     pub t_s: Option<f64>,
     /// Tip target `[x, y, z]`, m (global frame).
     pub target_m: [f64; 3],
+    /// For a pointing target (columns `dir_x, dir_y, dir_z`), the direction of the tip
+    /// tangent `d₃`, unitless, normalised; `None`: position only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub direction: Option<[f64; 3]>,
+}
+
+/// The optional direction columns of a spatial trajectory (all three or none).
+pub const SPATIAL_DIRECTION_COLUMNS: [&str; 3] = ["dir_x", "dir_y", "dir_z"];
+
+/// `direction` normalised, or a one-line error naming `what` if it is zero or not finite.
+pub fn unit_direction(direction: [f64; 3], what: &str) -> Result<[f64; 3]> {
+    let big = direction.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if !(direction.iter().all(|v| v.is_finite()) && big > 0.0) {
+        return Err(Error::invalid(format!(
+            "{what}: the direction ({}, {}, {}) must be finite and non-zero (unitless; it is normalised)",
+            num(direction[0]),
+            num(direction[1]),
+            num(direction[2])
+        )));
+    }
+    let d = direction.map(|v| v / big);
+    let size = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    Ok(d.map(|v| v / size))
 }
 
 /// A spatial trajectory: its label and targets, all checked before any is solved (a bad
@@ -51,7 +74,9 @@ pub struct SpatialTrajectory {
 }
 
 impl SpatialTrajectory {
-    /// Reads a CSV with columns `x_m,y_m,z_m` (m) and an optional `t_s` (s).
+    /// Reads a CSV with columns `x_m,y_m,z_m` (m), an optional `t_s` (s) and optional
+    /// `dir_x,dir_y,dir_z` (the tip tangent's direction, unitless, normalised; all three or
+    /// none).
     pub fn read(path: &Path) -> Result<Self> {
         let table = Table::read_expecting(path, SPATIAL_TRAJECTORY_HEADER)?;
         Self::from_table(&table)
@@ -65,6 +90,15 @@ impl SpatialTrajectory {
             table.require("z_m")?,
         ];
         let t_col = table.column("t_s");
+        let dir_cols = SPATIAL_DIRECTION_COLUMNS.map(|c| table.column(c));
+        let dir_cols = match dir_cols {
+            [Some(a), Some(b), Some(c)] => Some([a, b, c]),
+            [None, None, None] => None,
+            _ => return Err(Error::invalid(format!(
+                "{}: the direction columns dir_x, dir_y, dir_z go together: give all three or none",
+                table.label
+            ))),
+        };
         let mut points = Vec::with_capacity(table.rows.len());
         let mut last_t: Option<f64> = None;
         for row in &table.rows {
@@ -89,10 +123,22 @@ impl SpatialTrajectory {
                 }
             }
             last_t = t_s.or(last_t);
+            let direction = match dir_cols {
+                Some(c) => Some(unit_direction(
+                    [
+                        table.number(row, c[0])?,
+                        table.number(row, c[1])?,
+                        table.number(row, c[2])?,
+                    ],
+                    &format!("{}:{}: dir_x, dir_y, dir_z", table.label, row.line),
+                )?),
+                None => None,
+            };
             points.push(SpatialTarget {
                 line: row.line,
                 t_s,
                 target_m,
+                direction,
             });
         }
         if points.is_empty() {
@@ -104,7 +150,12 @@ impl SpatialTrajectory {
         let ignored_columns = table
             .columns
             .iter()
-            .filter(|c| !matches!(c.as_str(), "x_m" | "y_m" | "z_m" | "t_s"))
+            .filter(|c| {
+                !matches!(
+                    c.as_str(),
+                    "x_m" | "y_m" | "z_m" | "t_s" | "dir_x" | "dir_y" | "dir_z"
+                )
+            })
             .cloned()
             .collect();
         Ok(SpatialTrajectory {
@@ -153,6 +204,13 @@ pub struct SpatialTrackRow {
     pub tip_m: Option<[f64; 3]>,
     /// Tip-to-target distance, m (for an unreachable point, the closest reached).
     pub distance_m: Option<f64>,
+    /// For a pointing target, the tip tangent `d₃` reached (unitless); `None` otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tip_direction: Option<[f64; 3]>,
+    /// For a pointing target, the angle between the tip tangent and the direction, degrees
+    /// (for an unreachable point, at the closest pose reached).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub direction_error_deg: Option<f64>,
     /// Why the point was not reached (one line); `None` when ok.
     pub reason: Option<String>,
     /// Forward solves taken.
@@ -232,7 +290,10 @@ fn solve_row(inv: &mut SpatialInverse<f64>, target: SpatialTarget) -> Result<Spa
         )));
     }
     let start = Instant::now();
-    let result = inv.solve(Vector3::new(x, y, z));
+    let result = match target.direction {
+        Some([a, b, c]) => inv.solve_pointing(Vector3::new(x, y, z), Vector3::new(a, b, c)),
+        None => inv.solve(Vector3::new(x, y, z)),
+    };
     let solve_us = micros(start.elapsed());
     let mut row = SpatialTrackRow {
         target,
@@ -240,6 +301,8 @@ fn solve_row(inv: &mut SpatialInverse<f64>, target: SpatialTarget) -> Result<Spa
         pressures_kpa: None,
         tip_m: None,
         distance_m: None,
+        tip_direction: None,
+        direction_error_deg: None,
         reason: None,
         forward_solves: 0,
         solve_us,
@@ -262,17 +325,26 @@ fn solve_row(inv: &mut SpatialInverse<f64>, target: SpatialTarget) -> Result<Spa
                 row.tip_m = Some(tip);
                 row.distance_m = Some(sol.distance_m);
                 row.forward_solves = sol.forward_solves;
+                if let Some(a) = sol.direction_error_rad {
+                    let d = sol.equilibrium.tip.rotation.column(2);
+                    row.tip_direction = Some([d.x, d.y, d.z]);
+                    row.direction_error_deg = Some(a.to_degrees());
+                }
             }
         }
-        Err(e @ SpatialInverseError::Unreachable { distance_m, .. }) => {
+        Err(
+            e @ SpatialInverseError::Unreachable {
+                distance_m,
+                angle_rad,
+            },
+        ) => {
             row.status = SpatialStatus::Unreachable;
             row.distance_m = distance_m.is_finite().then_some(distance_m);
+            row.direction_error_deg = angle_rad.filter(|a| a.is_finite()).map(f64::to_degrees);
             row.reason = Some(e.to_string());
         }
-        Err(SpatialInverseError::InvalidTarget) => {
-            return Err(Error::invalid(
-                SpatialInverseError::InvalidTarget.to_string(),
-            ))
+        Err(e @ (SpatialInverseError::InvalidTarget | SpatialInverseError::InvalidDirection)) => {
+            return Err(Error::invalid(e.to_string()))
         }
         Err(e) => {
             row.status = SpatialStatus::Failed;
@@ -291,6 +363,21 @@ impl SpatialModel {
         payload_kg: f64,
         names: Names,
     ) -> Result<SpatialTrackRow> {
+        self.inverse_pointing(target_m, None, payload_kg, names)
+    }
+
+    /// [`inverse`](Self::inverse) with, optionally, the direction of the tip tangent
+    /// (unitless, normalised; zero or non-finite is refused): the core's pointing inverse.
+    pub fn inverse_pointing(
+        &self,
+        target_m: [f64; 3],
+        direction: Option<[f64; 3]>,
+        payload_kg: f64,
+        names: Names,
+    ) -> Result<SpatialTrackRow> {
+        let direction = direction
+            .map(|d| unit_direction(d, &names.of("direction")))
+            .transpose()?;
         let mut inv = inverse_for(self, payload_kg, names)?;
         let row = solve_row(
             &mut inv,
@@ -298,6 +385,7 @@ impl SpatialModel {
                 line: 0,
                 t_s: None,
                 target_m,
+                direction,
             },
         )?;
         match row.status {

@@ -3,8 +3,8 @@
 //! step — against the `f64` answers that build.rs computed on the host.
 //!
 //! Each part runs in its own never-inlined function, so their solvers (a `SpatialSolver<f32>`
-//! is 18.8 KB, mostly 36 × 36 matrices; a `SpatialInverse` holds one and keeps a copy while
-//! it solves) use the same stack region one after the other instead of all living in one
+//! is 18.8 KB, mostly 36 × 36 matrices; a `SpatialInverse` holds one, and no copy while it
+//! solves) use the same stack region one after the other instead of all living in one
 //! frame. Everything is on the stack (no heap, no statics), so the stack high-water mark is
 //! the RAM the spatial solver needs.
 

@@ -9,8 +9,8 @@ use pyo3::prelude::*;
 
 use ancf_report::spatial::{SpatialForward, SpatialForwardRequest, SpatialModel};
 use ancf_report::spatial_track::{
-    spatial_track, SpatialStatus, SpatialTarget, SpatialTrackRequest, SpatialTrackRow,
-    SpatialTrackSummary,
+    spatial_track, unit_direction, SpatialStatus, SpatialTarget, SpatialTrackRequest,
+    SpatialTrackRow, SpatialTrackSummary,
 };
 use ancf_report::{Error, Names};
 use ancf_robot_file::spatial::parse_spatial_robot;
@@ -19,9 +19,14 @@ use super::{array, floats, py_err, to_py, value_err, PayloadKg};
 
 /// An (m, 3) float64 array of tip targets, m (finite).
 fn points3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 3]>> {
+    let what = if name == "directions" {
+        "tip directions (x, y, z), unitless"
+    } else {
+        "tip positions (x, y, z), m"
+    };
     let shape_err = |detail: String| {
         value_err(format!(
-            "{name} must be an (m, 3) array of tip positions (x, y, z), m: {detail}"
+            "{name} must be an (m, 3) array of {what}: {detail}"
         ))
     };
     if obj.cast::<pyo3::types::PyString>().is_ok() {
@@ -137,17 +142,20 @@ impl PySpatialRobot {
 
     /// Inverse statics of one target: the pressures (one per chamber, kPa, each in
     /// `[0, max]`) with the least `Σ (p/p_max)²` that put the tip at `target_m` (x, y, z in
-    /// m), solved from zero pressure. Raises ValueError for bad input, UnreachableError if no
+    /// m), solved from zero pressure; with `direction` (3 numbers, unitless, normalised)
+    /// also the tip tangent along it (the pointing inverse: five equations, for a
+    /// three-section arm). Raises ValueError for bad input, UnreachableError if no
     /// pressures within the limits reach it, ConvergenceError if the solve fails.
     #[pyo3(
-        signature = (target_m, payload_kg=PayloadKg(0.0)),
-        text_signature = "($self, target_m, payload_kg=0.0)"
+        signature = (target_m, payload_kg=PayloadKg(0.0), direction=None),
+        text_signature = "($self, target_m, payload_kg=0.0, direction=None)"
     )]
     fn inverse(
         &self,
         py: Python<'_>,
         target_m: &Bound<'_, PyAny>,
         payload_kg: PayloadKg,
+        direction: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PySpatialInverseResult> {
         let t = floats(target_m, "target_m")?;
         let target: [f64; 3] = match t.as_slice() {
@@ -160,31 +168,72 @@ impl PySpatialRobot {
                 )))
             }
         };
+        let direction = match direction {
+            Some(d) => match floats(d, "direction")?.as_slice() {
+                [x, y, z] => Some([*x, *y, *z]),
+                v => {
+                    return Err(value_err(format!(
+                        "direction must be 3 numbers (unitless), got {}",
+                        v.len()
+                    )))
+                }
+            },
+            None => None,
+        };
         let row = py
-            .detach(|| self.model.inverse(target, payload_kg.0, Names::Keys))
+            .detach(|| {
+                self.model
+                    .inverse_pointing(target, direction, payload_kg.0, Names::Keys)
+            })
             .map_err(py_err)?;
         Ok(PySpatialInverseResult { row })
     }
 
     /// Tracks tip targets `targets_m` (shape (m, 3), m) in order, each point warm-started
-    /// from the last one reached. Unreachable points are NaN rows with their status, not
-    /// errors. Raises ValueError for bad input.
+    /// from the last one reached; with `directions` (shape (m, 3), unitless, normalised) the
+    /// tip tangent of each point too. Unreachable points are NaN rows with their status,
+    /// not errors. Raises ValueError for bad input.
     #[pyo3(
-        signature = (targets_m, payload_kg=PayloadKg(0.0)),
-        text_signature = "($self, targets_m, payload_kg=0.0)"
+        signature = (targets_m, payload_kg=PayloadKg(0.0), directions=None),
+        text_signature = "($self, targets_m, payload_kg=0.0, directions=None)"
     )]
     fn track(
         &self,
         py: Python<'_>,
         targets_m: &Bound<'_, PyAny>,
         payload_kg: PayloadKg,
+        directions: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<PySpatialTrackResult> {
-        let points: Vec<SpatialTarget> = points3(targets_m, "targets_m")?
+        let targets = points3(targets_m, "targets_m")?;
+        let directions = match directions {
+            Some(d) => {
+                let d = points3(d, "directions")?;
+                if d.len() != targets.len() {
+                    return Err(value_err(format!(
+                        "directions has {} rows; targets_m has {}",
+                        d.len(),
+                        targets.len()
+                    )));
+                }
+                let mut unit = Vec::with_capacity(d.len());
+                for (i, v) in d.into_iter().enumerate() {
+                    unit.push(Some(
+                        unit_direction(v, &format!("directions[{i}]")).map_err(py_err)?,
+                    ));
+                }
+                unit
+            }
+            None => vec![None; targets.len()],
+        };
+        let pointing = directions.iter().any(Option::is_some);
+        let points: Vec<SpatialTarget> = targets
             .into_iter()
-            .map(|target_m| SpatialTarget {
+            .zip(directions)
+            .map(|(target_m, direction)| SpatialTarget {
                 line: 0,
                 t_s: None,
                 target_m,
+                direction,
             })
             .collect();
         let chambers = self.model.spec.chamber_limits_kpa().len();
@@ -209,6 +258,7 @@ impl PySpatialRobot {
             rows,
             summary,
             chambers,
+            pointing,
         })
     }
 
@@ -354,6 +404,18 @@ impl PySpatialInverseResult {
         self.row.forward_solves
     }
 
+    /// The tip tangent reached (unitless, shape (3,)), or None without a direction.
+    #[getter]
+    fn tip_direction<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.row.tip_direction.map(|d| array(py, [3], &d))
+    }
+
+    /// Angle between the tip tangent and the direction, degrees, or None without one.
+    #[getter]
+    fn direction_error_deg(&self) -> Option<f64> {
+        self.row.direction_error_deg
+    }
+
     /// The report as a dict (the keys of `ancf inverse --json` on a spatial robot).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &self.row)
@@ -372,6 +434,8 @@ pub struct PySpatialTrackResult {
     rows: Vec<SpatialTrackRow>,
     summary: SpatialTrackSummary,
     chambers: usize,
+    /// Whether the track had directions.
+    pointing: bool,
 }
 
 impl PySpatialTrackResult {
@@ -401,6 +465,29 @@ impl PySpatialTrackResult {
     fn tip_m<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let v = self.flat(3, |r| r.tip_m.map(|t| t.to_vec()));
         array(py, [self.rows.len(), 3], &v)
+    }
+
+    /// Tip tangent reached per point (unitless, shape (m, 3); NaN rows where not reached),
+    /// or None for a track without directions.
+    #[getter]
+    fn tip_directions<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
+        let v = self.flat(3, |r| r.tip_direction.map(|t| t.to_vec()));
+        self.pointing.then(|| array(py, [self.rows.len(), 3], &v))
+    }
+
+    /// Direction error per point, degrees (NaN where not reached), or None for a track
+    /// without directions.
+    #[getter]
+    fn direction_error_deg<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        let v: Vec<f64> = self
+            .rows
+            .iter()
+            .map(|r| match r.status {
+                SpatialStatus::Ok => r.direction_error_deg.unwrap_or(f64::NAN),
+                _ => f64::NAN,
+            })
+            .collect();
+        self.pointing.then(|| array(py, [self.rows.len()], &v))
     }
 
     /// The targets, m, shape (m, 3).
