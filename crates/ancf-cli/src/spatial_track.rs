@@ -37,6 +37,16 @@ pub struct InverseArgs {
         required = true
     )]
     pub target_m: Vec<f64>,
+    /// Direction of the tip tangent dx,dy,dz (unitless, normalised), e.g. --direction=0,0,-1:
+    /// the pointing inverse (position and direction; for three-section arms).
+    #[arg(
+        long,
+        value_name = "DX,DY,DZ",
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        num_args = 1
+    )]
+    pub direction: Option<Vec<f64>>,
     /// Mass hanging at the tip, kg.
     #[arg(
         long,
@@ -75,8 +85,16 @@ pub fn run_inverse(args: InverseArgs) -> Result<()> {
     if !target.iter().all(|v| v.is_finite()) {
         bail!("--target-m: the target must be finite, m");
     }
+    let direction: Option<[f64; 3]> = match args.direction.as_deref() {
+        None => None,
+        Some([x, y, z]) => Some([*x, *y, *z]),
+        Some(v) => bail!(
+            "--direction: {} values given; a direction is dx,dy,dz (unitless)",
+            v.len()
+        ),
+    };
     let model = SpatialModel::load(&path)?;
-    let row = model.inverse(target, args.payload_kg, Names::Flags)?;
+    let row = model.inverse_pointing(target, direction, args.payload_kg, Names::Flags)?;
     if args.json {
         return emit(&json_line(&row)?);
     }
@@ -110,6 +128,17 @@ pub fn run_inverse(args: InverseArgs) -> Result<()> {
         tip[2],
         row.distance_m.unwrap_or(0.0)
     );
+    if let (Some(d), Some(t), Some(e)) = (
+        row.target.direction,
+        row.tip_direction,
+        row.direction_error_deg,
+    ) {
+        let _ = writeln!(
+            o,
+            "direction  ({:.6}, {:.6}, {:.6}) wanted, tip tangent ({:.6}, {:.6}, {:.6}), {e:.2e} deg off",
+            d[0], d[1], d[2], t[0], t[1], t[2]
+        );
+    }
     let _ = writeln!(
         o,
         "solve      {} in {:.1} µs",
@@ -119,28 +148,29 @@ pub fn run_inverse(args: InverseArgs) -> Result<()> {
     emit(&o)
 }
 
-/// The header of the spatial pressure CSV (after the `# ancf track:` line).
-fn csv_header(chambers: usize, timed: bool) -> String {
+/// The header of the spatial pressure CSV (after the `# ancf track:` line); a pointing
+/// track (directions given) adds `tip_dir_x,tip_dir_y,tip_dir_z,direction_error_deg`.
+fn csv_header(chambers: usize, timed: bool, pointing: bool) -> String {
     let mut cols: Vec<String> = Vec::new();
     if timed {
         cols.push("t_s".into());
     }
     cols.extend(["x_m".into(), "y_m".into(), "z_m".into()]);
     cols.extend((1..=chambers).map(|i| format!("p{i}_kpa")));
-    cols.extend([
-        "tip_x_m".into(),
-        "tip_y_m".into(),
-        "tip_z_m".into(),
-        "status".into(),
-        "forward_solves".into(),
-    ]);
+    cols.extend(["tip_x_m".into(), "tip_y_m".into(), "tip_z_m".into()]);
+    if pointing {
+        cols.extend(
+            ["tip_dir_x", "tip_dir_y", "tip_dir_z", "direction_error_deg"].map(String::from),
+        );
+    }
+    cols.extend(["status".into(), "forward_solves".into()]);
     let mut o = cols.join(",");
     o.push('\n');
     o
 }
 
 /// One row of the spatial pressure CSV, numbers in full (shortest round-trip form).
-fn csv_row(row: &SpatialTrackRow, chambers: usize, timed: bool) -> String {
+fn csv_row(row: &SpatialTrackRow, chambers: usize, timed: bool, pointing: bool) -> String {
     let mut f: Vec<String> = Vec::new();
     if timed {
         f.push(row.target.t_s.map(|t| t.to_string()).unwrap_or_default());
@@ -153,6 +183,15 @@ fn csv_row(row: &SpatialTrackRow, chambers: usize, timed: bool) -> String {
     match &row.tip_m {
         Some(t) => f.extend(t.iter().map(f64::to_string)),
         None => f.extend(std::iter::repeat_n(String::new(), 3)),
+    }
+    if pointing {
+        match (&row.tip_direction, row.direction_error_deg, &row.tip_m) {
+            (Some(d), Some(e), Some(_)) => {
+                f.extend(d.iter().map(f64::to_string));
+                f.push(e.to_string());
+            }
+            _ => f.extend(std::iter::repeat_n(String::new(), 4)),
+        }
     }
     f.push(csv_field(row.status.label()));
     f.push(row.forward_solves.to_string());
@@ -210,12 +249,13 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
     let trajectory = SpatialTrajectory::read(&args.trajectory)?;
     for c in &trajectory.ignored_columns {
         eprintln!(
-            "warning: {}: column {c:?} is not used by a spatial track (known: x_m, y_m, z_m, t_s)",
+            "warning: {}: column {c:?} is not used by a spatial track (known: x_m, y_m, z_m, t_s, dir_x, dir_y, dir_z)",
             trajectory.label
         );
     }
     let chambers = model.spec.chamber_limits_kpa().len();
     let timed = trajectory.points.iter().any(|p| p.t_s.is_some());
+    let pointing = trajectory.points.iter().any(|p| p.direction.is_some());
     let req = SpatialTrackRequest {
         model: &model,
         points: &trajectory.points,
@@ -227,7 +267,7 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
         "# ancf track: spatial robot {}, payload {} kg, pressures one per chamber, section by section\n{}",
         model.label,
         num(args.payload_kg),
-        csv_header(chambers, timed)
+        csv_header(chambers, timed, pointing)
     );
     let (mut csv, mut json) = match args.json {
         true => (None, Some(JsonRows::start(Sink::new(main), "points")?)),
@@ -258,7 +298,7 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
             ));
         }
         if let Some(c) = csv.as_mut() {
-            c.write(&csv_row(row, chambers, timed))?;
+            c.write(&csv_row(row, chambers, timed, pointing))?;
         }
         if let Some(j) = json.as_mut() {
             j.row(row)?;

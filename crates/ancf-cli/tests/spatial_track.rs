@@ -276,3 +276,164 @@ fn refusals_are_one_line_and_write_nothing() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("out of reach"), "{}", stderr(&o));
 }
+
+/// The three-section example and `ancf forward --json`'s tip and tangent (`tip_rotation`'s
+/// third column) at these pressures.
+fn forward_pose3(p: &[f64]) -> ([f64; 3], [f64; 3]) {
+    let list = p.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+    let v = json(&[
+        "forward",
+        "--robot",
+        &common::example("robots/spatial-three-section.toml"),
+        &format!("--pressures-kpa={list}"),
+        "--json",
+    ]);
+    let r = &v["tip_rotation"];
+    let d3 = [0, 1, 2].map(|i| r[i][2].as_f64().unwrap());
+    (vec3(&v["tip_m"]), d3)
+}
+
+fn angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let c = [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ];
+    (c[0] * c[0] + c[1] * c[1] + c[2] * c[2])
+        .sqrt()
+        .atan2(dot)
+        .to_degrees()
+}
+
+#[test]
+fn pointing_inverse_round_trip_through_forward() {
+    let robot = common::example("robots/spatial-three-section.toml");
+    for p in [
+        [60.0, 0.0, 20.0, 0.0, 80.0, 0.0, 0.0, 0.0, 40.0],
+        [0.0, 120.0, 0.0, 40.0, 0.0, 90.0, 30.0, 0.0, 0.0],
+    ] {
+        let (target, dir) = forward_pose3(&p);
+        // Any length: the direction is normalised.
+        let flag = format!(
+            "--direction={},{},{}",
+            2.0 * dir[0],
+            2.0 * dir[1],
+            2.0 * dir[2]
+        );
+        let v = json(&[
+            "inverse",
+            "--robot",
+            &robot,
+            &target_flag(target),
+            &flag,
+            "--json",
+        ]);
+        assert_eq!(v["status"], "ok");
+        let q: Vec<f64> = v["pressures_kpa"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(q.len(), 9);
+        assert!(q.iter().all(|x| (0.0..=200.0).contains(x)), "{q:?}");
+        assert!(v["direction_error_deg"].as_f64().unwrap() < 1e-7);
+        let reported = vec3(&v["tip_direction"]);
+        assert!(angle_deg(reported, dir) < 1e-7, "{reported:?} vs {dir:?}");
+        // Independent: the forward command at the inverse's pressures.
+        let (tip, d3) = forward_pose3(&q);
+        assert!(dist(tip, target) < 1e-9, "{tip:?} vs {target:?}");
+        assert!(angle_deg(d3, dir) < 1e-7, "{d3:?} vs {dir:?}");
+    }
+    // A position-only inverse has no direction keys.
+    let (target, _) = forward_pose3(&[50.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let v = json(&["inverse", "--robot", &robot, &target_flag(target), "--json"]);
+    assert!(v.get("tip_direction").is_none() && v.get("direction").is_none());
+}
+
+#[test]
+fn pointing_track_csv_has_the_direction_columns() {
+    let robot = common::example("robots/spatial-three-section.toml");
+    let poses: Vec<([f64; 3], [f64; 3])> = (0..4)
+        .map(|k| {
+            forward_pose3(&[
+                20.0 + 10.0 * k as f64,
+                0.0,
+                0.0,
+                0.0,
+                30.0,
+                0.0,
+                0.0,
+                0.0,
+                25.0,
+            ])
+        })
+        .collect();
+    let mut text = String::from("x_m,y_m,z_m,dir_x,dir_y,dir_z\n");
+    for (t, d) in &poses {
+        text += &format!("{},{},{},{},{},{}\n", t[0], t[1], t[2], d[0], d[1], d[2]);
+    }
+    let traj = write_scratch("pointing.csv", &text);
+    let out = scratch("pointing-pressures.csv");
+    let o = ancf(&[
+        "track",
+        traj.to_str().unwrap(),
+        "--robot",
+        &robot,
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(&out).unwrap();
+    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for name in ["tip_dir_x", "tip_dir_y", "tip_dir_z", "direction_error_deg"] {
+        col(name);
+    }
+    let mut rows = 0;
+    for (line, (t, d)) in lines.zip(&poses) {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |name: &str| f[col(name)].parse::<f64>().unwrap();
+        let p: Vec<f64> = (1..=9).map(|i| num(&format!("p{i}_kpa"))).collect();
+        let tip_dir = [num("tip_dir_x"), num("tip_dir_y"), num("tip_dir_z")];
+        assert!(angle_deg(tip_dir, *d) < 1e-7 && num("direction_error_deg") < 1e-7);
+        let (tip, d3) = forward_pose3(&p);
+        assert!(dist(tip, *t) < 1e-9 && angle_deg(d3, *d) < 1e-7, "{line}");
+        rows += 1;
+    }
+    assert_eq!(rows, 4);
+    // Two of the three direction columns, and a zero direction: one-line errors.
+    for (name, text, want) in [
+        (
+            "pointing-two.csv",
+            "x_m,y_m,z_m,dir_x,dir_y\n0,0,-0.45,0,0\n",
+            "dir_x, dir_y, dir_z go together",
+        ),
+        (
+            "pointing-zero.csv",
+            "x_m,y_m,z_m,dir_x,dir_y,dir_z\n0,0,-0.45,0,0,0\n",
+            "must be finite and non-zero",
+        ),
+    ] {
+        let traj = write_scratch(name, text);
+        let o = ancf(&["track", traj.to_str().unwrap(), "--robot", &robot]);
+        assert!(!o.status.success());
+        let e = stderr(&o);
+        assert!(e.contains(want) && e.trim().lines().count() == 1, "{e}");
+    }
+    let o = ancf(&[
+        "inverse",
+        "--robot",
+        &robot,
+        "--target-m=0,0,-0.45",
+        "--direction=0,0,0",
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--direction"),
+        "{}",
+        stderr(&o)
+    );
+    let _ = stdout(&o);
+}

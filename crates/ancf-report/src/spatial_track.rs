@@ -94,10 +94,12 @@ impl SpatialTrajectory {
         let dir_cols = match dir_cols {
             [Some(a), Some(b), Some(c)] => Some([a, b, c]),
             [None, None, None] => None,
-            _ => return Err(Error::invalid(format!(
+            _ => {
+                return Err(Error::invalid(format!(
                 "{}: the direction columns dir_x, dir_y, dir_z go together: give all three or none",
                 table.label
-            ))),
+            )))
+            }
         };
         let mut points = Vec::with_capacity(table.rows.len());
         let mut last_t: Option<f64> = None;
