@@ -1,11 +1,14 @@
-//! The spatial inverse: chamber pressures that put the tip at a 3-D point.
+//! The spatial inverse: chamber pressures that put the tip at a 3-D point, and (three
+//! sections) also point its tangent along a direction.
 //!
 //! Two three-chamber sections give six pressures for three tip equations, so the inverse is
 //! redundant. The criterion that picks one answer: the least `Σ (pᵢ / p_max,i)²` among the
 //! pressures with `0 ≤ pᵢ ≤ p_max,i` (one regulator per chamber, each with its limit) that
 //! put the tip on the target. It is smooth (Newton-friendly), uses opposing chambers as
 //! little as possible (no co-contraction), and spreads the load over the chambers in
-//! proportion to their limits.
+//! proportion to their limits. [`SpatialInverse::solve_pointing`] adds two equations, the
+//! tip tangent `d₃` on a unit direction (the roll about it stays free): nine pressures of
+//! three three-chamber sections for five equations.
 //!
 //! # Method
 //!
@@ -16,22 +19,30 @@
 //! minimise `|x|²` subject to `A x = d` (`A = J diag(p_max)`, `d = e + A x₀`) and
 //! `0 ≤ x ≤ 1`. Its optimality conditions say `x = clamp(Aᵀλ, 0, 1)` with `λ` the root of
 //! the piecewise-linear `A clamp(Aᵀλ, 0, 1) = d`: the gradient of a convex, piecewise
-//! quadratic dual in three unknowns, minimised by Newton's method on the pieces (a full step
+//! quadratic dual with one unknown per equation (at most six), minimised by Newton's method on the pieces (a full step
 //! that keeps the set of free chambers is exact, so it ends in finitely many steps; a
 //! backtracking line search makes it global). A Tikhonov term `ε |λ|²` (ε at rounding level)
 //! keeps the dual solvable when the linearised target is out of reach: the step then goes
-//! to the nearest reachable point. The step is damped (at most a quarter of each limit) and
+//! to the nearest reachable point. That step (the identity step) fixes the active set; the
+//! step taken has the curvature of the Lagrangian too (`λᵀ ∂²tip/∂p²`, by a damped BFGS
+//! update kept from point to point), so the null-space iteration converges quadratically,
+//! not linearly. The step is damped (at most a quarter of each limit) and
 //! backtracked on the tip distance, so it stays on the branch of the start. At the fixed
 //! point the tip is on the target and the pressures satisfy the KKT conditions of the
 //! criterion. A target the arm cannot reach stops where the distance stops decreasing and is
-//! reported as [`SpatialInverseError::Unreachable`] with that closest distance.
+//! reported as [`SpatialInverseError::Unreachable`] with that closest distance, after a
+//! continuation along the straight path from the start's pose has failed too. A cold
+//! answer is checked for a lower minimum (a target on a symmetry plane of the chambers
+//! keeps an iteration from zero pressure on that plane).
 //!
 //! # Trajectories
 //!
 //! [`SpatialInverse::solve`] starts from the previous point's pressures and equilibrium (the
 //! forward solver's warm start), so neighbouring targets get neighbouring pressures and the
 //! arm stays on its branch; the first solve, or one after [`SpatialInverse::reset`], starts
-//! from zero pressure (the criterion's minimum). A refused target changes nothing.
+//! from zero pressure (the criterion's minimum). A refused target changes nothing: the
+//! solver is not copied before a solve (too much stack for a microcontroller); its state is
+//! restored by solving the previous answer's pressures again.
 
 use core::fmt;
 
