@@ -11,10 +11,12 @@
 //! - a symmetric target from zero pressure ends on the lower, asymmetric minimum, not the
 //!   symmetric KKT point.
 //!
-//! Known gaps (left as findings): the horizontal arm's vertical circle of 1.5 cm radius
-//! stops 0.2 mm short at point 61 of 120 (the linearised step has no solution in the box:
-//! multipliers ~1e11), and one cold solve of the horizontal arm (limits test's target)
-//! stops 4.8 mm short; the horizontal arm passes the round trips.
+//! Findings: the horizontal arm's vertical circle of 1.5 cm radius, which stops 0.2 mm short
+//! at point 61 of 120, leaves the arm's workspace there (every start ends at the same
+//! closest distance; a test); the horizontal arm's tip with two chambers at their limits
+//! (the limits test's target) is not reached from zero pressure (the direct solve stops
+//! 0.24 m short, as before the curvature; the continuation gets within 9 mm). The
+//! horizontal arm passes the round trips.
 //!
 //! `cargo test --release -p ancf-core --test spatial_inverse -- --nocapture` for numbers.
 
@@ -348,7 +350,7 @@ fn limits_are_respected_exactly() {
     in_bounds(p);
     assert!(p.contains(&LIMIT), "no chamber at its limit: {p:?}");
     assert!(sol.distance_m <= 1e-9);
-    // (The horizontal arm is left out here: its cold solve of this target stops 4.8 mm short,
+    // (The horizontal arm is left out here: its cold solve of this target is not reached,
     // see the module notes.)
     {
         let robot = hanging();
@@ -443,9 +445,9 @@ fn unreachable_and_bad_targets_are_refused_and_change_nothing() {
 
 #[test]
 fn circle_is_tracked_continuously_and_closes() {
-    // The hanging arm only: the horizontal arm's vertical circle (1.5 cm) stops 0.2 mm short
-    // at point 61 of 120, where the linearised step has no solution in the box (see the
-    // module notes).
+    // The hanging arm only: the horizontal arm's vertical circle (1.5 cm) leaves its
+    // workspace at point 61 of 120 (see the test below), and the smaller circles tried
+    // (1 to 2 cm, 8 to 20 mm from the tip) leave it too.
     for (name, robot) in [("hanging", hanging())] {
         let straight = tip(&mut SpatialSolver::new(robot), &[0.0; 6]);
         // A circle of radius 4 cm across the arm's base tangent, 8 mm closer to the base than
@@ -573,4 +575,61 @@ fn symmetric_target_from_zero_pressure_finds_the_lower_minimum() {
     );
     let mirror = [p[0], p[2], p[1], p[3], p[5], p[4]];
     assert!((tip(&mut SpatialSolver::new(robot), &mirror) - target).norm() <= 1e-9);
+}
+
+/// The horizontal arm's vertical circle (1.5 cm, 8 mm closer to the base than the tip at
+/// zero pressure), long listed as "stops 0.2 mm short at point 61 of 120": that point is
+/// outside the arm's workspace, not missed by the solver. 20 warm starts (the inverse first
+/// put at random reachable poses) all end `Unreachable` at the same closest distance (within
+/// 2 %), and
+/// 500 random pressures come no closer.
+#[test]
+fn horizontal_circle_point_61_is_out_of_reach_from_every_start() {
+    let robot = horizontal();
+    let straight = tip(&mut SpatialSolver::new(robot), &[0.0; 6]);
+    let a = 0.5 + 2.0 * std::f64::consts::PI * 61.0 / 120.0;
+    let target =
+        straight - Vector3::x() * 0.008 + (Vector3::y() * a.cos() + Vector3::z() * a.sin()) * 0.015;
+    let mut rng = Rng(61);
+    let mut closest = Vec::new();
+    for _ in 0..20 {
+        let p: Vec<f64> = (0..6)
+            .map(|_| {
+                if rng.unit() < 0.5 {
+                    0.0
+                } else {
+                    100.0 * rng.unit()
+                }
+            })
+            .collect();
+        let mut inv = inverse(robot);
+        inv.solve(tip(&mut SpatialSolver::new(robot), &p))
+            .expect("a reachable start");
+        match inv.solve(target) {
+            Err(SpatialInverseError::Unreachable { distance_m, .. }) => closest.push(distance_m),
+            other => panic!("from {p:?}: {other:?}"),
+        }
+    }
+    let lo = closest.iter().fold(f64::INFINITY, |m, d| m.min(*d));
+    let hi = closest.iter().fold(0.0f64, |m, d| m.max(*d));
+    let mut s = SpatialSolver::new(robot);
+    let mut sampled = f64::INFINITY;
+    for _ in 0..500 {
+        let p: Vec<f64> = (0..6)
+            .map(|_| {
+                if rng.unit() < 0.5 {
+                    0.0
+                } else {
+                    LIMIT * rng.unit() * rng.unit()
+                }
+            })
+            .collect();
+        if let Ok(sol) = s.solve(&p) {
+            sampled = sampled.min((sol.tip.position_m - target).norm());
+        }
+    }
+    println!("horizontal circle point 61: closest {lo:.4e}..{hi:.4e} m from 20 starts; 500 random pressures {sampled:.2e} m");
+    // The same closest pose, to the precision an unreachable solve stops at (2 %).
+    assert!(lo > 1e-4 && hi - lo < 0.02 * lo, "{closest:?}");
+    assert!(sampled >= lo, "{sampled}");
 }

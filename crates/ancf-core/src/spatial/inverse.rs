@@ -30,8 +30,9 @@
 //! backtracked on the tip distance, so it stays on the branch of the start. At the fixed
 //! point the tip is on the target and the pressures satisfy the KKT conditions of the
 //! criterion. A target the arm cannot reach stops where the distance stops decreasing and is
-//! reported as [`SpatialInverseError::Unreachable`] with that closest distance, after a
-//! continuation along the straight path from the start's pose has failed too. A cold
+//! reported as [`SpatialInverseError::Unreachable`] with that closest distance (from zero
+//! pressure, after a continuation along the straight path from the start's pose has failed
+//! too). A cold
 //! answer is checked for a lower minimum (a target on a symmetry plane of the chambers
 //! keeps an iteration from zero pressure on that plane).
 //!
@@ -343,10 +344,11 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             // answer may be a saddle of the criterion on the goal's level set.
             result = Ok(self.second_order(&goal, *sol));
         }
-        if let Err(SpatialInverseError::Unreachable { .. }) = result {
-            // Continuation: the goal approached in steps from the start's pose, each solve
-            // warm from the last (a far goal can stall where the linearised goal has no
-            // solution in the box, from a start the path avoids).
+        if let (Err(SpatialInverseError::Unreachable { .. }), None) = (&result, last) {
+            // Continuation, from zero pressure only: the goal approached in steps from the
+            // start's pose, each solve warm from the last (a far goal can stall where the
+            // linearised goal has no solution in the box, from a start the path avoids). A
+            // tracker's next point is close to its start, and should not jump branches.
             self.restore_state(hess, last);
             if let Some(sol) = self.continuation(&goal) {
                 result = Ok(sol);
