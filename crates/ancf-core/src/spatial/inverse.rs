@@ -820,7 +820,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                     && pred0 <= T::default_epsilon().sqrt() * c(1e-2) * (T::one() + sq(&x0)))
             {
                 if dist <= tol {
-                    return Ok(self.polish(goal, p, eq, dist, solves));
+                    return Ok(self.polish(goal, p, eq, solves));
                 }
                 return Err(self.unreachable(goal, &eq));
             }
@@ -885,7 +885,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 eq = self.solver.solve(&p[..n])?;
                 solves += 1;
                 if dist <= tol {
-                    return Ok(self.polish(goal, p, eq, dist, solves));
+                    return Ok(self.polish(goal, p, eq, solves));
                 }
                 return Err(self.unreachable(goal, &eq));
             }
@@ -896,7 +896,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             }
         }
         if dist <= tol {
-            return Ok(self.polish(goal, p, eq, dist, solves));
+            return Ok(self.polish(goal, p, eq, solves));
         }
         Err(self.unreachable(goal, &eq))
     }
@@ -966,7 +966,6 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         goal: &Goal<T>,
         p: [T; P],
         eq: SpatialSolution<T>,
-        dist: T,
         solves: usize,
     ) -> SpatialInverseSolution<T> {
         let n = self.count;
@@ -979,7 +978,6 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 snapped[j] = self.limit[j];
             }
         }
-        let _ = dist;
         if snapped[..n] != p[..n] {
             if let Ok(next) = self.solver.solve(&snapped[..n]) {
                 if self.miss(goal, &next).dist <= self.tolerance_m {
