@@ -356,7 +356,12 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         }
         match result {
             Ok(sol) => {
-                self.last = Some((sol.pressures, sol.equilibrium));
+                // The solver is at the answer (its sensitivity starts the next solve), or, if
+                // it could not be put back there, the next solve starts from zero pressure.
+                self.last = self
+                    .solver
+                    .tip_pressure_jacobian()
+                    .map(|_| (sol.pressures, sol.equilibrium));
                 Ok(sol)
             }
             Err(e) => {
@@ -379,17 +384,27 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             self.solver.reset();
             return;
         };
+        if self.put_solver_at(&p, &eq).is_none() {
+            self.solver.reset();
+            self.last = None;
+        }
+    }
+
+    /// Solves `p` again (warm from wherever the solver is, else cold) and returns the
+    /// equilibrium if its tip is `eq`'s within the tolerance (the same branch); `None`, with
+    /// the solver in some other state, if neither is.
+    fn put_solver_at(&mut self, p: &[T; P], eq: &SpatialSolution<T>) -> Option<SpatialSolution<T>> {
         let n = self.count;
         let tol = self.tolerance_m;
         let same = |s: &SpatialSolution<T>| (s.tip.position_m - eq.tip.position_m).norm() <= tol;
-        if matches!(self.solver.solve(&p[..n]), Ok(s) if same(&s)) {
-            return;
+        match self.solver.solve(&p[..n]) {
+            Ok(s) if same(&s) => return Some(s),
+            _ => {}
         }
-        if matches!(self.solver.solve_cold(&p[..n]), Ok(s) if same(&s)) {
-            return;
+        match self.solver.solve_cold(&p[..n]) {
+            Ok(s) if same(&s) => Some(s),
+            _ => None,
         }
-        self.solver.reset();
-        self.last = None;
     }
 
     /// The check of a cold answer (the solver's state at it) for a lower minimum nearby:
@@ -464,6 +479,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         let f_star = sol.objective;
         let mut solves = sol.forward_solves;
         let mut best = sol;
+        let hess = self.hess;
         // At most [`SADDLE_DIRECTIONS`] directions, both ways; the first lower answer ends it.
         let dirs = m.min(count)..count.min(m + SADDLE_DIRECTIONS);
         'probes: for v in &q[dirs] {
@@ -492,19 +508,16 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 }
             }
         }
+        if best.objective >= sol.objective {
+            best = sol;
+            self.hess = hess;
+        }
         // The probes moved the solver's state: back to the answer (the next solve starts
-        // there), warm from next to it.
+        // there; the caller checks that it did).
         solves += 1;
-        match self.solver.solve(&best.pressures[..n]) {
-            Ok(eq) => {
-                best.equilibrium = eq;
-                let miss = self.miss(goal, &eq);
-                best.distance_m = miss.position.norm();
-                best.direction_error_rad = goal.direction.map(|_| miss.angle);
-            }
-            Err(_) => {
-                self.solver.reset();
-            }
+        match self.put_solver_at(&best.pressures, &best.equilibrium) {
+            Some(eq) => best.equilibrium = eq,
+            None => self.solver.reset(),
         }
         best.forward_solves = solves;
         best
