@@ -1,11 +1,14 @@
-//! The spatial inverse: chamber pressures that put the tip at a 3-D point.
+//! The spatial inverse: chamber pressures that put the tip at a 3-D point, and (three
+//! sections) also point its tangent along a direction.
 //!
 //! Two three-chamber sections give six pressures for three tip equations, so the inverse is
 //! redundant. The criterion that picks one answer: the least `Σ (pᵢ / p_max,i)²` among the
 //! pressures with `0 ≤ pᵢ ≤ p_max,i` (one regulator per chamber, each with its limit) that
 //! put the tip on the target. It is smooth (Newton-friendly), uses opposing chambers as
 //! little as possible (no co-contraction), and spreads the load over the chambers in
-//! proportion to their limits.
+//! proportion to their limits. [`SpatialInverse::solve_pointing`] adds two equations, the
+//! tip tangent `d₃` on a unit direction (the roll about it stays free): nine pressures of
+//! three three-chamber sections for five equations.
 //!
 //! # Method
 //!
@@ -16,34 +19,56 @@
 //! minimise `|x|²` subject to `A x = d` (`A = J diag(p_max)`, `d = e + A x₀`) and
 //! `0 ≤ x ≤ 1`. Its optimality conditions say `x = clamp(Aᵀλ, 0, 1)` with `λ` the root of
 //! the piecewise-linear `A clamp(Aᵀλ, 0, 1) = d`: the gradient of a convex, piecewise
-//! quadratic dual in three unknowns, minimised by Newton's method on the pieces (a full step
+//! quadratic dual with one unknown per equation (at most six), minimised by Newton's method on the pieces (a full step
 //! that keeps the set of free chambers is exact, so it ends in finitely many steps; a
 //! backtracking line search makes it global). A Tikhonov term `ε |λ|²` (ε at rounding level)
 //! keeps the dual solvable when the linearised target is out of reach: the step then goes
-//! to the nearest reachable point. The step is damped (at most a quarter of each limit) and
+//! to the nearest reachable point. That step (the identity step) fixes the active set; the
+//! step taken has the curvature of the Lagrangian too (`λᵀ ∂²tip/∂p²`, by a damped BFGS
+//! update kept from point to point), so the null-space iteration converges quadratically,
+//! not linearly. The step is damped (at most a quarter of each limit) and
 //! backtracked on the tip distance, so it stays on the branch of the start. At the fixed
 //! point the tip is on the target and the pressures satisfy the KKT conditions of the
 //! criterion. A target the arm cannot reach stops where the distance stops decreasing and is
-//! reported as [`SpatialInverseError::Unreachable`] with that closest distance.
+//! reported as [`SpatialInverseError::Unreachable`] with that closest distance (from zero
+//! pressure, after a continuation along the straight path from the start's pose has failed
+//! too). A cold
+//! answer is checked for a lower minimum (a target on a symmetry plane of the chambers
+//! keeps an iteration from zero pressure on that plane).
 //!
 //! # Trajectories
 //!
 //! [`SpatialInverse::solve`] starts from the previous point's pressures and equilibrium (the
 //! forward solver's warm start), so neighbouring targets get neighbouring pressures and the
 //! arm stays on its branch; the first solve, or one after [`SpatialInverse::reset`], starts
-//! from zero pressure (the criterion's minimum). A refused target changes nothing.
+//! from zero pressure (the criterion's minimum). A refused target changes nothing: the
+//! solver is not copied before a solve (too much stack for a microcontroller); its state is
+//! restored by solving the previous answer's pressures again.
 
 use core::fmt;
 
 use nalgebra::{RealField, Vector3};
 
 use super::robot::{SpatialError, SpatialRobot};
-use super::solver::{SpatialSolution, SpatialSolver, MAX_SPATIAL_PRESSURES};
+use super::solver::{SpatialSolution, SpatialSolver, TipPressureJacobian, MAX_SPATIAL_PRESSURES};
 use crate::scalar::c;
 
 const P: usize = MAX_SPATIAL_PRESSURES;
+/// Most equations of a linearised goal: three of position and two of pointing (six leaves
+/// room for a full orientation).
+const M: usize = 6;
 /// Outer (forward solve) iterations before giving up.
 const MAX_ITERATIONS: usize = 100;
+/// The probe step of the check of a cold answer for a lower minimum, as a fraction of the
+/// limits (the hanging arm's symmetric pair of minima lie 0.16–0.26 apart).
+const SADDLE_PROBE: f64 = 0.25;
+/// Null-space directions the check probes (each both ways).
+const SADDLE_DIRECTIONS: usize = 2;
+/// Steps of a continuation (that retries a goal a direct solve could not reach) at its
+/// first step length; it may take four times as many.
+const CONTINUATION_STEPS: usize = 4;
+/// The shortest continuation step, as a fraction of the way.
+const CONTINUATION_MIN_STEP: f64 = 1.0 / 64.0;
 /// Dual Newton steps of one linearised problem (each piece's step is exact; this bounds
 /// the line-search fallback).
 const QP_ITERATIONS: usize = 40;
@@ -68,11 +93,16 @@ pub enum SpatialInverseError {
     },
     /// The target or the tolerance is not finite (m), or the tolerance is not positive.
     InvalidTarget,
-    /// No pressures within the limits reach the target from this branch.
+    /// No pressures within the limits reach the target (and direction) from this branch.
     Unreachable {
-        /// The closest tip-to-target distance reached, m.
+        /// The tip-to-target distance at the closest pose reached, m.
         distance_m: f64,
+        /// For a pointing solve, the angle between the tip tangent and the direction at
+        /// that pose, rad (`None` for a position-only solve).
+        angle_rad: Option<f64>,
     },
+    /// The pointing direction is zero or not finite.
+    InvalidDirection,
     /// The tangent at an equilibrium on the way is singular (no sensitivity).
     Singular,
 }
@@ -92,10 +122,24 @@ impl fmt::Display for SpatialInverseError {
             SpatialInverseError::InvalidTarget => {
                 write!(f, "the target must be finite (m) and the tolerance finite and > 0 m")
             }
-            SpatialInverseError::Unreachable { distance_m } => write!(
+            SpatialInverseError::Unreachable {
+                distance_m,
+                angle_rad: None,
+            } => write!(
                 f,
                 "target out of reach within the pressure limits: closest tip distance {distance_m:.3e} m"
             ),
+            SpatialInverseError::Unreachable {
+                distance_m,
+                angle_rad: Some(a),
+            } => write!(
+                f,
+                "pose out of reach within the pressure limits: closest tip distance {distance_m:.3e} m, direction off by {:.3e} deg",
+                a.to_degrees()
+            ),
+            SpatialInverseError::InvalidDirection => {
+                write!(f, "the pointing direction must be finite and non-zero")
+            }
             SpatialInverseError::Singular => {
                 write!(f, "singular tangent on the way to the target")
             }
@@ -118,6 +162,9 @@ pub struct SpatialInverseSolution<T: RealField + Copy> {
     pub equilibrium: SpatialSolution<T>,
     /// Tip-to-target distance, m.
     pub distance_m: T,
+    /// For a pointing solve ([`SpatialInverse::solve_pointing`]), the angle between the tip
+    /// tangent `d₃` and the direction, rad; `None` for a position-only solve.
+    pub direction_error_rad: Option<T>,
     /// The criterion `Σ (pᵢ / p_max,i)²`.
     pub objective: T,
     /// Forward solves taken (outer iterations plus line-search trials).
@@ -131,7 +178,34 @@ impl<T: RealField + Copy> SpatialInverseSolution<T> {
     }
 }
 
-/// Position inverse and tracker of a spatial arm: see the module documentation.
+/// What a solve aims at: the tip position and, for a pointing solve, the unit direction of
+/// the tip tangent.
+#[derive(Clone, Copy, Debug)]
+struct Goal<T: RealField + Copy> {
+    target: Vector3<T>,
+    direction: Option<Vector3<T>>,
+}
+
+/// A linearised goal: the rows `A`, the residual `e`, the row count and the basis of the
+/// direction rows.
+type Linearised<T> = ([[T; P]; M], [T; M], usize, [Vector3<T>; 2]);
+
+/// How far an equilibrium's tip is from a [`Goal`].
+#[derive(Clone, Copy, Debug)]
+struct Miss<T: RealField + Copy> {
+    /// `target − tip`, m.
+    position: Vector3<T>,
+    /// The angle from the tip tangent to the direction, rad (0 without one).
+    angle: T,
+    /// The rotation vector (perpendicular to `d₃`) that turns `d₃` onto the direction.
+    rotation: Vector3<T>,
+    /// `√(|position|² + (2L angle)²)` with `L` the arm's length, m: one number for the
+    /// merit and the tolerance.
+    dist: T,
+}
+
+/// Position (and pointing) inverse and tracker of a spatial arm: see the module
+/// documentation.
 #[derive(Clone, Debug)]
 pub struct SpatialInverse<T: RealField + Copy> {
     solver: SpatialSolver<T>,
@@ -140,6 +214,15 @@ pub struct SpatialInverse<T: RealField + Copy> {
     /// The previous answer's pressures and equilibrium (the solver's state is at it).
     last: Option<([T; P], SpatialSolution<T>)>,
     tolerance_m: T,
+    /// The arm's length, m.
+    reach_m: T,
+    /// Twice the arm's length, m: the lever that turns a direction error into metres (so
+    /// the default tolerance, `0.1 √ε L`, holds the direction to `0.05 √ε` rad, 7.5·10⁻¹⁰
+    /// in `f64`, as tight as the position relative to the length).
+    lever_m: T,
+    /// Quasi-Newton estimate of the Hessian of the Lagrangian in the scaled pressures
+    /// (`2I` for the criterion alone), kept from point to point along a trajectory.
+    hess: [[T; P]; P],
 }
 
 impl<T: RealField + Copy> SpatialInverse<T> {
@@ -161,17 +244,22 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             }
             limit[j] = l;
         }
-        let tolerance_m = robot.length_m() * T::default_epsilon().sqrt() * c(1e-1);
+        let reach_m = robot.length_m();
+        let tolerance_m = reach_m * T::default_epsilon().sqrt() * c(1e-1);
         Ok(SpatialInverse {
             solver: SpatialSolver::new(robot),
             limit,
             count,
             last: None,
             tolerance_m,
+            reach_m,
+            lever_m: reach_m * c(2.0),
+            hess: identity2(),
         })
     }
 
-    /// The tip tolerance, m (finite, > 0).
+    /// The tip tolerance, m (finite, > 0). A pointing solve counts a direction error `α`
+    /// as `2 L α` (`L` the arm's length) in it.
     pub fn with_tolerance(mut self, m: T) -> Result<Self, SpatialInverseError> {
         if !(m.is_finite() && m > T::zero()) {
             return Err(SpatialInverseError::InvalidTarget);
@@ -193,6 +281,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     /// Forgets the previous point: the next solve starts from zero pressure, cold.
     pub fn reset(&mut self) {
         self.last = None;
+        self.hess = identity2();
         self.solver.reset();
     }
 
@@ -214,29 +303,474 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         if !target_m.iter().all(|x| x.is_finite()) {
             return Err(SpatialInverseError::InvalidTarget);
         }
-        let saved = self.solver.clone();
-        let result = self.run(target_m);
+        self.kept(Goal {
+            target: target_m,
+            direction: None,
+        })
+    }
+
+    /// Pressures that put the tip at `target_m` (global frame, m) with its tangent `d₃` along
+    /// `direction` (any finite non-zero vector; normalised) with the least criterion: five
+    /// equations (the roll about the direction stays free), so a three-section,
+    /// three-chamber arm has four pressures to spare. Same start, bounds and contract as
+    /// [`solve`](Self::solve); an arm with fewer chambers may try, the pose may just be out
+    /// of reach ([`SpatialInverseError::Unreachable`] with the closest distance and angle).
+    pub fn solve_pointing(
+        &mut self,
+        target_m: Vector3<T>,
+        direction: Vector3<T>,
+    ) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
+        if !target_m.iter().all(|x| x.is_finite()) {
+            return Err(SpatialInverseError::InvalidTarget);
+        }
+        // Scaled by its largest entry first, so huge finite vectors normalise too.
+        let big = direction.iter().fold(T::zero(), |m, x| m.max(x.abs()));
+        if !(direction.iter().all(|x| x.is_finite()) && big > T::zero()) {
+            return Err(SpatialInverseError::InvalidDirection);
+        }
+        let u = direction / big;
+        self.kept(Goal {
+            target: target_m,
+            direction: Some(u / u.norm()),
+        })
+    }
+
+    /// Runs a solve; keeps its answer as the next start, or restores the solver on error.
+    fn kept(&mut self, goal: Goal<T>) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
+        let (hess, last) = (self.hess, self.last);
+        let mut result = self.run(&goal);
+        if let (Ok(sol), None) = (&result, last) {
+            // From zero pressure a symmetric goal keeps the iteration on the symmetry: the
+            // answer may be a saddle of the criterion on the goal's level set.
+            result = Ok(self.second_order(&goal, *sol));
+        }
+        if let (Err(SpatialInverseError::Unreachable { .. }), None) = (&result, last) {
+            // Continuation, from zero pressure only: the goal approached in steps from the
+            // start's pose, each solve warm from the last (a far goal can stall where the
+            // linearised goal has no solution in the box, from a start the path avoids). A
+            // tracker's next point is close to its start, and should not jump branches.
+            self.restore_state(hess, last);
+            if let Some(sol) = self.continuation(&goal) {
+                result = Ok(sol);
+            }
+        }
         match result {
             Ok(sol) => {
-                self.last = Some((sol.pressures, sol.equilibrium));
+                // The solver is at the answer (its sensitivity starts the next solve), or, if
+                // it could not be put back there, the next solve starts from zero pressure.
+                self.last = self
+                    .solver
+                    .tip_pressure_jacobian()
+                    .map(|_| (sol.pressures, sol.equilibrium));
                 Ok(sol)
             }
             Err(e) => {
-                self.solver = saved;
+                self.restore_state(hess, last);
                 Err(e)
             }
         }
     }
 
-    fn run(
+    /// Puts the inverse back at a previous point (`W` and the last answer) after a solve
+    /// that failed. The solver is not copied before a solve (it is most of the inverse's
+    /// size: 19 KB in `f32`, too much stack for a microcontroller); instead its state is
+    /// restored by solving the previous answer's pressures again, warm from where the failed
+    /// solve left it, or else cold, and checked to give the same tip within the tolerance.
+    /// Should both miss (another branch), the next solve starts from zero pressure.
+    fn restore_state(&mut self, hess: [[T; P]; P], last: Option<([T; P], SpatialSolution<T>)>) {
+        self.hess = hess;
+        self.last = last;
+        let Some((p, eq)) = last else {
+            self.solver.reset();
+            return;
+        };
+        if self.put_solver_at(&p, &eq).is_none() {
+            self.solver.reset();
+            self.last = None;
+        }
+    }
+
+    /// Solves `p` again (warm from wherever the solver is, else cold) and returns the
+    /// equilibrium if its tip is `eq`'s within the tolerance (the same branch); `None`, with
+    /// the solver in some other state, if neither is.
+    fn put_solver_at(&mut self, p: &[T; P], eq: &SpatialSolution<T>) -> Option<SpatialSolution<T>> {
+        let n = self.count;
+        let tol = self.tolerance_m;
+        let same = |s: &SpatialSolution<T>| (s.tip.position_m - eq.tip.position_m).norm() <= tol;
+        match self.solver.solve(&p[..n]) {
+            Ok(s) if same(&s) => return Some(s),
+            _ => {}
+        }
+        match self.solver.solve_cold(&p[..n]) {
+            Ok(s) if same(&s) => Some(s),
+            _ => None,
+        }
+    }
+
+    /// The check of a cold answer (the solver's state at it) for a lower minimum nearby:
+    /// from zero pressure a goal on a symmetry plane of the chambers keeps the iteration on
+    /// it, where the answer can be a saddle or a worse local minimum of the criterion on the
+    /// goal's level set (0.180 against 0.153 on the hanging arm's 4 cm circle at 0°). The
+    /// SQP restarts from probes a step of [`SADDLE_PROBE`] of the limits either way along
+    /// the null space of the free chambers' rows (the level set's tangent), and the first
+    /// lower answer is taken. The state is left at the answer returned.
+    fn second_order(
         &mut self,
-        target: Vector3<T>,
-    ) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
+        goal: &Goal<T>,
+        sol: SpatialInverseSolution<T>,
+    ) -> SpatialInverseSolution<T> {
+        let n = self.count;
+        let zero = T::zero();
+        let Some(jac) = self.solver.tip_pressure_jacobian() else {
+            return sol;
+        };
+        let miss = self.miss(goal, &sol.equilibrium);
+        let (a, _, m) = self.linearise(goal, &miss, &sol.equilibrium, &jac);
+        let band = T::default_epsilon().sqrt();
+        let mut x = [zero; P];
+        let mut free = [false; P];
+        let mut nf = 0;
+        for j in 0..n {
+            x[j] = sol.pressures[j] / self.limit[j];
+            if x[j] > band && x[j] < T::one() - band {
+                free[j] = true;
+                nf += 1;
+            }
+        }
+        if nf <= m {
+            return sol;
+        }
+        // Orthonormal rows of A_F first, then the free unit vectors less their projections:
+        // what is left spans the null space.
+        let mut q = [[zero; P]; P];
+        let mut count = 0;
+        let candidates = (0..m)
+            .map(|r| (Some(r), 0))
+            .chain((0..n).map(|j| (None, j)));
+        for (row, j) in candidates {
+            let mut v = [zero; P];
+            match row {
+                Some(r) => {
+                    for k in 0..n {
+                        if free[k] {
+                            v[k] = a[r][k];
+                        }
+                    }
+                }
+                None if free[j] => v[j] = T::one(),
+                None => continue,
+            }
+            let size0 = v.iter().fold(zero, |s, x| s + *x * *x).sqrt();
+            for b in &q[..count] {
+                let dot = (0..n).fold(zero, |s, k| s + v[k] * b[k]);
+                for k in 0..n {
+                    v[k] -= dot * b[k];
+                }
+            }
+            let size = v.iter().fold(zero, |s, x| s + *x * *x).sqrt();
+            if size > size0 * c(1e-6) && count < P {
+                for k in 0..n {
+                    v[k] /= size;
+                }
+                q[count] = v;
+                count += 1;
+            }
+        }
+        let f_star = sol.objective;
+        let mut solves = sol.forward_solves;
+        let mut best = sol;
+        let hess = self.hess;
+        // At most [`SADDLE_DIRECTIONS`] directions, both ways; the first lower answer ends it.
+        let dirs = m.min(count)..count.min(m + SADDLE_DIRECTIONS);
+        'probes: for v in &q[dirs] {
+            for sign in [T::one(), -T::one()] {
+                let mut probe = [zero; P];
+                for j in 0..n {
+                    probe[j] = ((x[j] + v[j] * sign * c(SADDLE_PROBE))
+                        .max(zero)
+                        .min(T::one()))
+                        * self.limit[j];
+                }
+                solves += 1;
+                let Ok(eq) = self.solver.solve(&probe[..n]) else {
+                    continue;
+                };
+                // The SQP from the probe: a lower answer means the first was a saddle or a
+                // worse local minimum.
+                self.last = Some((probe, eq));
+                self.hess = identity2();
+                if let Ok(lower) = self.run(goal) {
+                    solves += lower.forward_solves;
+                    if lower.objective < best.objective - (T::one() + f_star) * c(1e-9) {
+                        best = lower;
+                        break 'probes;
+                    }
+                }
+            }
+        }
+        if best.objective >= sol.objective {
+            best = sol;
+            self.hess = hess;
+        }
+        // The probes moved the solver's state: back to the answer (the next solve starts
+        // there; the caller checks that it did).
+        solves += 1;
+        match self.put_solver_at(&best.pressures, &best.equilibrium) {
+            Some(eq) => best.equilibrium = eq,
+            None => self.solver.reset(),
+        }
+        best.forward_solves = solves;
+        best
+    }
+
+    /// The goal reached along the straight path from the start's pose (position;
+    /// direction normalised) in steps of at first a quarter of the way, halved after a step
+    /// that fails (down to [`CONTINUATION_MIN_STEP`]) and grown by half after one that
+    /// succeeds, each solved warm from the last; `None` if it stalls. Forward solves of all
+    /// steps are counted.
+    fn continuation(&mut self, goal: &Goal<T>) -> Option<SpatialInverseSolution<T>> {
+        let n = self.count;
+        let mut solves = 0;
+        let start = match self.last {
+            Some((_, eq)) => eq,
+            None => {
+                solves += 1;
+                let eq = self.solver.solve(&[T::zero(); P][..n]).ok()?;
+                self.last = Some(([T::zero(); P], eq));
+                eq
+            }
+        };
+        let r0 = start.tip.position_m;
+        let d0: Vector3<T> = start.tip.rotation.column(2).into_owned();
+        let (mut t, mut dt) = (T::zero(), c::<T>(0.25));
+        let mut trials = 0;
+        while trials < 4 * CONTINUATION_STEPS {
+            trials += 1;
+            let next = (t + dt).min(T::one());
+            let last_step = next >= T::one();
+            let direction = goal.direction.map(|u| {
+                let v = d0 + (u - d0) * next;
+                let size = v.norm();
+                // Through the opposite direction the path has no midpoint: go straight.
+                if last_step || size <= c(1e-3) {
+                    u
+                } else {
+                    v / size
+                }
+            });
+            let step = Goal {
+                target: if last_step {
+                    goal.target
+                } else {
+                    r0 + (goal.target - r0) * next
+                },
+                direction,
+            };
+            let (hess, last) = (self.hess, self.last);
+            match self.run(&step) {
+                Ok(mut sol) => {
+                    solves += sol.forward_solves;
+                    if last_step {
+                        sol.forward_solves = solves;
+                        return Some(sol);
+                    }
+                    self.last = Some((sol.pressures, sol.equilibrium));
+                    t = next;
+                    dt *= c(1.5);
+                }
+                Err(_) => {
+                    self.restore_state(hess, last);
+                    dt *= c(0.5);
+                    if dt < c(CONTINUATION_MIN_STEP) {
+                        return None;
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    /// The tip's miss of `goal` at `eq`.
+    fn miss(&self, goal: &Goal<T>, eq: &SpatialSolution<T>) -> Miss<T> {
+        let position = goal.target - eq.tip.position_m;
+        let zero = T::zero();
+        let (angle, rotation) = match goal.direction {
+            None => (zero, Vector3::zeros()),
+            Some(u) => {
+                let d3: Vector3<T> = eq.tip.rotation.column(2).into_owned();
+                let axis = d3.cross(&u);
+                let (s, cs) = (axis.norm(), d3.dot(&u));
+                let angle = s.atan2(cs);
+                let rotation = if s > T::default_epsilon() * c(1e-3) {
+                    axis * (angle / s)
+                } else if cs >= zero {
+                    Vector3::zeros()
+                } else {
+                    // Exactly opposite: any axis across d₃ turns it by π.
+                    perpendicular(&d3) * angle
+                };
+                (angle, rotation)
+            }
+        };
+        let lever = self.lever_m * angle;
+        Miss {
+            position,
+            angle,
+            rotation,
+            dist: (position.norm_squared() + lever * lever).sqrt(),
+        }
+    }
+
+    /// The linearised goal at `eq` in the scaled pressures: `A δx = e` with `A` the tip's
+    /// rows (m per unit of `p/p_max`) and, for a pointing solve, two rows of `2L ∂θ/∂p`
+    /// across `d₃` along `b₁, b₂` (the roll about it is free); returns `(A, e, rows)`.
+    fn linearise(
+        &self,
+        goal: &Goal<T>,
+        miss: &Miss<T>,
+        eq: &SpatialSolution<T>,
+        jac: &TipPressureJacobian<T>,
+    ) -> ([[T; P]; M], [T; M], usize) {
+        let (a, e, m, _) = self.linearise_in(goal, miss, eq, jac);
+        (a, e, m)
+    }
+
+    /// [`linearise`](Self::linearise), also returning the basis `b₁, b₂` of the direction
+    /// rows.
+    fn linearise_in(
+        &self,
+        goal: &Goal<T>,
+        miss: &Miss<T>,
+        eq: &SpatialSolution<T>,
+        jac: &TipPressureJacobian<T>,
+    ) -> Linearised<T> {
+        let n = self.count;
+        let mut a = [[T::zero(); P]; M];
+        let mut e = [T::zero(); M];
+        for r in 0..3 {
+            for j in 0..n {
+                a[r][j] = jac.position_m_kpa[r][j] * self.limit[j];
+            }
+            e[r] = miss.position[r];
+        }
+        if goal.direction.is_none() {
+            return (a, e, 3, [Vector3::zeros(); 2]);
+        }
+        let d3: Vector3<T> = eq.tip.rotation.column(2).into_owned();
+        let size = miss.rotation.norm();
+        let b1 = if size > T::zero() {
+            miss.rotation / size
+        } else {
+            perpendicular(&d3)
+        };
+        let b2 = d3.cross(&b1);
+        let l = self.lever_m;
+        for (k, b) in [b1, b2].iter().enumerate() {
+            for j in 0..n {
+                let dt = Vector3::new(
+                    jac.rotation_rad_kpa[0][j],
+                    jac.rotation_rad_kpa[1][j],
+                    jac.rotation_rad_kpa[2][j],
+                );
+                a[3 + k][j] = l * b.dot(&dt) * self.limit[j];
+            }
+            e[3 + k] = l * b.dot(&miss.rotation);
+        }
+        (a, e, 5, [b1, b2])
+    }
+
+    /// Damped BFGS update (Powell) of the Lagrangian's Hessian `W` (scaled pressures) from
+    /// the step `x_p → x₁`: `y = ∇ₓL(x₁, ν) − ∇ₓL(x_p, ν)` with `∇ₓL = 2x − Aᵀν`, `ν = 2λ`
+    /// the identity step's multiplier at `x₁`, and both gradients of the same functions: the
+    /// tip position and, for pointing, `wₖ · d₃` with `wₖ = bₖ × d₃(x₁)` (whose gradient at
+    /// `x₁` is the direction row `bₖ · ∂θ/∂p`). The multiplier-weighted curvature of the tip
+    /// equations is what makes the SQP's null-space iteration quadratic rather than linear.
+    #[allow(clippy::too_many_arguments)]
+    fn update_curvature(
+        &mut self,
+        xp: &[T; P],
+        jp: &TipPressureJacobian<T>,
+        d3p: &Vector3<T>,
+        x1: &[T; P],
+        a1: &[[T; P]; M],
+        m: usize,
+        basis: &[Vector3<T>; 2],
+        d3: &Vector3<T>,
+        lam: &[T; M],
+    ) {
+        let n = self.count;
+        let zero = T::zero();
+        let mut st = [zero; P];
+        let mut big = zero;
+        for j in 0..n {
+            st[j] = x1[j] - xp[j];
+            big = big.max(st[j].abs());
+        }
+        if big <= T::default_epsilon().sqrt() * c(1e-2) {
+            return;
+        }
+        let mut a0 = [[zero; P]; M];
+        for r in 0..3 {
+            for j in 0..n {
+                a0[r][j] = jp.position_m_kpa[r][j] * self.limit[j];
+            }
+        }
+        for k in 0..m.saturating_sub(3) {
+            let wk = basis[k].cross(d3);
+            let row = d3p.cross(&wk) * self.lever_m;
+            for j in 0..n {
+                a0[3 + k][j] = (row.x * jp.rotation_rad_kpa[0][j]
+                    + row.y * jp.rotation_rad_kpa[1][j]
+                    + row.z * jp.rotation_rad_kpa[2][j])
+                    * self.limit[j];
+            }
+        }
+        let two = c::<T>(2.0);
+        let mut y = [zero; P];
+        for j in 0..n {
+            let mut v = two * st[j];
+            for r in 0..m {
+                v -= two * lam[r] * (a1[r][j] - a0[r][j]);
+            }
+            y[j] = v;
+        }
+        let w = &mut self.hess;
+        let mut ws = [zero; P];
+        for i in 0..n {
+            for j in 0..n {
+                ws[i] += w[i][j] * st[j];
+            }
+        }
+        let sws = (0..n).fold(zero, |a, i| a + st[i] * ws[i]);
+        let mut sy = (0..n).fold(zero, |a, i| a + st[i] * y[i]);
+        if !(sws.is_finite() && sy.is_finite()) || sws <= zero {
+            return;
+        }
+        // Powell's damping keeps W positive definite: y is pulled towards W s when the
+        // curvature along s is small or negative.
+        if sy < c::<T>(0.2) * sws {
+            let th = c::<T>(0.8) * sws / (sws - sy);
+            for i in 0..n {
+                y[i] = th * y[i] + (T::one() - th) * ws[i];
+            }
+            sy = (0..n).fold(zero, |a, i| a + st[i] * y[i]);
+        }
+        if !sy.is_finite() || sy <= zero {
+            return;
+        }
+        for i in 0..n {
+            for j in 0..n {
+                w[i][j] += y[i] * y[j] / sy - ws[i] * ws[j] / sws;
+            }
+        }
+    }
+
+    fn run(&mut self, goal: &Goal<T>) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
         let n = self.count;
         let tol = self.tolerance_m;
         let step_tol = T::default_epsilon().sqrt() * c(1e-1);
         let reg = {
-            let l = self.solver.robot().length_m();
+            let l = self.reach_m;
             l * l * T::default_epsilon() * c(10.0)
         };
         let lim = self.limit;
@@ -254,7 +788,9 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             Some((p, eq)) => (p, eq, 0),
             None => ([T::zero(); P], self.solver.solve(&[T::zero(); P][..n])?, 1),
         };
-        let mut dist = (target - eq.tip.position_m).norm();
+        let mut dist = self.miss(goal, &eq).dist;
+        // The previous iterate's scaled pressures, sensitivity and tangent (for `W`).
+        let mut prev: Option<([T; P], TipPressureJacobian<T>, Vector3<T>)> = None;
         // Penalty of the exact merit `|x|² + μ |target − tip|`: 1.5 times the multiplier's
         // size (of `|x|²`, so `2|λ|`) at each step, so the SQP step descends it. Set afresh
         // each step: one far, out-of-reach linearisation (huge `λ`) would otherwise leave a
@@ -265,43 +801,43 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 .tip_pressure_jacobian()
                 .ok_or(SpatialInverseError::Singular)?;
             let x0 = scaled(&p);
-            let mut a = [[T::zero(); P]; 3];
-            for (r, row) in a.iter_mut().enumerate() {
+            let miss = self.miss(goal, &eq);
+            let (a, e, m, basis) = self.linearise_in(goal, &miss, &eq, &jac);
+            // d = e + A x₀: the linearised goal `A x = d`.
+            let mut d = e;
+            for r in 0..m {
                 for j in 0..n {
-                    row[j] = jac.position_m_kpa[r][j] * lim[j];
+                    d[r] += a[r][j] * x0[j];
                 }
             }
-            // d = e + A x₀: the linearised tip equation `A x = d`.
-            let lin = |e: Vector3<T>, x: &[T; P]| {
-                let mut d = [e.x, e.y, e.z];
-                for r in 0..3 {
-                    for j in 0..n {
-                        d[r] += a[r][j] * x[j];
-                    }
-                }
-                d
-            };
-            let e = target - eq.tip.position_m;
-            let (x, lam) = box_min_norm(&a, &lin(e, &x0), &[T::zero(); P], n, reg);
-            let mut smax = T::zero();
+            // The step without curvature: its active set and multiplier.
+            let (xi, lam) = box_min_norm(&a, &d, m, &[T::zero(); P], n, reg);
+            let d3: Vector3<T> = eq.tip.rotation.column(2).into_owned();
+            if let Some((xp, jp, d3p)) = prev.take() {
+                self.update_curvature(&xp, &jp, &d3p, &x0, &a, m, &basis, &d3, &lam);
+            }
+            // The step with it, on that active set (the identity step if it fails).
+            let x = curved_step(&self.hess, &a, &d, m, &x0, &xi, n, reg).unwrap_or(xi);
+            let (mut smax, mut smax_i) = (T::zero(), T::zero());
             for j in 0..n {
                 smax = smax.max((x[j] - x0[j]).abs());
+                smax_i = smax_i.max((xi[j] - x0[j]).abs());
             }
-            // Converged: no step, or on the target with at most `√ε / 100` (1.5·10⁻¹⁰ in
-            // `f64`) of the criterion left to gain, i.e. pressures within ~10⁻⁵ of their
-            // limits of the optimum: the null-space iteration converges only linearly, and a
-            // regulator resolves far less.
-            let pred0 = (sq(&x0) - sq(&x)).max(T::zero());
-            if smax <= step_tol
+            // Converged (first-order measures, from the identity step): no step, or on the
+            // target with at most `√ε / 100` (1.5·10⁻¹⁰ in `f64`) of the criterion left to
+            // gain on the linearised goal, i.e. pressures within ~10⁻⁵ of their limits of
+            // the optimum; a regulator resolves far less.
+            let pred0 = (sq(&x0) - sq(&xi)).max(T::zero());
+            if smax_i <= step_tol
                 || (dist <= tol
                     && pred0 <= T::default_epsilon().sqrt() * c(1e-2) * (T::one() + sq(&x0)))
             {
                 if dist <= tol {
-                    return Ok(self.polish(target, p, eq, dist, solves));
+                    return Ok(self.polish(goal, p, eq, solves));
                 }
-                return Err(self.unreachable(dist));
+                return Err(self.unreachable(goal, &eq));
             }
-            let lam_norm = (lam[0] * lam[0] + lam[1] * lam[1] + lam[2] * lam[2]).sqrt();
+            let lam_norm = lam[..m].iter().fold(T::zero(), |s, v| s + *v * *v).sqrt();
             let mu = lam_norm * c(3.0);
             let f0 = sq(&x0);
             let merit0 = f0 + mu * dist;
@@ -313,7 +849,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             let slope = slope.min(T::zero());
             // The criterion's predicted decrease and the restoration radius.
             let pred = (f0 - sq(&x)).max(T::zero());
-            let near = self.solver.robot().length_m() * c(1e-2);
+            let near = self.reach_m * c(1e-2);
             // Damped: at most a quarter of each limit per step, so the path stays on its
             // branch (a tracker's neighbouring point must not jump to another minimum).
             let mut alpha = T::one().min(c::<T>(0.25) / smax);
@@ -334,11 +870,11 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                     alpha *= c(0.5);
                     continue;
                 };
-                let mut cand = (trial, next, (target - next.tip.position_m).norm());
+                let mut cand = (trial, next, self.miss(goal, &next).dist);
                 // Near the target, restore the trial onto it first (feasible SQP): then the
                 // criterion alone decides, with no Maratos effect from the tip's curvature.
                 if dist <= near {
-                    self.restore(target, &mut cand, &mut solves, reg);
+                    self.restore(goal, &mut cand, &mut solves, reg);
                 }
                 let fc = sq(&scaled(&cand.0));
                 // Once on the target, only a lower criterion on the target counts (the merit's
@@ -352,6 +888,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 if ok {
                     (p, eq, dist) = cand;
                     accepted = true;
+                    prev = Some((x0, jac, d3));
                     break;
                 }
                 alpha *= c(0.5);
@@ -361,28 +898,28 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 eq = self.solver.solve(&p[..n])?;
                 solves += 1;
                 if dist <= tol {
-                    return Ok(self.polish(target, p, eq, dist, solves));
+                    return Ok(self.polish(goal, p, eq, solves));
                 }
-                return Err(self.unreachable(dist));
+                return Err(self.unreachable(goal, &eq));
             }
             if dist > tol && dist <= near {
                 let mut cand = (p, eq, dist);
-                self.restore(target, &mut cand, &mut solves, reg);
+                self.restore(goal, &mut cand, &mut solves, reg);
                 (p, eq, dist) = cand;
             }
         }
         if dist <= tol {
-            return Ok(self.polish(target, p, eq, dist, solves));
+            return Ok(self.polish(goal, p, eq, solves));
         }
-        Err(self.unreachable(dist))
+        Err(self.unreachable(goal, &eq))
     }
 
-    /// Newton corrections with the least change (`min |Δx|` subject to the linearised tip
-    /// equation, in the box) that put the tip of `cand` (pressures, equilibrium, distance)
-    /// on the target; each must halve the distance. Leaves the solver at `cand`.
+    /// Newton corrections with the least change (`min |Δx|` subject to the linearised goal,
+    /// in the box) that put the tip of `cand` (pressures, equilibrium, distance) on the
+    /// goal; each must halve the distance. Leaves the solver at `cand`.
     fn restore(
         &mut self,
-        target: Vector3<T>,
+        goal: &Goal<T>,
         cand: &mut ([T; P], SpatialSolution<T>, T),
         solves: &mut usize,
         reg: T,
@@ -400,24 +937,27 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             for j in 0..n {
                 xc[j] = cand.0[j] / lim[j];
             }
-            let mut a = [[T::zero(); P]; 3];
-            let e = target - cand.1.tip.position_m;
-            let mut d = [e.x, e.y, e.z];
-            for (r, row) in a.iter_mut().enumerate() {
+            let miss = self.miss(goal, &cand.1);
+            let (a, mut d, m) = self.linearise(goal, &miss, &cand.1, &jac);
+            for r in 0..m {
                 for j in 0..n {
-                    row[j] = jac.position_m_kpa[r][j] * lim[j];
-                    d[r] += row[j] * xc[j];
+                    d[r] += a[r][j] * xc[j];
                 }
             }
-            let (xs, _) = box_min_norm(&a, &d, &xc, n, reg);
+            let (xs, _) = box_min_norm(&a, &d, m, &xc, n, reg);
             let mut q = [T::zero(); P];
             for j in 0..n {
                 q[j] = (xs[j] * lim[j]).max(T::zero()).min(lim[j]);
             }
             *solves += 1;
             match self.solver.solve(&q[..n]) {
-                Ok(next) if (target - next.tip.position_m).norm() < cand.2 * c(0.5) => {
-                    *cand = (q, next, (target - next.tip.position_m).norm());
+                Ok(next) => {
+                    let d1 = self.miss(goal, &next).dist;
+                    if d1 < cand.2 * c(0.5) {
+                        *cand = (q, next, d1);
+                    } else {
+                        break;
+                    }
                 }
                 _ => break,
             }
@@ -436,10 +976,9 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     /// active bounds without landing on them.
     fn polish(
         &mut self,
-        target: Vector3<T>,
+        goal: &Goal<T>,
         p: [T; P],
         eq: SpatialSolution<T>,
-        dist: T,
         solves: usize,
     ) -> SpatialInverseSolution<T> {
         let n = self.count;
@@ -454,129 +993,281 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         }
         if snapped[..n] != p[..n] {
             if let Ok(next) = self.solver.solve(&snapped[..n]) {
-                let d1 = (target - next.tip.position_m).norm();
-                if d1 <= self.tolerance_m {
-                    return self.answer(snapped, next, d1, solves + 1);
+                if self.miss(goal, &next).dist <= self.tolerance_m {
+                    return self.answer(goal, snapped, next, solves + 1);
                 }
             }
             // Keep the solver's state at the answer (the next solve warm-starts there).
             if let Ok(back) = self.solver.solve(&p[..n]) {
-                return self.answer(p, back, dist, solves + 2);
+                return self.answer(goal, p, back, solves + 2);
             }
         }
-        self.answer(p, eq, dist, solves)
+        self.answer(goal, p, eq, solves)
     }
 
-    fn unreachable(&self, dist: T) -> SpatialInverseError {
+    fn unreachable(&self, goal: &Goal<T>, eq: &SpatialSolution<T>) -> SpatialInverseError {
+        let miss = self.miss(goal, eq);
         SpatialInverseError::Unreachable {
-            distance_m: dist.to_subset().unwrap_or(f64::NAN),
+            distance_m: miss.position.norm().to_subset().unwrap_or(f64::NAN),
+            angle_rad: goal
+                .direction
+                .map(|_| miss.angle.to_subset().unwrap_or(f64::NAN)),
         }
     }
 
     fn answer(
         &self,
+        goal: &Goal<T>,
         p: [T; P],
         eq: SpatialSolution<T>,
-        dist: T,
         solves: usize,
     ) -> SpatialInverseSolution<T> {
+        let miss = self.miss(goal, &eq);
         SpatialInverseSolution {
             pressures: p,
             count: self.count,
             equilibrium: eq,
-            distance_m: dist,
+            distance_m: miss.position.norm(),
+            direction_error_rad: goal.direction.map(|_| miss.angle),
             objective: self.objective(&p[..self.count]),
             forward_solves: solves,
         }
     }
 }
 
-/// The least `|x − x_c|²` with `A x = d` and `0 ≤ x ≤ 1` (`A` three rows, `n ≤` [`P`]
-/// columns) and its multiplier `λ`, through the dual: `x = clamp(x_c + Aᵀλ, 0, 1)` where `λ`
-/// minimises the convex, piecewise quadratic `φ(λ) = Σ ψ((x_c + Aᵀλ)ᵢ) − dᵀλ + ½ ε |λ|²`
-/// (`ψ' = clamp`). Newton's method on the
-/// pieces with an exact line search (`φ'` along a line is piecewise linear: its root is
-/// found between the sorted breakpoints), so a step that stays in its piece is the exact
-/// minimiser. When `A x = d` has no solution in the box, `ε` makes the answer the box point
-/// nearest to it in `|A x − d|` (to `O(ε)`).
+/// `2I`: the criterion's Hessian in the scaled pressures.
+fn identity2<T: RealField + Copy>() -> [[T; P]; P] {
+    let mut w = [[T::zero(); P]; P];
+    for (i, row) in w.iter_mut().enumerate() {
+        row[i] = c(2.0);
+    }
+    w
+}
+
+/// The SQP step with curvature: the least `2x₀ᵀδ + ½ δᵀWδ` subject to `A (x₀ + δ) = d`,
+/// with the chambers that the identity step `x_b` puts on a bound held there and the
+/// others free (the KKT system of the free set through its Schur complement
+/// `A_F W_FF⁻¹ A_Fᵀ`, `m × m`). A free chamber that leaves the box is held on the bound it
+/// crosses and the system solved again. `None` with fewer free chambers than equations or
+/// a singular system.
+#[allow(clippy::too_many_arguments)]
+fn curved_step<T: RealField + Copy>(
+    w: &[[T; P]; P],
+    a: &[[T; P]; M],
+    d: &[T; M],
+    m: usize,
+    x0: &[T; P],
+    xb: &[T; P],
+    n: usize,
+    reg: T,
+) -> Option<[T; P]> {
+    let zero = T::zero();
+    let one = T::one();
+    let mut held = [false; P];
+    let mut x = *x0;
+    for j in 0..n {
+        if xb[j] <= zero || xb[j] >= one {
+            held[j] = true;
+            x[j] = xb[j].max(zero).min(one);
+        }
+    }
+    for _ in 0..=n {
+        let mut f = [0usize; P];
+        let mut nf = 0;
+        for j in 0..n {
+            if !held[j] {
+                f[nf] = j;
+                nf += 1;
+            }
+        }
+        if nf < m {
+            return None;
+        }
+        // Free chambers start at x₀: residual r = d − A x and gradient g_F = 2x₀ + W_FB δ_B.
+        let mut xs = x;
+        for &j in &f[..nf] {
+            xs[j] = x0[j];
+        }
+        let mut r = *d;
+        for (rr, row) in r.iter_mut().zip(a).take(m) {
+            for j in 0..n {
+                *rr -= row[j] * xs[j];
+            }
+        }
+        let mut wff = [[zero; P]; P];
+        let mut g = [zero; P];
+        for (u, &i) in f[..nf].iter().enumerate() {
+            for (v, &j) in f[..nf].iter().enumerate() {
+                wff[u][v] = w[i][j];
+            }
+            let mut gi = c::<T>(2.0) * x0[i];
+            for j in 0..n {
+                if held[j] {
+                    gi += w[i][j] * (xs[j] - x0[j]);
+                }
+            }
+            g[u] = gi;
+        }
+        let l = cholesky(&wff, nf)?;
+        let z = cholesky_solve(&l, &g, nf)?;
+        let mut yc = [[zero; P]; M];
+        for r_ in 0..m {
+            let mut col = [zero; P];
+            for (u, &j) in f[..nf].iter().enumerate() {
+                col[u] = a[r_][j];
+            }
+            yc[r_] = cholesky_solve(&l, &col, nf)?;
+        }
+        let mut s = [[zero; M]; M];
+        let mut rhs = [zero; M];
+        for r1 in 0..m {
+            s[r1][r1] = reg;
+            rhs[r1] = r[r1];
+            for (u, &j) in f[..nf].iter().enumerate() {
+                rhs[r1] += a[r1][j] * z[u];
+                for r2 in 0..m {
+                    s[r1][r2] += a[r1][j] * yc[r2][u];
+                }
+            }
+        }
+        let nu = solve_spd(&s, &rhs, m)?;
+        let mut out = false;
+        for (u, &j) in f[..nf].iter().enumerate() {
+            let mut dj = -z[u];
+            for r_ in 0..m {
+                dj += yc[r_][u] * nu[r_];
+            }
+            let v = x0[j] + dj;
+            if !v.is_finite() {
+                return None;
+            }
+            if v < zero || v > one {
+                held[j] = true;
+                x[j] = v.max(zero).min(one);
+                out = true;
+            } else {
+                xs[j] = v;
+            }
+        }
+        if !out {
+            return Some(xs);
+        }
+    }
+    None
+}
+
+/// A unit vector across `v` (a unit vector): `v` crossed with the axis it is least along.
+fn perpendicular<T: RealField + Copy>(v: &Vector3<T>) -> Vector3<T> {
+    let (ax, ay, az) = (v.x.abs(), v.y.abs(), v.z.abs());
+    let e = if ax <= ay && ax <= az {
+        Vector3::x()
+    } else if ay <= az {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    let w = v.cross(&e);
+    w / w.norm()
+}
+
+/// The least `|x − x_c|²` with `A x = d` and `0 ≤ x ≤ 1` (`A` its first `m ≤` [`M`] rows,
+/// `n ≤` [`P`] columns) and its multiplier `λ`, through the dual: `x = clamp(x_c + Aᵀλ, 0,
+/// 1)` where `λ` minimises the convex, piecewise quadratic
+/// `φ(λ) = Σ ψ((x_c + Aᵀλ)ᵢ) − dᵀλ + ½ ε |λ|²` (`ψ' = clamp`) — `m` unknowns however many
+/// chambers. Newton's method on the pieces with an exact line search (`φ'` along a line is
+/// piecewise linear: its root is found between the sorted breakpoints), so a step that stays
+/// in its piece is the exact minimiser. When `A x = d` has no solution in the box, `ε` makes
+/// the answer the box point nearest to it in `|A x − d|` (to `O(ε)`).
 fn box_min_norm<T: RealField + Copy>(
-    a: &[[T; P]; 3],
-    d: &[T; 3],
+    a: &[[T; P]; M],
+    d: &[T; M],
+    m: usize,
     xc: &[T; P],
     n: usize,
     reg: T,
-) -> ([T; P], [T; 3]) {
+) -> ([T; P], [T; M]) {
     let zero = T::zero();
     let one = T::one();
     let clamp = |z: T| z.max(zero).min(one);
-    let z_of = |lam: &[T; 3]| {
+    let z_of = |lam: &[T; M]| {
         let mut z = [zero; P];
         for (j, zj) in z.iter_mut().enumerate().take(n) {
-            *zj = xc[j] + a[0][j] * lam[0] + a[1][j] * lam[1] + a[2][j] * lam[2];
+            let mut v = xc[j];
+            for r in 0..m {
+                v += a[r][j] * lam[r];
+            }
+            *zj = v;
         }
         z
     };
     let free_of = |z: &[T; P]| {
-        let mut m = 0u32;
+        let mut f = 0u32;
         for (j, zj) in z.iter().enumerate().take(n) {
             // Closed: at a kink either side's curvature is a valid generalised Hessian, and
             // counting the chamber keeps the Newton matrix from collapsing to `ε I`.
             if *zj >= zero && *zj <= one {
-                m |= 1 << j;
+                f |= 1 << j;
             }
         }
-        m
+        f
     };
     // Start from the unbounded answer, `λ = (A Aᵀ + ε I)⁻¹ (d − A x_c)`: the solution
     // whenever no bound is active.
-    let mut h = [[zero; 3]; 3];
-    for (r, row) in h.iter_mut().enumerate() {
+    let mut h = [[zero; M]; M];
+    for (r, row) in h.iter_mut().enumerate().take(m) {
         row[r] = reg;
-        for (s, v) in row.iter_mut().enumerate() {
+        for (s, v) in row.iter_mut().enumerate().take(m) {
             for j in 0..n {
                 *v += a[r][j] * a[s][j];
             }
         }
     }
     let mut dc = *d;
-    for (r, v) in dc.iter_mut().enumerate() {
+    for (r, v) in dc.iter_mut().enumerate().take(m) {
         for j in 0..n {
             *v -= a[r][j] * xc[j];
         }
     }
-    let mut lam = solve3(&h, &dc).unwrap_or([zero; 3]);
+    let mut lam = solve_spd(&h, &dc, m).unwrap_or([zero; M]);
     let mut z = z_of(&lam);
     for _ in 0..QP_ITERATIONS {
         let free = free_of(&z);
         // Gradient A clamp(z) − d + ε λ and Hessian A_F A_Fᵀ + ε I of the current piece.
-        let mut g = [zero; 3];
-        let mut h = [[zero; 3]; 3];
-        for r in 0..3 {
+        let mut g = [zero; M];
+        let mut h = [[zero; M]; M];
+        for r in 0..m {
             g[r] = reg * lam[r] - d[r];
             h[r][r] = reg;
         }
         for j in 0..n {
             let x = clamp(z[j]);
-            for r in 0..3 {
+            for r in 0..m {
                 g[r] += a[r][j] * x;
             }
             if free & (1 << j) != 0 {
-                for r in 0..3 {
-                    for s in 0..3 {
+                for r in 0..m {
+                    for s in 0..m {
                         h[r][s] += a[r][j] * a[s][j];
                     }
                 }
             }
         }
-        let Some(s) = solve3(&h, &g) else { break };
+        let Some(s) = solve_spd(&h, &g, m) else { break };
         // Along λ(t) = λ − t s: z_j(t) = z_j − t w_j and −φ'(t) = D(t), nonincreasing.
         let mut w = [zero; P];
         for (j, wj) in w.iter_mut().enumerate().take(n) {
-            *wj = a[0][j] * s[0] + a[1][j] * s[1] + a[2][j] * s[2];
+            let mut v = zero;
+            for r in 0..m {
+                v += a[r][j] * s[r];
+            }
+            *wj = v;
         }
-        let sd = s[0] * d[0] + s[1] * d[1] + s[2] * d[2];
-        let sl = s[0] * lam[0] + s[1] * lam[1] + s[2] * lam[2];
-        let ss = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+        let (mut sd, mut sl, mut ss) = (zero, zero, zero);
+        for r in 0..m {
+            sd += s[r] * d[r];
+            sl += s[r] * lam[r];
+            ss += s[r] * s[r];
+        }
         let dd = |t: T| {
             let mut acc = reg * (sl - t * ss) - sd;
             for j in 0..n {
@@ -635,14 +1326,14 @@ fn box_min_norm<T: RealField + Copy>(
             break;
         }
         let old = lam;
-        for r in 0..3 {
+        for r in 0..m {
             lam[r] -= s[r] * t;
         }
         z = z_of(&lam);
         // A full step that keeps the free set is the exact minimiser of this piece, hence of
         // the convex dual; a step that no longer moves λ ends the iteration too.
-        let moved = (0..3).fold(zero, |m, r| m.max((lam[r] - old[r]).abs()));
-        let size = (0..3).fold(zero, |m, r| m.max(lam[r].abs()));
+        let moved = (0..m).fold(zero, |mv, r| mv.max((lam[r] - old[r]).abs()));
+        let size = (0..m).fold(zero, |mv, r| mv.max(lam[r].abs()));
         if (free_of(&z) == free && (t - one).abs() <= c(1e-9))
             || moved <= size * T::default_epsilon()
         {
@@ -656,10 +1347,11 @@ fn box_min_norm<T: RealField + Copy>(
     (x, lam)
 }
 
-/// `H⁻¹ g` for a symmetric positive definite 3×3 `H` (Cholesky); `None` if it is not.
-fn solve3<T: RealField + Copy>(h: &[[T; 3]; 3], g: &[T; 3]) -> Option<[T; 3]> {
-    let mut l = [[T::zero(); 3]; 3];
-    for i in 0..3 {
+/// The Cholesky factor of the leading `m × m` block of a symmetric positive definite `H`;
+/// `None` if it is not.
+fn cholesky<T: RealField + Copy, const K: usize>(h: &[[T; K]; K], m: usize) -> Option<[[T; K]; K]> {
+    let mut l = [[T::zero(); K]; K];
+    for i in 0..m {
         for j in 0..=i {
             let mut s = h[i][j];
             for k in 0..j {
@@ -675,20 +1367,39 @@ fn solve3<T: RealField + Copy>(h: &[[T; 3]; 3], g: &[T; 3]) -> Option<[T; 3]> {
             }
         }
     }
-    let mut y = [T::zero(); 3];
-    for i in 0..3 {
+    Some(l)
+}
+
+/// `H⁻¹ g` from the factor `L` of [`cholesky`].
+fn cholesky_solve<T: RealField + Copy, const K: usize>(
+    l: &[[T; K]; K],
+    g: &[T; K],
+    m: usize,
+) -> Option<[T; K]> {
+    let mut y = [T::zero(); K];
+    for i in 0..m {
         let mut s = g[i];
         for k in 0..i {
             s -= l[i][k] * y[k];
         }
         y[i] = s / l[i][i];
     }
-    for i in (0..3).rev() {
+    for i in (0..m).rev() {
         let mut s = y[i];
-        for k in i + 1..3 {
+        for k in i + 1..m {
             s -= l[k][i] * y[k];
         }
         y[i] = s / l[i][i];
     }
     y.iter().all(|v| v.is_finite()).then_some(y)
+}
+
+/// `H⁻¹ g` for the leading `m × m` block of a symmetric positive definite `H`; `None` if
+/// it is not.
+fn solve_spd<T: RealField + Copy, const K: usize>(
+    h: &[[T; K]; K],
+    g: &[T; K],
+    m: usize,
+) -> Option<[T; K]> {
+    cholesky(h, m).and_then(|l| cholesky_solve(&l, g, m))
 }
