@@ -20,6 +20,8 @@
 //! [[section.chamber]]
 //! angle_deg = 0.0                         # around the axis, from d₁ towards d₂
 //! coefficient_m3 = 1.23e-6                # torque 1000·p·S N·m at p kPa
+//! # quadratic_m3_per_kpa = 0.0            # optional: torque 1000·p·(S + Q·p + C·p²)
+//! # cubic_m3_per_kpa2 = 0.0               # optional, default 0
 //! ```
 //!
 //! **Frames.** The base orientation is the active rotation from the global axes to the
@@ -35,17 +37,24 @@
 //! **Torsion.** `gj_n_m2` has no paper value; left out it is `EI / 1.5`: `GJ = EI/(1 + ν)`
 //! for a round isotropic section, and silicone is nearly incompressible (`ν ≈ 0.5`).
 //!
-//! The torque curves of the planar chambers (`quadratic_m3_per_kpa`, `cubic_m3_per_kpa2`)
-//! are refused: the spatial core models linear chambers only.
+//! **Torque curves.** A chamber's torque is `1000·p·(S + Q·p + C·p²)` N·m at `p` kPa, the
+//! planar chambers' curve (`docs/model.md`, "Chamber curves"): `coefficient_m3 = S`,
+//! `quadratic_m3_per_kpa = Q`, `cubic_m3_per_kpa2 = C` (default 0: linear, the same numbers
+//! bit for bit). The torque must grow on `[0, max_pressure_kpa]` (slope `S + 2Qp + 3Cp² > 0`
+//! at both ends and at the vertex), checked here since the limits are the file's; `Q` and `C`
+//! times `max_pressure_kpa` and its square are at most 10⁻² m³, as in planar files.
 
 use std::f64::consts::PI;
 use std::fmt::{self, Write as _};
 use std::path::Path;
 
 use ancf_core::nalgebra::Vector3;
-use ancf_core::{SpatialRobot, SpatialSection, MAX_SPATIAL_CHAMBERS, MAX_SPATIAL_SECTIONS};
+use ancf_core::{
+    Chamber, SpatialRobot, SpatialSection, MAX_SPATIAL_CHAMBERS, MAX_SPATIAL_SECTIONS,
+};
 use serde::{Deserialize, Serialize};
 
+use crate::ranges::MAX_CHAMBER_COEFFICIENT_M3;
 use crate::{num, RobotFileError};
 
 /// Gravity of a spatial file without `gravity_m_s2`, m/s²: down is −z.
@@ -153,6 +162,12 @@ pub struct ChamberFile {
     pub angle_deg: f64,
     /// Torque coefficient, m³ (`1000·p·S` N·m at `p` kPa), > 0.
     pub coefficient_m3: f64,
+    /// Quadratic term `Q` of the torque curve `1000·p·(S + Q·p + C·p²)`, m³/kPa.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub quadratic_m3_per_kpa: f64,
+    /// Cubic term `C` of that curve, m³/kPa².
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub cubic_m3_per_kpa2: f64,
 }
 
 /// A validated spatial robot with what the core does not hold: the pressure limits.
@@ -204,20 +219,6 @@ impl SpatialRobotFile {
                             "section {}: {key} is a key of planar files; a spatial file (dimensions = 3) gives each chamber as a [[section.chamber]] table with angle_deg and coefficient_m3",
                             i + 1
                         )));
-                    }
-                }
-                if let Some(toml::Value::Array(ch)) = s.get("chamber") {
-                    for (j, c) in ch.iter().enumerate() {
-                        let Some(c) = c.as_table() else { continue };
-                        for key in ["quadratic_m3_per_kpa", "cubic_m3_per_kpa2"] {
-                            if c.contains_key(key) {
-                                return Err(invalid(format!(
-                                    "section {} chamber {}: {key}: torque curves are not supported for spatial robots yet (the spatial core's chambers are linear, 1000·p·S)",
-                                    i + 1,
-                                    j + 1
-                                )));
-                            }
-                        }
                     }
                 }
             }
@@ -339,13 +340,49 @@ impl SpatialRobotFile {
                         Err(bad(&key("coefficient_m3"), "must be > 0"))
                     }
                 })?;
+                // The curve terms' share of the torque per pressure at the limit is bounded
+                // like S itself (the planar files' rule).
+                let p = s.max_pressure_kpa;
+                let bound = MAX_CHAMBER_COEFFICIENT_M3;
+                range(
+                    &key("quadratic_m3_per_kpa"),
+                    ch.quadratic_m3_per_kpa,
+                    -bound / p,
+                    bound / p,
+                )?;
+                range(
+                    &key("cubic_m3_per_kpa2"),
+                    ch.cubic_m3_per_kpa2,
+                    -bound / (p * p),
+                    bound / (p * p),
+                )?;
+                if !chamber_of(ch).grows_on(p) {
+                    let k = if ch.cubic_m3_per_kpa2 != 0.0 {
+                        "cubic_m3_per_kpa2"
+                    } else {
+                        "quadratic_m3_per_kpa"
+                    };
+                    return Err(bad(
+                        &key(k),
+                        &format!(
+                            "makes a torque that does not grow on [0, max_pressure_kpa = {}] kPa (the slope S + 2Q·p + 3C·p² must stay > 0)",
+                            num(p)
+                        ),
+                    ));
+                }
             }
             check_span(c).map_err(|what| bad("chamber angle_deg", &what))?;
             let mut sec = SpatialSection::new(s.length_m, s.ei_n_m2, gj)
                 .with_density(s.linear_density_kg_m)
                 .with_plate(s.plate_length_m, s.plate_mass_kg);
             for ch in c {
-                sec = sec.with_chamber(deg_to_rad(ch.angle_deg), ch.coefficient_m3);
+                let k = chamber_of(ch);
+                sec = sec.with_chamber_curve(
+                    k.angle_rad,
+                    k.coefficient_m3,
+                    k.quadratic_m3_per_kpa,
+                    k.cubic_m3_per_kpa2,
+                );
             }
             sections.push(sec);
         }
@@ -473,6 +510,18 @@ impl SpatialRobotFile {
                     "# Torque 1000·p·S N·m at p kPa, m³.\ncoefficient_m3 = {}",
                     num(ch.coefficient_m3)
                 )?;
+                if ch.quadratic_m3_per_kpa != 0.0 || ch.cubic_m3_per_kpa2 != 0.0 {
+                    writeln!(
+                        o,
+                        "# Torque curve 1000·p·(S + Q·p + C·p²): Q m³/kPa, C m³/kPa²."
+                    )?;
+                }
+                if ch.quadratic_m3_per_kpa != 0.0 {
+                    writeln!(o, "quadratic_m3_per_kpa = {}", num(ch.quadratic_m3_per_kpa))?;
+                }
+                if ch.cubic_m3_per_kpa2 != 0.0 {
+                    writeln!(o, "cubic_m3_per_kpa2 = {}", num(ch.cubic_m3_per_kpa2))?;
+                }
             }
         }
         Ok(())
@@ -509,6 +558,18 @@ fn check_span(c: &[ChamberFile]) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The core's chamber of a file's (degrees → rad).
+fn chamber_of(ch: &ChamberFile) -> Chamber<f64> {
+    SpatialSection::new(1.0, 1.0, 1.0)
+        .with_chamber_curve(
+            deg_to_rad(ch.angle_deg),
+            ch.coefficient_m3,
+            ch.quadratic_m3_per_kpa,
+            ch.cubic_m3_per_kpa2,
+        )
+        .chamber[0]
 }
 
 /// `Rz(z)·Ry(y)·Rx(x)` as a unit quaternion `[w, x, y, z]` (angles in degrees).

@@ -205,9 +205,27 @@ fn every_refusal_is_one_line_naming_key_and_file() {
             "section 1: elements is a key of planar files",
         ),
         (
-            "curve",
-            MINIMAL.replacen("coefficient_m3 = 1e-6", "coefficient_m3 = 1e-6\nquadratic_m3_per_kpa = 1e-9", 1),
-            "quadratic_m3_per_kpa: torque curves are not supported",
+            // Slope 1e-6 − 2·1e-8·p: negative past 50 kPa, so it falls on [0, 200].
+            "falling_curve",
+            MINIMAL.replacen("coefficient_m3 = 1e-6", "coefficient_m3 = 1e-6\nquadratic_m3_per_kpa = -1e-8", 1),
+            "section 1: chamber 1: quadratic_m3_per_kpa makes a torque that does not grow on [0, max_pressure_kpa = 200.0] kPa",
+        ),
+        (
+            // Rising at both ends (slope 1e-6 at 0, 6e-7 at 200 kPa) but falling around the
+            // slope's vertex at 111 kPa (−1.1e-7): only the vertex check sees it.
+            "dipping_curve",
+            MINIMAL.replacen("angle_deg = 120.0\ncoefficient_m3 = 1e-6", "angle_deg = 120.0\ncoefficient_m3 = 1e-6\nquadratic_m3_per_kpa = -1e-8\ncubic_m3_per_kpa2 = 3e-11", 1),
+            "section 1: chamber 2: cubic_m3_per_kpa2 makes a torque that does not grow",
+        ),
+        (
+            "nan_curve",
+            MINIMAL.replacen("coefficient_m3 = 1e-6", "coefficient_m3 = 1e-6\ncubic_m3_per_kpa2 = nan", 1),
+            "section 1: chamber 1: cubic_m3_per_kpa2 must be in",
+        ),
+        (
+            "huge_curve",
+            MINIMAL.replacen("coefficient_m3 = 1e-6", "coefficient_m3 = 1e-6\nquadratic_m3_per_kpa = 1.0", 1),
+            "section 1: chamber 1: quadratic_m3_per_kpa must be in",
         ),
         (
             "both_orientations",
@@ -287,4 +305,47 @@ fn every_refusal_is_one_line_naming_key_and_file() {
         true,
     );
     assert!(e.contains("is a key of planar files"), "{e}");
+}
+
+#[test]
+fn torque_curves_are_read_round_trip_and_default_to_linear() {
+    // Rising on [0, 200] kPa: slope 1e-6 − 2·2e-9·p + 3·1e-11·p² > 0 (least 8.7e-7 at 133 kPa).
+    let text = MINIMAL.replacen(
+        "angle_deg = 120.0\ncoefficient_m3 = 1e-6",
+        "angle_deg = 120.0\ncoefficient_m3 = 1e-6\nquadratic_m3_per_kpa = -2e-9\ncubic_m3_per_kpa2 = 1e-11",
+        1,
+    );
+    let file = SpatialRobotFile::parse(&text).unwrap();
+    let spec = file.to_robot().unwrap();
+    let ch = spec.robot.sections()[0].chamber;
+    assert_eq!(
+        (ch[1].quadratic_m3_per_kpa, ch[1].cubic_m3_per_kpa2),
+        (-2e-9, 1e-11)
+    );
+    // The other chambers stay linear.
+    for j in [0, 2] {
+        assert_eq!(
+            (ch[j].quadratic_m3_per_kpa, ch[j].cubic_m3_per_kpa2),
+            (0.0, 0.0)
+        );
+    }
+    // The torque at 150 kPa is the curve's, written out by hand.
+    let p = 150.0;
+    let want = 1000.0 * p * (1e-6 - 2e-9 * p + 1e-11 * p * p);
+    assert!((ch[1].torque_n_m(p) - want).abs() <= 1e-15 * want);
+    // Written and read back: the same file, the same robot; a linear file writes no curve.
+    let back = SpatialRobotFile::parse(&file.to_toml_string()).unwrap();
+    assert_eq!(back, file);
+    assert_eq!(back.to_robot().unwrap(), spec);
+    let linear = SpatialRobotFile::parse(MINIMAL).unwrap();
+    assert!(!linear.to_toml_string().contains("quadratic"));
+    // Explicit zeros are the linear robot exactly.
+    let zeros = MINIMAL.replace(
+        "coefficient_m3 = 1e-6",
+        "coefficient_m3 = 1e-6\nquadratic_m3_per_kpa = 0.0\ncubic_m3_per_kpa2 = 0.0",
+    );
+    assert_eq!(
+        parse_spatial_robot(&zeros).unwrap(),
+        parse_spatial_robot(MINIMAL).unwrap()
+    );
 }

@@ -7,7 +7,8 @@
 //!
 //! Conventions follow the exact reference (`ancf_suite::spatial`): material frame
 //! `(d₁, d₂, d₃) = R (e₁, e₂, e₃)` with `d₃` the tangent; a chamber at angle `α` (from `d₁`
-//! towards `d₂`) with torque `τ = 1000 · p · S` N·m at `p` kPa adds the body moment
+//! towards `d₂`) with torque `τ = 1000 · p · (S + Q p + C p²)` N·m at `p` kPa (linear with
+//! `Q = C = 0`) adds the body moment
 //! `τ (sin α, −cos α, 0)`, acting on every cross section of its section as the preferred
 //! curvature `û = K⁻¹ M`, `K = diag(EI, EI, GJ)`.
 

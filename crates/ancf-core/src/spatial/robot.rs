@@ -123,8 +123,55 @@ pub struct Chamber<T> {
     /// torque `τ > 0` adds the body moment `τ (sin α, −cos α, 0)`: the section bends away
     /// from it (the convention of `ancf_suite::spatial`).
     pub angle_rad: T,
-    /// Torque coefficient `S`, m³: `τ = 1000 · p · S` N·m at `p` kPa.
+    /// Torque coefficient `S`, m³: `τ = 1000 · p · (S + Q p + C p²)` N·m at `p` kPa.
     pub coefficient_m3: T,
+    /// Quadratic term `Q` of the torque curve, m³/kPa (0: linear chamber).
+    pub quadratic_m3_per_kpa: T,
+    /// Cubic term `C` of the torque curve, m³/kPa² (0: linear chamber).
+    pub cubic_m3_per_kpa2: T,
+}
+
+impl<T: RealField + Copy> Chamber<T> {
+    /// The torque `1000 · p · (S + Q p + C p²)` at `p` kPa, N·m (the planar model's curve,
+    /// `docs/model.md`, "Chamber curves"). With `Q = C = 0` it is `1000 · p · S` bit for
+    /// bit: `S + p (Q + C p)` is then exactly `S`.
+    pub fn torque_n_m(&self, p_kpa: T) -> T {
+        let k = self.coefficient_m3
+            + p_kpa * (self.quadratic_m3_per_kpa + self.cubic_m3_per_kpa2 * p_kpa);
+        c::<T>(1000.0) * p_kpa * k
+    }
+
+    /// The torque's slope `dτ/dp = 1000 · (S + 2 Q p + 3 C p²)` at `p` kPa, N·m/kPa: what
+    /// the pressure sensitivities use (exactly `1000 · S` for a linear chamber).
+    pub fn slope_n_m_per_kpa(&self, p_kpa: T) -> T {
+        let k = self.coefficient_m3
+            + p_kpa
+                * (c::<T>(2.0) * self.quadratic_m3_per_kpa
+                    + c::<T>(3.0) * self.cubic_m3_per_kpa2 * p_kpa);
+        c::<T>(1000.0) * k
+    }
+
+    /// Whether the torque grows on `[0, max_kpa]`: the slope `S + 2Qp + 3Cp²` (a
+    /// quadratic in `p`) is positive at both ends and at its vertex when that lies inside,
+    /// which is where a quadratic takes its least value. Pressure limits belong to the
+    /// robot file, not to the core, so the file's reader calls this; a falling curve would
+    /// make the pressure of a torque ambiguous and the inverse's sensitivities change sign.
+    pub fn grows_on(&self, max_kpa: T) -> bool {
+        let (s, q, cu) = (
+            self.coefficient_m3,
+            self.quadratic_m3_per_kpa,
+            self.cubic_m3_per_kpa2,
+        );
+        let slope = |p: T| s + c::<T>(2.0) * q * p + c::<T>(3.0) * cu * p * p;
+        let mut ok = slope(T::zero()) > T::zero() && slope(max_kpa) > T::zero();
+        if cu != T::zero() {
+            let v = -q / (c::<T>(3.0) * cu);
+            if v > T::zero() && v < max_kpa {
+                ok = ok && slope(v) > T::zero();
+            }
+        }
+        ok
+    }
 }
 
 /// One spatial section: a flexible length and the rigid plate after it.
@@ -163,6 +210,8 @@ impl<T: RealField + Copy> SpatialSection<T> {
             chamber: [Chamber {
                 angle_rad: zero,
                 coefficient_m3: zero,
+                quadratic_m3_per_kpa: zero,
+                cubic_m3_per_kpa2: zero,
             }; MAX_SPATIAL_CHAMBERS],
             chambers: 0,
         }
@@ -183,11 +232,28 @@ impl<T: RealField + Copy> SpatialSection<T> {
 
     /// The same section with one more chamber (angle rad, coefficient m³); chambers past
     /// [`MAX_SPATIAL_CHAMBERS`] are counted and refused by [`SpatialRobot::new`].
-    pub fn with_chamber(mut self, angle_rad: T, coefficient_m3: T) -> Self {
+    pub fn with_chamber(self, angle_rad: T, coefficient_m3: T) -> Self {
+        let zero = T::zero();
+        self.with_chamber_curve(angle_rad, coefficient_m3, zero, zero)
+    }
+
+    /// The same section with one more chamber whose torque follows the curve
+    /// `1000 · p · (S + Q p + C p²)` N·m at `p` kPa (angle rad, `S` m³, `Q` m³/kPa, `C`
+    /// m³/kPa²). The terms must be finite ([`SpatialRobot::new`]); that the curve grows up
+    /// to the pressure limit is for the caller who knows the limit ([`Chamber::grows_on`]).
+    pub fn with_chamber_curve(
+        mut self,
+        angle_rad: T,
+        s_m3: T,
+        q_m3_per_kpa: T,
+        c_m3_per_kpa2: T,
+    ) -> Self {
         if self.chambers < MAX_SPATIAL_CHAMBERS {
             self.chamber[self.chambers] = Chamber {
                 angle_rad,
-                coefficient_m3,
+                coefficient_m3: s_m3,
+                quadratic_m3_per_kpa: q_m3_per_kpa,
+                cubic_m3_per_kpa2: c_m3_per_kpa2,
             };
         }
         self.chambers += 1;
@@ -271,6 +337,12 @@ impl<T: RealField + Copy> SpatialRobot<T> {
                 }
                 if !finite(j.coefficient_m3) || j.coefficient_m3 <= T::zero() {
                     return bad("chamber coefficient_m3");
+                }
+                if !finite(j.quadratic_m3_per_kpa) {
+                    return bad("chamber quadratic_m3_per_kpa");
+                }
+                if !finite(j.cubic_m3_per_kpa2) {
+                    return bad("chamber cubic_m3_per_kpa2");
                 }
             }
             for a in 0..ch.len() {
@@ -401,8 +473,11 @@ impl<T: RealField + Copy> SpatialRobot<T> {
             .fold(self.base_offset_m, |a, s| a + s.length_m + s.plate_length_m)
     }
 
-    /// Each section's body-frame actuation moment `Σ 1000 p S (sin α, −cos α, 0)`, N·m,
-    /// after checking the pressures (kPa, one per chamber, finite, ≥ 0).
+    /// Each section's body-frame actuation moment `Σ τ(p) (sin α, −cos α, 0)`, N·m, with
+    /// each chamber's torque curve `τ(p) = 1000 p (S + Q p + C p²)`, after checking the
+    /// pressures (kPa, one per chamber, finite, ≥ 0). The moment is constant along the
+    /// section and independent of the strain, so the solver's warm first residual (the
+    /// stored one plus the change of these forces) holds for curves too.
     pub fn moments(
         &self,
         pressures_kpa: &[T],
@@ -424,7 +499,12 @@ impl<T: RealField + Copy> SpatialRobot<T> {
         let mut k = 0;
         for (i, s) in self.sections().iter().enumerate() {
             for ch in &s.chamber[..s.chambers] {
-                let tau = c::<T>(1000.0) * pressures_kpa[k] * ch.coefficient_m3;
+                let tau = ch.torque_n_m(pressures_kpa[k]);
+                if !finite(tau) {
+                    // A pressure so large that its torque overflows: nothing non-finite
+                    // may reach the solver.
+                    return Err(SpatialError::InvalidPressure { chamber: k });
+                }
                 out[i] += Vector3::new(ch.angle_rad.sin(), -ch.angle_rad.cos(), T::zero()) * tau;
                 k += 1;
             }

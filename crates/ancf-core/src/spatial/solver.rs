@@ -223,6 +223,9 @@ pub struct SpatialSolver<T: RealField + Copy> {
     model: Model<T>,
     work: Work<T>,
     last: Option<[T; D]>,
+    /// The pressures of the last equilibrium (kPa): the chambers' torque slopes there give
+    /// [`SpatialSolver::tip_pressure_jacobian`] for nonlinear torque curves.
+    last_pressures_kpa: [T; MAX_SPATIAL_PRESSURES],
     check_stability: bool,
 }
 
@@ -243,6 +246,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             },
             work: Model::work(),
             last: None,
+            last_pressures_kpa: [T::zero(); MAX_SPATIAL_PRESSURES],
             check_stability: true,
         }
     }
@@ -374,6 +378,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             }
         }
         self.last = Some(q);
+        self.last_pressures_kpa[..pressures_kpa.len()].copy_from_slice(pressures_kpa);
         Ok(model.finish(q, &m, iterations, self.check_stability, same, w))
     }
 
@@ -1318,9 +1323,11 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     /// The tip's sensitivity to the chamber pressures at the last equilibrium: position
     /// `∂r_tip/∂p` (m/kPa) and rotation `∂θ_tip/∂p` (rad/kPa, the spatial angle, `δR = [δθ]ₓ R`),
     /// one column per chamber (robot order). From the implicit function theorem on
-    /// `Q(q, p) = K q − B p − Q_loads(q) = 0`: `∂q/∂p = H⁻¹ B`, with `H` the tangent
-    /// factorised at the equilibrium and `B` constant (chambers load only the `P₀` modes
-    /// with `l · 1000 S (sin α, −cos α, 0)` per kPa); then `J_tip ∂q/∂p`.
+    /// `Q(q, p) = K q − f(p) − Q_loads(q) = 0`: `∂q/∂p = H⁻¹ B`, with `H` the tangent
+    /// factorised at the equilibrium and `B = ∂f/∂p` (chambers load only the `P₀` modes,
+    /// with `l · τ'(p) (sin α, −cos α, 0)` per kPa, `τ'` the torque curve's slope
+    /// `1000 (S + 2Qp + 3Cp²)` at the equilibrium's pressures: `1000 S` for linear
+    /// chambers); then `J_tip ∂q/∂p`.
     ///
     /// `None` unless the last call was a successful solve with the stability check on (the
     /// default), so that the factorisation and the tip Jacobians belong to that
@@ -1341,7 +1348,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         let mut j = 0;
         for (i, s) in self.model.robot.sections().iter().enumerate() {
             for ch in &s.chamber[..s.chambers] {
-                let tau = c::<T>(1000.0) * ch.coefficient_m3 * s.length_m;
+                let tau = ch.slope_n_m_per_kpa(self.last_pressures_kpa[j]) * s.length_m;
                 let mut dq = [zero; D];
                 dq[col(i, 0, 0)] = ch.angle_rad.sin() * tau;
                 dq[col(i, 1, 0)] = -ch.angle_rad.cos() * tau;
