@@ -28,7 +28,7 @@ const CURVES: [(f64, f64, f64); 3] = [
 ];
 
 /// Milder curves of the size the planar identification tests fit (`identify_curves.rs`),
-/// one per chamber, for the inverse round trips: slopes within 0.4–1.4 of `S` on [0, 200].
+/// one per chamber, for the inverse round trips: slopes within 0.4–1.6 of `S` on [0, 200].
 /// (With `CURVES` mixed in one section, 1 of 16 cold inverses stops 4.5·10⁻⁴ m short; the
 /// linear arm has such stops too on the horizontal arm, see `spatial_inverse.rs`.)
 const MILD: [(f64, f64, f64); 3] = [
