@@ -194,6 +194,10 @@ pub struct SpatialSection<T> {
     pub chamber: [Chamber<T>; MAX_SPATIAL_CHAMBERS],
     /// How many entries of `chamber` are used (0 to [`MAX_SPATIAL_CHAMBERS`]).
     pub chambers: usize,
+    /// Growth of the stiffness with pressure `k`, N·m²/kPa (0: constant):
+    /// `EI(P) = ei_n_m2 + k · Σⱼ pⱼ` over the section's chambers, and `GJ` scaled by the
+    /// same factor `EI(P) / ei_n_m2` ([`SpatialRobot::stiffness`]).
+    pub ei_per_kpa_n_m2: T,
 }
 
 impl<T: RealField + Copy> SpatialSection<T> {
@@ -214,7 +218,15 @@ impl<T: RealField + Copy> SpatialSection<T> {
                 cubic_m3_per_kpa2: zero,
             }; MAX_SPATIAL_CHAMBERS],
             chambers: 0,
+            ei_per_kpa_n_m2: zero,
         }
+    }
+
+    /// The same section stiffening with pressure: `EI(P) = ei_n_m2 + k · Σⱼ pⱼ` (N·m²/kPa,
+    /// the sum over this section's chambers, kPa) and `GJ` by the same factor.
+    pub fn with_ei_per_kpa(mut self, k_n_m2_per_kpa: T) -> Self {
+        self.ei_per_kpa_n_m2 = k_n_m2_per_kpa;
+        self
     }
 
     /// The same section with this density, kg/m.
@@ -326,6 +338,9 @@ impl<T: RealField + Copy> SpatialRobot<T> {
             }
             if !finite(s.plate_mass_kg) || s.plate_mass_kg < T::zero() {
                 return bad("plate_mass_kg");
+            }
+            if !finite(s.ei_per_kpa_n_m2) {
+                return bad("ei_per_kpa_n_m2");
             }
             if s.chambers > MAX_SPATIAL_CHAMBERS {
                 return Err(SpatialError::TooManyChambers { section: i });
@@ -508,6 +523,57 @@ impl<T: RealField + Copy> SpatialRobot<T> {
                 out[i] += Vector3::new(ch.angle_rad.sin(), -ch.angle_rad.cos(), T::zero()) * tau;
                 k += 1;
             }
+        }
+        Ok(out)
+    }
+    /// Whether any section's stiffness depends on the pressures (`ei_per_kpa_n_m2 ≠ 0`).
+    pub fn has_pressure_stiffness(&self) -> bool {
+        self.sections()
+            .iter()
+            .any(|s| s.ei_per_kpa_n_m2 != T::zero())
+    }
+
+    /// Each section's stiffness `(EI, EI, GJ)` at these pressures (kPa, one per chamber,
+    /// checked by [`SpatialRobot::moments`] first), N·m²: `EI(P) = ei_n_m2 + k Σⱼ pⱼ` over
+    /// the section's chambers, `GJ(P) = gj_n_m2 · EI(P) / ei_n_m2`.
+    ///
+    /// Why this definition: the sum is smooth in every pressure (the inverse's Newton steps
+    /// need derivatives; the planar `k |P̄|` has a kink at 0) and is the planar rule for a
+    /// planar section, which has one chamber pressurised at a time. `GJ` follows `EI` so that
+    /// the ratio `GJ/EI = 1/(1 + ν)` of an isotropic section (the default `EI / 1.5`) holds
+    /// at every pressure: there are no torsion data that would say otherwise. With `k = 0`
+    /// the values are `ei_n_m2`, `gj_n_m2` bit for bit. A stiffness that is not positive
+    /// and finite at these pressures is refused (`ei_per_kpa_n_m2` of that section).
+    pub fn stiffness(
+        &self,
+        pressures_kpa: &[T],
+    ) -> Result<[Vector3<T>; MAX_SPATIAL_SECTIONS], SpatialError> {
+        self.moments(pressures_kpa)?;
+        self.stiffness_at(pressures_kpa)
+    }
+
+    /// [`SpatialRobot::stiffness`] at pressures already checked by `moments`.
+    pub(crate) fn stiffness_at(
+        &self,
+        pressures_kpa: &[T],
+    ) -> Result<[Vector3<T>; MAX_SPATIAL_SECTIONS], SpatialError> {
+        let mut out = [Vector3::zeros(); MAX_SPATIAL_SECTIONS];
+        let mut k = 0;
+        for (i, s) in self.sections().iter().enumerate() {
+            let sum = pressures_kpa[k..k + s.chambers]
+                .iter()
+                .fold(T::zero(), |a, p| a + *p);
+            k += s.chambers;
+            let rise = s.ei_per_kpa_n_m2 * sum;
+            let ei = s.ei_n_m2 + rise;
+            let gj = s.gj_n_m2 + s.gj_n_m2 / s.ei_n_m2 * rise;
+            if !(finite(ei) && finite(gj) && ei > T::zero() && gj > T::zero()) {
+                return Err(SpatialError::Invalid {
+                    section: Some(i),
+                    field: "ei_per_kpa_n_m2 (EI at these pressures)",
+                });
+            }
+            out[i] = Vector3::new(ei, ei, gj);
         }
         Ok(out)
     }

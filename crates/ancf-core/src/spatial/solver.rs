@@ -138,13 +138,19 @@ struct Work<T: RealField + Copy> {
     /// The point, load factor and load totals `(ΣF, Σ r × F)` of the last residual pass.
     totals: Option<Totals<T>>,
     /// Whether `lu` and `h_last` are the tangent at the last equilibrium (the tangent does
-    /// not depend on the pressures: they load the `P₀` modes by a constant).
+    /// not depend on the chamber torques, which load the `P₀` modes by a constant; it does
+    /// on a pressure-dependent EI, through `k`).
     h_at_last: bool,
     /// The residual at the last equilibrium and the moments it had (`at_last`): a warm
     /// solve's first residual is it plus the change of the chamber forces, no chain pass.
     g_last: [T; D],
     m_last: [Vector3<T>; MAX_SPATIAL_SECTIONS],
     at_last: bool,
+    /// Each section's stiffness `(EI, EI, GJ)` of the current evaluation and of the last
+    /// equilibrium (they differ with pressure-dependent EI: the warm first residual then
+    /// adds `(K − K_last) q`).
+    k: [Vector3<T>; MAX_SPATIAL_SECTIONS],
+    k_last: [Vector3<T>; MAX_SPATIAL_SECTIONS],
     g: [T; D],
     h: Mat<T>,
     csum: [[T; 3]; D],
@@ -299,8 +305,10 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     /// exact — with step halving. A refused input changes nothing.
     pub fn solve(&mut self, pressures_kpa: &[T]) -> Result<SpatialSolution<T>, SpatialError> {
         let m = self.model.robot.moments(pressures_kpa)?;
+        let k = self.model.robot.stiffness_at(pressures_kpa)?;
         let w = &mut self.work;
         let model = &self.model;
+        w.k = k;
         let mut iterations = 0;
         let mut q = [T::zero(); D];
         let mut done = false;
@@ -313,6 +321,17 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                     for comp in 0..3 {
                         g[col(i, comp, 0)] += (w.m_last[i][comp] - m[i][comp]) * s.length_m;
                     }
+                    if s.ei_per_kpa_n_m2 != T::zero() {
+                        // Pressure-dependent EI: the elastic forces change by `(K − K_last) q`
+                        // (skipped otherwise, so that constant-EI numbers stay bit for bit).
+                        for comp in 0..3 {
+                            let dk = (k[i][comp] - w.k_last[i][comp]) * s.length_m;
+                            for j in 0..SPATIAL_MODES {
+                                let idx = col(i, comp, j);
+                                g[idx] += dk / c::<T>((2 * j + 1) as f64) * q[idx];
+                            }
+                        }
+                    }
                 }
                 Some(g)
             } else {
@@ -321,7 +340,8 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             if let Some(it) = model.newton(&mut q, &m, T::one(), 12, false, start.as_ref(), w) {
                 iterations += it;
                 done = true;
-                same = it == 0;
+                // The kept tangent is this point's only if the stiffness is the same too.
+                same = it == 0 && w.k == w.k_last;
             }
         }
         if !done {
@@ -330,7 +350,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             // cannot jump to another branch), halved otherwise.
             w.lu_valid = false;
             w.h_at_last = false;
-            q = model.unloaded(&m);
+            q = model.unloaded(&m, &k);
             // The previous point of the path: the next step starts from the secant's
             // extrapolation, not from the last point.
             let (mut q_prev, mut lam_prev) = (q, T::zero());
@@ -396,13 +416,17 @@ impl<T: RealField + Copy> Model<T> {
         self.robot.dof()
     }
 
-    /// The exact weightless answer `q = K⁻¹ M` on the `P₀` modes.
-    fn unloaded(&self, m: &[Vector3<T>; MAX_SPATIAL_SECTIONS]) -> [T; D] {
+    /// The exact weightless answer `q = K⁻¹ M` on the `P₀` modes (`k` the sections'
+    /// stiffness at the pressures).
+    fn unloaded(
+        &self,
+        m: &[Vector3<T>; MAX_SPATIAL_SECTIONS],
+        k: &[Vector3<T>; MAX_SPATIAL_SECTIONS],
+    ) -> [T; D] {
         let mut q = [T::zero(); D];
-        for (i, s) in self.robot.sections().iter().enumerate() {
-            let k = [s.ei_n_m2, s.ei_n_m2, s.gj_n_m2];
+        for i in 0..self.robot.sections().len() {
             for comp in 0..3 {
-                q[col(i, comp, 0)] = m[i][comp] / k[comp];
+                q[col(i, comp, 0)] = m[i][comp] / k[i][comp];
             }
         }
         q
@@ -823,7 +847,7 @@ impl<T: RealField + Copy> Model<T> {
             self.residual_links(f, s, w);
         }
         for (i, s) in self.robot.sections().iter().enumerate() {
-            let k = [s.ei_n_m2, s.ei_n_m2, s.gj_n_m2];
+            let k = w.k[i];
             for comp in 0..3 {
                 for j in 0..SPATIAL_MODES {
                     let idx = col(i, comp, j);
@@ -854,6 +878,8 @@ impl<T: RealField + Copy> Model<T> {
             g_last: [zero; D],
             m_last: [Vector3::zeros(); MAX_SPATIAL_SECTIONS],
             at_last: false,
+            k: [Vector3::zeros(); MAX_SPATIAL_SECTIONS],
+            k_last: [Vector3::zeros(); MAX_SPATIAL_SECTIONS],
             g: [zero; D],
             h: [[zero; D]; D],
             csum: [[zero; 3]; D],
@@ -887,6 +913,7 @@ impl<T: RealField + Copy> Model<T> {
         tangent: Option<&mut [[T; MAX_SPATIAL_DOF]]>,
     ) -> Result<(), SpatialError> {
         let m = self.robot.moments(pressures_kpa)?;
+        let k = self.robot.stiffness_at(pressures_kpa)?;
         let n = self.dof();
         if q.len() != n || gradient.len() != n {
             return Err(SpatialError::Invalid {
@@ -897,6 +924,7 @@ impl<T: RealField + Copy> Model<T> {
         let mut qq = [T::zero(); D];
         qq[..n].copy_from_slice(q);
         let mut w = Self::work();
+        w.k = k;
         self.evaluate(&qq, &m, T::one(), tangent.is_some(), &mut w);
         gradient.copy_from_slice(&w.g[..n]);
         if let Some(t) = tangent {
@@ -910,6 +938,7 @@ impl<T: RealField + Copy> Model<T> {
     /// See [`SpatialSolver::energy`].
     fn energy(&self, pressures_kpa: &[T], q: &[T]) -> Result<T, SpatialError> {
         let m = self.robot.moments(pressures_kpa)?;
+        let kk = self.robot.stiffness_at(pressures_kpa)?;
         let n = self.dof();
         if q.len() != n {
             return Err(SpatialError::Invalid {
@@ -921,7 +950,7 @@ impl<T: RealField + Copy> Model<T> {
         qq[..n].copy_from_slice(q);
         let mut e = T::zero();
         for (i, s) in self.robot.sections().iter().enumerate() {
-            let k = [s.ei_n_m2, s.ei_n_m2, s.gj_n_m2];
+            let k = kk[i];
             for comp in 0..3 {
                 for j in 0..SPATIAL_MODES {
                     let x = qq[col(i, comp, j)];
@@ -965,11 +994,14 @@ impl<T: RealField + Copy> Model<T> {
         let norm = |v: &[T; D]| v[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
         // A residual this small moves `q` by less than the step tolerance (the smallest
         // diagonal stiffness `min(EI, GJ) l / 7` bounds the tangent's scale from below).
-        let kq = |s: &SpatialSection<T>| {
-            s.ei_n_m2.min(s.gj_n_m2) * s.length_m / c((2 * SPATIAL_MODES - 1) as f64)
+        let kq = |i: usize, s: &SpatialSection<T>| {
+            w.k[i][0].min(w.k[i][2]) * s.length_m / c((2 * SPATIAL_MODES - 1) as f64)
         };
         let sections = self.robot.sections();
-        let kmin = sections.iter().fold(kq(&sections[0]), |a, s| a.min(kq(s)));
+        let kmin = sections
+            .iter()
+            .enumerate()
+            .fold(kq(0, &sections[0]), |a, (i, s)| a.min(kq(i, s)));
         let small = |r: T, q: &[T; D]| r <= tol * kmin * (T::one() + norm(q));
         // A warm start (from the last equilibrium) refreshes a slowly contracting tangent
         // early; the load path keeps it for the next load step.
@@ -1115,6 +1147,7 @@ impl<T: RealField + Copy> Model<T> {
         let residual = w.g[..n].iter().fold(T::zero(), |a, x| a.max(x.abs()));
         w.g_last = w.g;
         w.m_last = *m;
+        w.k_last = w.k;
         w.at_last = true;
         let negative = w.negative;
         let pose = SpatialPose {
@@ -1323,11 +1356,12 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     /// The tip's sensitivity to the chamber pressures at the last equilibrium: position
     /// `∂r_tip/∂p` (m/kPa) and rotation `∂θ_tip/∂p` (rad/kPa, the spatial angle, `δR = [δθ]ₓ R`),
     /// one column per chamber (robot order). From the implicit function theorem on
-    /// `Q(q, p) = K q − f(p) − Q_loads(q) = 0`: `∂q/∂p = H⁻¹ B`, with `H` the tangent
-    /// factorised at the equilibrium and `B = ∂f/∂p` (chambers load only the `P₀` modes,
-    /// with `l · τ'(p) (sin α, −cos α, 0)` per kPa, `τ'` the torque curve's slope
+    /// `Q(q, p) = K(p) q − f(p) − Q_loads(q) = 0`: `∂q/∂p = H⁻¹ (B − K' q)`, with `H` the
+    /// tangent factorised at the equilibrium, `B = ∂f/∂p` (chambers load only the `P₀`
+    /// modes, with `l · τ'(p) (sin α, −cos α, 0)` per kPa, `τ'` the torque curve's slope
     /// `1000 (S + 2Qp + 3Cp²)` at the equilibrium's pressures: `1000 S` for linear
-    /// chambers); then `J_tip ∂q/∂p`.
+    /// chambers) and `K' = ∂K/∂p` (0 unless EI depends on the pressures); then
+    /// `J_tip ∂q/∂p`.
     ///
     /// `None` unless the last call was a successful solve with the stability check on (the
     /// default), so that the factorisation and the tip Jacobians belong to that
@@ -1346,12 +1380,25 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             rotation_rad_kpa: [[zero; MAX_SPATIAL_PRESSURES]; 3],
         };
         let mut j = 0;
+        let q = self.last.as_ref()?;
         for (i, s) in self.model.robot.sections().iter().enumerate() {
             for ch in &s.chamber[..s.chambers] {
                 let tau = ch.slope_n_m_per_kpa(self.last_pressures_kpa[j]) * s.length_m;
                 let mut dq = [zero; D];
                 dq[col(i, 0, 0)] = ch.angle_rad.sin() * tau;
                 dq[col(i, 1, 0)] = -ch.angle_rad.cos() * tau;
+                if s.ei_per_kpa_n_m2 != zero {
+                    // Pressure-dependent EI: `∂(K q)/∂pⱼ = K' q` on all the section's modes,
+                    // `K' = k (1, 1, GJ/EI)` (`SpatialRobot::stiffness`).
+                    let k = s.ei_per_kpa_n_m2;
+                    let dk = [k, k, s.gj_n_m2 / s.ei_n_m2 * k];
+                    for (comp, d) in dk.iter().enumerate() {
+                        for m in 0..SPATIAL_MODES {
+                            let idx = col(i, comp, m);
+                            dq[idx] -= *d * s.length_m / c::<T>((2 * m + 1) as f64) * q[idx];
+                        }
+                    }
+                }
                 factor_solve(w, &mut dq, n);
                 for a in 0..3 {
                     let (mut dr, mut dt) = (zero, zero);
