@@ -471,7 +471,7 @@ fn stiffening_arm(base: [f64; 4]) -> SpatialRobot<f64> {
         curved_section_with(&MILD, 0.1528, ei, shift)
             .with_density(0.5)
             .with_plate(0.011, 0.010)
-            .with_ei_per_kpa(K_EI)
+            .with_ei_per_kpa_n_m2(K_EI)
     });
     SpatialRobot::new(&sections, base)
         .and_then(|r| r.with_base_offset(0.011))
@@ -486,7 +486,7 @@ fn stiffening_section_bends_into_the_arc_of_m_over_ei_of_p() {
     let mut rng = Rng(77);
     let mut worst = 0.0f64;
     for k in 0..8 {
-        let section = curved_section_with(&MILD, len, ei, k % 3).with_ei_per_kpa(K_EI);
+        let section = curved_section_with(&MILD, len, ei, k % 3).with_ei_per_kpa_n_m2(K_EI);
         let p: Vec<f64> = (0..3).map(|_| LIMIT * rng.unit()).collect();
         let mut m = Vector3::zeros();
         for (j, ch) in section.chamber[..3].iter().enumerate() {
@@ -555,7 +555,7 @@ fn stiffening_residual_and_tangent_match_finite_differences() {
         &robot
             .sections()
             .iter()
-            .map(|s| s.with_ei_per_kpa(0.0))
+            .map(|s| s.with_ei_per_kpa_n_m2(0.0))
             .collect::<Vec<_>>(),
         robot.base_orientation(),
     )
@@ -675,7 +675,7 @@ fn stiffening_inverse_round_trip() {
 fn zero_stiffening_is_constant_ei_and_a_softening_past_zero_is_refused() {
     let base = curved_section_with(&MILD, 0.15, 0.02, 0);
     let a = SpatialRobot::new(&[base], [1.0, 0.0, 0.0, 0.0]).unwrap();
-    let b = SpatialRobot::new(&[base.with_ei_per_kpa(0.0)], [1.0, 0.0, 0.0, 0.0]).unwrap();
+    let b = SpatialRobot::new(&[base.with_ei_per_kpa_n_m2(0.0)], [1.0, 0.0, 0.0, 0.0]).unwrap();
     let p = [120.0, 40.0, 0.0];
     let k = b.stiffness(&p).unwrap()[0];
     assert_eq!((k.x, k.z), (0.02, 0.02 / 1.5));
@@ -685,7 +685,8 @@ fn zero_stiffening_is_constant_ei_and_a_softening_past_zero_is_refused() {
     );
     assert_eq!(sa.coefficients(), sb.coefficients());
     // Softening: EI(P) = 0.02 − 1e-4 Σp is 0 at 200 kPa summed.
-    let soft = SpatialRobot::new(&[base.with_ei_per_kpa(-1e-4)], [1.0, 0.0, 0.0, 0.0]).unwrap();
+    let soft =
+        SpatialRobot::new(&[base.with_ei_per_kpa_n_m2(-1e-4)], [1.0, 0.0, 0.0, 0.0]).unwrap();
     let mut solver = SpatialSolver::new(soft);
     let ok = solver.solve(&[50.0, 0.0, 0.0]).unwrap();
     let e = solver.solve(&[150.0, 60.0, 0.0]).unwrap_err();
@@ -701,7 +702,8 @@ fn zero_stiffening_is_constant_ei_and_a_softening_past_zero_is_refused() {
     let again = solver.solve(&[50.0, 0.0, 0.0]).unwrap();
     assert_eq!((again.tip, again.iterations), (ok.tip, 0));
     assert_eq!(
-        SpatialRobot::new(&[base.with_ei_per_kpa(f64::NAN)], [1.0, 0.0, 0.0, 0.0]).unwrap_err(),
+        SpatialRobot::new(&[base.with_ei_per_kpa_n_m2(f64::NAN)], [1.0, 0.0, 0.0, 0.0])
+            .unwrap_err(),
         SpatialError::Invalid {
             section: Some(0),
             field: "ei_per_kpa_n_m2"

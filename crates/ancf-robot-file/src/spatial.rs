@@ -16,6 +16,7 @@
 //! # gj_n_m2 = 0.0154                      # optional, default EI / 1.5
 //! linear_density_kg_m = 0.5
 //! max_pressure_kpa = 200.0
+//! # ei_per_kpa_n_m2 = 0.0                 # optional: EI = ei_n_m2 + k·Σp (kPa, its chambers)
 //! # plate_length_m = 0.0 / plate_mass_kg = 0.0   # optional end plate
 //! [[section.chamber]]
 //! angle_deg = 0.0                         # around the axis, from d₁ towards d₂
@@ -43,6 +44,12 @@
 //! bit for bit). The torque must grow on `[0, max_pressure_kpa]` (slope `S + 2Qp + 3Cp² > 0`
 //! at both ends and at the vertex), checked here since the limits are the file's; `Q` and `C`
 //! times `max_pressure_kpa` and its square are at most 10⁻² m³, as in planar files.
+//!
+//! **EI(P).** `ei_per_kpa_n_m2 = k` (default 0) stiffens a section as it inflates:
+//! `EI = ei_n_m2 + k·Σⱼ pⱼ` over the section's chambers (kPa), and `GJ` by the same factor
+//! `EI / ei_n_m2` (the ratio `1/(1 + ν)` kept; no torsion data say otherwise). The sum is
+//! smooth in every pressure and, for a planar section (one chamber pressurised at a time),
+//! the planar `k·|P|`. EI must stay > 0 with all chambers at `max_pressure_kpa` (checked here).
 
 use std::f64::consts::PI;
 use std::fmt::{self, Write as _};
@@ -139,6 +146,11 @@ pub struct SpatialSectionFile {
     pub linear_density_kg_m: f64,
     /// Pressure limit of each of the section's chambers, kPa.
     pub max_pressure_kpa: f64,
+    /// Growth of the stiffness with pressure, N·m²/kPa:
+    /// `EI = ei_n_m2 + ei_per_kpa_n_m2 · Σⱼ pⱼ` over the section's chambers, `GJ` by the
+    /// same factor.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ei_per_kpa_n_m2: f64,
     /// Rigid end plate after the flexible part, m.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub plate_length_m: f64,
@@ -192,13 +204,12 @@ impl SpatialRobotSpec {
 }
 
 /// Keys of planar sections that mean nothing (or something else) in a spatial one.
-const PLANAR_SECTION_KEYS: [&str; 6] = [
+const PLANAR_SECTION_KEYS: [&str; 5] = [
     "elements",
     "ea_n",
     "chamber_coefficients_m3",
     "chamber_quadratic_m3_per_kpa",
     "chamber_cubic_m3_per_kpa2",
-    "ei_per_kpa_n_m2",
 ];
 
 impl SpatialRobotFile {
@@ -372,9 +383,26 @@ impl SpatialRobotFile {
                 }
             }
             check_span(c).map_err(|what| bad("chamber angle_deg", &what))?;
+            // EI(P) within the planar files' range, and positive at every pressure up to the
+            // limits: its least value is with all chambers at the limit when k < 0.
+            let k = s.ei_per_kpa_n_m2;
+            let k_max = 1e9 / s.max_pressure_kpa;
+            range("ei_per_kpa_n_m2", k, -k_max, k_max)?;
+            let least = s.ei_n_m2 + k.min(0.0) * c.len() as f64 * s.max_pressure_kpa;
+            if !(least > 0.0) {
+                return Err(bad(
+                    "ei_per_kpa_n_m2",
+                    &format!(
+                        "makes EI = {} N·m² ≤ 0 with all {} chambers at max_pressure_kpa; EI must stay > 0",
+                        num(least),
+                        c.len()
+                    ),
+                ));
+            }
             let mut sec = SpatialSection::new(s.length_m, s.ei_n_m2, gj)
                 .with_density(s.linear_density_kg_m)
-                .with_plate(s.plate_length_m, s.plate_mass_kg);
+                .with_plate(s.plate_length_m, s.plate_mass_kg)
+                .with_ei_per_kpa_n_m2(s.ei_per_kpa_n_m2);
             for ch in c {
                 let k = chamber_of(ch);
                 sec = sec.with_chamber_curve(
@@ -484,6 +512,13 @@ impl SpatialRobotFile {
                 "# Highest pressure of each chamber, kPa.\nmax_pressure_kpa = {}",
                 num(s.max_pressure_kpa)
             )?;
+            if s.ei_per_kpa_n_m2 != 0.0 {
+                writeln!(
+                    o,
+                    "# Growth of EI with pressure, N·m²/kPa: EI = ei_n_m2 + ei_per_kpa_n_m2 · (sum of\n# the section's pressures, kPa); GJ by the same factor.\nei_per_kpa_n_m2 = {}",
+                    num(s.ei_per_kpa_n_m2)
+                )?;
+            }
             if s.plate_length_m != 0.0 {
                 writeln!(
                     o,

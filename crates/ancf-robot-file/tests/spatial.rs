@@ -218,6 +218,17 @@ fn every_refusal_is_one_line_naming_key_and_file() {
             "section 1: chamber 2: cubic_m3_per_kpa2 makes a torque that does not grow",
         ),
         (
+            // EI = 0.03 − 1e-4·3·200 = −0.03 with all three chambers at the limit.
+            "softening_ei",
+            MINIMAL.replace("ei_n_m2 = 0.03", "ei_n_m2 = 0.03\nei_per_kpa_n_m2 = -1e-4"),
+            "section 1: ei_per_kpa_n_m2 makes EI = -0.03",
+        ),
+        (
+            "huge_ei_per_kpa",
+            MINIMAL.replace("ei_n_m2 = 0.03", "ei_n_m2 = 0.03\nei_per_kpa_n_m2 = 1e300"),
+            "section 1: ei_per_kpa_n_m2 must be in",
+        ),
+        (
             "nan_curve",
             MINIMAL.replacen("coefficient_m3 = 1e-6", "coefficient_m3 = 1e-6\ncubic_m3_per_kpa2 = nan", 1),
             "section 1: chamber 1: cubic_m3_per_kpa2 must be in",
@@ -348,4 +359,27 @@ fn torque_curves_are_read_round_trip_and_default_to_linear() {
         parse_spatial_robot(&zeros).unwrap(),
         parse_spatial_robot(MINIMAL).unwrap()
     );
+}
+
+#[test]
+fn ei_per_kpa_is_read_round_trip_and_reaches_the_core() {
+    let text = MINIMAL.replace("ei_n_m2 = 0.03", "ei_n_m2 = 0.03\nei_per_kpa_n_m2 = 2e-5");
+    let file = SpatialRobotFile::parse(&text).unwrap();
+    let spec = file.to_robot().unwrap();
+    assert_eq!(spec.robot.sections()[0].ei_per_kpa_n_m2, 2e-5);
+    // EI at 100 + 50 + 0 kPa: 0.03 + 2e-5·150; GJ by the same factor of its default.
+    let k = spec.robot.stiffness(&[100.0, 50.0, 0.0]).unwrap()[0];
+    assert!(
+        (k.x - 0.033).abs() < 1e-15 && (k.z - 0.033 / 1.5).abs() < 1e-15,
+        "{k:?}"
+    );
+    let back = SpatialRobotFile::parse(&file.to_toml_string()).unwrap();
+    assert_eq!(back, file);
+    assert!(!SpatialRobotFile::parse(MINIMAL)
+        .unwrap()
+        .to_toml_string()
+        .contains("ei_per_kpa"));
+    // A softening that stays positive at the limits is accepted.
+    let soft = MINIMAL.replace("ei_n_m2 = 0.03", "ei_n_m2 = 0.03\nei_per_kpa_n_m2 = -4e-5");
+    assert!(parse_spatial_robot(&soft).is_ok());
 }

@@ -224,7 +224,7 @@ impl<T: RealField + Copy> SpatialSection<T> {
 
     /// The same section stiffening with pressure: `EI(P) = ei_n_m2 + k · Σⱼ pⱼ` (N·m²/kPa,
     /// the sum over this section's chambers, kPa) and `GJ` by the same factor.
-    pub fn with_ei_per_kpa(mut self, k_n_m2_per_kpa: T) -> Self {
+    pub fn with_ei_per_kpa_n_m2(mut self, k_n_m2_per_kpa: T) -> Self {
         self.ei_per_kpa_n_m2 = k_n_m2_per_kpa;
         self
     }
