@@ -389,7 +389,7 @@ impl SpatialRobotFile {
             let k_max = 1e9 / s.max_pressure_kpa;
             range("ei_per_kpa_n_m2", k, -k_max, k_max)?;
             let least = s.ei_n_m2 + k.min(0.0) * c.len() as f64 * s.max_pressure_kpa;
-            if !(least > 0.0) {
+            if least <= 0.0 {
                 return Err(bad(
                     "ei_per_kpa_n_m2",
                     &format!(
