@@ -698,6 +698,7 @@ fn zero_stiffening_is_constant_ei_and_a_softening_past_zero_is_refused() {
         }
     );
     assert!(!e.to_string().contains('\n'));
+    assert_eq!(solver.solve_cold(&[150.0, 60.0, 0.0]).unwrap_err(), e);
     // Nothing changed: the same point again is 0 iterations.
     let again = solver.solve(&[50.0, 0.0, 0.0]).unwrap();
     assert_eq!((again.tip, again.iterations), (ok.tip, 0));

@@ -232,6 +232,8 @@ pub struct SpatialSolver<T: RealField + Copy> {
     /// The pressures of the last equilibrium (kPa): the chambers' torque slopes there give
     /// [`SpatialSolver::tip_pressure_jacobian`] for nonlinear torque curves.
     last_pressures_kpa: [T; MAX_SPATIAL_PRESSURES],
+    /// Whether any section's EI depends on the pressures (then `work.k` is set per solve).
+    stiffening: bool,
     check_stability: bool,
 }
 
@@ -245,12 +247,21 @@ struct Model<T: RealField + Copy> {
 impl<T: RealField + Copy> SpatialSolver<T> {
     /// A solver for this robot.
     pub fn new(robot: SpatialRobot<T>) -> Self {
+        let mut work = Model::work();
+        // The stiffness at zero pressure: `(EI₀, EI₀, GJ₀)` bit for bit (`k · 0 = 0`), the
+        // only one a robot without EI(P) ever uses, so its solves skip the per-solve update.
+        let zero = [T::zero(); MAX_SPATIAL_PRESSURES];
+        if let Ok(k) = robot.stiffness_at(&zero[..robot.chamber_count()]) {
+            work.k = k;
+            work.k_last = k;
+        }
         SpatialSolver {
+            stiffening: robot.has_pressure_stiffness(),
             model: Model {
                 robot,
                 gauss: core::array::from_fn(gauss),
             },
-            work: Model::work(),
+            work,
             last: None,
             last_pressures_kpa: [T::zero(); MAX_SPATIAL_PRESSURES],
             check_stability: true,
@@ -305,10 +316,12 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     /// exact — with step halving. A refused input changes nothing.
     pub fn solve(&mut self, pressures_kpa: &[T]) -> Result<SpatialSolution<T>, SpatialError> {
         let m = self.model.robot.moments(pressures_kpa)?;
-        let k = self.model.robot.stiffness_at(pressures_kpa)?;
+        if self.stiffening {
+            self.work.k = self.model.robot.stiffness_at(pressures_kpa)?;
+        }
+        let stiffening = self.stiffening;
         let w = &mut self.work;
         let model = &self.model;
-        w.k = k;
         let mut iterations = 0;
         let mut q = [T::zero(); D];
         let mut done = false;
@@ -321,11 +334,11 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                     for comp in 0..3 {
                         g[col(i, comp, 0)] += (w.m_last[i][comp] - m[i][comp]) * s.length_m;
                     }
-                    if s.ei_per_kpa_n_m2 != T::zero() {
+                    if stiffening && s.ei_per_kpa_n_m2 != T::zero() {
                         // Pressure-dependent EI: the elastic forces change by `(K − K_last) q`
                         // (skipped otherwise, so that constant-EI numbers stay bit for bit).
                         for comp in 0..3 {
-                            let dk = (k[i][comp] - w.k_last[i][comp]) * s.length_m;
+                            let dk = (w.k[i][comp] - w.k_last[i][comp]) * s.length_m;
                             for j in 0..SPATIAL_MODES {
                                 let idx = col(i, comp, j);
                                 g[idx] += dk / c::<T>((2 * j + 1) as f64) * q[idx];
@@ -341,7 +354,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
                 iterations += it;
                 done = true;
                 // The kept tangent is this point's only if the stiffness is the same too.
-                same = it == 0 && w.k == w.k_last;
+                same = it == 0 && (!stiffening || w.k == w.k_last);
             }
         }
         if !done {
@@ -350,7 +363,7 @@ impl<T: RealField + Copy> SpatialSolver<T> {
             // cannot jump to another branch), halved otherwise.
             w.lu_valid = false;
             w.h_at_last = false;
-            q = model.unloaded(&m, &k);
+            q = model.unloaded(&m, &w.k);
             // The previous point of the path: the next step starts from the secant's
             // extrapolation, not from the last point.
             let (mut q_prev, mut lam_prev) = (q, T::zero());
@@ -406,6 +419,9 @@ impl<T: RealField + Copy> SpatialSolver<T> {
     pub fn solve_cold(&mut self, pressures_kpa: &[T]) -> Result<SpatialSolution<T>, SpatialError> {
         // Validate first, so that a refusal changes nothing.
         self.model.robot.moments(pressures_kpa)?;
+        if self.stiffening {
+            self.model.robot.stiffness_at(pressures_kpa)?;
+        }
         self.reset();
         self.solve(pressures_kpa)
     }
