@@ -16,10 +16,13 @@
 //! # gj_n_m2 = 0.0154                      # optional, default EI / 1.5
 //! linear_density_kg_m = 0.5
 //! max_pressure_kpa = 200.0
+//! # ei_per_kpa_n_m2 = 0.0                 # optional: EI = ei_n_m2 + k·Σp (kPa, its chambers)
 //! # plate_length_m = 0.0 / plate_mass_kg = 0.0   # optional end plate
 //! [[section.chamber]]
 //! angle_deg = 0.0                         # around the axis, from d₁ towards d₂
 //! coefficient_m3 = 1.23e-6                # torque 1000·p·S N·m at p kPa
+//! # quadratic_m3_per_kpa = 0.0            # optional: torque 1000·p·(S + Q·p + C·p²)
+//! # cubic_m3_per_kpa2 = 0.0               # optional, default 0
 //! ```
 //!
 //! **Frames.** The base orientation is the active rotation from the global axes to the
@@ -35,17 +38,30 @@
 //! **Torsion.** `gj_n_m2` has no paper value; left out it is `EI / 1.5`: `GJ = EI/(1 + ν)`
 //! for a round isotropic section, and silicone is nearly incompressible (`ν ≈ 0.5`).
 //!
-//! The torque curves of the planar chambers (`quadratic_m3_per_kpa`, `cubic_m3_per_kpa2`)
-//! are refused: the spatial core models linear chambers only.
+//! **Torque curves.** A chamber's torque is `1000·p·(S + Q·p + C·p²)` N·m at `p` kPa, the
+//! planar chambers' curve (`docs/model.md`, "Chamber curves"): `coefficient_m3 = S`,
+//! `quadratic_m3_per_kpa = Q`, `cubic_m3_per_kpa2 = C` (default 0: linear, the same numbers
+//! bit for bit). The torque must grow on `[0, max_pressure_kpa]` (slope `S + 2Qp + 3Cp² > 0`
+//! at both ends and at the vertex), checked here since the limits are the file's; `Q` and `C`
+//! times `max_pressure_kpa` and its square are at most 10⁻² m³, as in planar files.
+//!
+//! **EI(P).** `ei_per_kpa_n_m2 = k` (default 0) stiffens a section as it inflates:
+//! `EI = ei_n_m2 + k·Σⱼ pⱼ` over the section's chambers (kPa), and `GJ` by the same factor
+//! `EI / ei_n_m2` (the ratio `1/(1 + ν)` kept; no torsion data say otherwise). The sum is
+//! smooth in every pressure and, for a planar section (one chamber pressurised at a time),
+//! the planar `k·|P|`. EI must stay > 0 with all chambers at `max_pressure_kpa` (checked here).
 
 use std::f64::consts::PI;
 use std::fmt::{self, Write as _};
 use std::path::Path;
 
 use ancf_core::nalgebra::Vector3;
-use ancf_core::{SpatialRobot, SpatialSection, MAX_SPATIAL_CHAMBERS, MAX_SPATIAL_SECTIONS};
+use ancf_core::{
+    Chamber, SpatialRobot, SpatialSection, MAX_SPATIAL_CHAMBERS, MAX_SPATIAL_SECTIONS,
+};
 use serde::{Deserialize, Serialize};
 
+use crate::ranges::MAX_CHAMBER_COEFFICIENT_M3;
 use crate::{num, RobotFileError};
 
 /// Gravity of a spatial file without `gravity_m_s2`, m/s²: down is −z.
@@ -130,6 +146,11 @@ pub struct SpatialSectionFile {
     pub linear_density_kg_m: f64,
     /// Pressure limit of each of the section's chambers, kPa.
     pub max_pressure_kpa: f64,
+    /// Growth of the stiffness with pressure, N·m²/kPa:
+    /// `EI = ei_n_m2 + ei_per_kpa_n_m2 · Σⱼ pⱼ` over the section's chambers, `GJ` by the
+    /// same factor.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ei_per_kpa_n_m2: f64,
     /// Rigid end plate after the flexible part, m.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub plate_length_m: f64,
@@ -153,6 +174,12 @@ pub struct ChamberFile {
     pub angle_deg: f64,
     /// Torque coefficient, m³ (`1000·p·S` N·m at `p` kPa), > 0.
     pub coefficient_m3: f64,
+    /// Quadratic term `Q` of the torque curve `1000·p·(S + Q·p + C·p²)`, m³/kPa.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub quadratic_m3_per_kpa: f64,
+    /// Cubic term `C` of that curve, m³/kPa².
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub cubic_m3_per_kpa2: f64,
 }
 
 /// A validated spatial robot with what the core does not hold: the pressure limits.
@@ -177,13 +204,12 @@ impl SpatialRobotSpec {
 }
 
 /// Keys of planar sections that mean nothing (or something else) in a spatial one.
-const PLANAR_SECTION_KEYS: [&str; 6] = [
+const PLANAR_SECTION_KEYS: [&str; 5] = [
     "elements",
     "ea_n",
     "chamber_coefficients_m3",
     "chamber_quadratic_m3_per_kpa",
     "chamber_cubic_m3_per_kpa2",
-    "ei_per_kpa_n_m2",
 ];
 
 impl SpatialRobotFile {
@@ -204,20 +230,6 @@ impl SpatialRobotFile {
                             "section {}: {key} is a key of planar files; a spatial file (dimensions = 3) gives each chamber as a [[section.chamber]] table with angle_deg and coefficient_m3",
                             i + 1
                         )));
-                    }
-                }
-                if let Some(toml::Value::Array(ch)) = s.get("chamber") {
-                    for (j, c) in ch.iter().enumerate() {
-                        let Some(c) = c.as_table() else { continue };
-                        for key in ["quadratic_m3_per_kpa", "cubic_m3_per_kpa2"] {
-                            if c.contains_key(key) {
-                                return Err(invalid(format!(
-                                    "section {} chamber {}: {key}: torque curves are not supported for spatial robots yet (the spatial core's chambers are linear, 1000·p·S)",
-                                    i + 1,
-                                    j + 1
-                                )));
-                            }
-                        }
                     }
                 }
             }
@@ -339,13 +351,66 @@ impl SpatialRobotFile {
                         Err(bad(&key("coefficient_m3"), "must be > 0"))
                     }
                 })?;
+                // The curve terms' share of the torque per pressure at the limit is bounded
+                // like S itself (the planar files' rule).
+                let p = s.max_pressure_kpa;
+                let bound = MAX_CHAMBER_COEFFICIENT_M3;
+                range(
+                    &key("quadratic_m3_per_kpa"),
+                    ch.quadratic_m3_per_kpa,
+                    -bound / p,
+                    bound / p,
+                )?;
+                range(
+                    &key("cubic_m3_per_kpa2"),
+                    ch.cubic_m3_per_kpa2,
+                    -bound / (p * p),
+                    bound / (p * p),
+                )?;
+                if !chamber_of(ch).grows_on(p) {
+                    let k = if ch.cubic_m3_per_kpa2 != 0.0 {
+                        "cubic_m3_per_kpa2"
+                    } else {
+                        "quadratic_m3_per_kpa"
+                    };
+                    return Err(bad(
+                        &key(k),
+                        &format!(
+                            "makes a torque that does not grow on [0, max_pressure_kpa = {}] kPa (the slope S + 2Q·p + 3C·p² must stay > 0)",
+                            num(p)
+                        ),
+                    ));
+                }
             }
             check_span(c).map_err(|what| bad("chamber angle_deg", &what))?;
+            // EI(P) within the planar files' range, and positive at every pressure up to the
+            // limits: its least value is with all chambers at the limit when k < 0.
+            let k = s.ei_per_kpa_n_m2;
+            let k_max = 1e9 / s.max_pressure_kpa;
+            range("ei_per_kpa_n_m2", k, -k_max, k_max)?;
+            let least = s.ei_n_m2 + k.min(0.0) * c.len() as f64 * s.max_pressure_kpa;
+            if least <= 0.0 {
+                return Err(bad(
+                    "ei_per_kpa_n_m2",
+                    &format!(
+                        "makes EI = {} N·m² ≤ 0 with all {} chambers at max_pressure_kpa; EI must stay > 0",
+                        num(least),
+                        c.len()
+                    ),
+                ));
+            }
             let mut sec = SpatialSection::new(s.length_m, s.ei_n_m2, gj)
                 .with_density(s.linear_density_kg_m)
-                .with_plate(s.plate_length_m, s.plate_mass_kg);
+                .with_plate(s.plate_length_m, s.plate_mass_kg)
+                .with_ei_per_kpa_n_m2(s.ei_per_kpa_n_m2);
             for ch in c {
-                sec = sec.with_chamber(deg_to_rad(ch.angle_deg), ch.coefficient_m3);
+                let k = chamber_of(ch);
+                sec = sec.with_chamber_curve(
+                    k.angle_rad,
+                    k.coefficient_m3,
+                    k.quadratic_m3_per_kpa,
+                    k.cubic_m3_per_kpa2,
+                );
             }
             sections.push(sec);
         }
@@ -447,6 +512,13 @@ impl SpatialRobotFile {
                 "# Highest pressure of each chamber, kPa.\nmax_pressure_kpa = {}",
                 num(s.max_pressure_kpa)
             )?;
+            if s.ei_per_kpa_n_m2 != 0.0 {
+                writeln!(
+                    o,
+                    "# Growth of EI with pressure, N·m²/kPa: EI = ei_n_m2 + ei_per_kpa_n_m2 · (sum of\n# the section's pressures, kPa); GJ by the same factor.\nei_per_kpa_n_m2 = {}",
+                    num(s.ei_per_kpa_n_m2)
+                )?;
+            }
             if s.plate_length_m != 0.0 {
                 writeln!(
                     o,
@@ -473,6 +545,18 @@ impl SpatialRobotFile {
                     "# Torque 1000·p·S N·m at p kPa, m³.\ncoefficient_m3 = {}",
                     num(ch.coefficient_m3)
                 )?;
+                if ch.quadratic_m3_per_kpa != 0.0 || ch.cubic_m3_per_kpa2 != 0.0 {
+                    writeln!(
+                        o,
+                        "# Torque curve 1000·p·(S + Q·p + C·p²): Q m³/kPa, C m³/kPa²."
+                    )?;
+                }
+                if ch.quadratic_m3_per_kpa != 0.0 {
+                    writeln!(o, "quadratic_m3_per_kpa = {}", num(ch.quadratic_m3_per_kpa))?;
+                }
+                if ch.cubic_m3_per_kpa2 != 0.0 {
+                    writeln!(o, "cubic_m3_per_kpa2 = {}", num(ch.cubic_m3_per_kpa2))?;
+                }
             }
         }
         Ok(())
@@ -509,6 +593,18 @@ fn check_span(c: &[ChamberFile]) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// The core's chamber of a file's (degrees → rad).
+fn chamber_of(ch: &ChamberFile) -> Chamber<f64> {
+    SpatialSection::new(1.0, 1.0, 1.0)
+        .with_chamber_curve(
+            deg_to_rad(ch.angle_deg),
+            ch.coefficient_m3,
+            ch.quadratic_m3_per_kpa,
+            ch.cubic_m3_per_kpa2,
+        )
+        .chamber[0]
 }
 
 /// `Rz(z)·Ry(y)·Rx(x)` as a unit quaternion `[w, x, y, z]` (angles in degrees).
