@@ -50,27 +50,27 @@ fn main() {
         })
         .collect();
     let mut inv = SpatialInverse::new(robot, &[200.0; 6]).expect("limits");
-    let mut solves = 0;
+    let (mut solves, mut unchecked) = (0, 0);
+    let mut count = |sol: ancf_core::SpatialInverseSolution<f64>| {
+        solves += sol.forward_solves;
+        unchecked += sol.unchecked_solves;
+    };
     if cold {
         for _ in 0..repeat {
             inv.reset();
-            solves += inv
-                .solve(black_box(circle[30]))
-                .expect("converges")
-                .forward_solves;
+            count(inv.solve(black_box(circle[30])).expect("converges"));
         }
     } else {
         inv.solve(circle[0]).expect("first point");
         for k in 1..=repeat {
-            solves += inv
-                .solve(black_box(circle[k % n]))
-                .expect("tracks")
-                .forward_solves;
+            count(inv.solve(black_box(circle[k % n])).expect("tracks"));
         }
     }
+    let per = |s: usize| s as f64 / repeat.max(1) as f64;
     println!(
-        "{} {repeat} solves: {:.2} forward solves each",
+        "{} {repeat} solves: {:.2} forward solves each, {:.2} of them unchecked",
         if cold { "cold" } else { "warm" },
-        solves as f64 / repeat.max(1) as f64
+        per(solves),
+        per(unchecked)
     );
 }

@@ -169,6 +169,9 @@ pub struct SpatialInverseSolution<T: RealField + Copy> {
     pub objective: T,
     /// Forward solves taken (outer iterations plus line-search trials).
     pub forward_solves: usize,
+    /// Of those, the solves without the stability check (trial and restoring solves: no
+    /// tangent at their equilibrium). The answer's own solve is always checked.
+    pub unchecked_solves: usize,
 }
 
 impl<T: RealField + Copy> SpatialInverseSolution<T> {
@@ -223,6 +226,9 @@ pub struct SpatialInverse<T: RealField + Copy> {
     /// Quasi-Newton estimate of the Hessian of the Lagrangian in the scaled pressures
     /// (`2I` for the criterion alone), kept from point to point along a trajectory.
     hess: [[T; P]; P],
+    /// The solver's `tip_pressure_jacobian` at its current state, once asked for (cleared
+    /// by every solve): the stopping test's sensitivity is also the next point's start.
+    sensitivity: Option<TipPressureJacobian<T>>,
 }
 
 impl<T: RealField + Copy> SpatialInverse<T> {
@@ -255,6 +261,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             reach_m,
             lever_m: reach_m * c(2.0),
             hess: identity2(),
+            sensitivity: None,
         })
     }
 
@@ -282,7 +289,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     pub fn reset(&mut self) {
         self.last = None;
         self.hess = identity2();
-        self.solver.reset();
+        self.reset_solver();
     }
 
     /// The criterion `Σ (pᵢ / p_max,i)²` of these pressures.
@@ -381,11 +388,11 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         self.hess = hess;
         self.last = last;
         let Some((p, eq)) = last else {
-            self.solver.reset();
+            self.reset_solver();
             return;
         };
         if self.put_solver_at(&p, &eq).is_none() {
-            self.solver.reset();
+            self.reset_solver();
             self.last = None;
         }
     }
@@ -397,11 +404,11 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         let n = self.count;
         let tol = self.tolerance_m;
         let same = |s: &SpatialSolution<T>| (s.tip.position_m - eq.tip.position_m).norm() <= tol;
-        match self.solver.solve(&p[..n]) {
+        match self.forward(&p[..n]) {
             Ok(s) if same(&s) => return Some(s),
             _ => {}
         }
-        match self.solver.solve_cold(&p[..n]) {
+        match self.forward_cold(&p[..n]) {
             Ok(s) if same(&s) => Some(s),
             _ => None,
         }
@@ -421,7 +428,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     ) -> SpatialInverseSolution<T> {
         let n = self.count;
         let zero = T::zero();
-        let Some(jac) = self.solver.tip_pressure_jacobian() else {
+        let Some(jac) = self.sensitivity() else {
             return sol;
         };
         let miss = self.miss(goal, &sol.equilibrium);
@@ -478,6 +485,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         }
         let f_star = sol.objective;
         let mut solves = sol.forward_solves;
+        let mut unchecked = sol.unchecked_solves;
         let mut best = sol;
         let hess = self.hess;
         // At most [`SADDLE_DIRECTIONS`] directions, both ways; the first lower answer ends it.
@@ -492,7 +500,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                         * self.limit[j];
                 }
                 solves += 1;
-                let Ok(eq) = self.solver.solve(&probe[..n]) else {
+                let Ok(eq) = self.forward(&probe[..n]) else {
                     continue;
                 };
                 // The SQP from the probe: a lower answer means the first was a saddle or a
@@ -501,6 +509,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 self.hess = identity2();
                 if let Ok(lower) = self.run(goal) {
                     solves += lower.forward_solves;
+                    unchecked += lower.unchecked_solves;
                     if lower.objective < best.objective - (T::one() + f_star) * c(1e-9) {
                         best = lower;
                         break 'probes;
@@ -517,9 +526,10 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         solves += 1;
         match self.put_solver_at(&best.pressures, &best.equilibrium) {
             Some(eq) => best.equilibrium = eq,
-            None => self.solver.reset(),
+            None => self.reset_solver(),
         }
         best.forward_solves = solves;
+        best.unchecked_solves = unchecked;
         best
     }
 
@@ -530,12 +540,12 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     /// steps are counted.
     fn continuation(&mut self, goal: &Goal<T>) -> Option<SpatialInverseSolution<T>> {
         let n = self.count;
-        let mut solves = 0;
+        let (mut solves, mut unchecked) = (0, 0);
         let start = match self.last {
             Some((_, eq)) => eq,
             None => {
                 solves += 1;
-                let eq = self.solver.solve(&[T::zero(); P][..n]).ok()?;
+                let eq = self.forward(&[T::zero(); P][..n]).ok()?;
                 self.last = Some(([T::zero(); P], eq));
                 eq
             }
@@ -570,8 +580,10 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             match self.run(&step) {
                 Ok(mut sol) => {
                     solves += sol.forward_solves;
+                    unchecked += sol.unchecked_solves;
                     if last_step {
                         sol.forward_solves = solves;
+                        sol.unchecked_solves = unchecked;
                         return Some(sol);
                     }
                     self.last = Some((sol.pressures, sol.equilibrium));
@@ -786,8 +798,13 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         // or from zero pressure.
         let (mut p, mut eq, mut solves) = match self.last {
             Some((p, eq)) => (p, eq, 0),
-            None => ([T::zero(); P], self.solver.solve(&[T::zero(); P][..n])?, 1),
+            None => ([T::zero(); P], self.forward(&[T::zero(); P][..n])?, 1),
         };
+        // Trial and restoring solves skip the stability check (no tangent at their
+        // equilibrium, about half a warm solve); `exact` says whether the solver's state is a
+        // checked solve at `p`, whose factorised tangent gives the exact sensitivity.
+        let mut exact = true;
+        let mut unchecked = 0;
         let mut dist = self.miss(goal, &eq).dist;
         // The previous iterate's scaled pressures, sensitivity and tangent (for `W`).
         let mut prev: Option<([T; P], TipPressureJacobian<T>, Vector3<T>)> = None;
@@ -796,10 +813,14 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         // each step: one far, out-of-reach linearisation (huge `λ`) would otherwise leave a
         // merit that only sees the distance (the Maratos effect near the solution).
         for _ in 0..MAX_ITERATIONS {
-            let jac = self
-                .solver
-                .tip_pressure_jacobian()
-                .ok_or(SpatialInverseError::Singular)?;
+            if !exact {
+                // The tangent at `p`: the same pressures again, checked (the solver stays at
+                // its equilibrium and only adds the tangent pass).
+                eq = self.forward(&p[..n])?;
+                solves += 1;
+                exact = true;
+            }
+            let jac = self.sensitivity().ok_or(SpatialInverseError::Singular)?;
             let x0 = scaled(&p);
             let miss = self.miss(goal, &eq);
             let (a, e, m, basis) = self.linearise_in(goal, &miss, &eq, &jac);
@@ -828,12 +849,16 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             // gain on the linearised goal, i.e. pressures within ~10⁻⁵ of their limits of
             // the optimum; a regulator resolves far less.
             let pred0 = (sq(&x0) - sq(&xi)).max(T::zero());
+            // The step with curvature is the Newton step to the optimum: when it is below
+            // `step_tol` too, the iterate is converged (the identity step's measure sees the
+            // Lagrangian's curvature across the level set as an error it is not).
             if smax_i <= step_tol
+                || (dist <= tol && smax <= step_tol)
                 || (dist <= tol
                     && pred0 <= T::default_epsilon().sqrt() * c(1e-2) * (T::one() + sq(&x0)))
             {
                 if dist <= tol {
-                    return Ok(self.polish(goal, p, eq, solves));
+                    return Ok(self.polish(goal, p, eq, (solves, unchecked)));
                 }
                 return Err(self.unreachable(goal, &eq));
             }
@@ -866,15 +891,21 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                     trial[j] = (xt[j] * lim[j]).max(T::zero()).min(lim[j]);
                 }
                 solves += 1;
-                let Ok(next) = self.solver.solve(&trial[..n]) else {
+                unchecked += 1;
+                let Ok(next) = self.unchecked_solve(&trial) else {
                     alpha *= c(0.5);
                     continue;
                 };
+                exact = false;
                 let mut cand = (trial, next, self.miss(goal, &next).dist);
                 // Near the target, restore the trial onto it first (feasible SQP): then the
                 // criterion alone decides, with no Maratos effect from the tip's curvature.
+                // Its Newton corrections use `p`'s sensitivity, updated by Broyden's rule
+                // along the trial step and each correction (no tangent per correction).
                 if dist <= near {
-                    self.restore(goal, &mut cand, &mut solves, reg);
+                    let mut chord = jac;
+                    self.secant(&mut chord, &p, &eq, &cand.0, &cand.1);
+                    self.restore(goal, &mut cand, (&mut solves, &mut unchecked), reg, chord);
                 }
                 let fc = sq(&scaled(&cand.0));
                 // Once on the target, only a lower criterion on the target counts (the merit's
@@ -886,53 +917,66 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                         || (cand.2 <= tol && fc < f0 - pred * alpha * c(1e-4))
                 };
                 if ok {
+                    let start = (p, eq);
                     (p, eq, dist) = cand;
                     accepted = true;
                     prev = Some((x0, jac, d3));
+                    if dist > tol && dist <= near {
+                        let mut chord = jac;
+                        self.secant(&mut chord, &start.0, &start.1, &p, &eq);
+                        let mut cand = (p, eq, dist);
+                        self.restore(goal, &mut cand, (&mut solves, &mut unchecked), reg, chord);
+                        (p, eq, dist) = cand;
+                    }
                     break;
                 }
                 alpha *= c(0.5);
             }
             if !accepted {
                 // Restore the equilibrium at `p` (the trials moved the solver's state).
-                eq = self.solver.solve(&p[..n])?;
+                eq = self.forward(&p[..n])?;
                 solves += 1;
                 if dist <= tol {
-                    return Ok(self.polish(goal, p, eq, solves));
+                    return Ok(self.polish(goal, p, eq, (solves, unchecked)));
                 }
                 return Err(self.unreachable(goal, &eq));
             }
-            if dist > tol && dist <= near {
-                let mut cand = (p, eq, dist);
-                self.restore(goal, &mut cand, &mut solves, reg);
-                (p, eq, dist) = cand;
-            }
+        }
+        if !exact {
+            eq = self.forward(&p[..n])?;
+            solves += 1;
         }
         if dist <= tol {
-            return Ok(self.polish(goal, p, eq, solves));
+            return Ok(self.polish(goal, p, eq, (solves, unchecked)));
         }
         Err(self.unreachable(goal, &eq))
     }
 
     /// Newton corrections with the least change (`min |Δx|` subject to the linearised goal,
     /// in the box) that put the tip of `cand` (pressures, equilibrium, distance) on the
-    /// goal; each must halve the distance. Leaves the solver at `cand`.
+    /// goal; each must halve the distance. The rows are `jac`, a sensitivity near `cand`
+    /// updated by Broyden's rule after each correction ([`secant`](Self::secant)), and the
+    /// forward solves skip the stability check: the restoration is Newton's method on the
+    /// tip equations only, which converges with approximate rows, and the caller takes the
+    /// tangent once at the point it keeps. Counts `(all, unchecked)` solves. Leaves the
+    /// solver at `cand`.
     fn restore(
         &mut self,
         goal: &Goal<T>,
         cand: &mut ([T; P], SpatialSolution<T>, T),
-        solves: &mut usize,
+        solves: (&mut usize, &mut usize),
         reg: T,
+        mut jac: TipPressureJacobian<T>,
     ) {
         let n = self.count;
         let lim = self.limit;
-        for _ in 0..6 {
+        let (solves, unchecked) = solves;
+        let mut moved = false;
+        let mut exact = false;
+        for _ in 0..10 {
             if cand.2 <= self.tolerance_m {
                 return;
             }
-            let Some(jac) = self.solver.tip_pressure_jacobian() else {
-                break;
-            };
             let mut xc = [T::zero(); P];
             for j in 0..n {
                 xc[j] = cand.0[j] / lim[j];
@@ -950,25 +994,143 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 q[j] = (xs[j] * lim[j]).max(T::zero()).min(lim[j]);
             }
             *solves += 1;
-            match self.solver.solve(&q[..n]) {
+            *unchecked += 1;
+            moved = true;
+            let halved = match self.unchecked_solve(&q) {
                 Ok(next) => {
                     let d1 = self.miss(goal, &next).dist;
-                    if d1 < cand.2 * c(0.5) {
+                    let ok = d1 < cand.2 * c(0.5);
+                    if ok {
+                        self.secant(&mut jac, &cand.0, &cand.1, &q, &next);
                         *cand = (q, next, d1);
-                    } else {
-                        break;
+                        moved = false;
                     }
+                    ok
                 }
-                _ => break,
+                _ => false,
+            };
+            if !halved {
+                if exact {
+                    break;
+                }
+                // The updated rows were not good enough: once, the exact sensitivity at the
+                // candidate (a checked solve there), as every correction had before.
+                *solves += 1;
+                moved = false;
+                let Ok(next) = self.forward(&cand.0[..n]) else {
+                    break;
+                };
+                cand.1 = next;
+                let Some(j) = self.sensitivity() else {
+                    break;
+                };
+                jac = j;
+                exact = true;
             }
         }
-        if cand.2 > self.tolerance_m {
-            // The solver's state must be the candidate's (its sensitivity is used next).
+        if moved {
+            // The solver's state must be the candidate's (the caller takes its tangent).
             *solves += 1;
-            if let Ok(next) = self.solver.solve(&cand.0[..n]) {
+            *unchecked += 1;
+            if let Ok(next) = self.unchecked_solve(&cand.0) {
                 cand.1 = next;
             }
         }
+    }
+
+    /// Broyden's ("good") update of the sensitivity `jac` by the secant from `(p0, e0)` to
+    /// `(p1, e1)` (pressures and their equilibria): the least change, in the scaled
+    /// pressures, that maps the step to the tip's change in position and rotation (the
+    /// rotation vector of `R₁ R₀ᵀ`). Along the trial step it takes up most of the curvature
+    /// the restoring corrections meet.
+    fn secant(
+        &self,
+        jac: &mut TipPressureJacobian<T>,
+        p0: &[T; P],
+        e0: &SpatialSolution<T>,
+        p1: &[T; P],
+        e1: &SpatialSolution<T>,
+    ) {
+        let n = self.count;
+        let zero = T::zero();
+        let mut s = [zero; P];
+        let mut ss = zero;
+        for j in 0..n {
+            s[j] = (p1[j] - p0[j]) / self.limit[j];
+            ss += s[j] * s[j];
+        }
+        if !(ss.is_finite() && ss > zero) {
+            return;
+        }
+        let dr = e1.tip.position_m - e0.tip.position_m;
+        let rel = e1.tip.rotation * e0.tip.rotation.transpose();
+        let v = Vector3::new(
+            rel[(2, 1)] - rel[(1, 2)],
+            rel[(0, 2)] - rel[(2, 0)],
+            rel[(1, 0)] - rel[(0, 1)],
+        ) * c::<T>(0.5);
+        let sn = v.norm();
+        let cs = (rel.trace() - T::one()) * c::<T>(0.5);
+        let dt = if sn > zero { v * (sn.atan2(cs) / sn) } else { v };
+        let mut out = *jac;
+        for a in 0..3 {
+            let (mut jr, mut jt) = (zero, zero);
+            for j in 0..n {
+                jr += jac.position_m_kpa[a][j] * (p1[j] - p0[j]);
+                jt += jac.rotation_rad_kpa[a][j] * (p1[j] - p0[j]);
+            }
+            let (er, et) = ((dr[a] - jr) / ss, (dt[a] - jt) / ss);
+            for j in 0..n {
+                let w = s[j] / self.limit[j];
+                out.position_m_kpa[a][j] += er * w;
+                out.rotation_rad_kpa[a][j] += et * w;
+            }
+        }
+        let finite = (0..3).all(|a| {
+            (0..n).all(|j| {
+                out.position_m_kpa[a][j].is_finite() && out.rotation_rad_kpa[a][j].is_finite()
+            })
+        });
+        if finite {
+            *jac = out;
+        }
+    }
+
+    /// The solver's [`SpatialSolver::tip_pressure_jacobian`] at its current state, computed
+    /// once per state.
+    fn sensitivity(&mut self) -> Option<TipPressureJacobian<T>> {
+        if self.sensitivity.is_none() {
+            self.sensitivity = self.solver.tip_pressure_jacobian();
+        }
+        self.sensitivity
+    }
+
+    /// A forward solve (checked, warm): it moves the solver's state.
+    fn forward(&mut self, p: &[T]) -> Result<SpatialSolution<T>, SpatialError> {
+        self.sensitivity = None;
+        self.solver.solve(p)
+    }
+
+    /// A cold forward solve.
+    fn forward_cold(&mut self, p: &[T]) -> Result<SpatialSolution<T>, SpatialError> {
+        self.sensitivity = None;
+        self.solver.solve_cold(p)
+    }
+
+    /// Forgets the solver's state.
+    fn reset_solver(&mut self) {
+        self.sensitivity = None;
+        self.solver.reset();
+    }
+
+    /// A forward solve without the stability check (trial and restoring solves): the
+    /// solver's check is on again afterwards, so every other solve, and the answer's, is
+    /// checked.
+    fn unchecked_solve(&mut self, p: &[T; P]) -> Result<SpatialSolution<T>, SpatialError> {
+        self.solver.set_check_stability(false);
+        let out = self.forward(&p[..self.count]);
+        self.solver.set_check_stability(true);
+        out
     }
 
     /// The answer, with pressures within rounding of a bound (`√ε / 10` of the limit) put
@@ -979,7 +1141,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         goal: &Goal<T>,
         p: [T; P],
         eq: SpatialSolution<T>,
-        solves: usize,
+        (solves, unchecked): (usize, usize),
     ) -> SpatialInverseSolution<T> {
         let n = self.count;
         let band = T::default_epsilon().sqrt() * c(1e-1);
@@ -992,17 +1154,17 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             }
         }
         if snapped[..n] != p[..n] {
-            if let Ok(next) = self.solver.solve(&snapped[..n]) {
+            if let Ok(next) = self.forward(&snapped[..n]) {
                 if self.miss(goal, &next).dist <= self.tolerance_m {
-                    return self.answer(goal, snapped, next, solves + 1);
+                    return self.answer(goal, snapped, next, (solves + 1, unchecked));
                 }
             }
             // Keep the solver's state at the answer (the next solve warm-starts there).
-            if let Ok(back) = self.solver.solve(&p[..n]) {
-                return self.answer(goal, p, back, solves + 2);
+            if let Ok(back) = self.forward(&p[..n]) {
+                return self.answer(goal, p, back, (solves + 2, unchecked));
             }
         }
-        self.answer(goal, p, eq, solves)
+        self.answer(goal, p, eq, (solves, unchecked))
     }
 
     fn unreachable(&self, goal: &Goal<T>, eq: &SpatialSolution<T>) -> SpatialInverseError {
@@ -1020,7 +1182,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         goal: &Goal<T>,
         p: [T; P],
         eq: SpatialSolution<T>,
-        solves: usize,
+        (solves, unchecked): (usize, usize),
     ) -> SpatialInverseSolution<T> {
         let miss = self.miss(goal, &eq);
         SpatialInverseSolution {
@@ -1031,6 +1193,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             direction_error_rad: goal.direction.map(|_| miss.angle),
             objective: self.objective(&p[..self.count]),
             forward_solves: solves,
+            unchecked_solves: unchecked,
         }
     }
 }
