@@ -366,8 +366,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 // The solver is at the answer (its sensitivity starts the next solve), or, if
                 // it could not be put back there, the next solve starts from zero pressure.
                 self.last = self
-                    .solver
-                    .tip_pressure_jacobian()
+                    .sensitivity()
                     .map(|_| (sol.pressures, sol.equilibrium));
                 Ok(sol)
             }
