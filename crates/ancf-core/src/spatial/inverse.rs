@@ -229,6 +229,13 @@ pub struct SpatialInverse<T: RealField + Copy> {
     /// The solver's `tip_pressure_jacobian` at its current state, once asked for (cleared
     /// by every solve): the stopping test's sensitivity is also the next point's start.
     sensitivity: Option<TipPressureJacobian<T>>,
+    /// The previous answer's goal as `(target, 2L direction)`, m.
+    goal_last: Option<[T; 6]>,
+    /// The second-order term of the last warm point: its goal's step from the point before,
+    /// and its answer less its first (linearised) step, in the scaled pressures.
+    drift: Option<([T; 6], [T; P])>,
+    /// The first SQP step of the last run from a previous answer (before the drift).
+    first_step: Option<[T; P]>,
 }
 
 impl<T: RealField + Copy> SpatialInverse<T> {
@@ -262,6 +269,9 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             lever_m: reach_m * c(2.0),
             hess: identity2(),
             sensitivity: None,
+            goal_last: None,
+            drift: None,
+            first_step: None,
         })
     }
 
@@ -288,6 +298,8 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     /// Forgets the previous point: the next solve starts from zero pressure, cold.
     pub fn reset(&mut self) {
         self.last = None;
+        self.goal_last = None;
+        self.drift = None;
         self.hess = identity2();
         self.reset_solver();
     }
@@ -345,7 +357,9 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     /// Runs a solve; keeps its answer as the next start, or restores the solver on error.
     fn kept(&mut self, goal: Goal<T>) -> Result<SpatialInverseSolution<T>, SpatialInverseError> {
         let (hess, last) = (self.hess, self.last);
+        self.first_step = None;
         let mut result = self.run(&goal);
+        let first = self.first_step.take();
         if let (Ok(sol), None) = (&result, last) {
             // From zero pressure a symmetric goal keeps the iteration on the symmetry: the
             // answer may be a saddle of the criterion on the goal's level set.
@@ -365,9 +379,23 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             Ok(sol) => {
                 // The solver is at the answer (its sensitivity starts the next solve), or, if
                 // it could not be put back there, the next solve starts from zero pressure.
-                self.last = self
-                    .sensitivity()
-                    .map(|_| (sol.pressures, sol.equilibrium));
+                self.last = self.sensitivity().map(|_| (sol.pressures, sol.equilibrium));
+                let g = self.goal_vector(&goal);
+                self.drift = match (first, self.goal_last, last) {
+                    (Some(xl), Some(g0), Some(_)) => {
+                        let mut step = [T::zero(); 6];
+                        for (k, s) in step.iter_mut().enumerate() {
+                            *s = g[k] - g0[k];
+                        }
+                        let mut off = [T::zero(); P];
+                        for j in 0..self.count {
+                            off[j] = sol.pressures[j] / self.limit[j] - xl[j];
+                        }
+                        Some((step, off))
+                    }
+                    _ => None,
+                };
+                self.goal_last = Some(g);
                 Ok(sol)
             }
             Err(e) => {
@@ -601,6 +629,41 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         None
     }
 
+    /// A goal as one vector, m: the target and `2L` times the direction (zero without one).
+    fn goal_vector(&self, goal: &Goal<T>) -> [T; 6] {
+        let u = goal.direction.unwrap_or_else(Vector3::zeros) * self.lever_m;
+        let t = goal.target;
+        [t.x, t.y, t.z, u.x, u.y, u.z]
+    }
+
+    /// The second-order predictor of a trajectory point: the first SQP step `x` from the
+    /// previous answer is exact to first order in the goal's step; the last point's answer
+    /// less its own first step is the second-order term (half the second derivative along
+    /// the path times the step squared), which changes only to third order from point to
+    /// point when the goal moves evenly. It is added, scaled by the squared ratio of the
+    /// steps, when this step is within a quarter of the last one (an even path), and the
+    /// result kept in the box; otherwise `x` is left as it is.
+    fn predict(&self, goal: &Goal<T>, x: &mut [T; P]) {
+        let (Some((step0, off)), Some(g0)) = (self.drift, self.goal_last) else {
+            return;
+        };
+        let g = self.goal_vector(goal);
+        let (mut s2, mut s02, mut e2) = (T::zero(), T::zero(), T::zero());
+        for k in 0..6 {
+            let s = g[k] - g0[k];
+            s2 += s * s;
+            s02 += step0[k] * step0[k];
+            e2 += (s - step0[k]) * (s - step0[k]);
+        }
+        if !(s02 > T::zero() && e2 <= s02 * c(1.0 / 16.0)) {
+            return;
+        }
+        let scale = s2 / s02;
+        for j in 0..self.count {
+            x[j] = (x[j] + off[j] * scale).max(T::zero()).min(T::one());
+        }
+    }
+
     /// The tip's miss of `goal` at `eq`.
     fn miss(&self, goal: &Goal<T>, eq: &SpatialSolution<T>) -> Miss<T> {
         let position = goal.target - eq.tip.position_m;
@@ -804,6 +867,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         // checked solve at `p`, whose factorised tangent gives the exact sensitivity.
         let mut exact = true;
         let mut unchecked = 0;
+        let mut from_last = self.last.is_some();
         let mut dist = self.miss(goal, &eq).dist;
         // The previous iterate's scaled pressures, sensitivity and tangent (for `W`).
         let mut prev: Option<([T; P], TipPressureJacobian<T>, Vector3<T>)> = None;
@@ -837,7 +901,13 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                 self.update_curvature(&xp, &jp, &d3p, &x0, &a, m, &basis, &d3, &lam);
             }
             // The step with it, on that active set (the identity step if it fails).
-            let x = curved_step(&self.hess, &a, &d, m, &x0, &xi, n, reg).unwrap_or(xi);
+            let mut x = curved_step(&self.hess, &a, &d, m, &x0, &xi, n, reg).unwrap_or(xi);
+            if from_last {
+                // The first step from the previous answer: the trajectory's predictor.
+                from_last = false;
+                self.first_step = Some(x);
+                self.predict(goal, &mut x);
+            }
             let (mut smax, mut smax_i) = (T::zero(), T::zero());
             for j in 0..n {
                 smax = smax.max((x[j] - x0[j]).abs());
@@ -1070,7 +1140,11 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         ) * c::<T>(0.5);
         let sn = v.norm();
         let cs = (rel.trace() - T::one()) * c::<T>(0.5);
-        let dt = if sn > zero { v * (sn.atan2(cs) / sn) } else { v };
+        let dt = if sn > zero {
+            v * (sn.atan2(cs) / sn)
+        } else {
+            v
+        };
         let mut out = *jac;
         for a in 0..3 {
             let (mut jr, mut jt) = (zero, zero);
