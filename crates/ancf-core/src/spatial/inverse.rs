@@ -233,7 +233,7 @@ pub struct SpatialInverse<T: RealField + Copy> {
     goal_last: Option<[T; 6]>,
     /// The second-order term of the last warm point: its goal's step from the point before,
     /// and its answer less its first (linearised) step, in the scaled pressures.
-    drift: Option<([T; 6], [T; P])>,
+    drift: Option<([T; 6], [T; P], bool)>,
     /// The first SQP step of the last run from a previous answer (before the drift).
     first_step: Option<[T; P]>,
 }
@@ -391,7 +391,20 @@ impl<T: RealField + Copy> SpatialInverse<T> {
                         for j in 0..self.count {
                             off[j] = sol.pressures[j] / self.limit[j] - xl[j];
                         }
-                        Some((step, off))
+                        // Smooth: the term changed little from the last point's (scaled to
+                        // this step), so it can predict the next one.
+                        let smooth = self.drift.is_some_and(|(step0, off0, _)| {
+                            let (s2, s02) = (norm2(&step), norm2(&step0));
+                            let scale = if s02 > T::zero() { s2 / s02 } else { T::zero() };
+                            let (mut e2, mut o2) = (T::zero(), T::zero());
+                            for j in 0..self.count {
+                                let e = off[j] - off0[j] * scale;
+                                e2 += e * e;
+                                o2 += off[j] * off[j];
+                            }
+                            e2 <= o2 * c(0.25)
+                        });
+                        Some((step, off, smooth))
                     }
                     _ => None,
                 };
@@ -644,7 +657,7 @@ impl<T: RealField + Copy> SpatialInverse<T> {
     /// steps, when this step is within a quarter of the last one (an even path), and the
     /// result kept in the box; otherwise `x` is left as it is.
     fn predict(&self, goal: &Goal<T>, x: &mut [T; P]) {
-        let (Some((step0, off)), Some(g0)) = (self.drift, self.goal_last) else {
+        let (Some((step0, off, true)), Some(g0)) = (self.drift, self.goal_last) else {
             return;
         };
         let g = self.goal_vector(goal);
@@ -1269,6 +1282,11 @@ impl<T: RealField + Copy> SpatialInverse<T> {
             unchecked_solves: unchecked,
         }
     }
+}
+
+/// `|v|²`.
+fn norm2<T: RealField + Copy, const K: usize>(v: &[T; K]) -> T {
+    v.iter().fold(T::zero(), |a, x| a + *x * *x)
 }
 
 /// `2I`: the criterion's Hessian in the scaled pressures.
