@@ -633,3 +633,66 @@ fn horizontal_circle_point_61_is_out_of_reach_from_every_start() {
     assert!(lo > 1e-4 && hi - lo < 0.02 * lo, "{closest:?}");
     assert!(sampled >= lo, "{sampled}");
 }
+
+/// Trial and restoring solves skip the stability check, but every answer ends with a
+/// checked solve: along a tracked circle (hanging arm, 4 cm, 40 points) each answer's
+/// equilibrium is stable-checked at the solution, its verdict and negative pivots are a
+/// fresh solver's at the same pressures, and the sensitivity the inverse keeps for the next
+/// point (`solver().tip_pressure_jacobian()`) is that fresh solver's, to 1e-7 relative.
+#[test]
+fn tracked_answers_end_with_a_checked_solve_and_the_exact_sensitivity() {
+    let robot = hanging();
+    let straight = tip(&mut SpatialSolver::new(robot), &[0.0; 6]);
+    let mut inv = inverse(robot);
+    let (mut checked, mut unchecked) = (0, 0);
+    let n = 40;
+    for k in 0..=n {
+        let a = 0.5 + 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+        let target = straight + Vector3::new(0.04 * a.cos(), 0.04 * a.sin(), 0.008);
+        let sol = inv.solve(target).expect("reachable");
+        assert!(sol.unchecked_solves < sol.forward_solves);
+        if k > 0 {
+            checked += sol.forward_solves - sol.unchecked_solves;
+            unchecked += sol.unchecked_solves;
+        }
+        assert!(sol.equilibrium.stability_at_solution, "point {k}");
+        let p = sol.pressures_kpa();
+        let mut fresh = SpatialSolver::new(robot);
+        let eq = fresh.solve(p).expect("forward");
+        assert!((eq.tip.position_m - sol.equilibrium.tip.position_m).norm() <= 1e-9);
+        assert_eq!(eq.stable, sol.equilibrium.stable, "point {k}");
+        assert_eq!(
+            eq.negative_pivots, sol.equilibrium.negative_pivots,
+            "point {k}"
+        );
+        let want = fresh.tip_pressure_jacobian().expect("fresh sensitivity");
+        let kept = inv
+            .solver()
+            .tip_pressure_jacobian()
+            .expect("the inverse's solver is at a checked answer");
+        let scale = want
+            .position_m_kpa
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        for r in 0..3 {
+            for j in 0..6 {
+                let d = (kept.position_m_kpa[r][j] - want.position_m_kpa[r][j]).abs();
+                assert!(d <= 1e-7 * scale, "point {k}: ∂r/∂p[{r}][{j}] off by {d:e}");
+                let d = (kept.rotation_rad_kpa[r][j] - want.rotation_rad_kpa[r][j]).abs();
+                let rs = want
+                    .rotation_rad_kpa
+                    .iter()
+                    .flatten()
+                    .fold(0.0f64, |m, x| m.max(x.abs()));
+                assert!(d <= 1e-7 * rs, "point {k}: ∂θ/∂p[{r}][{j}] off by {d:e}");
+            }
+        }
+    }
+    println!(
+        "checked answers: {:.2} checked and {:.2} unchecked forward solves per warm point",
+        checked as f64 / n as f64,
+        unchecked as f64 / n as f64
+    );
+    assert!(unchecked > 0);
+}
