@@ -696,3 +696,54 @@ fn tracked_answers_end_with_a_checked_solve_and_the_exact_sensitivity() {
     );
     assert!(unchecked > 0);
 }
+
+/// A tracked circle the horizontal arm can reach (the 1–2 cm circles near its straight tip
+/// leave its workspace, and a 1 cm one here ends `Unreachable` at point 44, 7.6 µm short):
+/// 5 mm around the tip at 50/30/0 | 50/30/0 kPa, across the tip's tangent there, 120
+/// points. Every point is reached (checked by a fresh forward solve at the answer),
+/// neighbours stay close (no branch jump) and the loop closes.
+#[test]
+fn horizontal_arm_tracks_a_reachable_circle_continuously() {
+    let robot = horizontal();
+    let mut s = SpatialSolver::new(robot);
+    let eq = s
+        .solve(&[50.0, 30.0, 0.0, 50.0, 30.0, 0.0])
+        .expect("forward");
+    let centre = eq.tip.position_m;
+    let t: Vector3<f64> = eq.tip.rotation.column(2).into_owned();
+    let u = t.cross(&Vector3::z()).normalize();
+    let v = t.cross(&u);
+    let mut inv = inverse(robot);
+    let n = 120;
+    let (mut jump, mut prev, mut first) = (0.0f64, None::<Vec<f64>>, None::<Vec<f64>>);
+    for k in 0..=n {
+        let a = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+        let target = centre + (u * a.cos() + v * a.sin()) * 0.005;
+        let sol = inv
+            .solve(target)
+            .unwrap_or_else(|e| panic!("point {k}: {e}"));
+        let p = sol.pressures_kpa().to_vec();
+        in_bounds(&p);
+        let err = (tip(&mut SpatialSolver::new(robot), &p) - target).norm();
+        assert!(err <= 1e-9, "point {k}: tip error {err:e}");
+        if let Some(q) = &prev {
+            jump = p.iter().zip(q).fold(jump, |m, (a, b)| m.max((a - b).abs()));
+        }
+        if first.is_none() {
+            first = Some(p.clone());
+        }
+        prev = Some(p);
+    }
+    let closure = prev
+        .unwrap()
+        .iter()
+        .zip(first.as_ref().unwrap())
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    println!(
+        "horizontal 5 mm circle: largest neighbour jump {jump:.2} kPa, closure {closure:.1e} kPa"
+    );
+    assert!(jump <= 15.0, "jump {jump}");
+    // Within the pressures' convergence (the stopping test holds them to ~1e-5 of the
+    // limits; the loop closes far tighter).
+    assert!(closure <= 1e-4, "closure {closure}");
+}
