@@ -44,6 +44,15 @@
 //! from zero pressure (the criterion's minimum). A refused target changes nothing: the
 //! solver is not copied before a solve (too much stack for a microcontroller); its state is
 //! restored by solving the previous answer's pressures again.
+//!
+//! # Cost
+//!
+//! Trial and restoring solves skip the forward solver's stability check (no tangent at
+//! their equilibrium): the restoring corrections use Broyden-updated rows. Each point an
+//! iteration keeps gets one checked solve, so every SQP step, the stopping test and the
+//! answer (its stability verdict, the next warm start) have the exact sensitivity. A
+//! trajectory's first step from the previous answer adds the last point's second-order
+//! term when the goal moves evenly.
 
 use core::fmt;
 
