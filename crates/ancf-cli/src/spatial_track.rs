@@ -223,9 +223,14 @@ fn to_text(s: &SpatialTrackSummary) -> String {
         s.robot,
         s.payload_kg
     );
+    // Branch jumps only when there are some: the line of a continuous track stays as it was.
+    let jumps = match s.branch_jumps {
+        0 => String::new(),
+        n => format!("{}, ", count(n, "branch jump")),
+    };
     let _ = writeln!(
         o,
-        "result     {} ok, {} unreachable, {} failed",
+        "result     {} ok, {jumps}{} unreachable, {} failed",
         s.ok, s.unreachable, s.failed
     );
     if let Some(p) = s.max_pressure_kpa {
@@ -243,9 +248,6 @@ fn to_text(s: &SpatialTrackSummary) -> String {
 pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
     if args.robot.base_angle_deg.is_some() {
         bail!("--base-angle-deg is for planar robots; a spatial robot's base orientation is its file's [base] orientation_quaternion or orientation_zyx_deg");
-    }
-    if args.allow_branch_jumps {
-        bail!("--allow-branch-jumps is for planar robots; a spatial track has no branch jumps (each point is warm-started from the last one reached)");
     }
     let model = SpatialModel::load(path)?;
     let mut files = Files::new([Some(args.trajectory.as_path()), Some(path)]);
@@ -302,17 +304,27 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
         if let Some(b) = &bar {
             b.inc(1);
         }
-        if row.status != SpatialStatus::Ok {
-            let [x, y, z] = row.target.target_m;
-            notes.add(&format!(
-                "warning: {label}:{}: target ({}, {}, {}) m: {}: {}",
-                row.target.line,
-                num(x),
-                num(y),
-                num(z),
+        let [x, y, z] = row.target.target_m;
+        let at = format!(
+            "warning: {label}:{}: target ({}, {}, {}) m",
+            row.target.line,
+            num(x),
+            num(y),
+            num(z)
+        );
+        match row.status {
+            SpatialStatus::Ok => {}
+            // The planar wording: what happened, and the pressures the arm would jump to.
+            SpatialStatus::BranchJump => notes.add(&format!(
+                "{at}: branch jump: {} (pressures {} kPa)",
+                row.reason.as_deref().unwrap_or(""),
+                join(row.pressures_kpa.as_deref().unwrap_or_default(), 1)
+            )),
+            _ => notes.add(&format!(
+                "{at}: {}: {}",
                 row.status.label(),
                 row.reason.as_deref().unwrap_or("")
-            ));
+            )),
         }
         if let Some(c) = csv.as_mut() {
             c.write(&csv_row(row, chambers, timed, pointing))?;
@@ -329,7 +341,21 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
         b.finish_and_clear();
     }
     if let Some(rest) = notes.rest("points not ok") {
-        eprintln!("{rest}");
+        match summary.first_branch_jump_lines.as_slice() {
+            [] => eprintln!("{rest}"),
+            l => eprintln!(
+                "{rest}: branch jumps: lines {}{}",
+                l.iter()
+                    .map(|l| l.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                if summary.branch_jumps > l.len() {
+                    ", …"
+                } else {
+                    ""
+                }
+            ),
+        }
     }
     let main = match (csv, json) {
         (Some(c), _) => c.finish()?,
@@ -350,19 +376,42 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
             _ => eprint!("{}", to_text(&summary)),
         }
     }
+    let lines = |l: &[usize]| {
+        l.iter()
+            .map(|l| l.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut parts = Vec::new();
     let not_ok = summary.unreachable + summary.failed;
     if not_ok > 0 && !args.allow_unreachable {
-        bail!(
+        parts.push(format!(
             "{} of {} not reached (lines {}); --allow-unreachable to accept",
             count(not_ok, "point"),
             summary.points,
-            summary
-                .first_not_ok_lines
-                .iter()
-                .map(|l| l.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+            lines(&summary.first_not_ok_lines)
+        ));
+    }
+    if summary.branch_jumps > 0 && !args.allow_branch_jumps {
+        let word = if summary.branch_jumps == 1 {
+            "line"
+        } else {
+            "lines"
+        };
+        let more = if summary.branch_jumps > summary.first_branch_jump_lines.len() {
+            ", …"
+        } else {
+            ""
+        };
+        parts.push(format!(
+            "{} of {} need a branch jump ({word} {}{more}; --allow-branch-jumps accepts them)",
+            summary.branch_jumps,
+            count(summary.points, "point"),
+            lines(&summary.first_branch_jump_lines)
+        ));
+    }
+    if !parts.is_empty() {
+        bail!("{}", parts.join("; "));
     }
     Ok(())
 }

@@ -58,7 +58,8 @@ pub struct TrackArgs {
     #[arg(long)]
     pub allow_unreachable: bool,
     /// Exit 0 even if the trajectory leaves its solution branch (such points are solved cold
-    /// and marked branch-jump: the robot would jump there).
+    /// and marked branch-jump: the robot would jump there; spatial robots: points reached by
+    /// a jump from the previous one).
     #[arg(long)]
     pub allow_branch_jumps: bool,
 }

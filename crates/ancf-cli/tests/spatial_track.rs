@@ -202,18 +202,6 @@ fn refusals_are_one_line_and_write_nothing() {
         (
             vec![
                 "track",
-                &circle,
-                "--robot",
-                &example,
-                "--allow-branch-jumps",
-                "-o",
-                outs,
-            ],
-            "--allow-branch-jumps is for planar robots",
-        ),
-        (
-            vec![
-                "track",
                 bad_traj.to_str().unwrap(),
                 "--robot",
                 &example,
