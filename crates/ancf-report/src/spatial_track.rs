@@ -737,6 +737,7 @@ fn predicted_step(
 
 /// Solves the `m × m` system `g λ = r` by elimination with partial pivoting; `None` if it
 /// is singular to rounding.
+#[allow(clippy::needless_range_loop)] // indices of a small matrix read clearer
 fn solve_small(g: &mut [[f64; ROWS]; ROWS], r: &mut [f64; ROWS], m: usize) -> Option<[f64; ROWS]> {
     let scale = (0..m).fold(0.0f64, |s, i| s.max(g[i][i].abs()));
     if !(scale > 0.0 && scale.is_finite()) {

@@ -260,7 +260,8 @@ class SpatialRobot:
         ConvergenceError if the solve fails."""
     def track(self, targets_m: _ArrayLike, payload_kg: float = 0.0) -> SpatialTrackResult:
         """Tracks (m, 3) tip targets in m in order, warm-started point to point; unreachable
-        points are NaN rows with their status. ValueError for bad input."""
+        points are NaN rows with their status, a point reached by a jump from the previous
+        one is "branch-jump" (pressures given). ValueError for bad input."""
     def replay(
         self, pressures_kpa: _ArrayLike, payload_kg: float | _ArrayLike = 0.0
     ) -> SpatialReplayResult:
@@ -305,16 +306,23 @@ class SpatialTrackResult:
         """The targets, m, shape (m, 3)."""
     @property
     def status(self) -> list[str]:
-        """Per point: "ok", "unreachable" or "failed"."""
+        """Per point: "ok", "branch-jump" (reached by a jump from the previous point
+        reached: the arm would jump there), "unreachable" or "failed"."""
     @property
     def reachable(self) -> npt.NDArray[np.bool_]:
-        """Whether each point was reached, shape (m,)."""
+        """Whether each point was reached (branch jumps too), shape (m,)."""
     @property
     def distance_m(self) -> _F64:
         """Tip-to-target distance per point, m, shape (m,)."""
     @property
     def unreachable(self) -> int:
         """Points not reached."""
+    @property
+    def branch_jumps(self) -> int:
+        """Points with status "branch-jump"."""
+    @property
+    def reasons(self) -> list[Optional[str]]:
+        """Why each point is not "ok" (one line), None where it is."""
     def to_dict(self) -> dict[str, Any]:
         """``points`` and ``summary``: the keys of ``ancf track --json``."""
     def __len__(self) -> int: ...

@@ -192,7 +192,8 @@ impl PySpatialRobot {
     /// Tracks tip targets `targets_m` (shape (m, 3), m) in order, each point warm-started
     /// from the last one reached; with `directions` (shape (m, 3), unitless, normalised) the
     /// tip tangent of each point too. Unreachable points are NaN rows with their status,
-    /// not errors. Raises ValueError for bad input.
+    /// and a point reached by a jump from the previous one is "branch-jump" (with its
+    /// pressures), not errors. Raises ValueError for bad input.
     #[pyo3(
         signature = (targets_m, payload_kg=PayloadKg(0.0), directions=None),
         text_signature = "($self, targets_m, payload_kg=0.0, directions=None)"
@@ -501,7 +502,9 @@ impl PySpatialTrackResult {
             .rows
             .iter()
             .map(|r| match r.status {
-                SpatialStatus::Ok => r.direction_error_deg.unwrap_or(f64::NAN),
+                SpatialStatus::Ok | SpatialStatus::BranchJump => {
+                    r.direction_error_deg.unwrap_or(f64::NAN)
+                }
                 _ => f64::NAN,
             })
             .collect();
@@ -515,21 +518,35 @@ impl PySpatialTrackResult {
         array(py, [self.rows.len(), 3], &v)
     }
 
-    /// Status per point: "ok", "unreachable" or "failed".
+    /// Status per point: "ok", "branch-jump" (reached, but by a jump from the previous point
+    /// reached), "unreachable" or "failed".
     #[getter]
     fn status(&self) -> Vec<&'static str> {
         self.rows.iter().map(|r| r.status.label()).collect()
     }
 
-    /// Whether each point was reached, shape (m,).
+    /// Whether each point was reached (branch jumps too: they have pressures), shape (m,).
     #[getter]
     fn reachable<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
         let v: Vec<bool> = self
             .rows
             .iter()
-            .map(|r| r.status == SpatialStatus::Ok)
+            .map(|r| matches!(r.status, SpatialStatus::Ok | SpatialStatus::BranchJump))
             .collect();
         PyArray1::from_vec(py, v)
+    }
+
+    /// Points reached by a jump from the previous point reached (status "branch-jump").
+    #[getter]
+    fn branch_jumps(&self) -> usize {
+        self.summary.branch_jumps
+    }
+
+    /// Why each point is not "ok" (one line: unreachable, failed or branch jump), None where
+    /// it is.
+    #[getter]
+    fn reasons(&self) -> Vec<Option<String>> {
+        self.rows.iter().map(|r| r.reason.clone()).collect()
     }
 
     /// Tip-to-target distance per point, m (for an unreachable point the closest reached;
@@ -569,9 +586,10 @@ impl PySpatialTrackResult {
 
     fn __repr__(&self) -> String {
         format!(
-            "SpatialTrackResult({} points, {} ok, {} not reached)",
+            "SpatialTrackResult({} points, {} ok, {} branch jumps, {} not reached)",
             self.rows.len(),
             self.summary.ok,
+            self.summary.branch_jumps,
             self.unreachable()
         )
     }
