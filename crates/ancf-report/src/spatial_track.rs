@@ -354,7 +354,10 @@ fn solve_row(
                     target,
                     pressures_kpa: p.to_vec(),
                     equilibrium: sol.equilibrium,
-                    sensitivity: inv.solver().tip_pressure_jacobian(),
+                    sensitivity: inv
+                        .answer_sensitivity()
+                        .copied()
+                        .or_else(|| inv.solver().tip_pressure_jacobian()),
                 });
             }
         }

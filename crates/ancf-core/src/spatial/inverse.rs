@@ -304,6 +304,15 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         &self.solver
     }
 
+    // ----- sjump (issue 14, a track's branch jumps): a read-only accessor, nothing else. -----
+    /// The tip's sensitivity at the last answer, as kept for the next point's start (`None`
+    /// before a solve, or when the next solve starts from zero pressure): the same as
+    /// `solver().tip_pressure_jacobian()` right after a solve, without computing it again.
+    pub fn answer_sensitivity(&self) -> Option<&TipPressureJacobian<T>> {
+        self.last.as_ref().and(self.sensitivity.as_ref())
+    }
+    // ----- end sjump -----
+
     /// Forgets the previous point: the next solve starts from zero pressure, cold.
     pub fn reset(&mut self) {
         self.last = None;
