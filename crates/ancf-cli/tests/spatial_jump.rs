@@ -155,6 +155,82 @@ fn the_known_jump_is_reported_and_fails_unless_allowed() {
     );
 }
 
+/// A second jump, found by the test: a 3 cm circle at z = −0.29 m under the shipped robot
+/// starting on +x, a mirror plane of the chambers (the shipped circle starts 5° off it for
+/// this reason). The cold first point uses chambers 5 and 6 alike; at point 5 that branch
+/// ends and chamber 6 drops from 91 kPa to 0 while chamber 3 rises to 55 kPa, for a target
+/// step of 0.94 mm. Independent: `ancf forward` at the two rows' pressures.
+#[test]
+fn a_circle_from_a_mirror_plane_jumps_off_it() {
+    let robot = example("robots/spatial-three-chamber.toml");
+    let mut text = String::from("x_m,y_m,z_m\n");
+    let mut targets = Vec::new();
+    for i in 0..20 {
+        let a = i as f64 / 200.0 * std::f64::consts::TAU;
+        let t = [0.03 * a.cos(), 0.03 * a.sin(), -0.29];
+        text.push_str(&format!("{},{},{}\n", t[0], t[1], t[2]));
+        targets.push(t);
+    }
+    let traj = write_scratch("mirror-circle.csv", &text);
+    let v = json(&[
+        "track",
+        traj.to_str().unwrap(),
+        "--robot",
+        &robot,
+        "--json",
+        "--allow-branch-jumps",
+    ]);
+    assert_eq!(v["summary"]["branch_jumps"], 1);
+    assert_eq!(v["summary"]["first_branch_jump_lines"][0], 7);
+    let points = v["points"].as_array().unwrap();
+    let p = |k: usize| -> Vec<f64> {
+        points[k]["pressures_kpa"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let list = |p: &[f64]| p.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+    let fw = |p: &[f64]| {
+        json(&[
+            "forward",
+            "--robot",
+            &robot,
+            &format!("--pressures-kpa={}", list(p)),
+            "--json",
+        ])
+    };
+    let (a, b) = (fw(&p(4)), fw(&p(5)));
+    let d = |x: [f64; 3], y: [f64; 3]| {
+        ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt()
+    };
+    assert!(d(vec3(&a["tip_m"]), targets[4]) < 1e-8);
+    assert!(d(vec3(&b["tip_m"]), targets[5]) < 1e-8);
+    let changed = p(4)
+        .iter()
+        .zip(p(5))
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    let gap = a["backbone_m"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(b["backbone_m"].as_array().unwrap())
+        .map(|(x, y)| d(vec3(x), vec3(y)))
+        .fold(0.0f64, f64::max);
+    let step = d(targets[4], targets[5]);
+    println!(
+        "mirror circle, point 4 -> 5: step {:.2} mm, pressures change by {changed:.1} kPa, backbones {:.2} mm apart",
+        step * 1e3,
+        gap * 1e3
+    );
+    assert!(changed > 50.0, "{changed} kPa");
+    assert!(
+        gap > 20.0 * step,
+        "backbones {gap} m apart for a {step} m step"
+    );
+}
+
 #[test]
 fn the_shipped_circle_has_no_jump() {
     let v = json(&[

@@ -312,7 +312,13 @@ fn a_long_trajectory_makes_a_bounded_drawing() {
         text.push_str(&format!("{},{},-0.29\n", 0.03 * a.cos(), 0.03 * a.sin()));
     }
     let traj = write_scratch("svg-long.csv", &text);
-    let (svg, rows) = run_track(traj.to_str().unwrap(), "svg-long", &[]);
+    // The first point, on a mirror plane of the chambers, starts on a branch that ends at
+    // line 7 (a branch jump since the track reports them; tests/spatial_jump.rs).
+    let (svg, rows) = run_track(
+        traj.to_str().unwrap(),
+        "svg-long",
+        &["--allow-branch-jumps"],
+    );
     assert_eq!(rows.len(), 8000);
     assert_well_formed(&svg);
     assert!(svg.len() < 600_000, "{} bytes", svg.len());
