@@ -42,6 +42,8 @@ def test_the_known_jump_is_reported():
     assert "would jump here" in r.reasons[35] and r.reasons[34] is None
     d = r.to_dict()
     assert d["summary"]["branch_jumps"] == 1 and d["points"][35]["status"] == "branch-jump"
+    # Row i is line i + 2 of the same targets as a CSV with a header (the CLI reports line 37).
+    assert d["summary"]["first_branch_jump_lines"] == [37]
     # Independent: fresh forward solves at the neighbouring answers' pressures.
     f34 = robot.forward(r.pressures_kpa[34], payload_kg=0.03)
     f35 = robot.forward(r.pressures_kpa[35], payload_kg=0.03)

@@ -230,8 +230,12 @@ impl PySpatialRobot {
         let points: Vec<SpatialTarget> = targets
             .into_iter()
             .zip(directions)
-            .map(|(target_m, direction)| SpatialTarget {
-                line: 0,
+            .enumerate()
+            // Row i is "line" i + 2 of the same targets written as a CSV with a header, as
+            // Python's calibrate numbers its poses, so `to_dict()`'s line lists (first points
+            // not reached, first branch jumps) equal the CLI's for that file.
+            .map(|(i, (target_m, direction))| SpatialTarget {
+                line: i + 2,
                 t_s: None,
                 target_m,
                 direction,
