@@ -333,7 +333,11 @@ pub fn run_track(args: TrackArgs, path: &Path) -> Result<()> {
             j.row(row)?;
         }
         if let Some(s) = sketch.as_mut() {
-            s.add(row.target.target_m, row.tip_m);
+            s.add(
+                row.target.target_m,
+                row.tip_m,
+                row.status == SpatialStatus::BranchJump,
+            );
         }
         Ok(())
     })?;

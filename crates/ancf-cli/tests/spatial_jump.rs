@@ -106,11 +106,61 @@ fn the_known_jump_is_reported_and_fails_unless_allowed() {
     }
     assert!(stdout(&o).contains("result     40 ok, 1 branch jump, 0 unreachable, 0 failed"));
 
-    // Accepted with the flag.
+    // Accepted with the flag; the drawing marks the jump at the tip reached there, in each
+    // of its three views (the tip read back from the CSV row), and counts it in its title.
+    let svg = scratch("jump.svg");
     let mut allowed = args.to_vec();
     allowed.push("--allow-branch-jumps");
+    allowed.extend(["--svg", svg.to_str().unwrap()]);
     let o = ancf(&allowed);
     assert!(o.status.success(), "{}", stderr(&o));
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    assert!(drawing.contains("1 branch jump"), "title");
+    assert!(drawing.contains("orange dots: branch jumps"), "legend");
+    let tip: Vec<f64> = rows[35][9..12].iter().map(|x| x.parse().unwrap()).collect();
+    let mut views = 0;
+    for g in drawing.split("<g data-view=").skip(1) {
+        let attr = |name: &str| -> Vec<f64> {
+            let at = g.find(&format!("{name}=\"")).unwrap() + name.len() + 2;
+            g[at..][..g[at..].find('"').unwrap()]
+                .split(',')
+                .map(|x| x.parse().unwrap())
+                .collect()
+        };
+        let (scale, mid, px) = (
+            attr("data-scale-px-per-m")[0],
+            attr("data-centre-m"),
+            attr("data-centre-px"),
+        );
+        let name = &g[1..][..g[1..].find('"').unwrap()];
+        let (h, v) = match name {
+            "x–z" => (0, 2),
+            "y–z" => (1, 2),
+            "x–y" => (0, 1),
+            other => panic!("view {other}"),
+        };
+        let dots: Vec<(f64, f64)> = g
+            .split(r#"<circle class="branch-jump" cx=""#)
+            .skip(1)
+            .map(|d| {
+                let cx: f64 = d[..d.find('"').unwrap()].parse().unwrap();
+                let rest = &d[d.find(r#"cy=""#).unwrap() + 4..];
+                (cx, rest[..rest.find('"').unwrap()].parse().unwrap())
+            })
+            .collect();
+        assert_eq!(dots.len(), 1, "one jump per view");
+        let want = (
+            px[0] + scale * (tip[h] - mid[0]),
+            px[1] - scale * (tip[v] - mid[1]),
+        );
+        assert!(
+            (dots[0].0 - want.0).abs() < 0.01 && (dots[0].1 - want.1).abs() < 0.01,
+            "view {name}: {:?} against {want:?}",
+            dots[0]
+        );
+        views += 1;
+    }
+    assert_eq!(views, 3);
 
     // The JSON: the row's status and reason, the summary's count and lines.
     let v = json(&[

@@ -1,6 +1,7 @@
 //! `ancf track --svg` for a spatial robot: the target path and the tip path reached in the
 //! three orthographic projections of `ancf forward --svg` ([`super::spatial::Views`], one
-//! scale), unreachable targets ringed. Kept thinned as it streams in, like the planar track
+//! scale), unreachable targets ringed, branch jumps (the tip reached only by a jump) as filled
+//! dots, as in the planar drawing. Kept thinned as it streams in, like the planar track
 //! drawing (steps under 1/1000 of the targets' extent merge, at most a few thousand points
 //! per path and markers per kind), so a long file makes a small drawing.
 //!
@@ -20,8 +21,12 @@ pub fn svg_title(s: &SpatialTrackSummary) -> String {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| s.trajectory.clone());
+    let jumps = match s.branch_jumps {
+        0 => String::new(),
+        n => format!(", {}", crate::common::count(n, "branch jump")),
+    };
     format!(
-        "ancf track {name}: {}, spatial, payload {} kg, max P {:.0} kPa, {} not reached",
+        "ancf track {name}: {}, spatial, payload {} kg, max P {:.0} kPa, {} not reached{jumps}",
         crate::common::count(s.points, "point"),
         s.payload_kg,
         s.max_pressure_kpa.unwrap_or(0.0),
@@ -35,6 +40,7 @@ pub struct SpatialSketch {
     targets: PathThinner<[f64; 3]>,
     reached: PathThinner<[f64; 3]>,
     unreachable: Markers<[f64; 3]>,
+    jumps: Markers<[f64; 3]>,
     start: Option<[f64; 3]>,
 }
 
@@ -58,17 +64,21 @@ impl SpatialSketch {
             targets: PathThinner::new(step),
             reached: PathThinner::new(step),
             unreachable: Markers::default(),
+            jumps: Markers::default(),
             start: None,
         }
     }
 
-    /// One more point: its target and the tip reached (`None`: not reached).
-    pub fn add(&mut self, target: [f64; 3], tip: Option<[f64; 3]>) {
+    /// One more point: its target, the tip reached (`None`: not reached) and whether the
+    /// arm reached it only by a branch jump.
+    pub fn add(&mut self, target: [f64; 3], tip: Option<[f64; 3]>, branch_jump: bool) {
         self.start.get_or_insert(target);
         self.targets.push(Some(target));
         self.reached.push(tip);
-        if tip.is_none() {
-            self.unreachable.push(target);
+        match tip {
+            None => self.unreachable.push(target),
+            Some(t) if branch_jump => self.jumps.push(t),
+            Some(_) => {}
         }
     }
 
@@ -86,13 +96,20 @@ impl SpatialSketch {
         }
         runs.retain(|r| !r.is_empty());
         let marks = &self.unreachable.points;
+        let jumps = &self.jumps.points;
         let views = Views::fit(
             targets
                 .iter()
                 .chain(runs.iter().flatten())
                 .chain(marks)
+                .chain(jumps)
                 .copied(),
         );
+        let legend = if jumps.is_empty() {
+            "dashed: targets; red: tip reached (inverse statics); rings: targets not reached; green: first target"
+        } else {
+            "dashed: targets; red: tip reached (inverse statics); rings: targets not reached; orange dots: branch jumps; green: first target"
+        };
         let mut o = String::new();
         // Writing to a String cannot fail.
         let _ = (|| -> std::fmt::Result {
@@ -101,7 +118,7 @@ impl SpatialSketch {
                 o,
                 r#"<text x="{}" y="34" font-family="sans-serif" font-size="11" text-anchor="middle">{}</text>"#,
                 views.width() / 2.0,
-                escape("dashed: targets; red: tip reached (inverse statics); rings: targets not reached; green: first target")
+                escape(legend)
             )?;
             for (k, &(h, v, name)) in PROJECTIONS.iter().enumerate() {
                 views.frame(&mut o, k)?;
@@ -140,6 +157,13 @@ impl SpatialSketch {
                     writeln!(
                         o,
                         r#"<circle class="unreachable" cx="{a:.2}" cy="{b:.2}" r="4" fill="none" stroke="rgb(255,127,14)" stroke-width="1.5"/>"#
+                    )?;
+                }
+                for m in jumps {
+                    let (a, b) = views.map(k, m);
+                    writeln!(
+                        o,
+                        r#"<circle class="branch-jump" cx="{a:.2}" cy="{b:.2}" r="4" fill="rgb(255,127,14)"/>"#
                     )?;
                 }
                 if let Some(s) = &self.start {
