@@ -292,6 +292,32 @@ impl Table {
         )))
     }
 
+    /// The numbers in columns `cols` of `row`, all or none: `None` when every field is empty
+    /// (a skipped row), an error naming the first empty column when only some are
+    /// (`each` says whose pressure each column is, e.g. "section's").
+    pub fn all_or_none(&self, row: &Row, cols: &[usize], each: &str) -> Result<Option<Vec<f64>>> {
+        let mut values = Vec::with_capacity(cols.len());
+        for &c in cols {
+            values.push(self.optional_number(row, c)?);
+        }
+        match values.iter().filter(|v| v.is_some()).count() {
+            0 => Ok(None),
+            n if n == cols.len() => Ok(Some(values.into_iter().flatten().collect())),
+            _ => {
+                let missing = cols
+                    .iter()
+                    .zip(&values)
+                    .find(|(_, v)| v.is_none())
+                    .map(|(c, _)| self.columns[*c].as_str())
+                    .unwrap_or("a pressure");
+                Err(Error::invalid(format!(
+                    "{}:{}: {missing}: missing value (give every {each} pressure, or none to skip the row)",
+                    self.label, row.line
+                )))
+            }
+        }
+    }
+
     /// A non-negative payload in column `col` of `row` (`None` for an empty field).
     pub fn optional_payload(&self, row: &Row, col: Option<usize>) -> Result<Option<f64>> {
         let Some(c) = col else { return Ok(None) };

@@ -152,29 +152,7 @@ impl PressureColumns {
 
     /// One row: all its pressures or none (then it is skipped).
     pub fn row(&self, t: &Table, row: &Row) -> Result<PressureRow> {
-        let sections = self.pressures.len();
-        let mut values = Vec::with_capacity(sections);
-        for &c in &self.pressures {
-            values.push(t.optional_number(row, c)?);
-        }
-        let given = values.iter().filter(|v| v.is_some()).count();
-        let pressures_kpa = if given == 0 {
-            None
-        } else if given == sections {
-            Some(values.into_iter().flatten().collect())
-        } else {
-            let missing = self
-                .pressures
-                .iter()
-                .zip(&values)
-                .find(|(_, v)| v.is_none())
-                .map(|(c, _)| t.columns[*c].as_str())
-                .unwrap_or("a pressure");
-            return Err(Error::invalid(format!(
-                "{}:{}: {missing}: missing value (give every section's pressure, or none to skip the row)",
-                t.label, row.line
-            )));
-        };
+        let pressures_kpa = t.all_or_none(row, &self.pressures, "section's")?;
         let payload_kg = t.optional_payload(row, self.payload)?;
         let target_m = match self.target {
             Some((x, y)) => match (t.optional_number(row, x)?, t.optional_number(row, y)?) {

@@ -183,16 +183,8 @@ impl SpatialPressureColumns {
     /// One row, checked: all its pressures or none (then it is skipped), each in
     /// `[0, p_max]` of its chamber; a payload that is a mass.
     pub fn row(&self, t: &Table, row: &Row) -> Result<SpatialPressureRow> {
-        let chambers = self.pressures.len();
-        let mut values = Vec::with_capacity(chambers);
-        for &c in &self.pressures {
-            values.push(t.optional_number(row, c)?);
-        }
-        let given = values.iter().filter(|v| v.is_some()).count();
-        let pressures_kpa = if given == 0 {
-            None
-        } else if given == chambers {
-            let p: Vec<f64> = values.into_iter().flatten().collect();
+        let pressures_kpa = t.all_or_none(row, &self.pressures, "chamber's")?;
+        if let Some(p) = &pressures_kpa {
             for (j, (v, (max, section))) in p.iter().zip(&self.limits).enumerate() {
                 let col = &t.columns[self.pressures[j]];
                 if *v < 0.0 {
@@ -214,20 +206,7 @@ impl SpatialPressureColumns {
                     )));
                 }
             }
-            Some(p)
-        } else {
-            let missing = self
-                .pressures
-                .iter()
-                .zip(&values)
-                .find(|(_, v)| v.is_none())
-                .map(|(c, _)| t.columns[*c].as_str())
-                .unwrap_or("a pressure");
-            return Err(Error::invalid(format!(
-                "{}:{}: {missing}: missing value (give every chamber's pressure, or none to skip the row)",
-                t.label, row.line
-            )));
-        };
+        }
         let payload_kg = t.optional_payload(row, self.payload)?;
         if let Some(m) = payload_kg {
             check_payload(m, Names::Keys)
