@@ -1308,22 +1308,26 @@ fn factor_solve<T: RealField + Copy>(w: &Work<T>, b: &mut [T; D], n: usize) {
         lu_solve(&w.lu, &w.piv, b, n);
         return;
     }
+    // Row-wise dot products over contiguous rows (`L` below the diagonal, `Lᵀ` above it,
+    // written by `ldl_factor`): the same operations in the same order as the column-wise
+    // sweeps, so the same bits, without strided loads or bounds checks.
     let a = &w.lu;
-    for k in 0..n {
-        let bk = b[k];
-        for i in k + 1..n {
-            b[i] -= a[i][k] * bk;
-        }
+    for i in 1..n {
+        let (done, rest) = b.split_at_mut(i);
+        rest[0] = a[i][..i]
+            .iter()
+            .zip(done.iter())
+            .fold(rest[0], |s, (l, x)| s - *l * *x);
     }
     for k in 0..n {
         b[k] /= a[k][k];
     }
     for k in (0..n).rev() {
-        let mut s = b[k];
-        for j in k + 1..n {
-            s -= a[j][k] * b[j];
-        }
-        b[k] = s;
+        let (head, done) = b.split_at_mut(k + 1);
+        head[k] = a[k][k + 1..n]
+            .iter()
+            .zip(done[..n - k - 1].iter())
+            .fold(head[k], |s, (l, x)| s - *l * *x);
     }
 }
 
@@ -1339,7 +1343,7 @@ fn ldl_factor<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
         }
     }
     let mut negative = 0;
-    // Only the lower triangle is updated (and read by `factor_solve`): half the work.
+    // Only the lower triangle is updated: half the work (`L` is mirrored above for the solves).
     let mut colk = [T::zero(); D];
     for k in 0..n {
         let d = a[k][k];
@@ -1360,6 +1364,9 @@ fn ldl_factor<T: RealField + Copy>(a: &mut Mat<T>, n: usize) -> Option<usize> {
                 }
             }
             a[i][k] = f;
+            // `Lᵀ` too (the upper triangle is not read again here): `factor_solve`'s back
+            // substitution then reads rows.
+            a[k][i] = f;
         }
     }
     Some(negative)
