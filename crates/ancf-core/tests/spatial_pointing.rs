@@ -433,6 +433,44 @@ fn pointing_circle_is_tracked_continuously_and_closes() {
     assert!(closure <= 1e-6, "closure {closure}");
 }
 
+/// Live control runs for hours: the curvature estimate and the predictor carried from point
+/// to point drifted over a thousand laps of the bench's pointing circle until a point stalled
+/// 1.5 mm short (point 138 825 before the retry with both started afresh). 1 200 laps, every
+/// point reached, and the last lap checked by independent forward solves (about 10 s).
+#[test]
+fn pointing_circle_survives_a_thousand_laps() {
+    let robot = hanging();
+    let (straight, _) = pose(&mut SpatialSolver::new(robot), &[0.0; N]);
+    let centre = straight + Vector3::new(0.0, 0.0, 0.008);
+    let n = 120;
+    let laps = 1200;
+    let tilt = 15f64.to_radians();
+    let goal = |k: usize| {
+        let a = 0.5 + 2.0 * std::f64::consts::PI * (k % n) as f64 / n as f64;
+        let radial = Vector3::new(a.cos(), a.sin(), 0.0);
+        (
+            centre + radial * 0.03,
+            radial * tilt.sin() - Vector3::z() * tilt.cos(),
+        )
+    };
+    let mut inv = inverse(robot);
+    let mut fresh = SpatialSolver::new(robot);
+    for k in 0..=n * laps {
+        let (target, dir) = goal(k);
+        let sol = inv
+            .solve_pointing(target, dir)
+            .unwrap_or_else(|e| panic!("point {k} (lap {}): {e}", k / n));
+        if k >= n * (laps - 1) {
+            let p = sol.pressures_kpa();
+            in_bounds(p);
+            fresh.reset();
+            let (r, d3) = pose(&mut fresh, p);
+            let (et, ed) = ((r - target).norm(), angle(&d3, &dir));
+            assert!(et <= 1e-9 && ed <= 1e-9, "point {k}: {et:e} m, {ed:e} rad");
+        }
+    }
+}
+
 #[test]
 fn single_precision_pointing() {
     let sections = [(0.0231f32, 1.3e-6f32), (0.0184, 1.45e-6), (0.0184, 1.45e-6)].map(|(ei, s)| {

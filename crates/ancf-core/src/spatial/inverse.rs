@@ -377,11 +377,27 @@ impl<T: RealField + Copy> SpatialInverse<T> {
         let (hess, last) = (self.hess, self.last);
         self.first_step = None;
         let mut result = self.run(&goal);
-        let first = self.first_step.take();
+        let mut first = self.first_step.take();
         if let (Ok(sol), None) = (&result, last) {
             // From zero pressure a symmetric goal keeps the iteration on the symmetry: the
             // answer may be a saddle of the criterion on the goal's level set.
             result = Ok(self.second_order(&goal, *sol));
+        }
+        if let (Err(SpatialInverseError::Unreachable { .. }), Some(_)) = (&result, last) {
+            // A tracked point missed: retry once from the same answer with the curvature and
+            // the predictor started afresh. Both are carried from point to point, and over a
+            // long run (a thousand laps of the pointing circle) they drift far enough to
+            // stall a point the fresh iteration reaches.
+            self.restore_state(hess, last);
+            if self.last.is_some() {
+                self.hess = identity2();
+                self.drift = None;
+                self.first_step = None;
+                result = self.run(&goal);
+                first = self.first_step.take();
+                // Should it fail as well, the error below restores the old state, curvature
+                // included.
+            }
         }
         if let (Err(SpatialInverseError::Unreachable { .. }), None) = (&result, last) {
             // Continuation, from zero pressure only: the goal approached in steps from the
