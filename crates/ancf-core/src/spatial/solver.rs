@@ -1404,7 +1404,45 @@ impl<T: RealField + Copy> SpatialSolver<T> {
         };
         let mut j = 0;
         let q = self.last.as_ref()?;
+        // `J_tip H⁻¹ e` for a load vector `e`, the tip's six rows.
+        let tip_rows = |dq: &mut [T; D]| {
+            factor_solve(w, dq, n);
+            let mut out = [[zero; 3]; 2];
+            for a in 0..3 {
+                for k in 0..n {
+                    out[0][a] += w.jr[a][k] * dq[k];
+                    out[1][a] += w.jt[a][k] * dq[k];
+                }
+            }
+            out
+        };
         for (i, s) in self.model.robot.sections().iter().enumerate() {
+            if s.ei_per_kpa_n_m2 == zero && s.chambers > 2 {
+                // Constant EI: every chamber loads the section's `x` and `y` `P₀` modes
+                // only, so its column is `τ' l (sin α J_x − cos α J_y)` of the two responses
+                // (two solves for the section's chambers, not one each).
+                let mut ex = [zero; D];
+                ex[col(i, 0, 0)] = T::one();
+                let jx = tip_rows(&mut ex);
+                let mut ey = [zero; D];
+                ey[col(i, 1, 0)] = T::one();
+                let jy = tip_rows(&mut ey);
+                for ch in &s.chamber[..s.chambers] {
+                    let tau = ch.slope_n_m_per_kpa(self.last_pressures_kpa[j]) * s.length_m;
+                    let (sx, sy) = (ch.angle_rad.sin() * tau, -ch.angle_rad.cos() * tau);
+                    for a in 0..3 {
+                        let dr = jx[0][a] * sx + jy[0][a] * sy;
+                        let dt = jx[1][a] * sx + jy[1][a] * sy;
+                        if !(dr.is_finite() && dt.is_finite()) {
+                            return None;
+                        }
+                        out.position_m_kpa[a][j] = dr;
+                        out.rotation_rad_kpa[a][j] = dt;
+                    }
+                    j += 1;
+                }
+                continue;
+            }
             for ch in &s.chamber[..s.chambers] {
                 let tau = ch.slope_n_m_per_kpa(self.last_pressures_kpa[j]) * s.length_m;
                 let mut dq = [zero; D];
