@@ -43,19 +43,28 @@ pub struct PressureRow {
     pub status: Option<String>,
 }
 
+/// The columns `p1_kpa` … `pN_kpa` of `t` (each required), and the first other
+/// `p<k>_kpa` column (`k` = 0 or above N) if there is one, for the caller to refuse in its
+/// own words (sections of a planar robot, chambers of a spatial one).
+pub(crate) fn numbered_pressure_columns(t: &Table, n: usize) -> Result<(Vec<usize>, Option<&str>)> {
+    let mut cols = Vec::with_capacity(n);
+    for i in 1..=n {
+        cols.push(t.require(&format!("p{i}_kpa"))?);
+    }
+    let extra = t.columns.iter().find(|c| {
+        c.strip_prefix('p')
+            .and_then(|r| r.strip_suffix("_kpa"))
+            .and_then(|k| k.parse::<usize>().ok())
+            .is_some_and(|k| k == 0 || k > n)
+    });
+    Ok((cols, extra.map(String::as_str)))
+}
+
 /// The `p1_kpa` … `pS_kpa` columns of a pressure table; refuses a `p*_kpa` column for a
 /// section the robot does not have.
 fn pressure_columns(t: &Table, sections: usize) -> Result<Vec<usize>> {
-    let mut cols = Vec::with_capacity(sections);
-    for i in 1..=sections {
-        cols.push(t.require(&format!("p{i}_kpa"))?);
-    }
-    if let Some(extra) = t.columns.iter().find(|c| {
-        c.strip_prefix('p')
-            .and_then(|r| r.strip_suffix("_kpa"))
-            .and_then(|n| n.parse::<usize>().ok())
-            .is_some_and(|n| n == 0 || n > sections)
-    }) {
+    let (cols, extra) = numbered_pressure_columns(t, sections)?;
+    if let Some(extra) = extra {
         return Err(Error::invalid(format!(
             "{}:{}: header: column {extra:?}, but the robot has {} (p1_kpa … p{sections}_kpa)",
             t.label,

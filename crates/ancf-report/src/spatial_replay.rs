@@ -94,16 +94,8 @@ impl SpatialPressureColumns {
     pub fn of(t: &Table, model: &SpatialModel) -> Result<Self> {
         let limits_kpa = model.spec.chamber_limits_kpa();
         let chambers = limits_kpa.len();
-        let mut pressures = Vec::with_capacity(chambers);
-        for i in 1..=chambers {
-            pressures.push(t.require(&format!("p{i}_kpa"))?);
-        }
-        if let Some(extra) = t.columns.iter().find(|c| {
-            c.strip_prefix('p')
-                .and_then(|r| r.strip_suffix("_kpa"))
-                .and_then(|n| n.parse::<usize>().ok())
-                .is_some_and(|n| n == 0 || n > chambers)
-        }) {
+        let (pressures, extra) = crate::replay::numbered_pressure_columns(t, chambers)?;
+        if let Some(extra) = extra {
             return Err(Error::invalid(format!(
                 "{}:{}: header: column {extra:?}, but the spatial robot has {} (p1_kpa … p{chambers}_kpa, one per chamber, section by section)",
                 t.label,
