@@ -169,14 +169,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let what = if args.json { "JSON report" } else { "CSV" };
     let sink = Sink::new(files.output_or_stdout(args.output.as_deref(), what)?);
     check_payload(args.payload_kg, Names::Flags)?;
-    if let Some(x) = args.max_error_mm {
-        if !(x.is_finite() && x >= 0.0) {
-            bail!(
-                "--max-error-mm must be a finite, non-negative distance (got {})",
-                num(x)
-            );
-        }
-    }
+    let mut beyond = Beyond::new(args.max_error_mm)?;
     let model = args.robot.model(&robot)?;
     let ours = Provenance::of(&robot.label, model.robot(), args.payload_kg);
     let mut origin = None;
@@ -195,8 +188,6 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     } else {
         (Some(sink.with_head(csv_header(targets))), None)
     };
-    // Rows beyond --max-error-mm: how many, and the first.
-    let mut beyond: (usize, Option<(usize, f64)>) = (0, None);
     let mut notes = Notes::default();
     let bar = progress(file.rows as u64, "replay", "rows", args.quiet);
     let summary = replay_file::<anyhow::Error>(
@@ -212,12 +203,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
             if let Some(n) = note(&label, row) {
                 notes.add(&n);
             }
-            if let (Some(max), Some(e)) = (args.max_error_mm, row.error_m()) {
-                if e * 1e3 > max {
-                    beyond.0 += 1;
-                    beyond.1.get_or_insert((row.line, e * 1e3));
-                }
-            }
+            beyond.see(row.line, row.error_m());
             match (csv.as_mut(), json.as_mut()) {
                 (Some(c), _) => c.write(&csv_row(row, targets)),
                 (None, Some(j)) => j.row(&row.report()),
@@ -238,24 +224,78 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     if let Some(origin) = origin {
         eprintln!("{origin}");
     }
+    finish(&args, (csv, json), &summary, &to_text(&summary))?;
+    beyond.check(&label)
+}
+
+/// Rows beyond `--max-error-mm` (checked to be a distance): how many, and the first's line
+/// and error, mm. Shared by the planar and the spatial replay.
+pub(crate) struct Beyond {
+    max_mm: Option<f64>,
+    count: usize,
+    first: Option<(usize, f64)>,
+}
+
+impl Beyond {
+    /// Counts rows beyond `max_mm` (none if `None`); refuses a limit that is not a distance.
+    pub(crate) fn new(max_mm: Option<f64>) -> Result<Self> {
+        if let Some(x) = max_mm {
+            if !(x.is_finite() && x >= 0.0) {
+                bail!(
+                    "--max-error-mm must be a finite, non-negative distance (got {})",
+                    num(x)
+                );
+            }
+        }
+        Ok(Beyond {
+            max_mm,
+            count: 0,
+            first: None,
+        })
+    }
+
+    /// One replayed row: its input line and its tip's error against the file's, m.
+    pub(crate) fn see(&mut self, line: usize, error_m: Option<f64>) {
+        if let (Some(max), Some(e)) = (self.max_mm, error_m) {
+            if e * 1e3 > max {
+                self.count += 1;
+                self.first.get_or_insert((line, e * 1e3));
+            }
+        }
+    }
+
+    /// The command's error if any row was beyond the limit (after the output is written).
+    pub(crate) fn check(&self, label: &str) -> Result<()> {
+        if let (Some(max), Some((line, e))) = (self.max_mm, self.first) {
+            bail!(
+                "{label}: {} beyond --max-error-mm {} (first: line {line}, {e:.3e} mm)",
+                count(self.count, "row"),
+                num(max)
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Writes a replay's CSV or JSON report (committed into place), then its text summary
+/// unless `--json` (to stdout when the report went to a file, else to stderr).
+pub(crate) fn finish(
+    args: &ReplayArgs,
+    (csv, json): (Option<Sink>, Option<JsonRows>),
+    summary: &impl serde::Serialize,
+    text: &str,
+) -> Result<()> {
     let out = match (csv, json) {
         (Some(c), _) => c.finish()?,
-        (None, Some(j)) => j.finish(&summary)?,
+        (None, Some(j)) => j.finish(summary)?,
         (None, None) => unreachable!("replay writes the CSV or the JSON"),
     };
     out.commit()?;
     if !args.json {
         match &args.output {
-            Some(p) if !crate::output::is_dash(p) => emit(&to_text(&summary))?,
-            _ => eprint!("{}", to_text(&summary)),
+            Some(p) if !crate::output::is_dash(p) => emit(text)?,
+            _ => eprint!("{text}"),
         }
-    }
-    if let (Some(max), (n, Some((line, e)))) = (args.max_error_mm, beyond) {
-        bail!(
-            "{label}: {} beyond --max-error-mm {} (first: line {line}, {e:.3e} mm)",
-            count(n, "row"),
-            num(max)
-        );
     }
     Ok(())
 }

@@ -18,8 +18,8 @@ use ancf_report::spatial_replay::{
 use ancf_report::Names;
 use anyhow::{bail, Result};
 
-use crate::common::{count, emit, progress, Files, JsonRows, Notes, Sink};
-use crate::replay::ReplayArgs;
+use crate::common::{count, progress, Files, JsonRows, Notes, Sink};
+use crate::replay::{finish, Beyond, ReplayArgs};
 
 /// The header of the replayed path: `[t_s,]x_m,y_m,z_m,qw,qx,qy,qz`, then
 /// `ref_x_m,ref_y_m,ref_z_m,error_mm` when the input has a reference tip, then
@@ -184,14 +184,7 @@ pub fn run(args: ReplayArgs, path: &Path) -> Result<()> {
     let what = if args.json { "JSON report" } else { "CSV" };
     let sink = Sink::new(files.output_or_stdout(args.output.as_deref(), what)?);
     check_payload(args.payload_kg, Names::Flags)?;
-    if let Some(x) = args.max_error_mm {
-        if !(x.is_finite() && x >= 0.0) {
-            bail!(
-                "--max-error-mm must be a finite, non-negative distance (got {})",
-                num(x)
-            );
-        }
-    }
+    let mut beyond = Beyond::new(args.max_error_mm)?;
     let mut origin = None;
     let file = SpatialPressureFile::open(&args.pressures, &model, |t| {
         origin = check_origin(t, &model, Some(args.payload_kg), args.allow_mismatch)
@@ -208,7 +201,6 @@ pub fn run(args: ReplayArgs, path: &Path) -> Result<()> {
     } else {
         (Some(sink.with_head(csv_header(timed, reference))), None)
     };
-    let mut beyond: (usize, Option<(usize, f64)>) = (0, None);
     let mut notes = Notes::default();
     let bar = progress(file.rows as u64, "replay", "rows", args.quiet);
     let summary = spatial_replay_file::<anyhow::Error>(
@@ -223,12 +215,7 @@ pub fn run(args: ReplayArgs, path: &Path) -> Result<()> {
             if let Some(n) = note(&label, row) {
                 notes.add(&n);
             }
-            if let (Some(max), Some(e)) = (args.max_error_mm, row.error_m()) {
-                if e * 1e3 > max {
-                    beyond.0 += 1;
-                    beyond.1.get_or_insert((row.input.line, e * 1e3));
-                }
-            }
+            beyond.see(row.input.line, row.error_m());
             match (csv.as_mut(), json.as_mut()) {
                 (Some(c), _) => c.write(&csv_row(row, timed, reference)),
                 (None, Some(j)) => j.row(&row.report()),
@@ -245,24 +232,6 @@ pub fn run(args: ReplayArgs, path: &Path) -> Result<()> {
     if let Some(origin) = origin {
         eprintln!("{origin}");
     }
-    let out = match (csv, json) {
-        (Some(c), _) => c.finish()?,
-        (None, Some(j)) => j.finish(&summary)?,
-        (None, None) => unreachable!("replay writes the CSV or the JSON"),
-    };
-    out.commit()?;
-    if !args.json {
-        match &args.output {
-            Some(p) if !crate::output::is_dash(p) => emit(&to_text(&summary))?,
-            _ => eprint!("{}", to_text(&summary)),
-        }
-    }
-    if let (Some(max), (n, Some((line, e)))) = (args.max_error_mm, beyond) {
-        bail!(
-            "{label}: {} beyond --max-error-mm {} (first: line {line}, {e:.3e} mm)",
-            count(n, "row"),
-            num(max)
-        );
-    }
-    Ok(())
+    finish(&args, (csv, json), &summary, &to_text(&summary))?;
+    beyond.check(&label)
 }
